@@ -1,0 +1,9 @@
+//! Batch kernels: sigma_p and sigma_r for many poses at once, exactly equal
+//! to the reference path in [`crate::pose`] up to rounding, several times
+//! faster. This is what workspace grids and the optimiser call.
+
+pub mod batch;
+pub mod lanes;
+pub mod sensitivity;
+
+pub use batch::{detected_level, Sensitivity, SensitivityKernel, SimdLevel};

@@ -1,0 +1,22 @@
+//! cspr: design and check purely-translational cable-suspended parallel robots.
+//!
+//! Data flows one way, one module per stage:
+//!
+//! `spec` (JSON) -> `design` (immutable geometry) -> `pose` (one pose: cables,
+//! Jacobian, singularities, indices, statics; `kernel` for batches of poses)
+//! -> `report` (JSON out) -> `cli` (thin: parse, call, print).
+//!
+//! Equation numbers refer to Mottola, Gosselin, Carricato, "Effect of
+//! Actuation Errors on a Purely-Translational Spatial Cable-Driven Parallel
+//! Robot" (see `shared/paper/NOTES.md` for the corrections used here).
+
+pub mod bench;
+pub mod cli;
+pub mod defaults;
+pub mod design;
+pub mod io;
+pub mod kernel;
+pub mod norms;
+pub mod pose;
+pub mod report;
+pub mod spec;

@@ -1,0 +1,204 @@
+//! JSON reports. Field names and units are part of the interface; a value
+//! that is infinite at a singular pose is written as null, never NaN.
+
+use nalgebra::Matrix3x6;
+use serde::Serialize;
+
+use crate::design::Design;
+use crate::pose::{PoseResult, Singularity};
+use crate::spec::Unit;
+
+/// Report format version, bumped on any incompatible change.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The output of `cspr analyse`.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalyseReport {
+    /// Design name.
+    pub design: String,
+    /// Length unit of every length in the report.
+    pub unit: Unit,
+    /// Report format version.
+    pub format_version: u32,
+    /// The unit of each quantity, spelled out.
+    pub units: Units,
+    /// One entry per requested position, in order.
+    pub poses: Vec<PoseReport>,
+}
+
+/// Units of the reported quantities.
+#[derive(Debug, Clone, Serialize)]
+pub struct Units {
+    /// positions and lengths
+    pub length: String,
+    /// J_p entries, sigma_p, spectral_p, inf_p
+    pub position_sensitivity: &'static str,
+    /// J_r entries, sigma_r, spectral_r, inf_r
+    pub rotation_sensitivity: String,
+    /// det_m_sup
+    pub det_m_sup: &'static str,
+    /// pi_a
+    pub pi_a: String,
+    /// pair_tensions, tensions
+    pub tension: &'static str,
+}
+
+impl Units {
+    /// The units for a design unit.
+    pub fn for_unit(u: Unit) -> Self {
+        Units {
+            length: u.symbol().to_string(),
+            position_sensitivity: "1 (unit/unit, dimensionless)",
+            rotation_sensitivity: format!("rad/{u}"),
+            det_m_sup: "1 (dimensionless)",
+            pi_a: format!("{u}^3"),
+            tension: "N",
+        }
+    }
+}
+
+/// The worst actuator-error patterns (sign vectors, s_1 = +1).
+#[derive(Debug, Clone, Serialize)]
+pub struct WorstErrors {
+    /// maximises |J_p s|_2 (null when J_p is infinite)
+    pub position: Option<[f64; 6]>,
+    /// maximises |J_r s|_2 (null when J_r is infinite)
+    pub rotation: Option<[f64; 6]>,
+}
+
+/// One pose of `cspr analyse`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PoseReport {
+    /// position of P
+    pub position: [f64; 3],
+    /// rho_1..rho_6
+    pub lengths: [f64; 6],
+    /// J = M^-T as six rows (x, y, z of J_p, then of J_r); a row is null
+    /// where its block is infinite
+    pub jacobian: [Option<[f64; 6]>; 6],
+    /// |J_p|_(inf,2)
+    pub sigma_p: Option<f64>,
+    /// |J_r|_(inf,2)
+    pub sigma_r: Option<f64>,
+    /// |J_p,xy|_(inf,2)
+    pub sigma_p_xy: Option<f64>,
+    /// |J_p,z|_(inf,2)
+    pub sigma_p_z: Option<f64>,
+    /// |J_r,xy|_(inf,2)
+    pub sigma_r_xy: Option<f64>,
+    /// |J_r,z|_(inf,2)
+    pub sigma_r_z: Option<f64>,
+    /// |J_p|_2
+    pub spectral_p: Option<f64>,
+    /// |J_r|_2
+    pub spectral_r: Option<f64>,
+    /// |J_p|_inf
+    pub inf_p: Option<f64>,
+    /// |J_r|_inf
+    pub inf_r: Option<f64>,
+    /// det(M_sup)
+    pub det_m_sup: f64,
+    /// pi_A
+    pub pi_a: f64,
+    /// tau_tot of pairs (1,2), (3,4), (5,6)
+    pub pair_tensions: Option<[f64; 3]>,
+    /// tau_1..tau_6
+    pub tensions: Option<[f64; 6]>,
+    /// in the static equilibrium workspace
+    pub in_sew: bool,
+    /// null, "actuation" or "constraint"
+    pub singularity: Option<Singularity>,
+    /// worst actuator-error patterns
+    pub worst_errors: WorstErrors,
+}
+
+fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
+    std::array::from_fn(|r| m.as_ref().map(|m| std::array::from_fn(|c| m[(r, c)])))
+}
+
+impl PoseReport {
+    /// The report entry of an evaluated pose.
+    pub fn from_result(r: &PoseResult) -> Self {
+        let [p0, p1, p2] = rows(&r.jacobian.j_p);
+        let [r0, r1, r2] = rows(&r.jacobian.j_r);
+        let p = r.position_indices.as_ref();
+        let q = r.rotation_indices.as_ref();
+        PoseReport {
+            position: r.position.into(),
+            lengths: r.lengths,
+            jacobian: [p0, p1, p2, r0, r1, r2],
+            sigma_p: p.map(|x| x.sigma),
+            sigma_r: q.map(|x| x.sigma),
+            sigma_p_xy: p.map(|x| x.sigma_xy),
+            sigma_p_z: p.map(|x| x.sigma_z),
+            sigma_r_xy: q.map(|x| x.sigma_xy),
+            sigma_r_z: q.map(|x| x.sigma_z),
+            spectral_p: p.map(|x| x.spectral),
+            spectral_r: q.map(|x| x.spectral),
+            inf_p: p.map(|x| x.inf),
+            inf_r: q.map(|x| x.inf),
+            det_m_sup: r.det_m_sup,
+            pi_a: r.pi_a,
+            pair_tensions: r.pair_tensions,
+            tensions: r.tensions,
+            in_sew: r.in_sew,
+            singularity: r.singularity(),
+            worst_errors: WorstErrors {
+                position: p.map(|x| x.worst),
+                rotation: q.map(|x| x.worst),
+            },
+        }
+    }
+}
+
+impl AnalyseReport {
+    /// The report of a design at evaluated poses.
+    pub fn new(design: &Design, results: &[PoseResult]) -> Self {
+        AnalyseReport {
+            design: design.name.clone(),
+            unit: design.unit,
+            format_version: FORMAT_VERSION,
+            units: Units::for_unit(design.unit),
+            poses: results.iter().map(PoseReport::from_result).collect(),
+        }
+    }
+}
+
+/// Serialise a report as pretty JSON with a trailing newline.
+pub fn to_json<T: Serialize>(report: &T) -> String {
+    let mut s = serde_json::to_string_pretty(report).expect("reports serialise");
+    s.push('\n');
+    s
+}
+
+impl PoseReport {
+    /// Every number of the entry, for the "finite or null, never NaN" check
+    /// that runs before a report is written.
+    pub fn numbers(&self) -> impl Iterator<Item = f64> + '_ {
+        let opt = [
+            self.sigma_p,
+            self.sigma_r,
+            self.sigma_p_xy,
+            self.sigma_p_z,
+            self.sigma_r_xy,
+            self.sigma_r_z,
+            self.spectral_p,
+            self.spectral_r,
+            self.inf_p,
+            self.inf_r,
+        ];
+        self.position
+            .into_iter()
+            .chain(self.lengths)
+            .chain(self.jacobian.iter().flatten().flatten().copied())
+            .chain(opt.into_iter().flatten())
+            .chain([self.det_m_sup, self.pi_a])
+            .chain(self.pair_tensions.into_iter().flatten())
+            .chain(self.tensions.into_iter().flatten())
+    }
+
+    /// True when every number is finite (nulls stand for infinite values).
+    pub fn is_finite(&self) -> bool {
+        self.numbers().all(f64::is_finite)
+    }
+}
