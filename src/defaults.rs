@@ -29,6 +29,9 @@ pub struct Tolerances {
     /// A pose is constraint-singular when |pi_A| / (|d_12| |d_34| |d_56|)
     /// (dimensionless, in [0, 1], eq. 7b) is below this.
     pub constraint: f64,
+    /// A cable shorter than this, relative to the design size, is
+    /// zero-length: its direction is undefined and the pose singular.
+    pub zero_length: f64,
 }
 
 impl Default for Tolerances {
@@ -39,6 +42,7 @@ impl Default for Tolerances {
             midpoint: 1e-12,
             actuation: 1e-9,
             constraint: 1e-9,
+            zero_length: 1e-9,
         }
     }
 }

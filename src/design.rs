@@ -150,6 +150,12 @@ impl Design {
         })
     }
 
+    /// Cables shorter than this (design unit) count as zero-length: their
+    /// direction is rounding noise, so the pose is reported singular.
+    pub fn zero_length(&self) -> f64 {
+        self.tol.zero_length * self.scale
+    }
+
     /// The weight the cables must carry, m g in N (W_e = [0, 0, m g, 0, 0, 0]).
     pub fn weight(&self) -> f64 {
         self.mass * self.gravity

@@ -50,6 +50,9 @@ impl fmt::Display for Unit {
     }
 }
 
+/// Six points, one per cable.
+pub type Points6 = [Vector3<f64>; 6];
+
 /// A design spec exactly as written in JSON (see README, "Design spec").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -121,22 +124,42 @@ impl SpecError {
     }
 }
 
-/// Parse JSON text into `T`, naming the failing field in the error.
+/// Parse JSON text into `T`, naming the failing field in the error. The
+/// top level must be a JSON object (serde would also take an array of the
+/// fields in order, which no one writes on purpose).
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, SpecError> {
+    let fail = |message: String| SpecError::Json {
+        path: origin.to_string(),
+        message,
+    };
+    if text.trim().is_empty() {
+        return Err(fail("file is empty: expected a JSON object {...}".into()));
+    }
+    if !text.trim_start().starts_with('{') {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| fail(format!("not valid JSON: {e}")))?;
+        let found = match value {
+            serde_json::Value::Array(_) => "an array",
+            serde_json::Value::String(_) => "a string",
+            serde_json::Value::Number(_) => "a number",
+            serde_json::Value::Bool(_) => "a boolean",
+            _ => "null",
+        };
+        return Err(fail(format!(
+            "expected a JSON object {{...}} at the top level, found {found}"
+        )));
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let parsed: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
-        let message = if path.is_empty() || path == "." {
+        fail(if path.is_empty() || path == "." {
             inner.to_string()
         } else {
             format!("{path}: {inner}")
-        };
-        SpecError::Json {
-            path: origin.to_string(),
-            message,
-        }
-    })
+        })
+    })?;
+    de.end().map_err(|e| fail(format!("not valid JSON: {e}")))?;
+    Ok(parsed)
 }
 
 /// Read a file as UTF-8 text.
@@ -162,7 +185,7 @@ impl DesignSpec {
 
     /// Check counts, coordinate counts, finiteness and ranges; return the
     /// exit and attachment points as vectors.
-    pub fn validate(&self, origin: &str) -> Result<([Vector3<f64>; 6], [Vector3<f64>; 6]), SpecError> {
+    pub fn validate(&self, origin: &str) -> Result<(Points6, Points6), SpecError> {
         if self.name.trim().is_empty() {
             return Err(SpecError::invalid(origin, "name", "must not be empty"));
         }
@@ -252,19 +275,25 @@ pub fn point3(c: &[f64], field: &str, origin: &str) -> Result<Vector3<f64>, Spec
 
 /// Parse a command-line point `x,y,z` (negative numbers allowed).
 pub fn parse_point_arg(text: &str, flag: &str) -> Result<Vector3<f64>, SpecError> {
+    let bad = |message: String| SpecError::invalid("command line", flag, format!("'{text}': {message}"));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let mut coords = Vec::with_capacity(parts.len());
-    for p in &parts {
-        let v: f64 = p.parse().map_err(|_| {
-            SpecError::invalid(
-                "command line",
-                flag,
-                format!("'{text}': '{p}' is not a number (expected x,y,z)"),
-            )
-        })?;
-        coords.push(v);
+    if parts.len() != 3 {
+        return Err(bad(format!("expected 3 coordinates x,y,z, found {}", parts.len())));
     }
-    point3(&coords, &format!("{flag} {text}"), "command line")
+    let mut c = [0.0; 3];
+    for (k, p) in parts.iter().enumerate() {
+        let axis = ["x", "y", "z"][k];
+        let v: f64 = p
+            .parse()
+            .map_err(|_| bad(format!("{axis} = '{p}' is not a number (expected x,y,z)")))?;
+        if !v.is_finite() || v.abs() > MAX_COORDINATE {
+            return Err(bad(format!(
+                "{axis} = {p} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}"
+            )));
+        }
+        c[k] = v;
+    }
+    Ok(Vector3::new(c[0], c[1], c[2]))
 }
 
 #[cfg(test)]
@@ -280,7 +309,7 @@ mod tests {
         let e = parse_point_arg("1,2", "--point").unwrap_err().to_string();
         assert!(e.contains("expected 3 coordinates"), "{e}");
         let e = parse_point_arg("1,x,2", "--point").unwrap_err().to_string();
-        assert!(e.contains("'x' is not a number"), "{e}");
+        assert!(e.contains("y = 'x' is not a number"), "{e}");
         let e = parse_point_arg("1,inf,2", "--point").unwrap_err().to_string();
         assert!(e.contains("out of range"), "{e}");
     }

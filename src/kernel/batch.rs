@@ -1,19 +1,19 @@
-//! Batch evaluation of the sensitivity kernels: eight poses per lane-set,
-//! run-time dispatch on CPU features, rayon across chunks.
+//! Batch evaluation of the sensitivity kernels: one SIMD register of poses at
+//! a time (8 with AVX-512, 4 with AVX2), run-time dispatch on CPU features
+//! through `pulp`, rayon across chunks.
 //!
-//! Dispatch is written by hand (about 30 lines) rather than with the
-//! `multiversion` crate: multiversion 0.9 silently adds Ice Lake extensions
-//! (VBMI2, VNNI, GFNI, ...) to every AVX-512 target, so CPUs with plain
-//! AVX-512F/VL/DQ, like the Xeon this was measured on, would fall back to AVX2.
+//! (`multiversion` 0.9 was tried first: it adds Ice Lake extensions such as
+//! VBMI2 and VNNI to every AVX-512 target, so CPUs with plain AVX-512F/VL/DQ,
+//! like the Xeon this was measured on, fell back to AVX2.)
 
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::lanes::{F8, V3, WIDTH};
+use super::lanes::{Lanes, V3};
 use super::sensitivity::{general, midpoint, KernelDesign, KernelOut};
-use crate::design::{Design, Vec3};
+use crate::design::{Design, Vec3, PAIRS};
 use crate::pose::SingularFlags;
 
 /// sigma_p and sigma_r of one pose, from the batch kernels. Infinite indices
@@ -46,13 +46,10 @@ pub fn detected_level() -> SimdLevel {
     *LEVEL.get_or_init(|| {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-            {
+            if pulp::x86::V4::try_new().is_some() {
                 return SimdLevel::Avx512;
             }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if pulp::x86::V3::try_new().is_some() {
                 return SimdLevel::Avx2;
             }
         }
@@ -92,8 +89,11 @@ impl SensitivityKernel {
             consts: KernelDesign {
                 a_star: design.a_star.each_ref().map(v),
                 b: design.b.each_ref().map(v),
+                d: design.d.each_ref().map(v),
+                m: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
                 tol_actuation: design.tol.actuation,
                 tol_constraint_pi_a: design.tol.constraint * design.d_norm_product,
+                zero_length: design.zero_length(),
             },
             midpoint,
         }
@@ -125,19 +125,27 @@ impl SensitivityKernel {
     /// the CPU has).
     pub fn eval_batch_serial_at(&self, level: SimdLevel, points: &[Vec3], out: &mut [Sensitivity]) {
         assert_eq!(points.len(), out.len(), "points and output must have the same length");
-        let level = clamp_level(level);
+        let op = BatchOp {
+            k: &self.consts,
+            midpoint: self.midpoint,
+            points,
+            out,
+        };
         #[cfg(target_arch = "x86_64")]
         {
-            match level {
-                // SAFETY: `clamp_level` only returns levels whose features the CPU has.
-                SimdLevel::Avx512 => return unsafe { run_avx512(&self.consts, self.midpoint, points, out) },
-                // SAFETY: as above.
-                SimdLevel::Avx2 => return unsafe { run_avx2(&self.consts, self.midpoint, points, out) },
-                SimdLevel::Portable => {}
+            if level == SimdLevel::Avx512 {
+                if let Some(simd) = pulp::x86::V4::try_new() {
+                    return pulp::Simd::vectorize(simd, op);
+                }
+            }
+            if matches!(level, SimdLevel::Avx512 | SimdLevel::Avx2) {
+                if let Some(simd) = pulp::x86::V3::try_new() {
+                    return pulp::Simd::vectorize(simd, op);
+                }
             }
         }
         let _ = level;
-        run_lanes(&self.consts, self.midpoint, points, out)
+        op.run_portable()
     }
 
     /// Many poses across the rayon pool, vectorised on each thread.
@@ -148,15 +156,6 @@ impl SensitivityKernel {
             .par_chunks(CHUNK)
             .zip(out.par_chunks_mut(CHUNK))
             .for_each(|(p, o)| self.eval_batch_serial_at(level, p, o));
-    }
-}
-
-fn clamp_level(level: SimdLevel) -> SimdLevel {
-    let best = detected_level();
-    match (level, best) {
-        (SimdLevel::Avx512, SimdLevel::Avx512) => SimdLevel::Avx512,
-        (SimdLevel::Avx512 | SimdLevel::Avx2, SimdLevel::Avx512 | SimdLevel::Avx2) => SimdLevel::Avx2,
-        _ => SimdLevel::Portable,
     }
 }
 
@@ -172,36 +171,116 @@ fn finish(sigma_p: f64, sigma_r: f64, actuation: f64, constraint: f64) -> Sensit
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma")]
-fn run_avx512(k: &KernelDesign, mid: bool, points: &[Vec3], out: &mut [Sensitivity]) {
-    run_lanes(k, mid, points, out)
+/// Largest register width of any level, in f64 lanes.
+const MAX_LANES: usize = 8;
+
+struct BatchOp<'a> {
+    k: &'a KernelDesign,
+    midpoint: bool,
+    points: &'a [Vec3],
+    out: &'a mut [Sensitivity],
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn run_avx2(k: &KernelDesign, mid: bool, points: &[Vec3], out: &mut [Sensitivity]) {
-    run_lanes(k, mid, points, out)
-}
-
-/// The lane loop, inlined into each target-feature wrapper so that the F8
-/// operations compile to that level's vector instructions.
-#[inline(always)]
-fn run_lanes(k: &KernelDesign, mid: bool, points: &[Vec3], out: &mut [Sensitivity]) {
-    let mut i = 0;
-    while i < points.len() {
-        let n = (points.len() - i).min(WIDTH);
-        // a short last chunk repeats its last point in the unused lanes
-        let lane = |c: usize| F8(std::array::from_fn(|l| points[i + l.min(n - 1)][c]));
-        let p = V3 {
-            x: lane(0),
-            y: lane(1),
-            z: lane(2),
-        };
-        let o: KernelOut<F8> = if mid { midpoint(k, p) } else { general(k, p) };
-        for l in 0..n {
-            out[i + l] = finish(o.sigma_p.0[l], o.sigma_r.0[l], o.actuation.0[l], o.constraint.0[l]);
+impl BatchOp<'_> {
+    /// One pose at a time in plain f64 (what the build targets).
+    fn run_portable(self) {
+        for (p, o) in self.points.iter().zip(self.out.iter_mut()) {
+            let q = V3 { x: p.x, y: p.y, z: p.z };
+            let r = if self.midpoint {
+                midpoint(self.k, q)
+            } else {
+                general(self.k, q)
+            };
+            *o = finish(r.sigma_p, r.sigma_r, r.actuation, r.constraint);
         }
-        i += n;
+    }
+}
+
+impl pulp::WithSimd for BatchOp<'_> {
+    type Output = ();
+
+    /// The lane loop, compiled once per instruction set.
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let w = S::F64_LANES;
+        assert!(w <= MAX_LANES);
+        let (points, out) = (self.points, self.out);
+        let mut i = 0;
+        while i < points.len() {
+            let n = (points.len() - i).min(w);
+            // a short last chunk repeats its last point in the unused lanes
+            let mut buf = [[0.0f64; MAX_LANES]; 3];
+            for l in 0..w {
+                let q = &points[i + l.min(n - 1)];
+                buf[0][l] = q.x;
+                buf[1][l] = q.y;
+                buf[2][l] = q.z;
+            }
+            let load = |c: &[f64; MAX_LANES]| Lanes {
+                simd,
+                v: simd.partial_load_f64s(&c[..w]),
+            };
+            let p = V3 {
+                x: load(&buf[0]),
+                y: load(&buf[1]),
+                z: load(&buf[2]),
+            };
+            let o: KernelOut<Lanes<S>> = if self.midpoint {
+                midpoint(self.k, p)
+            } else {
+                general(self.k, p)
+            };
+            let mut res = [[0.0f64; MAX_LANES]; 4];
+            simd.partial_store_f64s(&mut res[0][..w], o.sigma_p.v);
+            simd.partial_store_f64s(&mut res[1][..w], o.sigma_r.v);
+            simd.partial_store_f64s(&mut res[2][..w], o.actuation.v);
+            simd.partial_store_f64s(&mut res[3][..w], o.constraint.v);
+            for l in 0..n {
+                out[i + l] = finish(res[0][l], res[1][l], res[2][l], res[3][l]);
+            }
+            i += n;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::{bench_points, reference_design};
+    use crate::pose::evaluate;
+
+    fn check(design: &Design, kernel: &SensitivityKernel) {
+        let points = bench_points(1000);
+        for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
+            let mut out = vec![Sensitivity::default(); points.len() - 3];
+            kernel.eval_batch_serial_at(level, &points[3..], &mut out);
+            for (p, s) in points[3..].iter().zip(&out) {
+                let r = evaluate(design, p);
+                assert_eq!(s.singular, r.singular, "{level:?} {p:?}");
+                let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
+                let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
+                assert!(
+                    (s.sigma_p - sp).abs() <= 1e-11 * sp,
+                    "{level:?} {p:?}: {} vs {sp}",
+                    s.sigma_p
+                );
+                assert!(
+                    (s.sigma_r - sr).abs() <= 1e-11 * sr,
+                    "{level:?} {p:?}: {} vs {sr}",
+                    s.sigma_r
+                );
+                let one = kernel.eval(p);
+                assert!((one.sigma_p - sp).abs() <= 1e-11 * sp);
+            }
+        }
+    }
+
+    #[test]
+    fn batch_matches_reference_path_general_and_midpoint() {
+        let g = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        check(&g, &SensitivityKernel::new(&g));
+        let m = reference_design(Vec3::zeros());
+        check(&m, &SensitivityKernel::new(&m));
+        check(&m, &SensitivityKernel::with_form(&m, false));
     }
 }

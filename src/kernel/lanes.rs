@@ -1,33 +1,44 @@
 //! Lane types for the batch kernels: the same kernel source runs on one pose
-//! (`f64`) or on eight poses at a time (`F8`, structure of arrays).
+//! (`f64`) or on a register of poses (`Lanes<S>`, structure of arrays).
 //!
-//! `F8` is a plain `[f64; 8]` with element-wise operations written as fixed
-//! loops; inside a function compiled for AVX-512 or AVX2 (see
-//! [`crate::kernel::batch`]) LLVM turns each into one or two vector
-//! instructions. The arithmetic is identical to the scalar path, lane by lane.
+//! `Lanes<S>` wraps a `pulp` SIMD register type together with its
+//! instruction-set token `S` (AVX-512: 8 poses, AVX2: 4, scalar: 1), so the
+//! kernels can be written with ordinary operators. pulp selects the
+//! instruction set at run time from a default release build. Dot and cross
+//! products use fused multiply-add where the instruction set has it, so SIMD
+//! and portable results agree to rounding, not bit for bit.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Arithmetic the kernels need, for one lane (`f64`) or several (`F8`).
+/// Arithmetic the kernels need, for one lane (`f64`) or several (`Lanes`).
 pub trait Lane:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
-    /// All lanes set to `v`.
-    fn splat(v: f64) -> Self;
+    /// All lanes set to `v` (same instruction set as `self`).
+    fn splat_like(self, v: f64) -> Self;
+    /// self * b + c, fused where the instruction set has FMA (AVX2, AVX-512),
+    /// two roundings on the portable path.
+    fn mul_add(self, b: Self, c: Self) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
     /// Absolute value.
     fn abs(self) -> Self;
-    /// Larger of the two (either one if NaN is involved).
+    /// Larger of the two.
     fn max(self, o: Self) -> Self;
+    /// Smaller of the two.
+    fn min(self, o: Self) -> Self;
     /// `then` where `self <= bound`, else `otherwise`, lane by lane.
     fn select_le(self, bound: Self, then: Self, otherwise: Self) -> Self;
 }
 
 impl Lane for f64 {
     #[inline(always)]
-    fn splat(v: f64) -> Self {
+    fn splat_like(self, v: f64) -> Self {
         v
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        self * b + c
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -46,6 +57,14 @@ impl Lane for f64 {
         }
     }
     #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self < o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
     fn select_le(self, bound: Self, then: Self, otherwise: Self) -> Self {
         if self <= bound {
             then
@@ -55,84 +74,95 @@ impl Lane for f64 {
     }
 }
 
-/// Number of poses per [`F8`].
-pub const WIDTH: usize = 8;
+/// A SIMD register of f64 lanes with its instruction-set token.
+#[derive(Clone, Copy)]
+pub struct Lanes<S: pulp::Simd> {
+    /// the instruction-set token (zero-sized)
+    pub simd: S,
+    /// the register
+    pub v: S::f64s,
+}
 
-/// Eight f64 lanes, 64-byte aligned (one AVX-512 register).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(64))]
-pub struct F8(pub [f64; WIDTH]);
-
-macro_rules! lanewise_binop {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F8 {
-            type Output = F8;
+macro_rules! lanes_binop {
+    ($trait:ident, $method:ident, $f:ident) => {
+        impl<S: pulp::Simd> $trait for Lanes<S> {
+            type Output = Self;
             #[inline(always)]
-            fn $method(self, o: F8) -> F8 {
-                let mut r = self.0;
-                for i in 0..WIDTH {
-                    r[i] = r[i] $op o.0[i];
+            fn $method(self, o: Self) -> Self {
+                Lanes {
+                    simd: self.simd,
+                    v: self.simd.$f(self.v, o.v),
                 }
-                F8(r)
             }
         }
     };
 }
-lanewise_binop!(Add, add, +);
-lanewise_binop!(Sub, sub, -);
-lanewise_binop!(Mul, mul, *);
-lanewise_binop!(Div, div, /);
+lanes_binop!(Add, add, add_f64s);
+lanes_binop!(Sub, sub, sub_f64s);
+lanes_binop!(Mul, mul, mul_f64s);
+lanes_binop!(Div, div, div_f64s);
 
-impl Neg for F8 {
-    type Output = F8;
+impl<S: pulp::Simd> Neg for Lanes<S> {
+    type Output = Self;
     #[inline(always)]
-    fn neg(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = -*x;
+    fn neg(self) -> Self {
+        Lanes {
+            simd: self.simd,
+            v: self.simd.neg_f64s(self.v),
         }
-        F8(r)
     }
 }
 
-impl Lane for F8 {
+impl<S: pulp::Simd> Lane for Lanes<S> {
     #[inline(always)]
-    fn splat(v: f64) -> Self {
-        F8([v; WIDTH])
+    fn splat_like(self, v: f64) -> Self {
+        Lanes {
+            simd: self.simd,
+            v: self.simd.splat_f64s(v),
+        }
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        Lanes {
+            simd: self.simd,
+            v: self.simd.mul_add_e_f64s(self.v, b.v, c.v),
+        }
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = x.sqrt();
+        Lanes {
+            simd: self.simd,
+            v: self.simd.sqrt_f64s(self.v),
         }
-        F8(r)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = x.abs();
+        Lanes {
+            simd: self.simd,
+            v: self.simd.abs_f64s(self.v),
         }
-        F8(r)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        let mut r = self.0;
-        for i in 0..WIDTH {
-            r[i] = if r[i] > o.0[i] { r[i] } else { o.0[i] };
+        Lanes {
+            simd: self.simd,
+            v: self.simd.max_f64s(self.v, o.v),
         }
-        F8(r)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Lanes {
+            simd: self.simd,
+            v: self.simd.min_f64s(self.v, o.v),
+        }
     }
     #[inline(always)]
     fn select_le(self, bound: Self, then: Self, otherwise: Self) -> Self {
-        let mut r = otherwise.0;
-        for i in 0..WIDTH {
-            if self.0[i] <= bound.0[i] {
-                r[i] = then.0[i];
-            }
+        let m = self.simd.less_than_or_equal_f64s(self.v, bound.v);
+        Lanes {
+            simd: self.simd,
+            v: self.simd.select_f64s(m, then.v, otherwise.v),
         }
-        F8(r)
     }
 }
 
@@ -148,37 +178,28 @@ pub struct V3<T> {
 }
 
 impl<T: Lane> V3<T> {
-    /// All lanes of each component set from a constant vector.
+    /// Each component set from a constant vector, in the lanes of `like`.
     #[inline(always)]
-    pub fn splat(v: [f64; 3]) -> Self {
+    pub fn splat(like: T, v: [f64; 3]) -> Self {
         V3 {
-            x: T::splat(v[0]),
-            y: T::splat(v[1]),
-            z: T::splat(v[2]),
-        }
-    }
-    /// self - o
-    #[inline(always)]
-    pub fn sub(self, o: Self) -> Self {
-        V3 {
-            x: self.x - o.x,
-            y: self.y - o.y,
-            z: self.z - o.z,
+            x: like.splat_like(v[0]),
+            y: like.splat_like(v[1]),
+            z: like.splat_like(v[2]),
         }
     }
     /// self x o
     #[inline(always)]
     pub fn cross(self, o: Self) -> Self {
         V3 {
-            x: self.y * o.z - self.z * o.y,
-            y: self.z * o.x - self.x * o.z,
-            z: self.x * o.y - self.y * o.x,
+            x: self.y.mul_add(o.z, -(self.z * o.y)),
+            y: self.z.mul_add(o.x, -(self.x * o.z)),
+            z: self.x.mul_add(o.y, -(self.y * o.x)),
         }
     }
     /// self . o
     #[inline(always)]
     pub fn dot(self, o: Self) -> T {
-        self.x * o.x + self.y * o.y + self.z * o.z
+        self.x.mul_add(o.x, self.y.mul_add(o.y, self.z * o.z))
     }
     /// s self
     #[inline(always)]
@@ -189,13 +210,16 @@ impl<T: Lane> V3<T> {
             z: self.z * s,
         }
     }
-    /// a self - b o (component-wise combination used by eq. 8).
+}
+
+impl<T: Lane> Sub for V3<T> {
+    type Output = Self;
     #[inline(always)]
-    pub fn comb(self, a: T, o: Self, b: T) -> Self {
+    fn sub(self, o: Self) -> Self {
         V3 {
-            x: self.x * a - o.x * b,
-            y: self.y * a - o.y * b,
-            z: self.z * a - o.z * b,
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
         }
     }
 }

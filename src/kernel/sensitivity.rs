@@ -1,4 +1,4 @@
-//! sigma_p and sigma_r of one lane-set of poses, without forming J.
+//! sigma_p and sigma_r of one register of poses, without forming J.
 //!
 //! Both kernels work on the unnormalised cable vectors l_k = A*_k - p: every
 //! column of J for pair k is the same expression in l_k scaled by rho_k
@@ -21,10 +21,16 @@ pub struct KernelDesign {
     pub a_star: [[f64; 3]; 3],
     /// b_i, design unit.
     pub b: [[f64; 3]; 6],
+    /// d_k = b_i - b_j, design unit.
+    pub d: [[f64; 3]; 3],
+    /// m_k = (b_i + b_j) / 2, the segment midpoints relative to P.
+    pub m: [[f64; 3]; 3],
     /// actuation tolerance on |det M_sup|.
     pub tol_actuation: f64,
     /// constraint tolerance times |d_12||d_34||d_56| (threshold on |pi_A|).
     pub tol_constraint_pi_a: f64,
+    /// a cable shorter than this is zero-length (both singularities), design unit.
+    pub zero_length: f64,
 }
 
 /// Kernel output for a lane-set: sigmas are +inf where infinite; `actuation`
@@ -46,14 +52,33 @@ pub struct KernelOut<T> {
 /// with s2 = +1 the best is a + |b + c|, with s2 = -1 it is -a + |b - c|.
 #[inline(always)]
 pub fn max_signed_sum_sq<T: Lane>(n: T, a: T, b: T, c: T) -> T {
-    n + T::splat(2.0) * (a + (b + c).abs()).max(-a + (b - c).abs())
+    n.splat_like(2.0)
+        .mul_add((a + (b + c).abs()).max(-a + (b - c).abs()), n)
 }
+
+// The kernels avoid closures and `array::map`/`from_fn`: those are separate
+// functions that LLVM may leave un-inlined, compiled without the caller's
+// target features.
 
 #[inline(always)]
 fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
-    let l = [0, 1, 2].map(|i| V3::<T>::splat(k.a_star[i]).sub(*p));
-    let rho = l.map(|v| v.dot(v).sqrt());
+    let l = [
+        V3::splat(p.x, k.a_star[0]) - *p,
+        V3::splat(p.x, k.a_star[1]) - *p,
+        V3::splat(p.x, k.a_star[2]) - *p,
+    ];
+    let rho = [l[0].dot(l[0]).sqrt(), l[1].dot(l[1]).sqrt(), l[2].dot(l[2]).sqrt()];
     (l, rho)
+}
+
+/// a x + b y + c z for vectors a, b, c and lane scalars x, y, z.
+#[inline(always)]
+fn lin3<T: Lane>(a: V3<T>, x: T, b: V3<T>, y: T, c: V3<T>, z: T) -> V3<T> {
+    V3 {
+        x: a.x.mul_add(x, b.x.mul_add(y, c.x * z)),
+        y: a.y.mul_add(x, b.y.mul_add(y, c.y * z)),
+        z: a.z.mul_add(x, b.z.mul_add(y, c.z * z)),
+    }
 }
 
 /// lambda_e (eq. 6), unnormalised: [l_3 x l_5, l_5 x l_1, l_1 x l_3]
@@ -75,73 +100,84 @@ fn sigma_r_from<T: Lane>(v: &[V3<T>; 3]) -> T {
     )
 }
 
-/// sigma_p, sigma_r of a general design by eqs. (8)-(10), unnormalised.
+/// sigma_p, sigma_r of a general design, unnormalised.
+///
+/// Uses the pair structure of M (eq. 3) directly: with T_k = tau_i + tau_j
+/// and x_k = tau_i, M tau = W splits into M_sup T = F (eq. 4) and
+/// D x = M_e - C T, where D = [d_k x e_k] (eq. 5 without diag(tau_tot),
+/// det D = -pi_A) and C = [b_j x e_k]. Writing b_i, b_j = m_k +- d_k / 2, the
+/// columns of J_p for pair k give sigma_k (c_i + c_j) = sigma_k (M_sup^-1)_k
+/// (equal signs) and sigma_k (c_j - c_i) = 2 sigma_k (D^-1 M_m M_sup^-1)_k
+/// (opposite signs) with M_m = [m_k x e_k]; J_r's are +-(D^-1)_k. This is
+/// eqs. (8)-(10) rearranged (the reference path evaluates those literally)
+/// with two 3 x 3 adjugates and no 6 x 6 algebra.
 #[inline(always)]
 pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let (l, rho) = cables(k, &p);
-    let (lam, det_l) = lambdas(&l);
-    // pi~_i = l_k x b_i = rho_k pi_i (eq. 6)
-    let pt: [V3<T>; 6] = std::array::from_fn(|i| l[i / 2].cross(V3::splat(k.b[i])));
-    let p12 = pt[0].sub(pt[1]);
-    let p34 = pt[2].sub(pt[3]);
-    let p56 = pt[4].sub(pt[5]);
-    // (9a)-(9c)
-    let jr = [p56.cross(p34), p12.cross(p56), p34.cross(p12)];
-    let pa = -p12.dot(jr[0]); // pi_A~ = pi_12 . pi_34 x pi_56
-    let c12 = pt[0].cross(pt[1]);
-    let c34 = pt[2].cross(pt[3]);
-    let c56 = pt[4].cross(pt[5]);
-    // the scalar triple products of (8a), (8c), (8e)
-    let t1 = p56.dot(c34);
-    let t2 = -p34.dot(c56);
-    let t3 = pt[1].dot(jr[0]);
-    let t4 = p12.dot(c56);
-    let t5 = -p56.dot(c12);
-    let t6 = pt[3].dot(jr[1]);
-    let t7 = p34.dot(c12);
-    let t8 = -p12.dot(c34);
-    let t9 = pt[5].dot(jr[2]);
-    // J~_p of the first cable of each pair: (8a), (8c), (8e)
-    let lin = |a: V3<T>, x: T, b: V3<T>, y: T, c: V3<T>, z: T| V3 {
-        x: a.x * x + b.x * y + c.x * z,
-        y: a.y * x + b.y * y + c.y * z,
-        z: a.z * x + b.z * y + c.z * z,
-    };
-    let jp = [
-        lin(lam[1], t1, lam[2], t2, lam[0], t3),
-        lin(lam[2], t4, lam[0], t5, lam[1], t6),
-        lin(lam[0], t7, lam[1], t8, lam[2], t9),
+    let (lam, det_l) = lambdas(&l); // adj(L) rows, det L
+                                    // D~ = [d_k x l_k] and its adjugate
+    let dl = [
+        V3::splat(p.x, k.d[0]).cross(l[0]),
+        V3::splat(p.x, k.d[1]).cross(l[1]),
+        V3::splat(p.x, k.d[2]).cross(l[2]),
     ];
-    let inv_pa = T::splat(1.0) / pa;
-    let two_inv_pa = T::splat(2.0) * inv_pa;
-    // candidates per pair, times det L: equal signs rho lambda, opposite signs
-    // rho (lambda - 2 J~_p / pi_A~) (from 8b, 8d, 8f)
-    let u: [[V3<T>; 2]; 3] =
-        std::array::from_fn(|i| [lam[i].scale(rho[i]), lam[i].comb(rho[i], jp[i], rho[i] * two_inv_pa)]);
-    let n: [[T; 2]; 3] = u.map(|ui| ui.map(|v| v.dot(v)));
-    let mut best = T::splat(0.0);
+    let adj_d = [dl[1].cross(dl[2]), dl[2].cross(dl[0]), dl[0].cross(dl[1])];
+    let det_d = dl[0].dot(adj_d[0]); // = -rho_1 rho_3 rho_5 pi_A
+                                     // M~_m = [m_k x l_k]
+    let ml = [
+        V3::splat(p.x, k.m[0]).cross(l[0]),
+        V3::splat(p.x, k.m[1]).cross(l[1]),
+        V3::splat(p.x, k.m[2]).cross(l[2]),
+    ];
+    // rows of adj(D~) M~_m adj(L)
+    let mut y = [lam[0]; 3];
+    for r in 0..3 {
+        let x0 = adj_d[r].dot(ml[0]);
+        let x1 = adj_d[r].dot(ml[1]);
+        let x2 = adj_d[r].dot(ml[2]);
+        y[r] = lin3(lam[0], x0, lam[1], x1, lam[2], x2);
+    }
+    // candidates per pair, times det L det D~
+    let two = p.x.splat_like(2.0);
+    let u = [
+        [lam[0].scale(rho[0] * det_d), y[0].scale(two * rho[0])],
+        [lam[1].scale(rho[1] * det_d), y[1].scale(two * rho[1])],
+        [lam[2].scale(rho[2] * det_d), y[2].scale(two * rho[2])],
+    ];
+    let n = [
+        [u[0][0].dot(u[0][0]), u[0][1].dot(u[0][1])],
+        [u[1][0].dot(u[1][0]), u[1][1].dot(u[1][1])],
+        [u[2][0].dot(u[2][0]), u[2][1].dot(u[2][1])],
+    ];
+    let g02 = [
+        [u[0][0].dot(u[2][0]), u[0][0].dot(u[2][1])],
+        [u[0][1].dot(u[2][0]), u[0][1].dot(u[2][1])],
+    ];
+    let g12 = [
+        [u[1][0].dot(u[2][0]), u[1][0].dot(u[2][1])],
+        [u[1][1].dot(u[2][0]), u[1][1].dot(u[2][1])],
+    ];
+    let mut best = p.x.splat_like(0.0);
     for c0 in 0..2 {
         for c1 in 0..2 {
             let g01 = u[0][c0].dot(u[1][c1]);
+            let n01 = n[0][c0] + n[1][c1];
             for c2 in 0..2 {
-                let s = max_signed_sum_sq(
-                    n[0][c0] + n[1][c1] + n[2][c2],
-                    g01,
-                    u[0][c0].dot(u[2][c2]),
-                    u[1][c1].dot(u[2][c2]),
-                );
+                let s = max_signed_sum_sq(n01 + n[2][c2], g01, g02[c0][c2], g12[c1][c2]);
                 best = best.max(s);
             }
         }
     }
     let rho3 = rho[0] * rho[1] * rho[2];
-    let actuation = det_l.abs() - T::splat(k.tol_actuation) * rho3;
-    let constraint = pa.abs() - T::splat(k.tol_constraint_pi_a) * rho3;
-    let sigma_p = best.sqrt() / det_l.abs();
-    let v = [0, 1, 2].map(|i| jr[i].scale(rho[i]));
-    let sigma_r = T::splat(2.0) * sigma_r_from(&v).sqrt() * inv_pa.abs();
-    let inf = T::splat(f64::INFINITY);
-    let zero = T::splat(0.0);
+    let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
+    let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
+    let constraint = (det_d.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
+    let inv_d = p.x.splat_like(1.0) / det_d.abs();
+    let sigma_p = best.sqrt() * inv_d / det_l.abs();
+    let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
+    let sigma_r = two * sigma_r_from(&v).sqrt() * inv_d;
+    let inf = p.x.splat_like(f64::INFINITY);
+    let zero = p.x.splat_like(0.0);
     KernelOut {
         sigma_p: constraint.select_le(zero, inf, actuation.select_le(zero, inf, sigma_p)),
         sigma_r: constraint.select_le(zero, inf, sigma_r),
@@ -156,20 +192,25 @@ pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
 pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l);
-    let h = [0, 1, 2].map(|i| lam[i].scale(rho[i]));
+    let h = [lam[0].scale(rho[0]), lam[1].scale(rho[1]), lam[2].scale(rho[2])];
     let sigma_p = sigma_r_from(&h).sqrt() / det_l.abs();
     // A'~ = [pi~_1, pi~_3, pi~_5]; row k of A'^-1 is rho_k q_k / det A'~
-    let pt = [0, 1, 2].map(|i| l[i].cross(V3::splat(k.b[2 * i])));
+    let pt = [
+        l[0].cross(V3::splat(p.x, k.b[0])),
+        l[1].cross(V3::splat(p.x, k.b[2])),
+        l[2].cross(V3::splat(p.x, k.b[4])),
+    ];
     let q = [pt[1].cross(pt[2]), pt[2].cross(pt[0]), pt[0].cross(pt[1])];
     let det_a = pt[0].dot(q[0]);
-    let v = [0, 1, 2].map(|i| q[i].scale(rho[i]));
+    let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
     let sigma_r = sigma_r_from(&v).sqrt() / det_a.abs();
     let rho3 = rho[0] * rho[1] * rho[2];
-    let actuation = det_l.abs() - T::splat(k.tol_actuation) * rho3;
+    let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
+    let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)
-    let constraint = T::splat(8.0) * det_a.abs() - T::splat(k.tol_constraint_pi_a) * rho3;
-    let inf = T::splat(f64::INFINITY);
-    let zero = T::splat(0.0);
+    let constraint = (p.x.splat_like(8.0) * det_a.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
+    let inf = p.x.splat_like(f64::INFINITY);
+    let zero = p.x.splat_like(0.0);
     KernelOut {
         sigma_p: actuation.select_le(zero, inf, sigma_p),
         sigma_r: constraint.select_le(zero, inf, sigma_r),

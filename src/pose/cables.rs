@@ -10,8 +10,8 @@ pub struct PairCables {
     pub l: [Vec3; 3],
     /// rho_k = |l_k|, the common length of the pair's two cables.
     pub rho: [f64; 3],
-    /// e_k = l_k / rho_k; zero when rho_k = 0 (such a pose is reported as
-    /// actuation-singular, never divided by).
+    /// e_k = l_k / rho_k; zero when rho_k = 0 (a pose with a zero-length
+    /// cable is reported singular, see [`crate::pose::SingularFlags`]).
     pub e: [Vec3; 3],
 }
 

@@ -32,7 +32,7 @@ pub fn pi_a(pi: &[Vec3; 6]) -> f64 {
 /// Which singularities hold at a pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SingularFlags {
-    /// |det M_sup| below tolerance (or a zero-length cable).
+    /// |det M_sup| below tolerance (or a cable of zero length).
     pub actuation: bool,
     /// |pi_A| / (|d_12||d_34||d_56|) below tolerance.
     pub constraint: bool,
@@ -41,7 +41,7 @@ pub struct SingularFlags {
 impl SingularFlags {
     /// Classify from det(M_sup) and pi_A with the design's tolerances.
     pub fn classify(design: &Design, det_m_sup: f64, pi_a: f64, rho: &[f64; 3]) -> Self {
-        let zero_length = rho.iter().any(|&r| r <= 0.0);
+        let zero_length = rho.iter().any(|&r| r <= design.zero_length());
         SingularFlags {
             actuation: zero_length || det_m_sup.abs() <= design.tol.actuation,
             constraint: zero_length || pi_a.abs() <= design.tol.constraint * design.d_norm_product,
