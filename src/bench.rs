@@ -11,7 +11,10 @@ use serde::Serialize;
 
 use crate::defaults::Tolerances;
 use crate::design::{Design, Vec3};
-use crate::kernel::{detected_level, Sensitivity, SensitivityKernel, SimdLevel};
+use crate::kernel::{
+    detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
+    SimdLevel,
+};
 use crate::spec::Unit;
 
 /// What `cspr bench` prints.
@@ -29,6 +32,9 @@ pub struct BenchReport {
     pub sensitivity_poses_per_second_1_thread: f64,
     /// the same on one thread without SIMD dispatch (portable build)
     pub sensitivity_poses_per_second_portable_1_thread: f64,
+    /// all threads, through the array-of-structs API (`&[Vec3]` in, transposed
+    /// in blocks) instead of structure-of-arrays positions
+    pub sensitivity_poses_per_second_array_of_structs: f64,
     /// sigma_p + sigma_r of a midpoint design (eq. 15), all threads
     pub midpoint_poses_per_second: f64,
     /// the same on one thread
@@ -74,6 +80,14 @@ pub fn bench_points(n: usize) -> Vec<Vec3> {
 
 const REPEATS: usize = 7;
 
+fn first(b: &mut SensitivityBatch, n: usize) -> SensitivityColumns<'_> {
+    SensitivityColumns {
+        sigma_p: &mut b.sigma_p[..n],
+        sigma_r: &mut b.sigma_r[..n],
+        singular: &mut b.singular[..n],
+    }
+}
+
 /// Best poses per second of `f` over a few repeats (the first run warms up).
 fn rate(n: usize, mut f: impl FnMut()) -> f64 {
     f();
@@ -91,19 +105,23 @@ pub fn run(n: usize) -> BenchReport {
     let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
     let mid = reference_design(Vec3::zeros());
     let points = bench_points(n);
-    let mut out = vec![Sensitivity::default(); n];
+    let soa = PositionBuffer::from_points(&points);
+    let mut batch = SensitivityBatch::with_len(n);
     let kg = SensitivityKernel::new(&general);
     let km = SensitivityKernel::new(&mid);
     assert!(!kg.is_midpoint() && km.is_midpoint());
     let single = n.min(1 << 20);
     let level = detected_level();
-    let sensitivity = rate(n, || kg.eval_batch(&points, &mut out));
-    let sensitivity_1 = rate(single, || kg.eval_batch_serial(&points[..single], &mut out[..single]));
+    let head = Positions::new(&soa.x[..single], &soa.y[..single], &soa.z[..single]);
+    let sensitivity = rate(n, || kg.eval_soa(soa.view(), batch.columns()));
+    let sensitivity_1 = rate(single, || kg.eval_soa_serial(head, first(&mut batch, single)));
     let portable_1 = rate(single, || {
-        kg.eval_batch_serial_at(SimdLevel::Portable, &points[..single], &mut out[..single])
+        kg.eval_soa_serial_at(SimdLevel::Portable, head, first(&mut batch, single))
     });
-    let midpoint = rate(n, || km.eval_batch(&points, &mut out));
-    let midpoint_1 = rate(single, || km.eval_batch_serial(&points[..single], &mut out[..single]));
+    let mut aos = vec![Sensitivity::default(); n];
+    let aos_rate = rate(n, || kg.eval_batch(&points, &mut aos));
+    let midpoint = rate(n, || km.eval_soa(soa.view(), batch.columns()));
+    let midpoint_1 = rate(single, || km.eval_soa_serial(head, first(&mut batch, single)));
     let full_n = (n / 16).max(1);
     let mut full_out = Vec::with_capacity(full_n);
     let full = rate(full_n, || {
@@ -117,10 +135,11 @@ pub fn run(n: usize) -> BenchReport {
         sensitivity_poses_per_second: sensitivity,
         sensitivity_poses_per_second_1_thread: sensitivity_1,
         sensitivity_poses_per_second_portable_1_thread: portable_1,
+        sensitivity_poses_per_second_array_of_structs: aos_rate,
         midpoint_poses_per_second: midpoint,
         midpoint_poses_per_second_1_thread: midpoint_1,
         full_poses_per_second: full,
-        method: "best of 7 timed runs after one warm-up; points pre-generated on a grid; \
+        method: "best of 7 timed runs after one warm-up; structure-of-arrays positions pre-generated on a grid; \
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16",
     }
 }

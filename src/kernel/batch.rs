@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::lanes::{Lanes, V3};
+use super::lanes::{Lane, Lanes, V3};
 use super::sensitivity::{general, midpoint, KernelDesign, KernelOut};
 use crate::design::{Design, Vec3, PAIRS};
 use crate::pose::SingularFlags;
@@ -57,6 +57,127 @@ pub fn detected_level() -> SimdLevel {
     })
 }
 
+/// Positions in structure-of-arrays layout (the fast input of the batch
+/// path): `x[i], y[i], z[i]` is pose i, design unit. All three the same length.
+#[derive(Debug, Clone, Copy)]
+pub struct Positions<'a> {
+    /// x coordinates
+    pub x: &'a [f64],
+    /// y coordinates
+    pub y: &'a [f64],
+    /// z coordinates
+    pub z: &'a [f64],
+}
+
+impl<'a> Positions<'a> {
+    /// A view of three coordinate slices; panics if their lengths differ.
+    pub fn new(x: &'a [f64], y: &'a [f64], z: &'a [f64]) -> Self {
+        assert!(
+            x.len() == y.len() && y.len() == z.len(),
+            "x, y, z must have the same length"
+        );
+        Positions { x, y, z }
+    }
+
+    /// Number of poses.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no poses.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// Owned structure-of-arrays positions.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PositionBuffer {
+    /// x coordinates
+    pub x: Vec<f64>,
+    /// y coordinates
+    pub y: Vec<f64>,
+    /// z coordinates
+    pub z: Vec<f64>,
+}
+
+impl PositionBuffer {
+    /// Transpose a list of points.
+    pub fn from_points(points: &[Vec3]) -> Self {
+        PositionBuffer {
+            x: points.iter().map(|p| p.x).collect(),
+            y: points.iter().map(|p| p.y).collect(),
+            z: points.iter().map(|p| p.z).collect(),
+        }
+    }
+
+    /// A borrowed view.
+    pub fn view(&self) -> Positions<'_> {
+        Positions::new(&self.x, &self.y, &self.z)
+    }
+}
+
+/// Where the batch path writes, structure of arrays; every slice as long as
+/// the positions.
+#[derive(Debug)]
+pub struct SensitivityColumns<'a> {
+    /// sigma_p per pose (+inf where infinite)
+    pub sigma_p: &'a mut [f64],
+    /// sigma_r per pose (+inf where infinite)
+    pub sigma_r: &'a mut [f64],
+    /// singularity flags per pose
+    pub singular: &'a mut [SingularFlags],
+}
+
+impl SensitivityColumns<'_> {
+    fn check(&self, n: usize) {
+        assert!(
+            self.sigma_p.len() == n && self.sigma_r.len() == n && self.singular.len() == n,
+            "output columns must have one entry per pose"
+        );
+    }
+}
+
+/// Owned batch results, structure of arrays.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SensitivityBatch {
+    /// sigma_p per pose (+inf where infinite)
+    pub sigma_p: Vec<f64>,
+    /// sigma_r per pose (+inf where infinite)
+    pub sigma_r: Vec<f64>,
+    /// singularity flags per pose
+    pub singular: Vec<SingularFlags>,
+}
+
+impl SensitivityBatch {
+    /// Room for `n` poses.
+    pub fn with_len(n: usize) -> Self {
+        SensitivityBatch {
+            sigma_p: vec![0.0; n],
+            sigma_r: vec![0.0; n],
+            singular: vec![SingularFlags::default(); n],
+        }
+    }
+
+    /// Mutable columns for the kernels.
+    pub fn columns(&mut self) -> SensitivityColumns<'_> {
+        SensitivityColumns {
+            sigma_p: &mut self.sigma_p,
+            sigma_r: &mut self.sigma_r,
+            singular: &mut self.singular,
+        }
+    }
+
+    /// Pose i.
+    pub fn get(&self, i: usize) -> Sensitivity {
+        Sensitivity {
+            sigma_p: self.sigma_p[i],
+            sigma_r: self.sigma_r[i],
+            singular: self.singular[i],
+        }
+    }
+}
+
 /// The per-design precomputation of the batch path: build once per design,
 /// evaluate any number of poses.
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +190,9 @@ pub struct SensitivityKernel {
 /// to balance two to a few dozen threads.
 const CHUNK: usize = 4096;
 
+/// Poses per stack buffer when the array-of-structs API transposes.
+const AOS_BLOCK: usize = 256;
+
 impl SensitivityKernel {
     /// Precompute a design's constants. Midpoint designs get the 3 x 3
     /// closed forms of eq. (15).
@@ -77,7 +201,7 @@ impl SensitivityKernel {
     }
 
     /// Precompute, choosing the form: `midpoint = false` forces the general
-    /// eqs. (8)-(10) even on a midpoint design (for checks and benchmarks).
+    /// form even on a midpoint design (for checks and benchmarks).
     /// Panics if `midpoint` is requested for a design that is not midpoint.
     pub fn with_form(design: &Design, midpoint: bool) -> Self {
         assert!(
@@ -88,9 +212,9 @@ impl SensitivityKernel {
         SensitivityKernel {
             consts: KernelDesign {
                 a_star: design.a_star.each_ref().map(v),
-                b: design.b.each_ref().map(v),
                 d: design.d.each_ref().map(v),
                 m: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
+                b_first: PAIRS.map(|(i, _)| v(&design.b[i])),
                 tol_actuation: design.tol.actuation,
                 tol_constraint_pi_a: design.tol.constraint * design.d_norm_product,
                 zero_length: design.zero_length(),
@@ -104,33 +228,26 @@ impl SensitivityKernel {
         self.midpoint
     }
 
-    /// One pose, scalar arithmetic (identical results to the batch path).
+    /// One pose, scalar arithmetic (agrees with the batch path to rounding).
     pub fn eval(&self, p: &Vec3) -> Sensitivity {
-        let q = V3 { x: p.x, y: p.y, z: p.z };
-        let o = if self.midpoint {
-            midpoint(&self.consts, q)
-        } else {
-            general(&self.consts, q)
-        };
+        let o = self.lanes(V3 { x: p.x, y: p.y, z: p.z });
         finish(o.sigma_p, o.sigma_r, o.actuation, o.constraint)
     }
 
-    /// Many poses on the calling thread, vectorised at the detected level.
-    /// `out.len()` must equal `points.len()`.
-    pub fn eval_batch_serial(&self, points: &[Vec3], out: &mut [Sensitivity]) {
-        self.eval_batch_serial_at(detected_level(), points, out)
+    #[inline(always)]
+    fn lanes<T: Lane>(&self, p: V3<T>) -> KernelOut<T> {
+        if self.midpoint {
+            midpoint(&self.consts, p)
+        } else {
+            general(&self.consts, p)
+        }
     }
 
-    /// As [`Self::eval_batch_serial`] at a chosen level (downgraded to one
-    /// the CPU has).
-    pub fn eval_batch_serial_at(&self, level: SimdLevel, points: &[Vec3], out: &mut [Sensitivity]) {
-        assert_eq!(points.len(), out.len(), "points and output must have the same length");
-        let op = BatchOp {
-            k: &self.consts,
-            midpoint: self.midpoint,
-            points,
-            out,
-        };
+    /// Structure-of-arrays batch on the calling thread at a chosen level
+    /// (downgraded to one the CPU has). The fast path.
+    pub fn eval_soa_serial_at(&self, level: SimdLevel, pos: Positions<'_>, out: SensitivityColumns<'_>) {
+        out.check(pos.len());
+        let op = SoaOp { kernel: self, pos, out };
         #[cfg(target_arch = "x86_64")]
         {
             if level == SimdLevel::Avx512 {
@@ -148,7 +265,72 @@ impl SensitivityKernel {
         op.run_portable()
     }
 
-    /// Many poses across the rayon pool, vectorised on each thread.
+    /// Structure-of-arrays batch on the calling thread, best level.
+    pub fn eval_soa_serial(&self, pos: Positions<'_>, out: SensitivityColumns<'_>) {
+        self.eval_soa_serial_at(detected_level(), pos, out)
+    }
+
+    /// Structure-of-arrays batch across the rayon pool, best level.
+    pub fn eval_soa(&self, pos: Positions<'_>, out: SensitivityColumns<'_>) {
+        out.check(pos.len());
+        let level = detected_level();
+        (
+            pos.x.par_chunks(CHUNK),
+            pos.y.par_chunks(CHUNK),
+            pos.z.par_chunks(CHUNK),
+            out.sigma_p.par_chunks_mut(CHUNK),
+            out.sigma_r.par_chunks_mut(CHUNK),
+            out.singular.par_chunks_mut(CHUNK),
+        )
+            .into_par_iter()
+            .for_each(|(x, y, z, sigma_p, sigma_r, singular)| {
+                let cols = SensitivityColumns {
+                    sigma_p,
+                    sigma_r,
+                    singular,
+                };
+                self.eval_soa_serial_at(level, Positions { x, y, z }, cols)
+            });
+    }
+
+    /// Array-of-structs batch on the calling thread at a chosen level:
+    /// transposes blocks of poses through stack buffers (no heap) and runs
+    /// the structure-of-arrays path.
+    pub fn eval_batch_serial_at(&self, level: SimdLevel, points: &[Vec3], out: &mut [Sensitivity]) {
+        assert_eq!(points.len(), out.len(), "points and output must have the same length");
+        let mut c = [[0.0f64; AOS_BLOCK]; 5];
+        let mut flags = [SingularFlags::default(); AOS_BLOCK];
+        for (p, o) in points.chunks(AOS_BLOCK).zip(out.chunks_mut(AOS_BLOCK)) {
+            let n = p.len();
+            for (i, q) in p.iter().enumerate() {
+                c[0][i] = q.x;
+                c[1][i] = q.y;
+                c[2][i] = q.z;
+            }
+            let [x, y, z, sp, sr] = &mut c;
+            let pos = Positions::new(&x[..n], &y[..n], &z[..n]);
+            let cols = SensitivityColumns {
+                sigma_p: &mut sp[..n],
+                sigma_r: &mut sr[..n],
+                singular: &mut flags[..n],
+            };
+            self.eval_soa_serial_at(level, pos, cols);
+            for (i, r) in o.iter_mut().enumerate() {
+                *r = Sensitivity {
+                    sigma_p: sp[i],
+                    sigma_r: sr[i],
+                    singular: flags[i],
+                };
+            }
+        }
+    }
+
+    /// Array-of-structs batch on the calling thread, best level.
+    pub fn eval_batch_serial(&self, points: &[Vec3], out: &mut [Sensitivity]) {
+        self.eval_batch_serial_at(detected_level(), points, out)
+    }
+
+    /// Array-of-structs batch across the rayon pool, best level.
     pub fn eval_batch(&self, points: &[Vec3], out: &mut [Sensitivity]) {
         assert_eq!(points.len(), out.len(), "points and output must have the same length");
         let level = detected_level();
@@ -171,74 +353,88 @@ fn finish(sigma_p: f64, sigma_r: f64, actuation: f64, constraint: f64) -> Sensit
     }
 }
 
+/// Singularity flags of one register of poses; the common all-regular case
+/// costs one horizontal minimum.
+#[inline(always)]
+fn store_flags<S: pulp::Simd>(simd: S, flags: &mut [SingularFlags], o: &KernelOut<Lanes<S>>) {
+    if simd.reduce_min_f64s(o.actuation.min(o.constraint).v) > 0.0 {
+        flags.fill(SingularFlags::default());
+        return;
+    }
+    let mut margins = [[0.0f64; MAX_LANES]; 2];
+    simd.partial_store_f64s(&mut margins[0][..S::F64_LANES], o.actuation.v);
+    simd.partial_store_f64s(&mut margins[1][..S::F64_LANES], o.constraint.v);
+    for (l, f) in flags.iter_mut().enumerate() {
+        *f = SingularFlags {
+            actuation: margins[0][l] <= 0.0,
+            constraint: margins[1][l] <= 0.0,
+        };
+    }
+}
+
 /// Largest register width of any level, in f64 lanes.
 const MAX_LANES: usize = 8;
 
-struct BatchOp<'a> {
-    k: &'a KernelDesign,
-    midpoint: bool,
-    points: &'a [Vec3],
-    out: &'a mut [Sensitivity],
+struct SoaOp<'a> {
+    kernel: &'a SensitivityKernel,
+    pos: Positions<'a>,
+    out: SensitivityColumns<'a>,
 }
 
-impl BatchOp<'_> {
+impl SoaOp<'_> {
     /// One pose at a time in plain f64 (what the build targets).
     fn run_portable(self) {
-        for (p, o) in self.points.iter().zip(self.out.iter_mut()) {
-            let q = V3 { x: p.x, y: p.y, z: p.z };
-            let r = if self.midpoint {
-                midpoint(self.k, q)
-            } else {
-                general(self.k, q)
-            };
-            *o = finish(r.sigma_p, r.sigma_r, r.actuation, r.constraint);
+        let out = self.out;
+        for i in 0..self.pos.len() {
+            let (x, y, z) = (self.pos.x[i], self.pos.y[i], self.pos.z[i]);
+            let s = self.kernel.eval(&Vec3::new(x, y, z));
+            out.sigma_p[i] = s.sigma_p;
+            out.sigma_r[i] = s.sigma_r;
+            out.singular[i] = s.singular;
         }
     }
 }
 
-impl pulp::WithSimd for BatchOp<'_> {
+impl pulp::WithSimd for SoaOp<'_> {
     type Output = ();
 
-    /// The lane loop, compiled once per instruction set.
+    /// The register loop, compiled once per instruction set: whole
+    /// registers straight from and to the slices, a partial one at the end.
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
         let w = S::F64_LANES;
         assert!(w <= MAX_LANES);
-        let (points, out) = (self.points, self.out);
-        let mut i = 0;
-        while i < points.len() {
-            let n = (points.len() - i).min(w);
-            // a short last chunk repeats its last point in the unused lanes
-            let mut buf = [[0.0f64; MAX_LANES]; 3];
-            for l in 0..w {
-                let q = &points[i + l.min(n - 1)];
-                buf[0][l] = q.x;
-                buf[1][l] = q.y;
-                buf[2][l] = q.z;
-            }
-            let load = |c: &[f64; MAX_LANES]| Lanes {
+        let (pos, out) = (self.pos, self.out);
+        let (xh, xt) = S::as_simd_f64s(pos.x);
+        let (yh, yt) = S::as_simd_f64s(pos.y);
+        let (zh, zt) = S::as_simd_f64s(pos.z);
+        let (ph, pt) = S::as_mut_simd_f64s(out.sigma_p);
+        let (rh, rt) = S::as_mut_simd_f64s(out.sigma_r);
+        let (fh, ft) = out.singular.split_at_mut(xh.len() * w);
+        for (r, flags) in fh.chunks_exact_mut(w).enumerate() {
+            let lanes = |v| Lanes { simd, v };
+            let o = self.kernel.lanes(V3 {
+                x: lanes(xh[r]),
+                y: lanes(yh[r]),
+                z: lanes(zh[r]),
+            });
+            ph[r] = o.sigma_p.v;
+            rh[r] = o.sigma_r.v;
+            store_flags(simd, flags, &o);
+        }
+        if !xt.is_empty() {
+            let load = |s: &[f64]| Lanes {
                 simd,
-                v: simd.partial_load_f64s(&c[..w]),
+                v: simd.partial_load_f64s(s),
             };
-            let p = V3 {
-                x: load(&buf[0]),
-                y: load(&buf[1]),
-                z: load(&buf[2]),
-            };
-            let o: KernelOut<Lanes<S>> = if self.midpoint {
-                midpoint(self.k, p)
-            } else {
-                general(self.k, p)
-            };
-            let mut res = [[0.0f64; MAX_LANES]; 4];
-            simd.partial_store_f64s(&mut res[0][..w], o.sigma_p.v);
-            simd.partial_store_f64s(&mut res[1][..w], o.sigma_r.v);
-            simd.partial_store_f64s(&mut res[2][..w], o.actuation.v);
-            simd.partial_store_f64s(&mut res[3][..w], o.constraint.v);
-            for l in 0..n {
-                out[i + l] = finish(res[0][l], res[1][l], res[2][l], res[3][l]);
-            }
-            i += n;
+            let o = self.kernel.lanes(V3 {
+                x: load(xt),
+                y: load(yt),
+                z: load(zt),
+            });
+            simd.partial_store_f64s(pt, o.sigma_p.v);
+            simd.partial_store_f64s(rt, o.sigma_r.v);
+            store_flags(simd, ft, &o);
         }
     }
 }

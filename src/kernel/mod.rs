@@ -6,4 +6,7 @@ pub mod batch;
 pub mod lanes;
 pub mod sensitivity;
 
-pub use batch::{detected_level, Sensitivity, SensitivityKernel, SimdLevel};
+pub use batch::{
+    detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
+    SimdLevel,
+};

@@ -19,8 +19,8 @@ use super::lanes::{Lane, V3};
 pub struct KernelDesign {
     /// A*_k (pair exit points), design unit.
     pub a_star: [[f64; 3]; 3],
-    /// b_i, design unit.
-    pub b: [[f64; 3]; 6],
+    /// b_i of the first cable of each pair (b_1, b_3, b_5), design unit.
+    pub b_first: [[f64; 3]; 3],
     /// d_k = b_i - b_j, design unit.
     pub d: [[f64; 3]; 3],
     /// m_k = (b_i + b_j) / 2, the segment midpoints relative to P.
@@ -196,9 +196,9 @@ pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let sigma_p = sigma_r_from(&h).sqrt() / det_l.abs();
     // A'~ = [pi~_1, pi~_3, pi~_5]; row k of A'^-1 is rho_k q_k / det A'~
     let pt = [
-        l[0].cross(V3::splat(p.x, k.b[0])),
-        l[1].cross(V3::splat(p.x, k.b[2])),
-        l[2].cross(V3::splat(p.x, k.b[4])),
+        l[0].cross(V3::splat(p.x, k.b_first[0])),
+        l[1].cross(V3::splat(p.x, k.b_first[1])),
+        l[2].cross(V3::splat(p.x, k.b_first[2])),
     ];
     let q = [pt[1].cross(pt[2]), pt[2].cross(pt[0]), pt[0].cross(pt[1])];
     let det_a = pt[0].dot(q[0]);

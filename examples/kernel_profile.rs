@@ -1,0 +1,35 @@
+//! Run one kernel on one thread for profiling (instruction counts with
+//! `valgrind --tool=callgrind`, which does not decode AVX-512: use avx2).
+//! Usage: kernel_profile [general|midpoint] [avx512|avx2|portable] [poses]
+
+use cspr::bench::{bench_points, reference_design};
+use cspr::design::Vec3;
+use cspr::kernel::{PositionBuffer, SensitivityBatch, SensitivityKernel, SimdLevel};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let form = args.get(1).map_or("general", |s| s.as_str());
+    let level = match args.get(2).map_or("avx2", |s| s.as_str()) {
+        "avx512" => SimdLevel::Avx512,
+        "portable" => SimdLevel::Portable,
+        _ => SimdLevel::Avx2,
+    };
+    let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let offset = if form == "midpoint" {
+        Vec3::zeros()
+    } else {
+        Vec3::new(0.013, -0.021, 0.008)
+    };
+    let design = reference_design(offset);
+    let k = SensitivityKernel::new(&design);
+    let points = PositionBuffer::from_points(&bench_points(n));
+    let mut out = SensitivityBatch::with_len(n);
+    let t = std::time::Instant::now();
+    k.eval_soa_serial_at(level, points.view(), out.columns());
+    let dt = t.elapsed().as_secs_f64();
+    let s: f64 = out.sigma_p.iter().chain(&out.sigma_r).sum();
+    println!(
+        "{form} {level:?}: {:.1} M poses/s (checksum {s:.6e})",
+        n as f64 / dt / 1e6
+    );
+}
