@@ -24,9 +24,12 @@ fn main() {
     let k = SensitivityKernel::new(&design);
     let points = PositionBuffer::from_points(&bench_points(n));
     let mut out = SensitivityBatch::with_len(n);
-    let t = std::time::Instant::now();
-    k.eval_soa_serial_at(level, points.view(), out.columns());
-    let dt = t.elapsed().as_secs_f64();
+    let mut dt = f64::INFINITY;
+    for _ in 0..5 {
+        let t = std::time::Instant::now();
+        k.eval_soa_serial_at(level, points.view(), out.columns());
+        dt = dt.min(t.elapsed().as_secs_f64());
+    }
     let s: f64 = out.sigma_p.iter().chain(&out.sigma_r).sum();
     println!(
         "{form} {level:?}: {:.1} M poses/s (checksum {s:.6e})",

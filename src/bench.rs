@@ -88,8 +88,10 @@ fn first(b: &mut SensitivityBatch, n: usize) -> SensitivityColumns<'_> {
     }
 }
 
-/// Best poses per second of `f` over a few repeats (the first run warms up).
+/// Best poses per second of `f` over a few repeats (two warm-up runs first:
+/// thread pool, page faults, clock frequency).
 fn rate(n: usize, mut f: impl FnMut()) -> f64 {
+    f();
     f();
     let mut best = f64::INFINITY;
     for _ in 0..REPEATS {
@@ -139,7 +141,7 @@ pub fn run(n: usize) -> BenchReport {
         midpoint_poses_per_second: midpoint,
         midpoint_poses_per_second_1_thread: midpoint_1,
         full_poses_per_second: full,
-        method: "best of 7 timed runs after one warm-up; structure-of-arrays positions pre-generated on a grid; \
+        method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16",
     }
 }

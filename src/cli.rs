@@ -50,7 +50,7 @@ struct AnalyseArgs {
 #[derive(Debug, Args)]
 struct BenchArgs {
     /// Poses per timed batch.
-    #[arg(long, default_value_t = 4_000_000)]
+    #[arg(long, default_value_t = 1_000_000)]
     poses: usize,
 }
 

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::lanes::{Lane, Lanes, V3};
+use super::lanes::{Lane, Lanes, Lanes2, V3};
 use super::sensitivity::{general, midpoint, KernelDesign, KernelOut};
 use crate::design::{Design, Vec3, PAIRS};
 use crate::pose::SingularFlags;
@@ -411,7 +411,34 @@ impl pulp::WithSimd for SoaOp<'_> {
         let (ph, pt) = S::as_mut_simd_f64s(out.sigma_p);
         let (rh, rt) = S::as_mut_simd_f64s(out.sigma_r);
         let (fh, ft) = out.singular.split_at_mut(xh.len() * w);
-        for (r, flags) in fh.chunks_exact_mut(w).enumerate() {
+        // midpoint: pairs of registers first (two interleaved chains hide the
+        // square-root latency); the general kernel has too many live values
+        // for that and runs one register at a time
+        let pairs = if self.kernel.midpoint { xh.len() / 2 } else { 0 };
+        for r in 0..pairs {
+            let (a, c) = (2 * r, 2 * r + 1);
+            let lanes = |h: &[S::f64s]| Lanes2 { simd, v: [h[a], h[c]] };
+            let o = self.kernel.lanes(V3 {
+                x: lanes(xh),
+                y: lanes(yh),
+                z: lanes(zh),
+            });
+            ph[a] = o.sigma_p.v[0];
+            ph[c] = o.sigma_p.v[1];
+            rh[a] = o.sigma_r.v[0];
+            rh[c] = o.sigma_r.v[1];
+            let half = |x: Lanes2<S>, k: usize| Lanes { simd, v: x.v[k] };
+            for (k, reg) in [a, c].into_iter().enumerate() {
+                let one = KernelOut {
+                    sigma_p: half(o.sigma_p, k),
+                    sigma_r: half(o.sigma_r, k),
+                    actuation: half(o.actuation, k),
+                    constraint: half(o.constraint, k),
+                };
+                store_flags(simd, &mut fh[reg * w..(reg + 1) * w], &one);
+            }
+        }
+        for (r, flags) in fh.chunks_exact_mut(w).enumerate().skip(2 * pairs) {
             let lanes = |v| Lanes { simd, v };
             let o = self.kernel.lanes(V3 {
                 x: lanes(xh[r]),

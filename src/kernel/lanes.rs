@@ -166,6 +166,116 @@ impl<S: pulp::Simd> Lane for Lanes<S> {
     }
 }
 
+/// Two SIMD registers of f64 lanes treated as one lane type: every
+/// operation is issued for both registers back to back, so two independent
+/// dependency chains interleave instruction by instruction and the long
+/// square-root and division latencies overlap.
+#[derive(Clone, Copy)]
+pub struct Lanes2<S: pulp::Simd> {
+    /// the instruction-set token (zero-sized)
+    pub simd: S,
+    /// the registers
+    pub v: [S::f64s; 2],
+}
+
+macro_rules! lanes2_binop {
+    ($trait:ident, $method:ident, $f:ident) => {
+        impl<S: pulp::Simd> $trait for Lanes2<S> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                let s = self.simd;
+                Lanes2 {
+                    simd: s,
+                    v: [s.$f(self.v[0], o.v[0]), s.$f(self.v[1], o.v[1])],
+                }
+            }
+        }
+    };
+}
+lanes2_binop!(Add, add, add_f64s);
+lanes2_binop!(Sub, sub, sub_f64s);
+lanes2_binop!(Mul, mul, mul_f64s);
+lanes2_binop!(Div, div, div_f64s);
+
+impl<S: pulp::Simd> Neg for Lanes2<S> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let s = self.simd;
+        Lanes2 {
+            simd: s,
+            v: [s.neg_f64s(self.v[0]), s.neg_f64s(self.v[1])],
+        }
+    }
+}
+
+macro_rules! lanes2_unary {
+    ($method:ident, $f:ident) => {
+        #[inline(always)]
+        fn $method(self) -> Self {
+            let s = self.simd;
+            Lanes2 {
+                simd: s,
+                v: [s.$f(self.v[0]), s.$f(self.v[1])],
+            }
+        }
+    };
+}
+
+impl<S: pulp::Simd> Lane for Lanes2<S> {
+    #[inline(always)]
+    fn splat_like(self, v: f64) -> Self {
+        let r = self.simd.splat_f64s(v);
+        Lanes2 {
+            simd: self.simd,
+            v: [r, r],
+        }
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        let s = self.simd;
+        Lanes2 {
+            simd: s,
+            v: [
+                s.mul_add_e_f64s(self.v[0], b.v[0], c.v[0]),
+                s.mul_add_e_f64s(self.v[1], b.v[1], c.v[1]),
+            ],
+        }
+    }
+    lanes2_unary!(sqrt, sqrt_f64s);
+    lanes2_unary!(abs, abs_f64s);
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        let s = self.simd;
+        Lanes2 {
+            simd: s,
+            v: [s.max_f64s(self.v[0], o.v[0]), s.max_f64s(self.v[1], o.v[1])],
+        }
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        let s = self.simd;
+        Lanes2 {
+            simd: s,
+            v: [s.min_f64s(self.v[0], o.v[0]), s.min_f64s(self.v[1], o.v[1])],
+        }
+    }
+    #[inline(always)]
+    fn select_le(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        let s = self.simd;
+        let m0 = s.less_than_or_equal_f64s(self.v[0], bound.v[0]);
+        let m1 = s.less_than_or_equal_f64s(self.v[1], bound.v[1]);
+        Lanes2 {
+            simd: s,
+            v: [
+                s.select_f64s(m0, then.v[0], otherwise.v[0]),
+                s.select_f64s(m1, then.v[1], otherwise.v[1]),
+            ],
+        }
+    }
+}
+
 /// A 3-vector of lanes.
 #[derive(Debug, Clone, Copy)]
 pub struct V3<T> {

@@ -3,7 +3,8 @@
 //! Both kernels work on the unnormalised cable vectors l_k = A*_k - p: every
 //! column of J for pair k is the same expression in l_k scaled by rho_k
 //! (eqs. 8-10 are homogeneous in each e_k), so no vector is normalised and
-//! only three square roots and two reciprocals are taken per pose.
+//! only five square roots (three lengths, two indices) and two divisions
+//! are taken per pose.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
 //! columns enter J_p s as sigma_k (c_i + c_j) (equal signs) or
@@ -172,6 +173,8 @@ pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     let constraint = (det_d.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
+    // separate reciprocals: one of the determinants may be zero (a shared
+    // 1 / (det_d det_l) would turn the finite index into 0 * inf = NaN)
     let inv_d = p.x.splat_like(1.0) / det_d.abs();
     let sigma_p = best.sqrt() * inv_d / det_l.abs();
     let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
@@ -193,7 +196,6 @@ pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l);
     let h = [lam[0].scale(rho[0]), lam[1].scale(rho[1]), lam[2].scale(rho[2])];
-    let sigma_p = sigma_r_from(&h).sqrt() / det_l.abs();
     // A'~ = [pi~_1, pi~_3, pi~_5]; row k of A'^-1 is rho_k q_k / det A'~
     let pt = [
         l[0].cross(V3::splat(p.x, k.b_first[0])),
@@ -203,6 +205,7 @@ pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let q = [pt[1].cross(pt[2]), pt[2].cross(pt[0]), pt[0].cross(pt[1])];
     let det_a = pt[0].dot(q[0]);
     let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
+    let sigma_p = sigma_r_from(&h).sqrt() / det_l.abs();
     let sigma_r = sigma_r_from(&v).sqrt() / det_a.abs();
     let rho3 = rho[0] * rho[1] * rho[2];
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
