@@ -62,12 +62,13 @@ impl PoseResult {
 /// analytic form that fits the design (general eqs. 8-10 or midpoint eqs.
 /// 15-18), singularities, indices, statics under gravity.
 pub fn evaluate(design: &Design, p: &Vec3) -> PoseResult {
-    let cables = pair_cables(design, p);
-    let pi = pi_vectors(design, &cables);
-    let det = det_m_sup(&cables.e);
-    let pa = pi_a(&pi);
-    let singular = SingularFlags::classify(design, det, pa, &cables.rho);
-    let jacobian = jacobian_blocks(design, &cables, &pi, det, pa, singular);
+    let g = PoseGeometry::at(design, p);
+    let (cables, det, pa, singular) = (g.cables, g.det_m_sup, g.pi_a, g.singular);
+    let jacobian = if design.midpoint {
+        g.jacobian_midpoint()
+    } else {
+        g.jacobian_general()
+    };
     let position_indices = jacobian.j_p.as_ref().map(block_indices);
     let rotation_indices = jacobian.j_r.as_ref().map(block_indices);
     let weight = design.weight();
@@ -92,29 +93,60 @@ pub fn evaluate(design: &Design, p: &Vec3) -> PoseResult {
     }
 }
 
-/// J by the closed form that fits the design: midpoint (15) or general (10).
-pub fn jacobian_blocks(
-    design: &Design,
-    cables: &PairCables,
-    pi: &[Vec3; 6],
-    det: f64,
-    pa: f64,
-    singular: SingularFlags,
-) -> JacobianBlocks {
-    if design.midpoint {
-        jacobian_midpoint(cables, pi, det, !singular.actuation, !singular.constraint)
-    } else {
-        jacobian_general(cables, pi, det, pa, !singular.actuation, !singular.constraint)
+/// The per-pose quantities every Jacobian form starts from (Section II):
+/// pair cables, pi_i (eq. 6), det(M_sup) (7a), pi_A (7b), singular flags.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseGeometry {
+    /// l_k, rho_k, e_k of the three pairs
+    pub cables: PairCables,
+    /// pi_i = e_i x b_i
+    pub pi: [Vec3; 6],
+    /// det(M_sup)
+    pub det_m_sup: f64,
+    /// pi_A
+    pub pi_a: f64,
+    /// which singularities hold
+    pub singular: SingularFlags,
+}
+
+impl PoseGeometry {
+    /// Compute at position `p`.
+    pub fn at(design: &Design, p: &Vec3) -> Self {
+        let cables = pair_cables(design, p);
+        let pi = pi_vectors(design, &cables);
+        let det = det_m_sup(&cables.e);
+        let pa = pi_a(&pi);
+        PoseGeometry {
+            cables,
+            pi,
+            det_m_sup: det,
+            pi_a: pa,
+            singular: SingularFlags::classify(design, det, pa, &cables.rho),
+        }
+    }
+
+    /// J by the general eqs. (8)-(10) (valid for every design).
+    pub fn jacobian_general(&self) -> JacobianBlocks {
+        let s = self.singular;
+        jacobian_general(
+            &self.cables,
+            &self.pi,
+            self.det_m_sup,
+            self.pi_a,
+            !s.actuation,
+            !s.constraint,
+        )
+    }
+
+    /// J by the midpoint closed forms (15)-(18) (midpoint designs only).
+    pub fn jacobian_midpoint(&self) -> JacobianBlocks {
+        let s = self.singular;
+        jacobian_midpoint(&self.cables, &self.pi, self.det_m_sup, !s.actuation, !s.constraint)
     }
 }
 
 /// J of a design at `p` by the general eqs. (8)-(10) even for a midpoint
 /// design (to check the closed forms against each other).
 pub fn jacobian_by_general_form(design: &Design, p: &Vec3) -> JacobianBlocks {
-    let cables = pair_cables(design, p);
-    let pi = pi_vectors(design, &cables);
-    let det = det_m_sup(&cables.e);
-    let pa = pi_a(&pi);
-    let s = SingularFlags::classify(design, det, pa, &cables.rho);
-    jacobian_general(&cables, &pi, det, pa, !s.actuation, !s.constraint)
+    PoseGeometry::at(design, p).jacobian_general()
 }
