@@ -27,8 +27,101 @@ enum Command {
     /// Evaluate a design at given positions: lengths, J = M^-T, sigma_p,
     /// sigma_r and their splits, norms, singularities, tensions (JSON).
     Analyse(AnalyseArgs),
+    /// Summarise a workspace grid: static equilibrium and wrench-feasible
+    /// workspace, sigma_p / sigma_r statistics, worst points (JSON).
+    Workspace(WorkspaceArgs),
+    /// Sensitivities along a vertical line and their minima (the paper's
+    /// Fig. 3), JSON, optionally an SVG plot.
+    Profile(ProfileArgs),
+    /// Maps of sigma_r and sigma_p on a horizontal slice with the static
+    /// workspace boundary and the singularity loci (Figs. 2, 4), JSON and PNGs.
+    Map(MapArgs),
     /// Measure the per-pose kernels on this machine (JSON on stdout).
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct ProfileArgs {
+    /// Design spec (JSON).
+    design: PathBuf,
+    /// x of the vertical line, design unit.
+    #[arg(long, allow_hyphen_values = true)]
+    x: f64,
+    /// y of the vertical line, design unit.
+    #[arg(long, allow_hyphen_values = true)]
+    y: f64,
+    /// Lowest z, design unit.
+    #[arg(long, allow_hyphen_values = true)]
+    z_min: f64,
+    /// Highest z, design unit.
+    #[arg(long, allow_hyphen_values = true)]
+    z_max: f64,
+    /// Samples (>= 2).
+    #[arg(long, default_value_t = 400)]
+    n: usize,
+    /// Write the JSON here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Also draw the profile as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct MapArgs {
+    /// Design spec (JSON).
+    design: PathBuf,
+    /// Height of the slice, design unit.
+    #[arg(long, allow_hyphen_values = true)]
+    z: f64,
+    /// xmin,ymin,xmax,ymax (default: the spec's workspace box, else the exit
+    /// points' extent).
+    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", allow_hyphen_values = true)]
+    box2d: Option<String>,
+    /// Samples nx,ny.
+    #[arg(long, value_name = "NX,NY", default_value = "161,161")]
+    n: String,
+    /// Write the JSON here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Write sigma_r.png and sigma_p.png into this folder.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct WorkspaceArgs {
+    /// Design spec (JSON).
+    design: PathBuf,
+    /// Box xmin,ymin,zmin,xmax,ymax,zmax in the design's unit (overrides the
+    /// spec's workspace.box; negative values accepted).
+    #[arg(
+        long = "box",
+        value_name = "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
+        allow_hyphen_values = true
+    )]
+    bounds: Option<String>,
+    /// Points per axis nx,ny,nz (overrides workspace.points_per_axis).
+    #[arg(long, value_name = "NX,NY,NZ")]
+    n: Option<String>,
+    /// How tension margins are computed.
+    #[arg(long, value_enum, default_value_t = SolverChoice::ClosedForm)]
+    tension_solver: SolverChoice,
+    /// Write the summary here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Also write every grid point's values as CSV (atomically).
+    #[arg(long, value_name = "FILE.csv")]
+    grid_out: Option<PathBuf>,
+}
+
+/// Tension-margin solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SolverChoice {
+    /// the square system's closed form (fast default)
+    ClosedForm,
+    /// the linear programme solved by Clarabel (general, certifying)
+    Clarabel,
 }
 
 #[derive(Debug, Args)]
@@ -63,6 +156,9 @@ pub enum CliError {
     /// output could not be written
     #[error(transparent)]
     Write(#[from] crate::io::WriteError),
+    /// a plot could not be drawn
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
     /// anything else, already worded for the user
     #[error("{0}")]
     Other(String),
@@ -80,6 +176,9 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
     };
     let result = match cli.command {
         Command::Analyse(a) => analyse(a),
+        Command::Workspace(w) => workspace(w),
+        Command::Profile(p) => profile(p),
+        Command::Map(m) => map(m),
         Command::Bench(b) => bench(b),
     };
     match result {
@@ -119,6 +218,247 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
             report.poses[i].position
         )));
     }
+    emit(&to_json(&report), args.out.as_deref())
+}
+
+/// Parse `k` comma-separated numbers from a flag.
+fn numbers<const K: usize>(text: &str, flag: &str, what: &str) -> Result<[f64; K], SpecError> {
+    let bad = |m: String| SpecError::invalid("command line", flag, format!("'{text}': {m}"));
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != K {
+        return Err(bad(format!("expected {K} numbers {what}, found {}", parts.len())));
+    }
+    let mut out = [0.0; K];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && v.abs() <= crate::defaults::MAX_COORDINATE)
+            .ok_or_else(|| bad(format!("'{p}' is not a finite number of magnitude <= 1e6")))?;
+    }
+    Ok(out)
+}
+
+/// Parse `k` comma-separated counts from a flag.
+fn counts(text: &str, flag: &str) -> Result<Vec<usize>, SpecError> {
+    text.split(',')
+        .map(|p| {
+            p.trim().parse::<usize>().map_err(|_| {
+                SpecError::invalid(
+                    "command line",
+                    flag,
+                    format!("'{text}': '{}' is not a whole number >= 1", p.trim()),
+                )
+            })
+        })
+        .collect()
+}
+
+/// A stderr progress bar for long runs on a terminal; silent otherwise.
+fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if total < min_total || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} points ({eta} left)")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Some(bar)
+}
+
+fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
+    use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
+    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary, task};
+
+    let origin = args.design.display().to_string();
+    let spec = DesignSpec::from_file(&args.design)?;
+    let design = Design::from_spec(&spec, &origin)?;
+    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let from_spec = task::grid_from_spec(&spec, &origin)?;
+    let (min, max) = match (&args.bounds, &from_spec) {
+        (Some(b), _) => {
+            let v = numbers::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
+            let (min, max) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+            crate::spec::check_box(&min, &max, "--box", "command line")?;
+            (min, max)
+        }
+        (None, Some(g)) => (Vec3::from(g.min), Vec3::from(g.max)),
+        (None, None) => {
+            return Err(CliError::Other(format!(
+                "{origin}: no workspace box: give --box=xmin,ymin,zmin,xmax,ymax,zmax or a \"workspace\" section"
+            )))
+        }
+    };
+    let n = match (&args.n, &from_spec) {
+        (Some(t), _) => crate::spec::grid_counts(&counts(t, "--n")?, "--n", "command line")?,
+        (None, Some(g)) => g.n,
+        (None, None) => {
+            return Err(CliError::Other(format!(
+                "{origin}: no grid size: give --n nx,ny,nz or workspace.points_per_axis"
+            )))
+        }
+    };
+    let grid = Grid {
+        min: min.into(),
+        max: max.into(),
+        n,
+    };
+    let kernel = WorkspaceKernel::new(&design, &req);
+    let level = crate::kernel::detected_level();
+    let clarabel = args.tension_solver == SolverChoice::Clarabel;
+    let bar = progress_bar(grid.len() as u64, if clarabel { 20_000 } else { 5_000_000 });
+    let progress = |done: u64| {
+        if let Some(b) = &bar {
+            b.set_position(done);
+        }
+    };
+    let started = std::time::Instant::now();
+    let summary = if clarabel {
+        let design = &design;
+        let solvers = thread_local::ThreadLocal::new();
+        let margin = move |_: usize, p: &Vec3| -> Option<f64> {
+            let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(&req.wrench, req.limits)));
+            let g = crate::pose::PoseGeometry::at(design, p);
+            let m = crate::pose::m_matrix_pairs(design, &g.cables);
+            cell.borrow_mut().margin(&m).ok()
+        };
+        summary::summarise(&kernel, &grid, level, Some(&margin), &progress)
+    } else {
+        summary::summarise(&kernel, &grid, level, None, &progress)
+    };
+    let elapsed_s = started.elapsed().as_secs_f64();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let report = crate::report::WorkspaceReport {
+        design: design.name.clone(),
+        unit: design.unit,
+        format_version: crate::report::FORMAT_VERSION,
+        units: crate::report::WorkspaceUnits::for_unit(design.unit),
+        grid,
+        tension_solver: if clarabel { "clarabel" } else { "closed-form" },
+        tension_limits: spec.tension_limits.as_ref().map(|_| crate::report::LimitsReport {
+            min: req.limits.min,
+            max: req.limits.max.is_finite().then_some(req.limits.max),
+        }),
+        wrench_set: spec.wrench_set.as_ref().map(|_| crate::report::WrenchReport {
+            payload: req.wrench.payload,
+            acceleration: req.wrench.acceleration,
+            vertices: req.wrench.vertex_forces().len(),
+        }),
+        points: summary.points,
+        singular: crate::report::SingularCounts {
+            actuation: summary.actuation_singular,
+            constraint: summary.constraint_singular,
+        },
+        in_sew: summary.in_sew,
+        sew_fraction: summary.in_sew as f64 / summary.points as f64,
+        sew_volume: grid.cell_volume().map(|v| v * summary.in_sew as f64),
+        wrench_feasible: req.explicit.then_some(summary.feasible),
+        unsolved: summary.unsolved,
+        sigma_p: summary.sigma_p,
+        sigma_r: summary.sigma_r,
+        worst_sigma_p: summary.worst_sigma_p,
+        worst_sigma_r: summary.worst_sigma_r,
+        min_tension_margin: summary.min_margin.map(|m| m.value),
+        min_tension_margin_at: summary.min_margin.map(|m| m.position),
+        elapsed_s,
+    };
+    if let Some(path) = &args.grid_out {
+        let points = summary::evaluate_grid(&kernel, &grid, level);
+        let csv = crate::report::grid_csv(&grid, &points, design.unit, req.explicit);
+        crate::io::write_atomic(path, csv.as_bytes())?;
+    }
+    emit(&to_json(&report), args.out.as_deref())
+}
+
+fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
+    if v.is_finite() && v.abs() <= crate::defaults::MAX_COORDINATE {
+        Ok(v)
+    } else {
+        Err(SpecError::invalid(
+            "command line",
+            flag,
+            format!("{v}: expected a finite number of magnitude <= 1e6"),
+        ))
+    }
+}
+
+fn profile(args: ProfileArgs) -> Result<(), CliError> {
+    let design = load_design(&args.design)?;
+    let (x, y) = (finite(args.x, "--x")?, finite(args.y, "--y")?);
+    let (z0, z1) = (finite(args.z_min, "--z-min")?, finite(args.z_max, "--z-max")?);
+    if z0 >= z1 {
+        return Err(SpecError::invalid(
+            "command line",
+            "--z-min",
+            format!("{z0} is not below --z-max {z1}: expected z-min < z-max"),
+        )
+        .into());
+    }
+    if !(2..=1_000_000).contains(&args.n) {
+        return Err(SpecError::invalid(
+            "command line",
+            "--n",
+            format!("{}: expected 2 to 1000000 samples", args.n),
+        )
+        .into());
+    }
+    let p = crate::workspace::profile::profile(&design, x, y, z0, z1, args.n);
+    let report = crate::report::ProfileReport::new(&design, p);
+    if let Some(path) = &args.plot {
+        crate::figures::profile_plot(path, &report, design.unit)?;
+    }
+    emit(&to_json(&report), args.out.as_deref())
+}
+
+fn map(args: MapArgs) -> Result<(), CliError> {
+    use crate::workspace::{kernel::WorkspaceKernel, task};
+    let origin = args.design.display().to_string();
+    let spec = DesignSpec::from_file(&args.design)?;
+    let design = Design::from_spec(&spec, &origin)?;
+    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let z = finite(args.z, "--z")?;
+    let (x, y) = match (&args.box2d, task::grid_from_spec(&spec, &origin)?) {
+        (Some(b), _) => {
+            let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
+            if v[0] >= v[2] || v[1] >= v[3] {
+                return Err(SpecError::invalid(
+                    "command line",
+                    "--box2d",
+                    format!("'{b}': expected xmin < xmax and ymin < ymax"),
+                )
+                .into());
+            }
+            ((v[0], v[2]), (v[1], v[3]))
+        }
+        (None, Some(g)) => ((g.min[0], g.max[0]), (g.min[1], g.max[1])),
+        (None, None) => {
+            let lo = design.a.iter().fold(Vec3::repeat(f64::INFINITY), |m, a| m.inf(a));
+            let hi = design.a.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
+            ((lo.x, hi.x), (lo.y, hi.y))
+        }
+    };
+    let n = counts(&args.n, "--n")?;
+    if n.len() != 2 || n.iter().any(|&k| !(2..=4000).contains(&k)) {
+        return Err(SpecError::invalid(
+            "command line",
+            "--n",
+            format!("'{}': expected nx,ny, each 2 to 4000", args.n),
+        )
+        .into());
+    }
+    let kernel = WorkspaceKernel::new(&design, &req);
+    let m = crate::workspace::map::slice_map(&design, &kernel, z, x, y, (n[0], n[1]));
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))?;
+        crate::figures::map_plots(dir, &design, &m, req.explicit)?;
+    }
+    let report = crate::report::MapReport::new(&design, &m, req.explicit);
     emit(&to_json(&report), args.out.as_deref())
 }
 

@@ -202,3 +202,248 @@ impl PoseReport {
         self.numbers().all(f64::is_finite)
     }
 }
+
+/// The output of `cspr workspace`.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkspaceReport {
+    /// Design name.
+    pub design: String,
+    /// Length unit.
+    pub unit: Unit,
+    /// Report format version.
+    pub format_version: u32,
+    /// Units of the quantities.
+    pub units: WorkspaceUnits,
+    /// The grid evaluated.
+    pub grid: crate::workspace::grid::Grid,
+    /// "closed-form" or "clarabel"
+    pub tension_solver: &'static str,
+    /// Tension limits in force, N (max null: unbounded); null when none given.
+    pub tension_limits: Option<LimitsReport>,
+    /// The wrench set in force; null when none given (gravity alone).
+    pub wrench_set: Option<WrenchReport>,
+    /// Grid points.
+    pub points: usize,
+    /// Singular points by kind.
+    pub singular: SingularCounts,
+    /// Points in the static equilibrium workspace.
+    pub in_sew: usize,
+    /// in_sew / points.
+    pub sew_fraction: f64,
+    /// in_sew times the grid cell volume, unit^3 (null for a grid with a
+    /// single value on some axis).
+    pub sew_volume: Option<f64>,
+    /// Wrench-feasible points (margin >= 0); null without limits or wrench set.
+    pub wrench_feasible: Option<usize>,
+    /// Points whose margin the solver could not compute.
+    pub unsolved: usize,
+    /// sigma_p over in-SEW points.
+    pub sigma_p: Option<crate::workspace::summary::Stats>,
+    /// sigma_r over in-SEW points.
+    pub sigma_r: Option<crate::workspace::summary::Stats>,
+    /// Where sigma_p is largest among in-SEW points.
+    pub worst_sigma_p: Option<crate::workspace::summary::Located>,
+    /// Where sigma_r is largest among in-SEW points.
+    pub worst_sigma_r: Option<crate::workspace::summary::Located>,
+    /// Smallest pose margin over non-singular points, N (negative: some
+    /// point is infeasible).
+    pub min_tension_margin: Option<f64>,
+    /// Where that margin occurs.
+    pub min_tension_margin_at: Option<[f64; 3]>,
+    /// Wall-clock time of the evaluation, s.
+    pub elapsed_s: f64,
+}
+
+/// Units of a workspace report.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkspaceUnits {
+    /// positions
+    pub length: String,
+    /// sew_volume
+    pub volume: String,
+    /// sigma_p
+    pub sigma_p: &'static str,
+    /// sigma_r
+    pub sigma_r: String,
+    /// margins, limits
+    pub tension: &'static str,
+    /// payload
+    pub payload: &'static str,
+    /// acceleration
+    pub acceleration: &'static str,
+}
+
+impl WorkspaceUnits {
+    /// For a design unit.
+    pub fn for_unit(u: Unit) -> Self {
+        WorkspaceUnits {
+            length: u.symbol().into(),
+            volume: format!("{u}^3"),
+            sigma_p: "1 (dimensionless)",
+            sigma_r: format!("rad/{u}"),
+            tension: "N",
+            payload: "kg",
+            acceleration: "m/s^2",
+        }
+    }
+}
+
+/// Tension limits as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct LimitsReport {
+    /// N
+    pub min: f64,
+    /// N, null when unbounded
+    pub max: Option<f64>,
+}
+
+/// Wrench set as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct WrenchReport {
+    /// kg
+    pub payload: [f64; 2],
+    /// m/s^2
+    pub acceleration: [f64; 3],
+    /// number of distinct vertices
+    pub vertices: usize,
+}
+
+/// Singular grid points by kind.
+#[derive(Debug, Clone, Serialize)]
+pub struct SingularCounts {
+    /// on plane Pi
+    pub actuation: usize,
+    /// on quadric Sigma (and not on Pi)
+    pub constraint: usize,
+}
+
+/// Per-point grid values as CSV (x fastest), units in the header; empty
+/// fields where a value is infinite or undefined (singular points).
+pub fn grid_csv(
+    grid: &crate::workspace::grid::Grid,
+    points: &[crate::workspace::kernel::PointResult],
+    unit: Unit,
+    with_margin: bool,
+) -> String {
+    use std::fmt::Write;
+    let mut s = String::with_capacity(points.len() * 96);
+    let _ = write!(
+        s,
+        "x_{unit},y_{unit},z_{unit},sigma_p,sigma_r_rad_per_{unit},singularity,in_sew,min_tension_N"
+    );
+    if with_margin {
+        s.push_str(",margin_N,wrench_feasible");
+    }
+    s.push('\n');
+    let num = |s: &mut String, v: f64| {
+        if v.is_finite() {
+            let _ = write!(s, ",{v}");
+        } else {
+            s.push(',');
+        }
+    };
+    for (i, r) in points.iter().enumerate() {
+        let p = grid.point(i);
+        let _ = write!(s, "{},{},{}", p.x, p.y, p.z);
+        num(&mut s, r.sigma_p);
+        num(&mut s, r.sigma_r);
+        let kind = match r.singular.kind() {
+            Some(Singularity::Actuation) => "actuation",
+            Some(Singularity::Constraint) => "constraint",
+            None => "",
+        };
+        let regular = !r.singular.any();
+        let _ = write!(s, ",{kind},{}", regular && r.sew_margin > 0.0);
+        num(&mut s, if regular { r.sew_margin } else { f64::NAN });
+        if with_margin {
+            num(&mut s, if regular { r.margin } else { f64::NAN });
+            let _ = write!(s, ",{}", regular && r.margin >= 0.0);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The output of `cspr profile`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProfileReport {
+    /// Design name.
+    pub design: String,
+    /// Length unit.
+    pub unit: Unit,
+    /// Report format version.
+    pub format_version: u32,
+    /// Units.
+    pub units: Units,
+    /// The profile: samples and minima.
+    #[serde(flatten)]
+    pub profile: crate::workspace::profile::Profile,
+}
+
+impl ProfileReport {
+    /// Wrap a profile.
+    pub fn new(design: &Design, profile: crate::workspace::profile::Profile) -> Self {
+        ProfileReport {
+            design: design.name.clone(),
+            unit: design.unit,
+            format_version: FORMAT_VERSION,
+            units: Units::for_unit(design.unit),
+            profile,
+        }
+    }
+}
+
+/// The output of `cspr map`: rows of values (y varying over rows, x within a
+/// row), null where infinite or undefined.
+#[derive(Debug, Clone, Serialize)]
+pub struct MapReport {
+    /// Design name.
+    pub design: String,
+    /// Length unit.
+    pub unit: Unit,
+    /// Report format version.
+    pub format_version: u32,
+    /// Units.
+    pub units: Units,
+    /// Height of the slice.
+    pub z: f64,
+    /// x samples.
+    pub x: Vec<f64>,
+    /// y samples.
+    pub y: Vec<f64>,
+    /// sigma_p[iy][ix]
+    pub sigma_p: Vec<Vec<Option<f64>>>,
+    /// sigma_r[iy][ix], rad per unit
+    pub sigma_r: Vec<Vec<Option<f64>>>,
+    /// in the static equilibrium workspace
+    pub in_sew: Vec<Vec<bool>>,
+    /// wrench-feasible (null without limits or wrench set)
+    pub wrench_feasible: Option<Vec<Vec<bool>>>,
+}
+
+impl MapReport {
+    /// From a slice map.
+    pub fn new(design: &Design, m: &crate::workspace::map::SliceMap, explicit: bool) -> Self {
+        let rows = |v: &[f64]| -> Vec<Vec<Option<f64>>> {
+            v.chunks(m.nx)
+                .map(|r| r.iter().map(|&x| x.is_finite().then_some(x)).collect())
+                .collect()
+        };
+        let flags = |v: &[f64], pass: fn(f64) -> bool| -> Vec<Vec<bool>> {
+            v.chunks(m.nx).map(|r| r.iter().map(|&x| pass(x)).collect()).collect()
+        };
+        MapReport {
+            design: design.name.clone(),
+            unit: design.unit,
+            format_version: FORMAT_VERSION,
+            units: Units::for_unit(design.unit),
+            z: m.z,
+            x: (0..m.nx).map(|i| m.coord(0, i)).collect(),
+            y: (0..m.ny).map(|i| m.coord(1, i)).collect(),
+            sigma_p: rows(&m.sigma_p),
+            sigma_r: rows(&m.sigma_r),
+            in_sew: flags(&m.sew_margin, |x| x > 0.0),
+            wrench_feasible: explicit.then(|| flags(&m.margin, |x| x >= 0.0)),
+        }
+    }
+}

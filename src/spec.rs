@@ -70,6 +70,205 @@ pub struct DesignSpec {
     /// Gravity in m/s^2 along -z (> 0); 9.81 when omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
+    /// The task workspace: a box and a grid over it (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceSpec>,
+    /// Per-cable tension limits in N (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tension_limits: Option<TensionLimitsSpec>,
+    /// The wrenches the cables must be able to supply (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrench_set: Option<WrenchSetSpec>,
+}
+
+/// `"workspace": {"box": {"min": [x,y,z], "max": [x,y,z]}, "points_per_axis": [nx, ny, nz]}`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceSpec {
+    /// the box, design unit
+    #[serde(rename = "box")]
+    pub bounds: BoxSpec,
+    /// grid points per axis (inclusive linspaces; 1 means the min value)
+    pub points_per_axis: Vec<usize>,
+}
+
+/// An axis-aligned box, design unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// lower corner [x, y, z]
+    pub min: Vec<f64>,
+    /// upper corner [x, y, z]
+    pub max: Vec<f64>,
+}
+
+/// `"tension_limits": {"min": 1.0, "max": 400.0}`, N per cable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TensionLimitsSpec {
+    /// smallest tension, N (>= 0; 0 when omitted)
+    #[serde(default)]
+    pub min: f64,
+    /// largest tension, N (> min; unbounded when omitted)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+}
+
+/// `"wrench_set": {"payload": [0.0, 2.0], "acceleration": [ax, ay, az]}`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchSetSpec {
+    /// extra mass carried, kg: [lowest, highest] (0 <= lowest <= highest)
+    #[serde(default = "zero_payload")]
+    pub payload: Vec<f64>,
+    /// acceleration bounds per axis, m/s^2 (>= 0): |a_k| <= bound
+    #[serde(default = "zero_acceleration")]
+    pub acceleration: Vec<f64>,
+}
+
+fn zero_payload() -> Vec<f64> {
+    vec![0.0, 0.0]
+}
+
+fn zero_acceleration() -> Vec<f64> {
+    vec![0.0; 3]
+}
+
+/// Largest grid a spec or command line may ask for (points).
+pub const MAX_GRID_POINTS: usize = 200_000_000;
+
+/// A validated workspace grid request: inclusive linspaces per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridSpec {
+    /// lower corner, design unit
+    pub min: Vector3<f64>,
+    /// upper corner, design unit
+    pub max: Vector3<f64>,
+    /// points per axis (>= 1)
+    pub n: [usize; 3],
+}
+
+impl WorkspaceSpec {
+    /// Check the box and counts.
+    pub fn validate(&self, origin: &str) -> Result<GridSpec, SpecError> {
+        let min = point3(&self.bounds.min, "workspace.box.min", origin)?;
+        let max = point3(&self.bounds.max, "workspace.box.max", origin)?;
+        let n = grid_counts(&self.points_per_axis, "workspace.points_per_axis", origin)?;
+        check_box(&min, &max, "workspace.box", origin)?;
+        Ok(GridSpec { min, max, n })
+    }
+}
+
+/// Check that min < max on every axis.
+pub fn check_box(min: &Vector3<f64>, max: &Vector3<f64>, field: &str, origin: &str) -> Result<(), SpecError> {
+    for k in 0..3 {
+        if min[k] >= max[k] {
+            let axis = ["x", "y", "z"][k];
+            return Err(SpecError::invalid(
+                origin,
+                field,
+                format!(
+                    "min {axis} = {} is not below max {axis} = {}: expected min < max",
+                    min[k], max[k]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Check points-per-axis counts: three integers >= 1 with a bounded product.
+pub fn grid_counts(n: &[usize], field: &str, origin: &str) -> Result<[usize; 3], SpecError> {
+    if n.len() != 3 {
+        return Err(SpecError::invalid(
+            origin,
+            field,
+            format!("expected 3 counts [nx, ny, nz], found {}", n.len()),
+        ));
+    }
+    if let Some(k) = n.iter().position(|&c| c == 0) {
+        return Err(SpecError::invalid(
+            origin,
+            format!("{field}[{k}]"),
+            "0 points: expected at least 1 (1 means the min value)",
+        ));
+    }
+    let total = n.iter().try_fold(1usize, |acc, &c| acc.checked_mul(c));
+    match total {
+        Some(t) if t <= MAX_GRID_POINTS => Ok([n[0], n[1], n[2]]),
+        _ => Err(SpecError::invalid(
+            origin,
+            field,
+            format!("{n:?} asks for more than {MAX_GRID_POINTS} points"),
+        )),
+    }
+}
+
+impl TensionLimitsSpec {
+    /// Check 0 <= min < max.
+    pub fn validate(&self, origin: &str) -> Result<(f64, f64), SpecError> {
+        if !self.min.is_finite() || self.min < 0.0 {
+            return Err(SpecError::invalid(
+                origin,
+                "tension_limits.min",
+                format!("{} N: expected a finite number >= 0", self.min),
+            ));
+        }
+        let max = self.max.unwrap_or(f64::INFINITY);
+        if let Some(m) = self.max {
+            if !m.is_finite() || m <= self.min {
+                return Err(SpecError::invalid(
+                    origin,
+                    "tension_limits.max",
+                    format!("{m} N: expected a finite number above min = {} N", self.min),
+                ));
+            }
+        }
+        Ok((self.min, max))
+    }
+}
+
+impl WrenchSetSpec {
+    /// Check the payload range and acceleration bounds.
+    pub fn validate(&self, origin: &str) -> Result<([f64; 2], [f64; 3]), SpecError> {
+        if self.payload.len() != 2 {
+            return Err(SpecError::invalid(
+                origin,
+                "wrench_set.payload",
+                format!("expected [lowest, highest] in kg, found {} values", self.payload.len()),
+            ));
+        }
+        let (lo, hi) = (self.payload[0], self.payload[1]);
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
+            return Err(SpecError::invalid(
+                origin,
+                "wrench_set.payload",
+                format!("[{lo}, {hi}] kg: expected finite 0 <= lowest <= highest"),
+            ));
+        }
+        if self.acceleration.len() != 3 {
+            return Err(SpecError::invalid(
+                origin,
+                "wrench_set.acceleration",
+                format!(
+                    "expected 3 bounds [ax, ay, az] in m/s^2, found {}",
+                    self.acceleration.len()
+                ),
+            ));
+        }
+        let mut a = [0.0; 3];
+        for (k, &v) in self.acceleration.iter().enumerate() {
+            if !v.is_finite() || v < 0.0 {
+                return Err(SpecError::invalid(
+                    origin,
+                    format!("wrench_set.acceleration[{k}]"),
+                    format!("{v} m/s^2: expected a finite bound >= 0"),
+                ));
+            }
+            a[k] = v;
+        }
+        Ok(([lo, hi], a))
+    }
 }
 
 /// A list of platform positions, in the design's unit.
@@ -194,6 +393,15 @@ impl DesignSpec {
         positive_finite(self.mass, "mass", "kg", origin)?;
         if let Some(g) = self.gravity {
             positive_finite(g, "gravity", "m/s^2", origin)?;
+        }
+        if let Some(w) = &self.workspace {
+            w.validate(origin)?;
+        }
+        if let Some(t) = &self.tension_limits {
+            t.validate(origin)?;
+        }
+        if let Some(w) = &self.wrench_set {
+            w.validate(origin)?;
         }
         Ok((a, b))
     }

@@ -228,6 +228,11 @@ impl SensitivityKernel {
         self.midpoint
     }
 
+    /// The per-design constants (for kernels built on this one).
+    pub fn consts(&self) -> &KernelDesign {
+        &self.consts
+    }
+
     /// One pose, scalar arithmetic (agrees with the batch path to rounding).
     pub fn eval(&self, p: &Vec3) -> Sensitivity {
         let o = self.lanes(V3 { x: p.x, y: p.y, z: p.z });

@@ -114,6 +114,27 @@ fn sigma_r_from<T: Lane>(v: &[V3<T>; 3]) -> T {
 /// with two 3 x 3 adjugates and no 6 x 6 algebra.
 #[inline(always)]
 pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
+    general_with_columns(k, p).0
+}
+
+/// J_p of one register of poses by pairs: for pair k the columns are
+/// c_i = scale (same_k - opposite_k) / 2 and c_j = scale (same_k + opposite_k) / 2
+/// (so c_i + c_j = scale same_k, c_j - c_i = scale opposite_k). Meaningless
+/// where the pose is singular.
+#[derive(Debug, Clone, Copy)]
+pub struct PairColumns<T> {
+    /// the equal-signs candidate of each pair, unscaled
+    pub same: [V3<T>; 3],
+    /// the opposite-signs candidate of each pair, unscaled
+    pub opposite: [V3<T>; 3],
+    /// the common factor (signed)
+    pub scale: T,
+}
+
+/// [`general`] together with the columns of J_p (for tensions, eq. 2 with
+/// J = M^-T: tau = J_p^T f for a zero-moment wrench).
+#[inline(always)]
+pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l); // adj(L) rows, det L
                                     // D~ = [d_k x l_k] and its adjugate
@@ -181,18 +202,30 @@ pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let sigma_r = two * sigma_r_from(&v).sqrt() * inv_d;
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
-    KernelOut {
+    let out = KernelOut {
         sigma_p: constraint.select_le(zero, inf, actuation.select_le(zero, inf, sigma_p)),
         sigma_r: constraint.select_le(zero, inf, sigma_r),
         actuation,
         constraint,
-    }
+    };
+    let columns = PairColumns {
+        same: [u[0][0], u[1][0], u[2][0]],
+        opposite: [u[0][1], u[1][1], u[2][1]],
+        scale: p.x.splat_like(1.0) / (det_l * det_d),
+    };
+    (out, columns)
 }
 
 /// sigma_p = |M_sup^-T|_(inf,2) and sigma_r = |A'^-T|_(inf,2) of a midpoint
 /// design (eqs. 15, 17, 18), unnormalised.
 #[inline(always)]
 pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
+    midpoint_with_columns(k, p).0
+}
+
+/// [`midpoint`] together with the columns of J_p = M_sup^-T S / 2 (15a).
+#[inline(always)]
+pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l);
     let h = [lam[0].scale(rho[0]), lam[1].scale(rho[1]), lam[2].scale(rho[2])];
@@ -214,10 +247,21 @@ pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     let constraint = (p.x.splat_like(8.0) * det_a.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
-    KernelOut {
+    let out = KernelOut {
         sigma_p: actuation.select_le(zero, inf, sigma_p),
         sigma_r: constraint.select_le(zero, inf, sigma_r),
         actuation,
         constraint,
-    }
+    };
+    let z = V3 {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    let columns = PairColumns {
+        same: h,
+        opposite: [z, z, z],
+        scale: p.x.splat_like(1.0) / det_l,
+    };
+    (out, columns)
 }

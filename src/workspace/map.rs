@@ -1,0 +1,109 @@
+//! Index maps on a horizontal slice (the paper's Figs. 2 and 4), with the
+//! fields whose zero levels are the static-workspace boundary, the plane Pi
+//! (det M_sup = 0) and the quadric Sigma (pi_A = 0).
+
+use rayon::prelude::*;
+
+use crate::design::{Design, Vec3};
+use crate::pose::PoseGeometry;
+use crate::workspace::kernel::WorkspaceKernel;
+
+/// Values on an nx x ny grid over [x0, x1] x [y0, y1] at height z, row-major
+/// (index iy * nx + ix). Infinite indices are +inf, undefined margins NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SliceMap {
+    /// x range, design unit
+    pub x: (f64, f64),
+    /// y range, design unit
+    pub y: (f64, f64),
+    /// samples along x and y
+    pub nx: usize,
+    /// samples along y
+    pub ny: usize,
+    /// height, design unit
+    pub z: f64,
+    /// sigma_p
+    pub sigma_p: Vec<f64>,
+    /// sigma_r, rad per unit
+    pub sigma_r: Vec<f64>,
+    /// gravity-only minimum tension, N (NaN where singular)
+    pub sew_margin: Vec<f64>,
+    /// the requirement's margin, N (NaN where singular)
+    pub margin: Vec<f64>,
+    /// det(M_sup): changes sign across Pi
+    pub det_m_sup: Vec<f64>,
+    /// pi_A: changes sign across Sigma
+    pub pi_a: Vec<f64>,
+}
+
+impl SliceMap {
+    /// Sample value i of axis (0: x, 1: y), inclusive linspace.
+    pub fn coord(&self, axis: usize, i: usize) -> f64 {
+        let ((lo, hi), n) = if axis == 0 {
+            (self.x, self.nx)
+        } else {
+            (self.y, self.ny)
+        };
+        if n == 1 {
+            lo
+        } else {
+            lo + (hi - lo) * i as f64 / (n - 1) as f64
+        }
+    }
+
+    /// Points in the static equilibrium workspace.
+    pub fn in_sew(&self) -> Vec<bool> {
+        self.sew_margin.iter().map(|&m| m > 0.0).collect()
+    }
+}
+
+/// Evaluate a slice with the workspace kernel (indices, margins) and the
+/// reference path's singularity measures.
+pub fn slice_map(
+    design: &Design,
+    kernel: &WorkspaceKernel,
+    z: f64,
+    x: (f64, f64),
+    y: (f64, f64),
+    n: (usize, usize),
+) -> SliceMap {
+    let mut m = SliceMap {
+        x,
+        y,
+        nx: n.0,
+        ny: n.1,
+        z,
+        sigma_p: Vec::new(),
+        sigma_r: Vec::new(),
+        sew_margin: Vec::new(),
+        margin: Vec::new(),
+        det_m_sup: Vec::new(),
+        pi_a: Vec::new(),
+    };
+    let cells: Vec<[f64; 6]> = (0..n.0 * n.1)
+        .into_par_iter()
+        .map(|i| {
+            let (px, py) = (m.coord(0, i % n.0), m.coord(1, i / n.0));
+            let r = kernel.eval(px, py, z);
+            let g = PoseGeometry::at(design, &Vec3::new(px, py, z));
+            let regular = !r.singular.any();
+            [
+                r.sigma_p,
+                r.sigma_r,
+                if regular { r.sew_margin } else { f64::NAN },
+                if regular { r.margin } else { f64::NAN },
+                g.det_m_sup,
+                g.pi_a,
+            ]
+        })
+        .collect();
+    for c in &cells {
+        m.sigma_p.push(c[0]);
+        m.sigma_r.push(c[1]);
+        m.sew_margin.push(c[2]);
+        m.margin.push(c[3]);
+        m.det_m_sup.push(c[4]);
+        m.pi_a.push(c[5]);
+    }
+    m
+}

@@ -1,0 +1,9 @@
+//! The workspace layer: grids of poses, tension feasibility, statistics.
+
+pub mod feasibility;
+pub mod grid;
+pub mod kernel;
+pub mod map;
+pub mod profile;
+pub mod summary;
+pub mod task;

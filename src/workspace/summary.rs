@@ -1,0 +1,279 @@
+//! Grid summaries: counts, volumes, index statistics and worst points over a
+//! workspace grid, rows in parallel with rayon.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::design::Vec3;
+use crate::kernel::SimdLevel;
+use crate::pose::SingularFlags;
+use crate::workspace::grid::Grid;
+use crate::workspace::kernel::{PointResult, RowOut, WorkspaceKernel};
+
+/// mean, 95th percentile (nearest rank) and maximum of an index.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    /// arithmetic mean
+    pub mean: f64,
+    /// 95th percentile, nearest-rank: the ceil(0.95 n)-th smallest value
+    pub p95: f64,
+    /// maximum
+    pub max: f64,
+}
+
+/// A value and where it occurs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Located {
+    /// the value
+    pub value: f64,
+    /// the grid point, design unit
+    pub position: [f64; 3],
+}
+
+/// What a grid summary finds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// grid points
+    pub points: usize,
+    /// actuation-singular points
+    pub actuation_singular: usize,
+    /// constraint-singular points (and not actuation-singular)
+    pub constraint_singular: usize,
+    /// points in the static equilibrium workspace (non-singular, all tensions > 0)
+    pub in_sew: usize,
+    /// non-singular points whose requirement margin is >= 0
+    pub feasible: usize,
+    /// non-singular points whose margin the override solver could not compute
+    pub unsolved: usize,
+    /// sigma_p over in-SEW points
+    pub sigma_p: Option<Stats>,
+    /// sigma_r over in-SEW points
+    pub sigma_r: Option<Stats>,
+    /// largest sigma_p over in-SEW points
+    pub worst_sigma_p: Option<Located>,
+    /// largest sigma_r over in-SEW points
+    pub worst_sigma_r: Option<Located>,
+    /// smallest requirement margin over non-singular points, N
+    pub min_margin: Option<Located>,
+}
+
+/// Nearest-rank statistics by selection (no sort); `values` is reordered.
+pub fn stats(values: &mut [f64]) -> Option<Stats> {
+    if values.is_empty() {
+        return None;
+    }
+    let n = values.len();
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
+    let (_, p95, above) = values.select_nth_unstable_by(rank - 1, f64::total_cmp);
+    let p95 = *p95;
+    let max = above.iter().copied().fold(p95, f64::max);
+    Some(Stats { mean, p95, max })
+}
+
+#[derive(Debug, Clone, Default)]
+struct Acc {
+    actuation: usize,
+    constraint: usize,
+    in_sew: usize,
+    feasible: usize,
+    unsolved: usize,
+    sigma_p: Vec<f64>,
+    sigma_r: Vec<f64>,
+    worst_p: Option<(f64, usize)>,
+    worst_r: Option<(f64, usize)>,
+    min_margin: Option<(f64, usize)>,
+}
+
+fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(f64, usize)> {
+    match cur {
+        Some((c, ci)) if (larger && v <= c) || (!larger && v >= c) => Some((c, ci)),
+        _ => Some((v, i)),
+    }
+}
+
+impl Acc {
+    fn add(&mut self, i: usize, r: &PointResult) {
+        if r.singular.actuation {
+            self.actuation += 1;
+            return;
+        }
+        if r.singular.constraint {
+            self.constraint += 1;
+            return;
+        }
+        if r.margin.is_nan() {
+            self.unsolved += 1;
+        } else {
+            self.min_margin = better(self.min_margin, r.margin, i, false);
+            if r.margin >= 0.0 {
+                self.feasible += 1;
+            }
+        }
+        if r.sew_margin > 0.0 {
+            self.in_sew += 1;
+            self.sigma_p.push(r.sigma_p);
+            self.sigma_r.push(r.sigma_r);
+            self.worst_p = better(self.worst_p, r.sigma_p, i, true);
+            self.worst_r = better(self.worst_r, r.sigma_r, i, true);
+        }
+    }
+
+    fn merge(mut self, mut o: Acc) -> Acc {
+        self.actuation += o.actuation;
+        self.constraint += o.constraint;
+        self.in_sew += o.in_sew;
+        self.feasible += o.feasible;
+        self.unsolved += o.unsolved;
+        self.sigma_p.append(&mut o.sigma_p);
+        self.sigma_r.append(&mut o.sigma_r);
+        for (mine, theirs, larger) in [
+            (&mut self.worst_p, o.worst_p, true),
+            (&mut self.worst_r, o.worst_r, true),
+            (&mut self.min_margin, o.min_margin, false),
+        ] {
+            if let Some((v, i)) = theirs {
+                *mine = better(*mine, v, i, larger);
+            }
+        }
+        self
+    }
+}
+
+/// Per-row scratch columns (one allocation per rayon task, not per point).
+struct Scratch {
+    cols: [Vec<f64>; 6],
+}
+
+impl Scratch {
+    fn new(n: usize) -> Self {
+        Scratch {
+            cols: std::array::from_fn(|_| vec![0.0; n]),
+        }
+    }
+
+    fn out(&mut self) -> RowOut<'_> {
+        let [a, b, c, d, e, f] = &mut self.cols;
+        RowOut {
+            sigma_p: a,
+            sigma_r: b,
+            actuation: c,
+            constraint: d,
+            sew_margin: e,
+            margin: f,
+        }
+    }
+
+    fn point(&self, i: usize) -> PointResult {
+        let c = &self.cols;
+        PointResult {
+            sigma_p: c[0][i],
+            sigma_r: c[1][i],
+            singular: SingularFlags {
+                actuation: c[2][i] <= 0.0,
+                constraint: c[3][i] <= 0.0,
+            },
+            sew_margin: c[4][i],
+            margin: c[5][i],
+        }
+    }
+}
+
+/// How the requirement margin of a pose is computed when not by the kernel's
+/// closed form (e.g. by the Clarabel LP): called per non-singular point with
+/// its index and position, returns the margin (None: could not be solved).
+pub type MarginFn<'a> = dyn Fn(usize, &Vec3) -> Option<f64> + Sync + 'a;
+
+/// Summarise a grid. `margin_override`, when given, replaces the kernel's
+/// closed-form requirement margin at every non-singular point. `progress`
+/// is called with the number of points done so far (from any thread).
+pub fn summarise(
+    kernel: &WorkspaceKernel,
+    grid: &Grid,
+    level: SimdLevel,
+    margin_override: Option<&MarginFn<'_>>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Summary {
+    let xs = grid.axis(0);
+    let [nx, ny, nz] = grid.n;
+    let done = AtomicU64::new(0);
+    let acc = (0..ny * nz)
+        .into_par_iter()
+        .fold(
+            || (Acc::default(), Scratch::new(nx)),
+            |(mut acc, mut scratch), row| {
+                let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+                kernel.eval_row_at(level, &xs, y, z, scratch.out());
+                for (ix, &x) in xs.iter().enumerate() {
+                    let i = row * nx + ix;
+                    let mut r = scratch.point(ix);
+                    if let (Some(f), false) = (margin_override, r.singular.any()) {
+                        // NaN marks "not solved" inside the accumulator only
+                        r.margin = f(i, &Vec3::new(x, y, z)).unwrap_or(f64::NAN);
+                    }
+                    acc.add(i, &r);
+                }
+                progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
+                (acc, scratch)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .reduce(Acc::default, Acc::merge);
+    let located = |o: Option<(f64, usize)>| {
+        o.map(|(value, i)| Located {
+            value,
+            position: grid.point(i).into(),
+        })
+    };
+    let mut acc = acc;
+    Summary {
+        points: grid.len(),
+        actuation_singular: acc.actuation,
+        constraint_singular: acc.constraint,
+        in_sew: acc.in_sew,
+        feasible: acc.feasible,
+        unsolved: acc.unsolved,
+        sigma_p: stats(&mut acc.sigma_p),
+        sigma_r: stats(&mut acc.sigma_r),
+        worst_sigma_p: located(acc.worst_p),
+        worst_sigma_r: located(acc.worst_r),
+        min_margin: located(acc.min_margin),
+    }
+}
+
+/// Every grid point's result in grid order (x fastest), for `--grid-out`.
+pub fn evaluate_grid(kernel: &WorkspaceKernel, grid: &Grid, level: SimdLevel) -> Vec<PointResult> {
+    let xs = grid.axis(0);
+    let [nx, ny, nz] = grid.n;
+    let mut out = vec![PointResult::default(); grid.len()];
+    out.par_chunks_mut(nx).enumerate().for_each_init(
+        || Scratch::new(nx),
+        |scratch, (row, dst)| {
+            let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+            kernel.eval_row_at(level, &xs, y, z, scratch.out());
+            for (ix, d) in dst.iter_mut().enumerate() {
+                *d = scratch.point(ix);
+            }
+        },
+    );
+    debug_assert_eq!(out.len(), nx * ny * nz);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_statistics() {
+        let mut v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
+        let s = stats(&mut v).unwrap();
+        assert_eq!(s.p95, 95.0);
+        assert_eq!(s.max, 100.0);
+        assert!((s.mean - 50.5).abs() < 1e-12);
+        assert_eq!(stats(&mut [7.0]).unwrap().p95, 7.0);
+        assert!(stats(&mut []).is_none());
+    }
+}
