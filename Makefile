@@ -4,7 +4,7 @@ CARGO ?= cargo
 DESIGN ?= designs/prototype-mm.json
 POINTS ?= designs/prototype-mm.points.json
 
-.PHONY: all build run analyse test lint fmt bench bench-criterion clean
+.PHONY: all build run analyse workspace plots examples test lint fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -17,6 +17,27 @@ analyse: build
 	@mkdir -p reports
 	./target/release/cspr analyse $(DESIGN) --points $(POINTS) --out reports/prototype-mm.analyse.json
 	@echo "wrote reports/prototype-mm.analyse.json"
+
+# Workspace summary of the default design (grid, limits, wrench set from its spec).
+workspace: build
+	@mkdir -p reports
+	./target/release/cspr workspace $(DESIGN) --out reports/prototype-mm.workspace.json --grid-out reports/prototype-mm.grid.csv
+	@echo "wrote reports/prototype-mm.workspace.json and reports/prototype-mm.grid.csv"
+
+# Figures of the default design: a profile along the central vertical line
+# (like the paper's Fig. 3) and sigma_r / sigma_p maps at z = -900 mm (Figs. 2, 4).
+plots: build
+	@mkdir -p reports/prototype-mm
+	./target/release/cspr profile $(DESIGN) --x 0 --y 0 --z-min -3000 --z-max -50 \
+		--out reports/prototype-mm/profile.json --plot reports/prototype-mm/profile.svg
+	./target/release/cspr map $(DESIGN) --z -900 --box2d=-1400,-1000,1400,1400 --n 241,217 \
+		--out reports/prototype-mm/map.json --plot reports/prototype-mm
+	@echo "wrote reports/prototype-mm/{profile.svg,sigma_r.png,sigma_p.png}"
+
+# Refresh the figures shown in the README (deliberately committed).
+examples: plots
+	@mkdir -p reports/examples
+	cp reports/prototype-mm/profile.svg reports/prototype-mm/sigma_r.png reports/prototype-mm/sigma_p.png reports/examples/
 
 # The test command (.ci/run calls exactly this): format, lints, all tests.
 test: lint
@@ -31,6 +52,11 @@ fmt:
 
 bench: build
 	./target/release/cspr bench
+
+# The vectorised numpy evaluation of the same 10^6-point workspace summary
+# (needs python3 with numpy).
+bench-numpy:
+	python3 bench/numpy_workspace.py
 
 bench-criterion:
 	$(CARGO) bench --locked --bench kernels

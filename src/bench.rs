@@ -16,6 +16,11 @@ use crate::kernel::{
     SimdLevel,
 };
 use crate::spec::Unit;
+use crate::workspace::feasibility::{ClarabelSolver, ClosedForm, TensionLimits, TensionSolver};
+use crate::workspace::grid::Grid;
+use crate::workspace::kernel::WorkspaceKernel;
+use crate::workspace::summary::summarise;
+use crate::workspace::task::Requirement;
 
 /// What `cspr bench` prints.
 #[derive(Debug, Clone, Serialize)]
@@ -42,8 +47,38 @@ pub struct BenchReport {
     /// everything `cspr analyse` computes per pose (J, all indices, norms,
     /// worst patterns, tensions), general design, all threads
     pub full_poses_per_second: f64,
+    /// seconds for a 10^6-point workspace summary (general design, tension
+    /// limits and a wrench set, closed-form margins, both indices, statistics),
+    /// all threads
+    pub workspace_summary_1e6_points_s: f64,
+    /// the same summary's points per second
+    pub workspace_points_per_second: f64,
+    /// tension margins by the Clarabel LP (16 wrench vertices), all threads
+    pub clarabel_poses_per_second: f64,
+    /// the same margins by the closed form per pose (LU of M), all threads
+    pub closed_form_lu_poses_per_second: f64,
     /// timing rule
     pub method: &'static str,
+}
+
+/// The requirement the workspace benchmark uses: limits 1..60 N, payload up
+/// to 1 kg, accelerations up to (1, 1, 2) m/s^2.
+pub fn bench_requirement(design: &Design) -> Requirement {
+    let mut r = Requirement::static_equilibrium(design);
+    r.limits = TensionLimits { min: 1.0, max: 60.0 };
+    r.wrench.payload = [0.0, 1.0];
+    r.wrench.acceleration = [1.0, 1.0, 2.0];
+    r.explicit = true;
+    r
+}
+
+/// The 10^6-point benchmark grid (100 x 100 x 100 over the bench box).
+pub fn bench_grid() -> Grid {
+    Grid {
+        min: [-0.5, -0.5, -1.5],
+        max: [0.5, 0.5, -0.2],
+        n: [100, 100, 100],
+    }
 }
 
 /// The reference geometry; `offset` moves P off the segment midpoints
@@ -130,7 +165,29 @@ pub fn run(n: usize) -> BenchReport {
         full_out.clear();
         full_out.par_extend(points[..full_n].par_iter().map(|p| crate::pose::evaluate(&general, p)));
     });
+    let req = bench_requirement(&general);
+    let wk = WorkspaceKernel::new(&general, &req);
+    let grid = bench_grid();
+    let ws = 1.0 / rate(1, || {
+        std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
+    });
+    let lp_points = &points[..(n / 200).clamp(1, 4000)];
+    let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
+        rate(lp_points.len(), || {
+            lp_points.par_iter().for_each_init(make, |s, p| {
+                let g = crate::pose::PoseGeometry::at(&general, p);
+                let m = crate::pose::m_matrix_pairs(&general, &g.cables);
+                let _ = std::hint::black_box(s.margin(&m));
+            })
+        })
+    };
+    let clarabel = margins(&|| Box::new(ClarabelSolver::new(&req.wrench, req.limits)));
+    let lu = margins(&|| Box::new(ClosedForm::new(&req.wrench, req.limits)));
     BenchReport {
+        workspace_summary_1e6_points_s: ws,
+        workspace_points_per_second: grid.len() as f64 / ws,
+        clarabel_poses_per_second: clarabel,
+        closed_form_lu_poses_per_second: lu,
         threads: rayon::current_num_threads(),
         simd_level: level,
         poses: n,
@@ -142,6 +199,7 @@ pub fn run(n: usize) -> BenchReport {
         midpoint_poses_per_second_1_thread: midpoint_1,
         full_poses_per_second: full,
         method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
-                 single-thread figures on min(poses, 2^20) poses, full path on poses/16",
+                 single-thread figures on min(poses, 2^20) poses, full path on poses/16, \
+                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid",
     }
 }

@@ -1008,11 +1008,24 @@ fn stroke<DB: DrawingBackend>(
     width: u32,
     style: OverlayStyle,
     halo: bool,
-    s: f64,
+    z: &Sizes,
 ) -> Result<(), String> {
     let mut pieces: Vec<Vec<Pt>> = clip_polyline(pts, clip).iter().map(|p| simplify(p, 3.0)).collect();
     if style == OverlayStyle::Dashed {
-        pieces = pieces.iter().flat_map(|p| dash_polyline(p, 9.0 * s, 6.0 * s)).collect();
+        pieces = pieces.iter().flat_map(|p| dash_polyline(p, 10.0 * z.s, 8.0 * z.s)).collect();
+    }
+    if z.raster {
+        let passes: &[(RGBColor, u32)] = if halo {
+            &[(WHITE, width + 2), (colour, width)]
+        } else {
+            &[(colour, width)]
+        };
+        for &(c, wd) in passes {
+            for p in &pieces {
+                thick_polyline(root, p, c, wd)?;
+            }
+        }
+        return Ok(());
     }
     let passes: &[(RGBColor, u32)] = if halo {
         &[(WHITE, width + 2), (colour, width)]
@@ -1024,6 +1037,38 @@ fn stroke<DB: DrawingBackend>(
             let ip: Vec<(i32, i32)> = p.iter().map(|&q| ipt(q)).collect();
             root.draw(&PathElement::new(ip, c.stroke_width(wd))).map_err(de)?;
         }
+    }
+    Ok(())
+}
+
+/// A thick polyline for a bitmap: one filled quad per segment and a disc at
+/// every vertex (round joins and caps). plotters' own thick paths use miter
+/// joins, which spike at the small kinks of a dense, pixel-rounded curve.
+fn thick_polyline<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, pts: &[Pt], c: RGBColor, width: u32) -> Result<(), String> {
+    if width <= 1 {
+        let ip: Vec<(i32, i32)> = pts.iter().map(|&q| ipt(q)).collect();
+        return root.draw(&PathElement::new(ip, c.stroke_width(1))).map_err(de);
+    }
+    let r = width as f64 / 2.0;
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let l = (dx * dx + dy * dy).sqrt();
+        if l < 1e-9 {
+            continue;
+        }
+        let n = (-dy / l * r, dx / l * r);
+        let quad = vec![
+            ipt((a.0 + n.0, a.1 + n.1)),
+            ipt((b.0 + n.0, b.1 + n.1)),
+            ipt((b.0 - n.0, b.1 - n.1)),
+            ipt((a.0 - n.0, a.1 - n.1)),
+        ];
+        root.draw(&Polygon::new(quad, c.filled())).map_err(de)?;
+    }
+    let disc = (r - 0.5).round().max(1.0) as i32;
+    for &p in pts {
+        root.draw(&Circle::new(ipt(p), disc, c.filled())).map_err(de)?;
     }
     Ok(())
 }
@@ -1049,6 +1094,8 @@ fn max_text_w<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, texts: &[String
 #[derive(Debug, Clone, Copy)]
 struct Sizes {
     s: f64,
+    /// drawing into a bitmap (thick lines drawn by `thick_polyline`)
+    raster: bool,
     title: f64,
     label: f64,
     tick: f64,
@@ -1056,10 +1103,11 @@ struct Sizes {
 }
 
 impl Sizes {
-    fn for_panel(w: u32, h: u32) -> Self {
+    fn for_panel(w: u32, h: u32, raster: bool) -> Self {
         let s = ((w as f64 * h as f64).sqrt() / 700.0).clamp(0.8, 2.0);
         Sizes {
             s,
+            raster,
             title: 20.0 * s,
             label: 16.0 * s,
             tick: 14.0 * s,
@@ -1165,7 +1213,7 @@ fn draw_legend<DB: DrawingBackend>(
                     y0: yc as f64 - 5.0,
                     y1: yc as f64 + 5.0,
                 };
-                stroke(root, &pts, &clip, c, z.line() + 1, style, false, z.s * 0.8)?;
+                stroke(root, &pts, &clip, c, z.line() + 1, style, false, z)?;
             }
             Swatch::Patch(c, hatched) => {
                 let h = z.px(7.0);
@@ -1297,7 +1345,7 @@ fn lighten(c: RGBColor, f: f64) -> RGBColor {
 
 fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap) -> Result<(), String> {
     let (w, h) = root.dim_in_pixel();
-    let z = Sizes::for_panel(w, h);
+    let z = Sizes::for_panel(w, h, true);
     root.fill(&WHITE).map_err(de)?;
     let (nx, ny) = (map.nx, map.ny);
     let n = nx * ny;
@@ -1414,9 +1462,14 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     };
     let ctick_labels: Vec<String> = caxis.ticks.iter().map(|&v| caxis.label(v)).collect();
     let bar_w = z.px(22.0);
+    let low_note = if any_below && map.scale == ColourScale::Log {
+        format!("min {} (≤ 0 at bottom)", fmt_sig(raw_min, 3))
+    } else {
+        format!("min {}", fmt_sig(raw_min, 3))
+    };
     let note_texts: Vec<String> = [
         cr.clipped_hi.then(|| format!("max {}", fmt_sig(raw_max, 3))),
-        cr.clipped_lo.then(|| format!("min {}", fmt_sig(raw_min, 3))),
+        cr.clipped_lo.then(|| low_note.clone()),
     ]
     .into_iter()
     .flatten()
@@ -1507,7 +1560,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     for (o, lines) in map.overlays.iter().zip(&contours) {
         for line in lines {
             let pts: Vec<Pt> = line.iter().map(|&(x, y)| frame.to_px(x, y)).collect();
-            stroke(root, &pts, &clip, rgb(o.colour), z.line() + 1, o.style, true, z.s)?;
+            stroke(root, &pts, &clip, rgb(o.colour), z.line() + 1, o.style, true, &z)?;
         }
     }
 
@@ -1599,13 +1652,8 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
             .map_err(de)?;
         root.draw(&PathElement::new([poly, vec![tip]].concat(), BLACK.stroke_width(1)))
             .map_err(de)?;
-        let low = if any_below && map.scale == ColourScale::Log {
-            format!("min {} (≤ 0 at bottom)", fmt_sig(raw_min, 3))
-        } else {
-            format!("min {}", fmt_sig(raw_min, 3))
-        };
         let style = font(z.tick * 0.9).pos(Pos::new(HPos::Left, VPos::Top));
-        root.draw_text(&low, &style, (bx0, cy1 + z.px(3.0))).map_err(de)?;
+        root.draw_text(&low_note, &style, (bx0, cy1 + z.px(3.0))).map_err(de)?;
     }
     let label_x = bx0 + bar_w + z.px(8.0) + max_text_w(root, &ctick_labels, z.tick) as i32 + z.px(10.0);
     let label_style = font(z.label)
@@ -1635,7 +1683,7 @@ fn draw_line_panel<DB: DrawingBackend>(
     area: IRect,
     plot: &LinePlot,
 ) -> Result<(), String> {
-    let z = Sizes::for_panel(area.w, area.h);
+    let z = Sizes::for_panel(area.w, area.h, false);
     root.draw(&Rectangle::new(
         [(area.x, area.y), (area.x + area.w as i32, area.y + area.h as i32)],
         WHITE.filled(),
@@ -1772,7 +1820,7 @@ fn draw_line_panel<DB: DrawingBackend>(
                         .map_err(de)?;
                 }
             } else if run.len() >= 2 {
-                stroke(root, run, &clip, c, z.line(), s.style, false, z.s)?;
+                stroke(root, run, &clip, c, z.line(), s.style, false, &z)?;
             }
             run.clear();
             Ok(())
@@ -2105,6 +2153,86 @@ mod tests {
         line_svg(&r, &empty, (600, 400)).unwrap();
         assert!(std::fs::read_to_string(&r).unwrap().contains("no finite values"));
         keep(&r);
+    }
+
+    #[test]
+    fn odd_inputs_draw_without_panicking() {
+        let dir = tempfile::tempdir().unwrap();
+        // wide strip (no equal aspect), log scale with zeros, negatives and a huge outlier
+        let (nx, ny) = (50, 12);
+        let mut v: Vec<f64> = (0..nx * ny).map(|i| 1.0 + (i % nx) as f64).collect();
+        v[3] = 0.0;
+        v[4] = -2.0;
+        v[5] = 1e30;
+        v[6] = f64::NEG_INFINITY;
+        let map = Heatmap {
+            title: "strip".into(),
+            x_label: "x [mm]".into(),
+            y_label: "z [mm]".into(),
+            colour_label: "pi_A [-]".into(),
+            x: (0.0, 2.0e6),
+            y: (-5.0e-4, 5.0e-4),
+            nx,
+            ny,
+            values: &v,
+            mask: None,
+            scale: ColourScale::Log,
+            overlays: vec![],
+            markers: vec![(1.0e6, 0.0, "centre".into()), (9.0e9, 0.0, "far away".into())],
+        };
+        let p = dir.path().join("strip.png");
+        heatmap_png(&p, &map, (900, 400)).unwrap();
+        keep(&p);
+        let mut lin = map.clone();
+        lin.scale = ColourScale::Linear;
+        let p = dir.path().join("strip-linear.png");
+        heatmap_png(&p, &lin, (900, 400)).unwrap();
+        keep(&p);
+        // isolated points, a constant series, negatives on a log axis, one point
+        let plot = LinePlot {
+            title: "odd series".into(),
+            x_label: "t [s]".into(),
+            y_label: "f [-]".into(),
+            series: vec![
+                Series {
+                    label: "isolated".into(),
+                    colour: (0, 0, 200),
+                    xs: vec![0.0, 1.0, 2.0, 3.0, 4.0],
+                    ys: vec![1.0, f64::NAN, 2.0, f64::NAN, -1.0],
+                    style: OverlayStyle::Solid,
+                },
+                Series {
+                    label: "constant".into(),
+                    colour: (200, 0, 0),
+                    xs: vec![0.0, 4.0],
+                    ys: vec![3.0, 3.0],
+                    style: OverlayStyle::Dashed,
+                },
+                Series {
+                    label: "empty".into(),
+                    colour: (0, 0, 0),
+                    xs: vec![],
+                    ys: vec![],
+                    style: OverlayStyle::Solid,
+                },
+            ],
+            log_y: true,
+            markers: vec![(f64::NAN, 1.0, "nan".into()), (2.0, 2.0, "two".into())],
+        };
+        let p = dir.path().join("odd.svg");
+        line_svg(&p, &plot, (700, 450)).unwrap();
+        keep(&p);
+        let single = LinePlot {
+            series: vec![Series {
+                label: "one point".into(),
+                colour: (0, 0, 0),
+                xs: vec![5.0],
+                ys: vec![0.0],
+                style: OverlayStyle::Solid,
+            }],
+            ..LinePlot::default()
+        };
+        line_svg(&dir.path().join("one.svg"), &single, (400, 300)).unwrap();
     }
 
     #[test]

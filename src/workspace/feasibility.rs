@@ -981,3 +981,46 @@ mod tests {
         );
     }
 }
+#[cfg(test)]
+mod explore {
+    use super::*;
+    use crate::design::Vec3;
+    fn min_pivot(m: &Matrix6<f64>) -> f64 {
+        let mut fm: f64 = 0.0; let mut mm: f64 = 0.0;
+        for c in 0..6 { for r in 0..6 { if r < 3 { fm = fm.max(m[(r,c)].abs()) } else { mm = mm.max(m[(r,c)].abs()) } } }
+        let mut sc = *m; for c in 0..6 { for r in 0..6 { sc[(r,c)] /= if r < 3 { fm } else { mm }; } }
+        let u = sc.lu().u(); (0..6).map(|i| u[(i,i)].abs()).fold(f64::INFINITY, f64::min)
+    }
+    #[test]
+    fn explore_hard() {
+        let designs = [crate::bench::reference_design(Vec3::new(0.013,-0.021,0.008)), crate::bench::reference_design(Vec3::zeros()), crate::design::Design::from_spec(&crate::spec::DesignSpec::from_file(std::path::Path::new("designs/asymmetric-mm.json")).unwrap(), "x").unwrap()];
+        let tol = 1e-9;
+        let mut rows = vec![];
+        for d in &designs {
+            let set = WrenchSet { mass: d.mass, gravity: d.gravity, payload: [0.0, 2.0], acceleration: [2.0, 2.0, 3.0] };
+            let s = 1.0 / d.unit.metres();
+            let c = d.a_star.iter().sum::<Vec3>() / 3.0;
+            let mut pts = vec![];
+            for k in 0..60 { let eps = 10f64.powf(-14.0 + 13.0 * k as f64 / 59.0); for (x,y) in [(0.1,0.2),(-0.3,0.05),(0.0,0.0),(0.5,-0.5)] { pts.push(c + Vec3::new(x, y, -eps) * s); pts.push(c + Vec3::new(x,y,eps)*s); } }
+            // grid too
+            for ix in 0..13 { for iy in 0..13 { for iz in 0..16 { pts.push(Vec3::new(-0.6 + 0.1*ix as f64, -0.6+0.1*iy as f64, -1.6+0.1*iz as f64) * s); }}}
+            for limits in [TensionLimits{min:1.0,max:400.0}, TensionLimits::default()] {
+                let mut cf = ClosedForm::new(&set, limits);
+                let st = DefaultSettings { tol_gap_abs: tol, tol_gap_rel: tol, tol_feas: tol, tol_infeas_abs: tol, tol_infeas_rel: tol, ..lp_settings() };
+                let mut lp = ClarabelSolver::new(&set, limits).with_settings(st.clone()).with_singularity_check(false);
+                for p in &pts {
+                    let m = crate::pose::m_matrix_pairs(d, &crate::pose::pair_cables(d, p));
+                    let pv = min_pivot(&m);
+                    let det = crate::pose::evaluate(d, p).det_m_sup;
+                    let a = cf.margin(&m);
+                    let b = lp.margin(&m);
+                    rows.push((pv, det, format!("{a:?}"), match (&a,&b) { (Ok(a), Ok(b)) => format!("{:.2e}", (a-b).abs()/a.abs().max(1.0)), _ => format!("{b:?}") }));
+                }
+            }
+        }
+        rows.sort_by(|a,b| a.0.partial_cmp(&b.0).unwrap());
+        for r in rows.iter().filter(|r| r.0 < 1e-2) { println!("{:.2e} det {:.2e} {} {}", r.0, r.1, r.2, r.3); }
+        let grid_min = rows.iter().filter(|r| r.1.abs() > 1e-2).map(|r| r.0).fold(f64::INFINITY, f64::min);
+        println!("grid min pivot {grid_min:e}");
+    }
+}
