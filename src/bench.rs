@@ -168,9 +168,10 @@ pub fn run(n: usize) -> BenchReport {
     let req = bench_requirement(&general);
     let wk = WorkspaceKernel::new(&general, &req);
     let grid = bench_grid();
-    let ws = 1.0 / rate(1, || {
-        std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
-    });
+    let ws = 1.0
+        / rate(1, || {
+            std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
+        });
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
         rate(lp_points.len(), || {

@@ -33,6 +33,8 @@ const FONT: &str = "sans-serif";
 /// Smallest and largest accepted image side, pixels.
 const MIN_SIZE: (u32, u32) = (200, 150);
 const MAX_SIDE: u32 = 16384;
+/// SVGs are drawn in a coordinate system this many times finer than shown.
+const SVG_OVERSAMPLE: u32 = 2;
 
 /// Neutral grey for singular / undefined (non-finite) cells.
 const UNDEFINED_GREY: RGBColor = RGBColor(150, 150, 150);
@@ -108,7 +110,10 @@ pub struct Heatmap<'a> {
     pub scale: ColourScale,
     /// Zero-level contours drawn over the map.
     pub overlays: Vec<Overlay>,
-    /// Labelled points (x, y, label): numbered on the map, listed in the legend.
+    /// Labelled points (x, y, label). Short labels (at most 8 characters
+    /// each) are written next to the points; otherwise the points are
+    /// numbered and the labels listed in the legend. Points off the map are
+    /// listed as "(off the plot)".
     pub markers: Vec<(f64, f64, String)>,
 }
 
@@ -141,8 +146,8 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Logarithmic y axis (decade ticks).
     pub log_y: bool,
-    /// Labelled points (x, y, label), e.g. the located minima: numbered on
-    /// the plot, listed in the legend.
+    /// Labelled points (x, y, label), e.g. the located minima; labelled
+    /// like [`Heatmap::markers`].
     pub markers: Vec<(f64, f64, String)>,
 }
 
@@ -227,15 +232,18 @@ pub fn line_svgs_stacked(path: &Path, plots: &[LinePlot], size: (u32, u32)) -> R
         validate_line_plot(p).map_err(invalid)?;
     }
     ensure_font(path)?;
-    write_svg_atomic(path, size, |root| {
+    // drawn at SVG_OVERSAMPLE times the size (plotters' coordinates are whole
+    // pixels: this halves the rounding kinks of the curves), shown at `size`
+    let k = SVG_OVERSAMPLE;
+    write_svg_atomic(path, (size.0 * k, size.1 * k), size, |root| {
         for (i, p) in plots.iter().enumerate() {
             let rect = IRect {
                 x: 0,
-                y: (i as u32 * panel_h) as i32,
-                w: size.0,
-                h: panel_h,
+                y: (i as u32 * panel_h * k) as i32,
+                w: size.0 * k,
+                h: panel_h * k,
             };
-            draw_line_panel(root, rect, p)?;
+            draw_line_panel(root, rect, p, k)?;
         }
         Ok(())
     })
@@ -480,8 +488,9 @@ where
     result
 }
 
-/// Render with `draw` into an SVG string and write it atomically.
-fn write_svg_atomic<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
+/// Render with `draw` into an SVG string of `size` user units, shown as
+/// `shown` pixels (the viewBox keeps `size`), and write it atomically.
+fn write_svg_atomic<F>(path: &Path, size: (u32, u32), shown: (u32, u32), draw: F) -> Result<(), PlotError>
 where
     F: FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 {
@@ -497,6 +506,11 @@ where
             message: e.to_string(),
         })?;
     }
+    let svg = svg.replacen(
+        &format!("width=\"{}\" height=\"{}\"", size.0, size.1),
+        &format!("width=\"{}\" height=\"{}\"", shown.0, shown.1),
+        1,
+    );
     crate::io::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError::Write {
         path: path_str(path),
         source: e.source,
@@ -599,7 +613,7 @@ fn linear_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
     }
     let first = (lo / step - 1e-9).ceil() as i64;
     let last = (hi / step + 1e-9).floor() as i64;
-    let ticks = (first..=last.min(first + 100))
+    let ticks = (first..=last.min(first.saturating_add(100)))
         .map(|k| {
             let v = k as f64 * step;
             if v.abs() < step * 1e-9 {
@@ -840,13 +854,13 @@ impl Frame {
             py: (a.1 as f64, b.1 as f64),
         }
     }
-    fn to_px(&self, x: f64, y: f64) -> (f64, f64) {
+    fn px_of(&self, x: f64, y: f64) -> (f64, f64) {
         (
             self.px.0 + (x - self.x.0) / (self.x.1 - self.x.0) * (self.px.1 - self.px.0),
             self.py.0 + (y - self.y.0) / (self.y.1 - self.y.0) * (self.py.1 - self.py.0),
         )
     }
-    fn from_px(&self, px: f64, py: f64) -> (f64, f64) {
+    fn data_at(&self, px: f64, py: f64) -> (f64, f64) {
         (
             self.x.0 + (px - self.px.0) / (self.px.1 - self.px.0) * (self.x.1 - self.x.0),
             self.y.0 + (py - self.py.0) / (self.py.1 - self.py.0) * (self.y.1 - self.y.0),
@@ -1010,9 +1024,13 @@ fn stroke<DB: DrawingBackend>(
     halo: bool,
     z: &Sizes,
 ) -> Result<(), String> {
-    let mut pieces: Vec<Vec<Pt>> = clip_polyline(pts, clip).iter().map(|p| simplify(p, 3.0)).collect();
+    let min_px = if z.raster { 3.0 } else { 0.75 * z.s };
+    let mut pieces: Vec<Vec<Pt>> = clip_polyline(pts, clip).iter().map(|p| simplify(p, min_px)).collect();
     if style == OverlayStyle::Dashed {
-        pieces = pieces.iter().flat_map(|p| dash_polyline(p, 10.0 * z.s, 8.0 * z.s)).collect();
+        pieces = pieces
+            .iter()
+            .flat_map(|p| dash_polyline(p, 10.0 * z.s, 8.0 * z.s))
+            .collect();
     }
     if z.raster {
         let passes: &[(RGBColor, u32)] = if halo {
@@ -1044,7 +1062,12 @@ fn stroke<DB: DrawingBackend>(
 /// A thick polyline for a bitmap: one filled quad per segment and a disc at
 /// every vertex (round joins and caps). plotters' own thick paths use miter
 /// joins, which spike at the small kinks of a dense, pixel-rounded curve.
-fn thick_polyline<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, pts: &[Pt], c: RGBColor, width: u32) -> Result<(), String> {
+fn thick_polyline<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    pts: &[Pt],
+    c: RGBColor,
+    width: u32,
+) -> Result<(), String> {
     if width <= 1 {
         let ip: Vec<(i32, i32)> = pts.iter().map(|&q| ipt(q)).collect();
         return root.draw(&PathElement::new(ip, c.stroke_width(1))).map_err(de);
@@ -1114,8 +1137,22 @@ impl Sizes {
             legend: 14.0 * s,
         }
     }
+    /// The same sizes in a coordinate system `k` times finer.
+    fn scaled(mut self, k: u32) -> Self {
+        let k = k as f64;
+        self.s *= k;
+        self.title *= k;
+        self.label *= k;
+        self.tick *= k;
+        self.legend *= k;
+        self
+    }
     fn px(&self, v: f64) -> i32 {
         (v * self.s).round() as i32
+    }
+    /// Width of thin lines (frames, ticks).
+    fn thin(&self) -> u32 {
+        self.s.round().max(1.0) as u32
     }
     fn line(&self) -> u32 {
         (2.0 * self.s).round().max(1.0) as u32
@@ -1133,17 +1170,27 @@ struct LegendEntry {
     text: String,
 }
 
+/// Markers are numbered on the plot (and explained in the legend) when any
+/// label is long; short labels are written next to the points themselves.
+fn markers_numbered(markers: &[(f64, f64, String)]) -> bool {
+    markers.iter().any(|m| m.2.chars().count() > 8)
+}
+
+/// Legend entries of the markers: all of them when numbered, else only
+/// those that are off the plot.
 fn marker_entries(markers: &[(f64, f64, String)], shown: &[bool]) -> Vec<LegendEntry> {
+    let numbered = markers_numbered(markers);
     markers
         .iter()
         .zip(shown)
         .enumerate()
+        .filter(|(_, (_, &on))| numbered || !on)
         .map(|(i, ((_, _, label), &on))| LegendEntry {
             swatch: Swatch::Marker,
-            text: if on {
-                format!("{}: {label}", i + 1)
-            } else {
-                format!("{}: {label} (off the plot)", i + 1)
+            text: match (numbered, on) {
+                (true, true) => format!("{}: {label}", i + 1),
+                (true, false) => format!("{}: {label} (off the plot)", i + 1),
+                (false, _) => format!("{label} (off the plot)"),
             },
         })
         .collect()
@@ -1213,6 +1260,15 @@ fn draw_legend<DB: DrawingBackend>(
                     y0: yc as f64 - 5.0,
                     y1: yc as f64 + 5.0,
                 };
+                // a light line (e.g. white on the map) gets a dark backing
+                if 0.299 * c.0 as f64 + 0.587 * c.1 as f64 + 0.114 * c.2 as f64 > 190.0 {
+                    let h = z.px(5.0);
+                    root.draw(&Rectangle::new(
+                        [(x0 - z.px(2.0), yc - h), (x0 + sw + z.px(2.0), yc + h)],
+                        RGBColor(90, 90, 90).filled(),
+                    ))
+                    .map_err(de)?;
+                }
                 stroke(root, &pts, &clip, c, z.line() + 1, style, false, z)?;
             }
             Swatch::Patch(c, hatched) => {
@@ -1222,7 +1278,7 @@ fn draw_legend<DB: DrawingBackend>(
                 if hatched {
                     hatch_rect(root, a, b)?;
                 }
-                root.draw(&Rectangle::new([a, b], DARK_GREY.stroke_width(1)))
+                root.draw(&Rectangle::new([a, b], DARK_GREY.stroke_width(z.thin())))
                     .map_err(de)?;
             }
             Swatch::Marker => draw_marker_symbol(root, (x0 + sw / 2, yc), z)?,
@@ -1257,27 +1313,29 @@ fn draw_marker_symbol<DB: DrawingBackend>(
     root.draw(&Circle::new(c, r, WHITE.filled())).map_err(de)?;
     root.draw(&Circle::new(c, r, BLACK.stroke_width(z.line())))
         .map_err(de)?;
-    root.draw(&Circle::new(c, 1, BLACK.filled())).map_err(de)?;
+    root.draw(&Circle::new(c, z.px(1.2).max(1), BLACK.filled()))
+        .map_err(de)?;
     Ok(())
 }
 
-/// Numbered markers in pixel space; returns which were inside the plot.
+/// Numbered markers in pixel space (those outside `clip` are skipped).
 fn draw_markers<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     markers: &[(f64, f64, String)],
     to_px: impl Fn(f64, f64) -> Option<Pt>,
     clip: &PixRect,
     z: &Sizes,
-) -> Result<Vec<bool>, String> {
-    let mut shown = Vec::with_capacity(markers.len());
-    for (i, (mx, my, _)) in markers.iter().enumerate() {
-        let p = to_px(*mx, *my).filter(|&p| clip.contains(p));
-        shown.push(p.is_some());
-        let Some(p) = p else { continue };
+) -> Result<(), String> {
+    let numbered = markers_numbered(markers);
+    for (i, (mx, my, label)) in markers.iter().enumerate() {
+        let Some(p) = to_px(*mx, *my).filter(|&p| clip.contains(p)) else {
+            continue;
+        };
         let c = ipt(p);
         draw_marker_symbol(root, c, z)?;
-        // number in a small white box, up and right of the point (left if near the edge)
-        let num = format!("{}", i + 1);
+        // number (or short label) in a small white box, up and right of the
+        // point (left / below when near the edge)
+        let num = if numbered { format!("{}", i + 1) } else { label.clone() };
         let (tw, th) = text_size(root, &num, z.tick);
         let pad = z.px(2.0);
         let right = (c.0 + z.px(7.0) + tw as i32 + 2 * pad) as f64 <= clip.x1;
@@ -1294,12 +1352,13 @@ fn draw_markers<DB: DrawingBackend>(
         };
         let (a, b) = ((x0, y0), (x0 + tw as i32 + 2 * pad, y0 + th as i32 + 2 * pad));
         root.draw(&Rectangle::new([a, b], WHITE.filled())).map_err(de)?;
-        root.draw(&Rectangle::new([a, b], BLACK.stroke_width(1))).map_err(de)?;
+        root.draw(&Rectangle::new([a, b], BLACK.stroke_width(z.thin())))
+            .map_err(de)?;
         let style = font(z.tick).pos(Pos::new(HPos::Center, VPos::Center));
         root.draw_text(&num, &style, ((a.0 + b.0) / 2, (a.1 + b.1) / 2))
             .map_err(de)?;
     }
-    Ok(shown)
+    Ok(())
 }
 
 fn draw_centred_note<DB: DrawingBackend>(
@@ -1314,7 +1373,8 @@ fn draw_centred_note<DB: DrawingBackend>(
     let a = (c.0 - tw as i32 / 2 - pad, c.1 - th as i32 / 2 - pad);
     let b = (c.0 + tw as i32 / 2 + pad, c.1 + th as i32 / 2 + pad);
     root.draw(&Rectangle::new([a, b], WHITE.filled())).map_err(de)?;
-    root.draw(&Rectangle::new([a, b], BLACK.stroke_width(1))).map_err(de)?;
+    root.draw(&Rectangle::new([a, b], BLACK.stroke_width(z.thin())))
+        .map_err(de)?;
     let style = font(z.label).pos(Pos::new(HPos::Center, VPos::Center));
     root.draw_text(text, &style, c).map_err(de)
 }
@@ -1364,20 +1424,19 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
         .collect();
     let any_undefined = t.iter().any(|v| v.is_nan());
     let any_outside = map.mask.is_some_and(|m| m.iter().any(|&b| !b));
+    // the colour range comes from the region of interest when it has finite values
+    let use_inside = (0..n).any(|i| inside(i) && t[i].is_finite());
+    let counted = |i: usize| !use_inside || inside(i);
     let mut pool: Vec<f64> = (0..n)
-        .filter(|&i| inside(i) && t[i].is_finite())
+        .filter(|&i| counted(i) && t[i].is_finite())
         .map(|i| t[i])
         .collect();
-    if pool.is_empty() {
-        pool = t.iter().copied().filter(|v| v.is_finite()).collect();
-    }
-    let raw_pool: Vec<f64> = (0..n)
-        .filter(|&i| map.values[i].is_finite() && (inside(i) || !(0..n).any(|j| inside(j) && t[j].is_finite())))
-        .map(|i| map.values[i])
-        .collect();
-    let raw_min = raw_pool.iter().copied().fold(f64::INFINITY, f64::min);
-    let raw_max = raw_pool.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let any_below = (0..n).any(|i| t[i] == f64::NEG_INFINITY);
+    let (raw_min, raw_max) = (0..n)
+        .filter(|&i| counted(i) && map.values[i].is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+            (lo.min(map.values[i]), hi.max(map.values[i]))
+        });
+    let any_below = (0..n).any(|i| counted(i) && t[i] == f64::NEG_INFINITY);
     let range = robust_range(&mut pool, 0.01, 1.0, 0.0);
     let no_data = range.is_none();
     let mut cr = range.unwrap_or(DataRange {
@@ -1431,25 +1490,21 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
             text: "outside region of interest".into(),
         });
     }
-    let marker_shown_guess = vec![true; map.markers.len()];
-    let legend_probe = marker_entries(&map.markers, &marker_shown_guess);
+    let dxc = (map.x.1 - map.x.0) / (nx - 1) as f64;
+    let dyc = (map.y.1 - map.y.0) / (ny - 1) as f64;
+    let (xlo, xhi) = (map.x.0 - dxc / 2.0, map.x.1 + dxc / 2.0);
+    let (ylo, yhi) = (map.y.0 - dyc / 2.0, map.y.1 + dyc / 2.0);
+    let shown: Vec<bool> = map
+        .markers
+        .iter()
+        .map(|&(mx, my, _)| (xlo..=xhi).contains(&mx) && (ylo..=yhi).contains(&my))
+        .collect();
+    entries.extend(marker_entries(&map.markers, &shown));
 
     // layout
     let pad = z.px(12.0);
     let title_h = (z.title * 1.9).ceil() as i32;
-    let all_entries_len = entries.len() + legend_probe.len();
-    let legend_h = {
-        let mut probe: Vec<LegendEntry> = Vec::with_capacity(all_entries_len);
-        for e in &entries {
-            probe.push(LegendEntry {
-                swatch: Swatch::Marker,
-                text: e.text.clone(),
-            });
-        }
-        probe.extend(legend_probe);
-        // room for "(off the plot)" suffixes is not reserved: they are rare
-        legend_height(root, &probe, w - 2 * pad as u32, &z) as i32
-    };
+    let legend_h = legend_height(root, &entries, w - 2 * pad as u32, &z) as i32;
     let xl = (z.tick * 1.3 + z.label * 1.6 + 10.0 * z.s).ceil() as i32; // x label area
     let top_note = (z.tick * 1.6).ceil() as i32; // room above the plot for the colour-bar note
     let avail_h = h as i32 - title_h - legend_h - xl - top_note - pad;
@@ -1481,10 +1536,6 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
         + (z.label * 1.3).ceil() as i32;
 
     // y axis ticks and label area (first guess of the height)
-    let dxc = (map.x.1 - map.x.0) / (nx - 1) as f64;
-    let dyc = (map.y.1 - map.y.0) / (ny - 1) as f64;
-    let (xlo, xhi) = (map.x.0 - dxc / 2.0, map.x.1 + dxc / 2.0);
-    let (ylo, yhi) = (map.y.0 - dyc / 2.0, map.y.1 + dyc / 2.0);
     let y_target = |ph: i32| ((ph as f64 / (55.0 * z.s)) as usize).clamp(2, 10);
     let mut yaxis = linear_axis(ylo, yhi, y_target(avail_h));
     let ylabels: Vec<String> = yaxis.ticks.iter().map(|&v| yaxis.label(v)).collect();
@@ -1536,12 +1587,12 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     let (cy0, cy1) = (clip.y0.round() as i32, clip.y1.round() as i32);
     let cols: Vec<usize> = (cx0..=cx1)
         .map(|px| {
-            let (x, _) = frame.from_px(px as f64, frame.py.0);
+            let (x, _) = frame.data_at(px as f64, frame.py.0);
             (((x - map.x.0) / dxc).round().max(0.0) as usize).min(nx - 1)
         })
         .collect();
     for py in cy0..=cy1 {
-        let (_, y) = frame.from_px(frame.px.0, py as f64);
+        let (_, y) = frame.data_at(frame.px.0, py as f64);
         let iy = (((y - map.y.0) / dyc).round().max(0.0) as usize).min(ny - 1);
         for (k, px) in (cx0..=cx1).enumerate() {
             let i = iy * nx + cols[k];
@@ -1559,7 +1610,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     // overlays: zero contours
     for (o, lines) in map.overlays.iter().zip(&contours) {
         for line in lines {
-            let pts: Vec<Pt> = line.iter().map(|&(x, y)| frame.to_px(x, y)).collect();
+            let pts: Vec<Pt> = line.iter().map(|&(x, y)| frame.px_of(x, y)).collect();
             stroke(root, &pts, &clip, rgb(o.colour), z.line() + 1, o.style, true, &z)?;
         }
     }
@@ -1568,24 +1619,25 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     chart
         .configure_mesh()
         .disable_mesh()
+        .axis_style(BLACK.stroke_width(z.thin()))
+        .set_all_tick_mark_size(z.px(5.0))
         .x_desc(map.x_label.as_str())
         .y_desc(map.y_label.as_str())
         .label_style(font(z.tick))
         .axis_desc_style(font(z.label))
         .draw()
         .map_err(de)?;
-    root.draw(&Rectangle::new([(cx0, cy0), (cx1, cy1)], BLACK.stroke_width(1)))
+    root.draw(&Rectangle::new([(cx0, cy0), (cx1, cy1)], BLACK.stroke_width(z.thin())))
         .map_err(de)?;
 
     // markers
-    let shown = draw_markers(
+    draw_markers(
         root,
         &map.markers,
-        |x, y| (x.is_finite() && y.is_finite()).then(|| frame.to_px(x, y)),
+        |x, y| (x.is_finite() && y.is_finite()).then(|| frame.px_of(x, y)),
         &clip,
         &z,
     )?;
-    entries.extend(marker_entries(&map.markers, &shown));
 
     if no_data {
         draw_centred_note(root, "no finite values", &clip, &z)?;
@@ -1605,7 +1657,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     }
     root.draw(&Rectangle::new(
         [(bx0, bar_top), (bx0 + bar_w, bar_bot)],
-        BLACK.stroke_width(1),
+        BLACK.stroke_width(z.thin()),
     ))
     .map_err(de)?;
     let tick_style = font(z.tick).pos(Pos::new(HPos::Left, VPos::Center));
@@ -1614,7 +1666,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
             let y = bar_y(*tv).round() as i32;
             root.draw(&PathElement::new(
                 vec![(bx0 + bar_w - z.px(5.0), y), (bx0 + bar_w + z.px(4.0), y)],
-                BLACK.stroke_width(1),
+                BLACK.stroke_width(z.thin()),
             ))
             .map_err(de)?;
             root.draw_text(label, &tick_style, (bx0 + bar_w + z.px(7.0), y))
@@ -1624,7 +1676,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
             let y = bar_y(m).round() as i32;
             root.draw(&PathElement::new(
                 vec![(bx0 + bar_w - z.px(3.0), y), (bx0 + bar_w, y)],
-                BLACK.stroke_width(1),
+                BLACK.stroke_width(z.thin()),
             ))
             .map_err(de)?;
         }
@@ -1636,8 +1688,11 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
         let poly = vec![tip, (bx0, bar_top), (bx0 + bar_w, bar_top)];
         root.draw(&Polygon::new(poly.clone(), viridis(1.0).filled()))
             .map_err(de)?;
-        root.draw(&PathElement::new([poly, vec![tip]].concat(), BLACK.stroke_width(1)))
-            .map_err(de)?;
+        root.draw(&PathElement::new(
+            [poly, vec![tip]].concat(),
+            BLACK.stroke_width(z.thin()),
+        ))
+        .map_err(de)?;
         root.draw_text(
             &format!("max {}", fmt_sig(raw_max, 3)),
             &note_style,
@@ -1650,8 +1705,11 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
         let poly = vec![tip, (bx0, bar_bot), (bx0 + bar_w, bar_bot)];
         root.draw(&Polygon::new(poly.clone(), viridis(0.0).filled()))
             .map_err(de)?;
-        root.draw(&PathElement::new([poly, vec![tip]].concat(), BLACK.stroke_width(1)))
-            .map_err(de)?;
+        root.draw(&PathElement::new(
+            [poly, vec![tip]].concat(),
+            BLACK.stroke_width(z.thin()),
+        ))
+        .map_err(de)?;
         let style = font(z.tick * 0.9).pos(Pos::new(HPos::Left, VPos::Top));
         root.draw_text(&low_note, &style, (bx0, cy1 + z.px(3.0))).map_err(de)?;
     }
@@ -1678,12 +1736,16 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
 // line plots
 // ---------------------------------------------------------------------------
 
+/// One line-plot panel in `area` (absolute coordinates), which is `k` times
+/// finer than the pixels it is shown with.
 fn draw_line_panel<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: IRect,
     plot: &LinePlot,
+    k: u32,
 ) -> Result<(), String> {
-    let z = Sizes::for_panel(area.w, area.h, false);
+    let k = k.max(1);
+    let z = Sizes::for_panel(area.w / k, area.h / k, false).scaled(k);
     root.draw(&Rectangle::new(
         [(area.x, area.y), (area.x + area.w as i32, area.y + area.h as i32)],
         WHITE.filled(),
@@ -1755,8 +1817,12 @@ fn draw_line_panel<DB: DrawingBackend>(
             text: s.label.clone(),
         })
         .collect();
-    let n_series = entries.len();
-    entries.extend(marker_entries(&plot.markers, &vec![true; plot.markers.len()]));
+    let shown: Vec<bool> = plot
+        .markers
+        .iter()
+        .map(|&(mx, my, _)| ok_y(my) && (xlo..=xhi).contains(&mx) && (ylo..=yhi).contains(&ty(my)))
+        .collect();
+    entries.extend(marker_entries(&plot.markers, &shown));
 
     // layout
     let pad = z.px(10.0);
@@ -1779,7 +1845,9 @@ fn draw_line_panel<DB: DrawingBackend>(
     if pw < 50 || ph < 40 {
         return Err(format!(
             "panel '{}' ({} x {} px) is too small for the plot, its labels and legend",
-            plot.title, area.w, area.h
+            plot.title,
+            area.w / k,
+            area.h / k
         ));
     }
     let xaxis = linear_axis(xlo, xhi, ((pw as f64 / (85.0 * z.s)) as usize).clamp(2, 10));
@@ -1797,8 +1865,10 @@ fn draw_line_panel<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .bold_line_style(GRID_GREY.stroke_width(1))
-        .light_line_style(MINOR_GREY.stroke_width(1))
+        .axis_style(BLACK.stroke_width(z.thin()))
+        .set_all_tick_mark_size(z.px(5.0))
+        .bold_line_style(GRID_GREY.stroke_width(z.thin()))
+        .light_line_style(MINOR_GREY.stroke_width(z.thin()))
         .x_desc(plot.x_label.as_str())
         .y_desc(plot.y_label.as_str())
         .label_style(font(z.tick))
@@ -1827,7 +1897,7 @@ fn draw_line_panel<DB: DrawingBackend>(
         };
         for (&x, &y) in s.xs.iter().zip(&s.ys) {
             if x.is_finite() && ok_y(y) {
-                run.push(frame.to_px(x, ty(y)));
+                run.push(frame.px_of(x, ty(y)));
             } else {
                 flush(&mut run)?;
             }
@@ -1836,19 +1906,17 @@ fn draw_line_panel<DB: DrawingBackend>(
     }
     root.draw(&Rectangle::new(
         [ipt((clip.x0, clip.y0)), ipt((clip.x1, clip.y1))],
-        BLACK.stroke_width(1),
+        BLACK.stroke_width(z.thin()),
     ))
     .map_err(de)?;
 
-    let shown = draw_markers(
+    draw_markers(
         root,
         &plot.markers,
-        |x, y| (x.is_finite() && ok_y(y)).then(|| frame.to_px(x, ty(y))),
+        |x, y| (x.is_finite() && ok_y(y)).then(|| frame.px_of(x, ty(y))),
         &clip,
         &z,
     )?;
-    entries.truncate(n_series);
-    entries.extend(marker_entries(&plot.markers, &shown));
     if no_data {
         draw_centred_note(root, "no finite values", &clip, &z)?;
     }
@@ -2045,6 +2113,10 @@ mod tests {
         let missing = dir.path().join("no/such/dir/out.png");
         let e = heatmap_png(&missing, &map, (600, 400)).unwrap_err().to_string();
         assert!(e.contains("out.png") && e.contains("cannot write output"), "{e}");
+        // a legend too tall for the image: a drawing error, and no partial file
+        map.markers = (0..80).map(|i| (0.5, 0.5, format!("marker number {i}"))).collect();
+        let e = heatmap_png(&p, &map, (300, 200)).unwrap_err().to_string();
+        assert!(e.contains("bad.png") && e.contains("too small"), "{e}");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 

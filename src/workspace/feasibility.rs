@@ -183,13 +183,25 @@ pub fn closed_form_margin_from_jp(j_p: &Matrix3x6<f64>, set: &WrenchSet, limits:
 /// depend on the length unit (the moment rows carry it) and the scaled matrix
 /// has max-norm 1. M is declared singular when the LU factorisation with
 /// partial pivoting of that scaled matrix has a pivot |U_ii| below this
-/// value. A pivot of 1e-10 means a reciprocal condition number of order
-/// 1e-10: the tensions there are ~1e10 times the load (the margin is hugely
-/// negative anyway) and carry relative rounding errors of ~1e-6 (eps times
-/// the condition number), so no meaningful margin is lost. The threshold is
-/// of the order of the pose classifier's det(M_sup) tolerance (1e-9,
-/// [`crate::defaults::Tolerances`]), a comparable dimensionless measure.
-pub const SINGULAR_PIVOT_TOL: f64 = 1e-10;
+/// value (or M is not finite, or a block is zero).
+///
+/// Why 1e-6. Near the actuation singularity the smallest pivot tracks
+/// |det M_sup| closely (and the constraint one tracks pi_A normalised), so the
+/// pivot is roughly the relative distance to the singular surface; the
+/// tensions grow like load / pivot. Measured on the three test designs while
+/// approaching plane Pi: with pivots >= 1e-6 the LP always solved and agreed
+/// with the closed form to <= 5e-7 relative; between 1e-8 and 1e-7 it failed
+/// (InsufficientProgress, MaxIterations, false infeasibility) or was off by
+/// up to 100 %, and below ~1e-9 it was mostly unusable, while the closed form
+/// stays accurate to ~eps / pivot. A pivot of 1e-6 means tensions of order
+/// 1e6 times the load (within ~1e-6 of the design size from the singular
+/// surface), physically meaningless, so both solvers call such poses
+/// singular and agree on that set. The pose classifier's det(M_sup) and pi_A
+/// tolerances ([`crate::defaults::Tolerances`], 1e-9) are tighter: poses
+/// with 1e-9 < |det M_sup| < ~1e-6 have finite J_p in
+/// [`crate::pose::evaluate`] (and in [`closed_form_margin_from_jp`]) but are
+/// `Singular` here. The test grids' smallest pivot is ~4e-4.
+pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
 
 /// M scaled by blocks and LU-factorised; `None` when M is numerically
 /// singular (see [`SINGULAR_PIVOT_TOL`]) or not finite.
@@ -231,7 +243,7 @@ impl ScaledLu {
         }
         let lu = scaled.lu();
         let u = lu.u();
-        if (0..6).any(|i| !(u[(i, i)].abs() >= SINGULAR_PIVOT_TOL)) {
+        if (0..6).any(|i| u[(i, i)].is_nan() || u[(i, i)].abs() < SINGULAR_PIVOT_TOL) {
             return None;
         }
         Some(ScaledLu {
@@ -325,14 +337,19 @@ impl TensionSolver for ClosedForm {
 // ---------------------------------------------------------------------------
 
 /// Termination tolerance of the tension LP (Clarabel's `tol_gap_abs`,
-/// `tol_gap_rel`, `tol_feas`, `tol_infeas_abs`, `tol_infeas_rel`). The
-/// duality-gap test stops when the gap is below this absolutely (N) or
-/// relative to |t|, and the equality residual is below it relative to the
-/// data norms, so the margin is accurate to ~1e-9 * max(1, |tau|) N.
-pub const LP_TOLERANCE: f64 = 1e-9;
+/// `tol_gap_rel`, `tol_feas`, `tol_infeas_abs`, `tol_infeas_rel`; the same
+/// value as Clarabel's defaults, set explicitly so they cannot drift). The
+/// solver stops when the duality gap is below this absolutely (N) or
+/// relative to |t|, and the residuals are below it relative to the data
+/// norms. Measured against the closed form: margins agree to ~2e-9 relative
+/// (to max(1, |t|)) on the test grids and to ~5e-7 within 1e-6 of the design
+/// size from a singular surface. 1e-9 gains one digit on the grids but made
+/// Clarabel stop at `AlmostSolved` near singular poses that 1e-8 solves;
+/// 1e-7 would save ~5 % of the iterations only.
+pub const LP_TOLERANCE: f64 = 1e-8;
 
 /// Iteration cap of the tension LP (Clarabel's default is 200; these LPs
-/// take ~10-20 iterations).
+/// take ~10 iterations on the test grids).
 pub const LP_MAX_ITER: u32 = 100;
 
 /// The Clarabel settings of the tension LP, all in one place: quiet; the
@@ -373,7 +390,7 @@ pub fn lp_settings() -> DefaultSettings<f64> {
 /// Statuses: `Solved` gives Ok(t). `AlmostSolved` (Clarabel's reduced
 /// tolerances, ~1e-4) is rejected as `Solver("AlmostSolved")`: it is looser
 /// than the closed form by orders of magnitude and never occurred on the
-/// test grids. Primal infeasibility (near or not) proves M tau_k = w_k has no
+/// test grids nor in the near-singular sweep at [`LP_TOLERANCE`]. Primal infeasibility (near or not) proves M tau_k = w_k has no
 /// solution for some k (t is free, so the inequalities alone are always
 /// satisfiable) and dual infeasibility (unbounded t) needs a non-negative
 /// null vector of M: both mean M is singular and map to
@@ -867,6 +884,45 @@ mod tests {
         }
     }
 
+    /// Approaching the singular plane Pi (distance 1e-2 down to 1e-12 of the
+    /// design size, from both sides): both solvers give Ok on the same poses
+    /// and agree there, or both say Singular; never a panic or NaN.
+    #[test]
+    fn near_singular_poses_are_consistent() {
+        let (mut ok, mut singular, mut worst) = (0, 0, 0.0_f64);
+        for (name, design) in designs() {
+            let set = wrench_set(&design);
+            let s = 1.0 / design.unit.metres();
+            let centre = design.a_star.iter().sum::<Vec3>() / 3.0;
+            for limits in LIMITS.into_iter().chain([TensionLimits::default()]) {
+                let mut cf = ClosedForm::new(&set, limits);
+                let mut lp = ClarabelSolver::new(&set, limits);
+                for k in 0..41 {
+                    let eps = 10f64.powf(-2.0 - 0.25 * k as f64);
+                    for (x, y) in [(0.1, 0.2), (-0.3, 0.05), (0.0, 0.0), (0.5, -0.5)] {
+                        for side in [-1.0, 1.0] {
+                            let p = centre + Vec3::new(x, y, side * eps) * s;
+                            let m = m_at(&design, &p);
+                            match (cf.margin(&m), lp.margin(&m)) {
+                                (Ok(a), Ok(b)) => {
+                                    assert!(a.is_finite() && b.is_finite());
+                                    let diff = (a - b).abs() / a.abs().max(1.0);
+                                    worst = worst.max(diff);
+                                    assert!(diff <= MARGIN_TOL, "{name} {limits:?} at {p:?}: {a} vs {b}");
+                                    ok += 1;
+                                }
+                                (Err(FeasibilityError::Singular), Err(FeasibilityError::Singular)) => singular += 1,
+                                (a, b) => panic!("{name} {limits:?} at {p:?} (eps {eps:e}): {a:?} vs {b:?}"),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("near plane Pi: {ok} solved, {singular} singular, largest relative difference {worst:e}");
+        assert!(ok > 0 && singular > 0);
+    }
+
     /// Poses per second of both solvers on one thread over the test grid
     /// (general design, 16 vertices, limits 1..400 N). A measurement, not a
     /// test: `cargo test --release --lib feasibility -- --ignored --nocapture`.
@@ -894,76 +950,9 @@ mod tests {
         };
         time(&mut lp, 1);
         let lp_rate = time(&mut lp, 3);
-        {
-            let g = WrenchSet::gravity_only(design.mass, design.gravity);
-            let mut s1 = ClarabelSolver::new(&g, limits);
-            time(&mut s1, 1);
-            eprintln!("K=1: {:.0} poses/s", time(&mut s1, 3));
-            let g = WrenchSet {
-                payload: [0.0, 0.0],
-                acceleration: [2.0, 0.0, 0.0],
-                ..g
-            };
-            let mut s2 = ClarabelSolver::new(&g, limits);
-            time(&mut s2, 1);
-            eprintln!("K=2: {:.0} poses/s", time(&mut s2, 3));
-            let g = WrenchSet {
-                payload: [0.0, 0.0],
-                acceleration: [2.0, 2.0, 3.0],
-                ..g
-            };
-            let mut s2 = ClarabelSolver::new(&g, limits);
-            time(&mut s2, 1);
-            eprintln!("K=8: {:.0} poses/s", time(&mut s2, 1));
-        }
-        for (label, settings) in [
-            (
-                "tol 1e-8",
-                DefaultSettings {
-                    tol_gap_abs: 1e-8,
-                    tol_gap_rel: 1e-8,
-                    tol_feas: 1e-8,
-                    ..lp_settings()
-                },
-            ),
-            (
-                "no refinement",
-                DefaultSettings {
-                    iterative_refinement_enable: false,
-                    ..lp_settings()
-                },
-            ),
-            (
-                "no equilibration",
-                DefaultSettings {
-                    equilibrate_enable: false,
-                    ..lp_settings()
-                },
-            ),
-            (
-                "qdldl",
-                DefaultSettings {
-                    direct_solve_method: "qdldl".into(),
-                    ..lp_settings()
-                },
-            ),
-        ] {
-            let mut s = ClarabelSolver::new(&set, limits).with_settings(settings);
-            time(&mut s, 1);
-            let mut worst: f64 = 0.0;
-            let mut iters = 0u64;
-            for m in &ms {
-                let a = s.margin(m).unwrap();
-                iters += s.solver.as_ref().unwrap().solution.iterations as u64;
-                let b = cf.margin(m).unwrap();
-                worst = worst.max((a - b).abs() / b.abs().max(1.0));
-            }
-            eprintln!(
-                "{label}: {:.0} poses/s, {:.1} iter, worst {worst:e}",
-                time(&mut s, 2),
-                iters as f64 / ms.len() as f64
-            );
-        }
+        let mut lp1 = ClarabelSolver::new(&WrenchSet::gravity_only(design.mass, design.gravity), limits);
+        time(&mut lp1, 1);
+        let lp1_rate = time(&mut lp1, 3);
         time(&mut cf, 10);
         let cf_rate = time(&mut cf, 300);
         let mut lp_iters = 0u64;
@@ -973,54 +962,11 @@ mod tests {
         }
         eprintln!(
             "one thread, {} poses, 16 vertices: Clarabel {lp_rate:.0} poses/s ({:.1} us/pose, {:.1} iterations), \
-             closed form {cf_rate:.0} poses/s ({:.3} us/pose)",
+             closed form {cf_rate:.0} poses/s ({:.3} us/pose); Clarabel gravity only (1 vertex) {lp1_rate:.0} poses/s",
             ms.len(),
             1e6 / lp_rate,
             lp_iters as f64 / ms.len() as f64,
             1e6 / cf_rate
         );
-    }
-}
-#[cfg(test)]
-mod explore {
-    use super::*;
-    use crate::design::Vec3;
-    fn min_pivot(m: &Matrix6<f64>) -> f64 {
-        let mut fm: f64 = 0.0; let mut mm: f64 = 0.0;
-        for c in 0..6 { for r in 0..6 { if r < 3 { fm = fm.max(m[(r,c)].abs()) } else { mm = mm.max(m[(r,c)].abs()) } } }
-        let mut sc = *m; for c in 0..6 { for r in 0..6 { sc[(r,c)] /= if r < 3 { fm } else { mm }; } }
-        let u = sc.lu().u(); (0..6).map(|i| u[(i,i)].abs()).fold(f64::INFINITY, f64::min)
-    }
-    #[test]
-    fn explore_hard() {
-        let designs = [crate::bench::reference_design(Vec3::new(0.013,-0.021,0.008)), crate::bench::reference_design(Vec3::zeros()), crate::design::Design::from_spec(&crate::spec::DesignSpec::from_file(std::path::Path::new("designs/asymmetric-mm.json")).unwrap(), "x").unwrap()];
-        let tol = 1e-9;
-        let mut rows = vec![];
-        for d in &designs {
-            let set = WrenchSet { mass: d.mass, gravity: d.gravity, payload: [0.0, 2.0], acceleration: [2.0, 2.0, 3.0] };
-            let s = 1.0 / d.unit.metres();
-            let c = d.a_star.iter().sum::<Vec3>() / 3.0;
-            let mut pts = vec![];
-            for k in 0..60 { let eps = 10f64.powf(-14.0 + 13.0 * k as f64 / 59.0); for (x,y) in [(0.1,0.2),(-0.3,0.05),(0.0,0.0),(0.5,-0.5)] { pts.push(c + Vec3::new(x, y, -eps) * s); pts.push(c + Vec3::new(x,y,eps)*s); } }
-            // grid too
-            for ix in 0..13 { for iy in 0..13 { for iz in 0..16 { pts.push(Vec3::new(-0.6 + 0.1*ix as f64, -0.6+0.1*iy as f64, -1.6+0.1*iz as f64) * s); }}}
-            for limits in [TensionLimits{min:1.0,max:400.0}, TensionLimits::default()] {
-                let mut cf = ClosedForm::new(&set, limits);
-                let st = DefaultSettings { tol_gap_abs: tol, tol_gap_rel: tol, tol_feas: tol, tol_infeas_abs: tol, tol_infeas_rel: tol, ..lp_settings() };
-                let mut lp = ClarabelSolver::new(&set, limits).with_settings(st.clone()).with_singularity_check(false);
-                for p in &pts {
-                    let m = crate::pose::m_matrix_pairs(d, &crate::pose::pair_cables(d, p));
-                    let pv = min_pivot(&m);
-                    let det = crate::pose::evaluate(d, p).det_m_sup;
-                    let a = cf.margin(&m);
-                    let b = lp.margin(&m);
-                    rows.push((pv, det, format!("{a:?}"), match (&a,&b) { (Ok(a), Ok(b)) => format!("{:.2e}", (a-b).abs()/a.abs().max(1.0)), _ => format!("{b:?}") }));
-                }
-            }
-        }
-        rows.sort_by(|a,b| a.0.partial_cmp(&b.0).unwrap());
-        for r in rows.iter().filter(|r| r.0 < 1e-2) { println!("{:.2e} det {:.2e} {} {}", r.0, r.1, r.2, r.3); }
-        let grid_min = rows.iter().filter(|r| r.1.abs() > 1e-2).map(|r| r.0).fold(f64::INFINITY, f64::min);
-        println!("grid min pivot {grid_min:e}");
     }
 }
