@@ -1,31 +1,42 @@
-//! Criterion benches of the per-pose kernels (same kernels as `cspr bench`).
+//! Criterion benches of the kernels `cspr bench` measures: the batch
+//! sensitivity kernels (structure-of-arrays fast path, array-of-structs
+//! convenience path, portable path), the full per-pose evaluation, and the
+//! workspace summary.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use cspr::bench::{bench_points, reference_design};
+use cspr::bench::{bench_points, bench_requirement, reference_design};
 use cspr::design::Vec3;
-use cspr::kernel::{Sensitivity, SensitivityKernel, SimdLevel};
+use cspr::kernel::{detected_level, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel};
 use cspr::pose::evaluate;
+use cspr::workspace::grid::Grid;
+use cspr::workspace::kernel::WorkspaceKernel;
+use cspr::workspace::summary::summarise;
 
 fn kernels(c: &mut Criterion) {
     let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
     let midpoint = reference_design(Vec3::zeros());
     let points = bench_points(1 << 16);
-    let mut out = vec![Sensitivity::default(); points.len()];
+    let soa = PositionBuffer::from_points(&points);
+    let mut out = SensitivityBatch::with_len(points.len());
+    let mut aos = vec![Sensitivity::default(); points.len()];
 
     let mut g = c.benchmark_group("sensitivity");
     g.throughput(Throughput::Elements(points.len() as u64));
     for (name, design, mid) in [("general", &general, false), ("midpoint", &midpoint, true)] {
         let k = SensitivityKernel::with_form(design, mid);
-        g.bench_function(format!("{name}/simd_1_thread"), |b| {
-            b.iter(|| k.eval_batch_serial(black_box(&points), &mut out))
+        g.bench_function(format!("{name}/soa_1_thread"), |b| {
+            b.iter(|| k.eval_soa_serial(black_box(soa.view()), out.columns()))
+        });
+        g.bench_function(format!("{name}/soa_all_threads"), |b| {
+            b.iter(|| k.eval_soa(black_box(soa.view()), out.columns()))
+        });
+        g.bench_function(format!("{name}/aos_1_thread"), |b| {
+            b.iter(|| k.eval_batch_serial(black_box(&points), &mut aos))
         });
         g.bench_function(format!("{name}/portable_1_thread"), |b| {
-            b.iter(|| k.eval_batch_serial_at(SimdLevel::Portable, black_box(&points), &mut out))
-        });
-        g.bench_function(format!("{name}/simd_all_threads"), |b| {
-            b.iter(|| k.eval_batch(black_box(&points), &mut out))
+            b.iter(|| k.eval_soa_serial_at(SimdLevel::Portable, black_box(soa.view()), out.columns()))
         });
     }
     g.finish();
@@ -44,6 +55,19 @@ fn kernels(c: &mut Criterion) {
         )
     });
     f.finish();
+
+    let mut w = c.benchmark_group("workspace");
+    let grid = Grid {
+        min: [-0.5, -0.5, -1.5],
+        max: [0.5, 0.5, -0.2],
+        n: [50, 50, 40],
+    };
+    let wk = WorkspaceKernel::new(&general, &bench_requirement(&general));
+    w.throughput(Throughput::Elements(grid.len() as u64));
+    w.bench_function("summary_closed_form_all_threads", |b| {
+        b.iter(|| summarise(&wk, black_box(&grid), detected_level(), None, &|_| {}))
+    });
+    w.finish();
 }
 
 criterion_group!(benches, kernels);
