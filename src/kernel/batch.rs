@@ -178,6 +178,32 @@ impl SensitivityBatch {
     }
 }
 
+/// A batch operation that runs at any SIMD level: pulp's [`pulp::WithSimd`]
+/// for the vector levels, and a plain-f64 loop for the portable one.
+pub trait BatchOp: pulp::WithSimd<Output = ()> {
+    /// The portable path (one pose at a time in f64).
+    fn run_portable(self);
+}
+
+/// Run `op` at `level`, downgraded to the best level this CPU has.
+pub fn run_at<Op: BatchOp>(level: SimdLevel, op: Op) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if level == SimdLevel::Avx512 {
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                return pulp::Simd::vectorize(simd, op);
+            }
+        }
+        if matches!(level, SimdLevel::Avx512 | SimdLevel::Avx2) {
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                return pulp::Simd::vectorize(simd, op);
+            }
+        }
+    }
+    let _ = level;
+    op.run_portable()
+}
+
 /// The per-design precomputation of the batch path: build once per design,
 /// evaluate any number of poses.
 #[derive(Debug, Clone, Copy)]
@@ -252,22 +278,7 @@ impl SensitivityKernel {
     /// (downgraded to one the CPU has). The fast path.
     pub fn eval_soa_serial_at(&self, level: SimdLevel, pos: Positions<'_>, out: SensitivityColumns<'_>) {
         out.check(pos.len());
-        let op = SoaOp { kernel: self, pos, out };
-        #[cfg(target_arch = "x86_64")]
-        {
-            if level == SimdLevel::Avx512 {
-                if let Some(simd) = pulp::x86::V4::try_new() {
-                    return pulp::Simd::vectorize(simd, op);
-                }
-            }
-            if matches!(level, SimdLevel::Avx512 | SimdLevel::Avx2) {
-                if let Some(simd) = pulp::x86::V3::try_new() {
-                    return pulp::Simd::vectorize(simd, op);
-                }
-            }
-        }
-        let _ = level;
-        op.run_portable()
+        run_at(level, SoaOp { kernel: self, pos, out })
     }
 
     /// Structure-of-arrays batch on the calling thread, best level.
@@ -386,7 +397,7 @@ struct SoaOp<'a> {
     out: SensitivityColumns<'a>,
 }
 
-impl SoaOp<'_> {
+impl BatchOp for SoaOp<'_> {
     /// One pose at a time in plain f64 (what the build targets).
     fn run_portable(self) {
         let out = self.out;

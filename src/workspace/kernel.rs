@@ -11,6 +11,7 @@
 //! the two payload endpoints.
 
 use crate::design::Design;
+use crate::kernel::batch::{run_at, BatchOp};
 use crate::kernel::lanes::{Lane, Lanes, V3};
 use crate::kernel::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::kernel::{detected_level, SensitivityKernel, SimdLevel};
@@ -164,28 +165,16 @@ impl WorkspaceKernel {
             .all(|&l| l == n),
             "row outputs must match the row length"
         );
-        let op = RowOp {
-            kernel: self,
-            xs,
-            y,
-            z,
-            out,
-        };
-        #[cfg(target_arch = "x86_64")]
-        {
-            if level == SimdLevel::Avx512 {
-                if let Some(simd) = pulp::x86::V4::try_new() {
-                    return pulp::Simd::vectorize(simd, op);
-                }
-            }
-            if matches!(level, SimdLevel::Avx512 | SimdLevel::Avx2) {
-                if let Some(simd) = pulp::x86::V3::try_new() {
-                    return pulp::Simd::vectorize(simd, op);
-                }
-            }
-        }
-        let _ = level;
-        op.run_portable()
+        run_at(
+            level,
+            RowOp {
+                kernel: self,
+                xs,
+                y,
+                z,
+                out,
+            },
+        )
     }
 }
 
@@ -197,7 +186,7 @@ struct RowOp<'a> {
     out: RowOut<'a>,
 }
 
-impl RowOp<'_> {
+impl BatchOp for RowOp<'_> {
     fn run_portable(self) {
         let o = self.out;
         for (i, &x) in self.xs.iter().enumerate() {
