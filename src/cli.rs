@@ -79,7 +79,7 @@ struct MapArgs {
     #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", allow_hyphen_values = true)]
     box2d: Option<String>,
     /// Samples nx,ny.
-    #[arg(long, value_name = "NX,NY", default_value = "161,161")]
+    #[arg(long, value_name = "NX,NY", default_value = "161,161", allow_hyphen_values = true)]
     n: String,
     /// Write the JSON here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
@@ -102,7 +102,7 @@ struct WorkspaceArgs {
     )]
     bounds: Option<String>,
     /// Points per axis nx,ny,nz (overrides workspace.points_per_axis).
-    #[arg(long, value_name = "NX,NY,NZ")]
+    #[arg(long, value_name = "NX,NY,NZ", allow_hyphen_values = true)]
     n: Option<String>,
     /// How tension margins are computed.
     #[arg(long, value_enum, default_value_t = SolverChoice::ClosedForm)]
@@ -306,6 +306,9 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         max: max.into(),
         n,
     };
+    for path in [&args.out, &args.grid_out].into_iter().flatten() {
+        check_output_folder(path)?;
+    }
     let kernel = WorkspaceKernel::new(&design, &req);
     let level = crate::kernel::detected_level();
     let clarabel = args.tension_solver == SolverChoice::Clarabel;
@@ -316,19 +319,23 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         }
     };
     let started = std::time::Instant::now();
-    let summary = if clarabel {
-        let design = &design;
-        let solvers = thread_local::ThreadLocal::new();
-        let margin = move |_: usize, p: &Vec3| -> Option<f64> {
+    let solvers = thread_local::ThreadLocal::new();
+    let design_ref = &design;
+    let margin_fn = clarabel.then(|| {
+        move |_: usize, p: &Vec3| -> Option<f64> {
             let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(&req.wrench, req.limits)));
-            let g = crate::pose::PoseGeometry::at(design, p);
-            let m = crate::pose::m_matrix_pairs(design, &g.cables);
+            let g = crate::pose::PoseGeometry::at(design_ref, p);
+            let m = crate::pose::m_matrix_pairs(design_ref, &g.cables);
             cell.borrow_mut().margin(&m).ok()
-        };
-        summary::summarise(&kernel, &grid, level, Some(&margin), &progress)
-    } else {
-        summary::summarise(&kernel, &grid, level, None, &progress)
-    };
+        }
+    });
+    let summary = summary::summarise(
+        &kernel,
+        &grid,
+        level,
+        margin_fn.as_ref().map(|f| f as &summary::MarginFn),
+        &progress,
+    );
     let elapsed_s = started.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -356,7 +363,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         },
         in_sew: summary.in_sew,
         sew_fraction: summary.in_sew as f64 / summary.points as f64,
-        sew_volume: grid.cell_volume().map(|v| v * summary.in_sew as f64),
+        sew_volume: grid.cell_volume().map(|v| v * summary.sew_weight),
         wrench_feasible: req.explicit.then_some(summary.feasible),
         unsolved: summary.unsolved,
         sigma_p: summary.sigma_p,
@@ -367,12 +374,13 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         min_tension_margin_at: summary.min_margin.map(|m| m.position),
         elapsed_s,
     };
+    emit(&to_json(&report), args.out.as_deref())?;
     if let Some(path) = &args.grid_out {
-        let points = summary::evaluate_grid(&kernel, &grid, level);
+        let points = summary::evaluate_grid(&kernel, &grid, level, margin_fn.as_ref().map(|f| f as &summary::MarginFn));
         let csv = crate::report::grid_csv(&grid, &points, design.unit, req.explicit);
         crate::io::write_atomic(path, csv.as_bytes())?;
     }
-    emit(&to_json(&report), args.out.as_deref())
+    Ok(())
 }
 
 fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
@@ -468,6 +476,21 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
     }
     let report = crate::bench::run(args.poses);
     emit(&to_json(&report), None)
+}
+
+/// Fail early, before a long computation, when an output's folder does not
+/// exist.
+fn check_output_folder(path: &Path) -> Result<(), CliError> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(CliError::Other(format!(
+            "{}: cannot write output: folder {} does not exist",
+            path.display(),
+            dir.display()
+        )))
+    }
 }
 
 /// Print to stdout, or write the file atomically.

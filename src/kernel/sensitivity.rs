@@ -238,9 +238,15 @@ pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<
     let q = [pt[1].cross(pt[2]), pt[2].cross(pt[0]), pt[0].cross(pt[1])];
     let det_a = pt[0].dot(q[0]);
     let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
-    let sigma_p = sigma_r_from(&h).sqrt() / det_l.abs();
-    let sigma_r = sigma_r_from(&v).sqrt() / det_a.abs();
     let rho3 = rho[0] * rho[1] * rho[2];
+    // one division for both indices: the determinants are clamped to their
+    // singularity thresholds first, so a zero one cannot turn the other,
+    // finite index into 0 * inf (the clamped index is replaced by +inf below)
+    let dl = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
+    let da = det_a.abs().max(p.x.splat_like(k.tol_constraint_pi_a / 8.0) * rho3);
+    let inv = p.x.splat_like(1.0) / (dl * da);
+    let sigma_p = sigma_r_from(&h).sqrt() * (da * inv);
+    let sigma_r = sigma_r_from(&v).sqrt() * (dl * inv);
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)

@@ -65,6 +65,17 @@ impl Grid {
         )
     }
 
+    /// Trapezoidal-rule weight of value `i` on axis `k`: 1/2 at either end of
+    /// an axis with several values (the point's cell is half inside the box),
+    /// 1 elsewhere.
+    pub fn trapezoid_weight(&self, k: usize, i: usize) -> f64 {
+        if self.n[k] > 1 && (i == 0 || i + 1 == self.n[k]) {
+            0.5
+        } else {
+            1.0
+        }
+    }
+
     /// Volume one grid point stands for, unit^3: the product of the spacings
     /// (max - min) / (n - 1). None when an axis has a single value (a slice
     /// or a line has no volume).

@@ -43,6 +43,10 @@ pub struct Summary {
     pub constraint_singular: usize,
     /// points in the static equilibrium workspace (non-singular, all tensions > 0)
     pub in_sew: usize,
+    /// in-SEW points weighted by the trapezoidal rule (1/2 per axis on which
+    /// the point lies on a face of the box): times the cell volume, the SEW
+    /// volume inside the box
+    pub sew_weight: f64,
     /// non-singular points whose requirement margin is >= 0
     pub feasible: usize,
     /// non-singular points whose margin the override solver could not compute
@@ -78,6 +82,7 @@ struct Acc {
     actuation: usize,
     constraint: usize,
     in_sew: usize,
+    sew_weight: f64,
     feasible: usize,
     unsolved: usize,
     sigma_p: Vec<f64>,
@@ -95,7 +100,7 @@ fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(
 }
 
 impl Acc {
-    fn add(&mut self, i: usize, r: &PointResult) {
+    fn add(&mut self, i: usize, weight: f64, r: &PointResult) {
         if r.singular.actuation {
             self.actuation += 1;
             return;
@@ -114,6 +119,7 @@ impl Acc {
         }
         if r.sew_margin > 0.0 {
             self.in_sew += 1;
+            self.sew_weight += weight;
             self.sigma_p.push(r.sigma_p);
             self.sigma_r.push(r.sigma_r);
             self.worst_p = better(self.worst_p, r.sigma_p, i, true);
@@ -125,6 +131,7 @@ impl Acc {
         self.actuation += o.actuation;
         self.constraint += o.constraint;
         self.in_sew += o.in_sew;
+        self.sew_weight += o.sew_weight;
         self.feasible += o.feasible;
         self.unsolved += o.unsolved;
         self.sigma_p.append(&mut o.sigma_p);
@@ -205,15 +212,17 @@ pub fn summarise(
             || (Acc::default(), Scratch::new(nx)),
             |(mut acc, mut scratch), row| {
                 let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+                let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
                 kernel.eval_row_at(level, &xs, y, z, scratch.out());
                 for (ix, &x) in xs.iter().enumerate() {
                     let i = row * nx + ix;
+                    let weight = w_yz * grid.trapezoid_weight(0, ix);
                     let mut r = scratch.point(ix);
                     if let (Some(f), false) = (margin_override, r.singular.any()) {
                         // NaN marks "not solved" inside the accumulator only
                         r.margin = f(i, &Vec3::new(x, y, z)).unwrap_or(f64::NAN);
                     }
-                    acc.add(i, &r);
+                    acc.add(i, weight, &r);
                 }
                 progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
                 (acc, scratch)
@@ -233,6 +242,7 @@ pub fn summarise(
         actuation_singular: acc.actuation,
         constraint_singular: acc.constraint,
         in_sew: acc.in_sew,
+        sew_weight: acc.sew_weight,
         feasible: acc.feasible,
         unsolved: acc.unsolved,
         sigma_p: stats(&mut acc.sigma_p),
@@ -243,8 +253,14 @@ pub fn summarise(
     }
 }
 
-/// Every grid point's result in grid order (x fastest), for `--grid-out`.
-pub fn evaluate_grid(kernel: &WorkspaceKernel, grid: &Grid, level: SimdLevel) -> Vec<PointResult> {
+/// Every grid point's result in grid order (x fastest), for `--grid-out`;
+/// `margin_override` as in [`summarise`] (NaN where it could not solve).
+pub fn evaluate_grid(
+    kernel: &WorkspaceKernel,
+    grid: &Grid,
+    level: SimdLevel,
+    margin_override: Option<&MarginFn<'_>>,
+) -> Vec<PointResult> {
     let xs = grid.axis(0);
     let [nx, ny, nz] = grid.n;
     let mut out = vec![PointResult::default(); grid.len()];
@@ -255,6 +271,9 @@ pub fn evaluate_grid(kernel: &WorkspaceKernel, grid: &Grid, level: SimdLevel) ->
             kernel.eval_row_at(level, &xs, y, z, scratch.out());
             for (ix, d) in dst.iter_mut().enumerate() {
                 *d = scratch.point(ix);
+                if let (Some(f), false) = (margin_override, d.singular.any()) {
+                    d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
+                }
             }
         },
     );
