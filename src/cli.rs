@@ -321,14 +321,13 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let solvers = thread_local::ThreadLocal::new();
     let design_ref = &design;
-    let margin_fn = clarabel.then(|| {
-        move |_: usize, p: &Vec3| -> Option<f64> {
-            let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(&req.wrench, req.limits)));
-            let g = crate::pose::PoseGeometry::at(design_ref, p);
-            let m = crate::pose::m_matrix_pairs(design_ref, &g.cables);
-            cell.borrow_mut().margin(&m).ok()
-        }
-    });
+    let lp_margin = move |_: usize, p: &Vec3| -> Option<f64> {
+        let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(&req.wrench, req.limits)));
+        let g = crate::pose::PoseGeometry::at(design_ref, p);
+        let m = crate::pose::m_matrix_pairs(design_ref, &g.cables);
+        cell.borrow_mut().margin(&m).ok()
+    };
+    let margin_fn = clarabel.then_some(lp_margin);
     let summary = summary::summarise(
         &kernel,
         &grid,
@@ -376,7 +375,12 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     };
     emit(&to_json(&report), args.out.as_deref())?;
     if let Some(path) = &args.grid_out {
-        let points = summary::evaluate_grid(&kernel, &grid, level, margin_fn.as_ref().map(|f| f as &summary::MarginFn));
+        let points = summary::evaluate_grid(
+            &kernel,
+            &grid,
+            level,
+            margin_fn.as_ref().map(|f| f as &summary::MarginFn),
+        );
         let csv = crate::report::grid_csv(&grid, &points, design.unit, req.explicit);
         crate::io::write_atomic(path, csv.as_bytes())?;
     }
@@ -481,7 +485,10 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
 /// Fail early, before a long computation, when an output's folder does not
 /// exist.
 fn check_output_folder(path: &Path) -> Result<(), CliError> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     if dir.is_dir() {
         Ok(())
     } else {
