@@ -4,7 +4,7 @@
 //! column of J for pair k is the same expression in l_k scaled by rho_k
 //! (eqs. 8-10 are homogeneous in each e_k), so no vector is normalised and
 //! only five square roots (three lengths, two indices) and two divisions
-//! are taken per pose.
+//! (general) or one (midpoint) are taken per pose.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
 //! columns enter J_p s as sigma_k (c_i + c_j) (equal signs) or
