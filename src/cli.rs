@@ -147,6 +147,12 @@ struct BenchArgs {
     poses: usize,
 }
 
+/// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
+const MAX_BENCH_POSES: usize = 20_000_000;
+
+/// Most grid points `--grid-out` writes (a CSV of about 2 GB).
+const MAX_GRID_OUT_POINTS: usize = 20_000_000;
+
 /// Everything that can go wrong after the command line parsed.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
@@ -309,6 +315,17 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     for path in [&args.out, &args.grid_out].into_iter().flatten() {
         check_output_folder(path)?;
     }
+    if args.grid_out.is_some() && grid.len() > MAX_GRID_OUT_POINTS {
+        return Err(SpecError::invalid(
+            "command line",
+            "--grid-out",
+            format!(
+                "the grid has {} points; --grid-out writes at most {MAX_GRID_OUT_POINTS} (use a coarser --n)",
+                grid.len()
+            ),
+        )
+        .into());
+    }
     let kernel = WorkspaceKernel::new(&design, &req);
     let level = crate::kernel::detected_level();
     let clarabel = args.tension_solver == SolverChoice::Clarabel;
@@ -373,18 +390,20 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         min_tension_margin_at: summary.min_margin.map(|m| m.position),
         elapsed_s,
     };
-    emit(&to_json(&report), args.out.as_deref())?;
-    if let Some(path) = &args.grid_out {
+    // everything is computed before anything is written
+    let csv = args.grid_out.as_ref().map(|_| {
         let points = summary::evaluate_grid(
             &kernel,
             &grid,
             level,
             margin_fn.as_ref().map(|f| f as &summary::MarginFn),
         );
-        let csv = crate::report::grid_csv(&grid, &points, design.unit, req.explicit);
+        crate::report::grid_csv(&grid, &points, design.unit, req.explicit)
+    });
+    if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
         crate::io::write_atomic(path, csv.as_bytes())?;
     }
-    Ok(())
+    emit(&to_json(&report), args.out.as_deref())
 }
 
 fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
@@ -401,6 +420,9 @@ fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
     let design = load_design(&args.design)?;
+    for path in [&args.out, &args.plot].into_iter().flatten() {
+        check_output_folder(path)?;
+    }
     let (x, y) = (finite(args.x, "--x")?, finite(args.y, "--y")?);
     let (z0, z1) = (finite(args.z_min, "--z-min")?, finite(args.z_max, "--z-max")?);
     if z0 >= z1 {
@@ -434,6 +456,9 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     let design = Design::from_spec(&spec, &origin)?;
     let req = task::Requirement::from_spec(&spec, &design, &origin)?;
     let z = finite(args.z, "--z")?;
+    if let Some(path) = &args.out {
+        check_output_folder(path)?;
+    }
     let (x, y) = match (&args.box2d, task::grid_from_spec(&spec, &origin)?) {
         (Some(b), _) => {
             let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
@@ -475,8 +500,13 @@ fn map(args: MapArgs) -> Result<(), CliError> {
 }
 
 fn bench(args: BenchArgs) -> Result<(), CliError> {
-    if args.poses == 0 {
-        return Err(CliError::Other("--poses: must be at least 1".into()));
+    if !(1..=MAX_BENCH_POSES).contains(&args.poses) {
+        return Err(SpecError::invalid(
+            "command line",
+            "--poses",
+            format!("{}: expected 1 to {MAX_BENCH_POSES} poses", args.poses),
+        )
+        .into());
     }
     let report = crate::bench::run(args.poses);
     emit(&to_json(&report), None)

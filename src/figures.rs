@@ -78,7 +78,7 @@ pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> R
         Overlay {
             label: "static workspace boundary".into(),
             colour: (255, 255, 255),
-            field: m.sew_margin.clone(),
+            field: m.min_tension.clone(),
             style: OverlayStyle::Solid,
         },
         Overlay {

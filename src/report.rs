@@ -230,8 +230,8 @@ pub struct WorkspaceReport {
     pub in_sew: usize,
     /// in_sew / points.
     pub sew_fraction: f64,
-    /// in_sew times the grid cell volume, unit^3 (null for a grid with a
-    /// single value on some axis).
+    /// SEW volume inside the box by the trapezoidal rule over the grid,
+    /// unit^3 (null for a grid with a single value on some axis).
     pub sew_volume: Option<f64>,
     /// Wrench-feasible points (margin >= 0); null without limits or wrench set.
     pub wrench_feasible: Option<usize>,
@@ -353,8 +353,8 @@ pub fn grid_csv(
             None => "",
         };
         let regular = !r.singular.any();
-        let _ = write!(s, ",{kind},{}", regular && r.sew_margin > 0.0);
-        num(&mut s, if regular { r.sew_margin } else { f64::NAN });
+        let _ = write!(s, ",{kind},{}", regular && r.min_tension > 0.0);
+        num(&mut s, if regular { r.min_tension } else { f64::NAN });
         if with_margin {
             num(&mut s, if regular { r.margin } else { f64::NAN });
             let _ = write!(s, ",{}", regular && r.margin >= 0.0);
@@ -442,7 +442,7 @@ impl MapReport {
             y: (0..m.ny).map(|i| m.coord(1, i)).collect(),
             sigma_p: rows(&m.sigma_p),
             sigma_r: rows(&m.sigma_r),
-            in_sew: flags(&m.sew_margin, |x| x > 0.0),
+            in_sew: flags(&m.min_tension, |x| x > 0.0),
             wrench_feasible: explicit.then(|| flags(&m.margin, |x| x >= 0.0)),
         }
     }

@@ -135,7 +135,7 @@ fn zero_acceleration() -> Vec<f64> {
 }
 
 /// Largest grid a spec or command line may ask for (points).
-pub const MAX_GRID_POINTS: usize = 200_000_000;
+pub const MAX_GRID_POINTS: usize = 100_000_000;
 
 /// A validated workspace grid request: inclusive linspaces per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]

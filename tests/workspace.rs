@@ -144,6 +144,11 @@ fn p95_by_sorting(values: &[f64]) -> f64 {
 
 /// A box sampled by inclusive linspaces (n = 1: the min value), x fastest,
 /// written here from the documented rule rather than taken from cspr.
+/// The grid-size limit as the error message writes it.
+fn max_points() -> &'static str {
+    Box::leak(cspr::spec::MAX_GRID_POINTS.to_string().into_boxed_str())
+}
+
 #[derive(Debug, Clone, Copy)]
 struct BoxGrid {
     min: [f64; 3],
@@ -1090,7 +1095,7 @@ fn bad_sections() -> Vec<(&'static str, Edit, Vec<&'static str>)> {
                 let nz = cspr::spec::MAX_GRID_POINTS / 1_000_000 + 1;
                 d["workspace"]["points_per_axis"] = json!([1000, 1000, nz]);
             },
-            vec!["workspace.points_per_axis", "1000", "200000000"],
+            vec!["workspace.points_per_axis", "1000", max_points()],
         ),
         (
             "points_per_axis product overflowing usize",
@@ -1223,7 +1228,7 @@ fn bad_command_line_values_are_rejected() {
     ws("--n=2,2,2,2", &["--n", "found 4"]);
     ws("--n=-1,2,2", &["--n", "'-1'"]);
     ws("--n=1.5,2,2", &["--n", "'1.5'"]);
-    ws("--n=1000,1000,1000", &["--n", "[1000, 1000, 1000]", "200000000"]);
+    ws("--n=1000,1000,1000", &["--n", "[1000, 1000, 1000]", max_points()]);
     let prof = |extra: &[&str], needles: &[&str]| {
         let mut a: Vec<&OsStr> = vec!["profile".as_ref(), p, "--x=0".as_ref(), "--y=0".as_ref()];
         a.extend(extra.iter().map(|s| OsStr::new(*s)));

@@ -239,7 +239,7 @@ impl SensitivityKernel {
             consts: KernelDesign {
                 a_star: design.a_star.each_ref().map(v),
                 d: design.d.each_ref().map(v),
-                m: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
+                segment_mid: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
                 b_first: PAIRS.map(|(i, _)| v(&design.b[i])),
                 tol_actuation: design.tol.actuation,
                 tol_constraint_pi_a: design.tol.constraint * design.d_norm_product,
@@ -488,30 +488,33 @@ mod tests {
     use crate::bench::{bench_points, reference_design};
     use crate::pose::evaluate;
 
+    /// sigma equal to rel, or both infinite.
+    fn same(a: f64, b: f64) -> bool {
+        (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-11 * b
+    }
+
     fn check(design: &Design, kernel: &SensitivityKernel) {
-        let points = bench_points(1000);
+        let mut points = bench_points(1000);
+        // singular poses too: on plane Pi (through the three A*_k) and at one
+        let s = &design.a_star;
+        points.extend([(s[0] + s[1] + s[2]) / 3.0, 0.3 * s[0] + 0.7 * s[2], s[1]]);
+        let mut singular = 0;
         for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
             let mut out = vec![Sensitivity::default(); points.len() - 3];
             kernel.eval_batch_serial_at(level, &points[3..], &mut out);
             for (p, s) in points[3..].iter().zip(&out) {
                 let r = evaluate(design, p);
                 assert_eq!(s.singular, r.singular, "{level:?} {p:?}");
+                singular += r.singular.any() as usize;
                 let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
                 let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
-                assert!(
-                    (s.sigma_p - sp).abs() <= 1e-11 * sp,
-                    "{level:?} {p:?}: {} vs {sp}",
-                    s.sigma_p
-                );
-                assert!(
-                    (s.sigma_r - sr).abs() <= 1e-11 * sr,
-                    "{level:?} {p:?}: {} vs {sr}",
-                    s.sigma_r
-                );
+                assert!(same(s.sigma_p, sp), "{level:?} {p:?}: {} vs {sp}", s.sigma_p);
+                assert!(same(s.sigma_r, sr), "{level:?} {p:?}: {} vs {sr}", s.sigma_r);
                 let one = kernel.eval(p);
-                assert!((one.sigma_p - sp).abs() <= 1e-11 * sp);
+                assert!(same(one.sigma_p, sp) && same(one.sigma_r, sr), "{p:?}");
             }
         }
+        assert!(singular >= 9, "the singular poses must be exercised ({singular})");
     }
 
     #[test]

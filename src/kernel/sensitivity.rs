@@ -25,7 +25,7 @@ pub struct KernelDesign {
     /// d_k = b_i - b_j, design unit.
     pub d: [[f64; 3]; 3],
     /// m_k = (b_i + b_j) / 2, the segment midpoints relative to P.
-    pub m: [[f64; 3]; 3],
+    pub segment_mid: [[f64; 3]; 3],
     /// actuation tolerance on |det M_sup|.
     pub tol_actuation: f64,
     /// constraint tolerance times |d_12||d_34||d_56| (threshold on |pi_A|).
@@ -147,9 +147,9 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     let det_d = dl[0].dot(adj_d[0]); // = -rho_1 rho_3 rho_5 pi_A
                                      // M~_m = [m_k x l_k]
     let ml = [
-        V3::splat(p.x, k.m[0]).cross(l[0]),
-        V3::splat(p.x, k.m[1]).cross(l[1]),
-        V3::splat(p.x, k.m[2]).cross(l[2]),
+        V3::splat(p.x, k.segment_mid[0]).cross(l[0]),
+        V3::splat(p.x, k.segment_mid[1]).cross(l[1]),
+        V3::splat(p.x, k.segment_mid[2]).cross(l[2]),
     ];
     // rows of adj(D~) M~_m adj(L)
     let mut y = [lam[0]; 3];

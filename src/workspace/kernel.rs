@@ -43,7 +43,7 @@ pub struct PointResult {
     /// singularities
     pub singular: SingularFlags,
     /// min_i tau_i under gravity alone, N (> 0: in the static equilibrium workspace)
-    pub sew_margin: f64,
+    pub min_tension: f64,
     /// the requirement's margin t, N (>= 0: wrench-feasible)
     pub margin: f64,
 }
@@ -59,7 +59,7 @@ pub struct RowOut<'a> {
     /// <= 0 constraint-singular
     pub constraint: &'a mut [f64],
     /// gravity-only min tension
-    pub sew_margin: &'a mut [f64],
+    pub min_tension: &'a mut [f64],
     /// requirement margin
     pub margin: &'a mut [f64],
 }
@@ -140,7 +140,7 @@ impl WorkspaceKernel {
                 actuation: r[2] <= 0.0,
                 constraint: r[3] <= 0.0,
             },
-            sew_margin: r[4],
+            min_tension: r[4],
             margin: r[5],
         }
     }
@@ -161,7 +161,7 @@ impl WorkspaceKernel {
                 out.constraint.len()
             ]
             .iter()
-            .chain([out.sew_margin.len(), out.margin.len()].iter())
+            .chain([out.min_tension.len(), out.margin.len()].iter())
             .all(|&l| l == n),
             "row outputs must match the row length"
         );
@@ -199,7 +199,7 @@ impl BatchOp for RowOp<'_> {
             o.sigma_r[i] = r[1];
             o.actuation[i] = r[2];
             o.constraint[i] = r[3];
-            o.sew_margin[i] = r[4];
+            o.min_tension[i] = r[4];
             o.margin[i] = r[5];
         }
     }
@@ -212,7 +212,7 @@ impl pulp::WithSimd for RowOp<'_> {
     fn with_simd<S: pulp::Simd>(self, simd: S) {
         let (xh, xt) = S::as_simd_f64s(self.xs);
         let o = self.out;
-        let cols: [&mut [f64]; 6] = [o.sigma_p, o.sigma_r, o.actuation, o.constraint, o.sew_margin, o.margin];
+        let cols: [&mut [f64]; 6] = [o.sigma_p, o.sigma_r, o.actuation, o.constraint, o.min_tension, o.margin];
         let [c0, c1, c2, c3, c4, c5] = cols.map(|c| S::as_mut_simd_f64s(c));
         let lanes = |v| Lanes { simd, v };
         let (y, z) = (lanes(simd.splat_f64s(self.y)), lanes(simd.splat_f64s(self.z)));
@@ -286,7 +286,7 @@ mod tests {
                             sigma_r: b,
                             actuation: c,
                             constraint: e,
-                            sew_margin: f,
+                            min_tension: f,
                             margin: g,
                         },
                     );

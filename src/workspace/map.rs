@@ -27,7 +27,7 @@ pub struct SliceMap {
     /// sigma_r, rad per unit
     pub sigma_r: Vec<f64>,
     /// gravity-only minimum tension, N (NaN where singular)
-    pub sew_margin: Vec<f64>,
+    pub min_tension: Vec<f64>,
     /// the requirement's margin, N (NaN where singular)
     pub margin: Vec<f64>,
     /// det(M_sup): changes sign across Pi
@@ -46,6 +46,8 @@ impl SliceMap {
         };
         if n == 1 {
             lo
+        } else if i + 1 == n {
+            hi
         } else {
             lo + (hi - lo) * i as f64 / (n - 1) as f64
         }
@@ -53,7 +55,7 @@ impl SliceMap {
 
     /// Points in the static equilibrium workspace.
     pub fn in_sew(&self) -> Vec<bool> {
-        self.sew_margin.iter().map(|&m| m > 0.0).collect()
+        self.min_tension.iter().map(|&m| m > 0.0).collect()
     }
 }
 
@@ -75,7 +77,7 @@ pub fn slice_map(
         z,
         sigma_p: Vec::new(),
         sigma_r: Vec::new(),
-        sew_margin: Vec::new(),
+        min_tension: Vec::new(),
         margin: Vec::new(),
         det_m_sup: Vec::new(),
         pi_a: Vec::new(),
@@ -90,7 +92,7 @@ pub fn slice_map(
             [
                 r.sigma_p,
                 r.sigma_r,
-                if regular { r.sew_margin } else { f64::NAN },
+                if regular { r.min_tension } else { f64::NAN },
                 if regular { r.margin } else { f64::NAN },
                 g.det_m_sup,
                 g.pi_a,
@@ -100,7 +102,7 @@ pub fn slice_map(
     for c in &cells {
         m.sigma_p.push(c[0]);
         m.sigma_r.push(c[1]);
-        m.sew_margin.push(c[2]);
+        m.min_tension.push(c[2]);
         m.margin.push(c[3]);
         m.det_m_sup.push(c[4]);
         m.pi_a.push(c[5]);

@@ -117,7 +117,7 @@ impl Acc {
                 self.feasible += 1;
             }
         }
-        if r.sew_margin > 0.0 {
+        if r.min_tension > 0.0 {
             self.in_sew += 1;
             self.sew_weight += weight;
             self.sigma_p.push(r.sigma_p);
@@ -168,7 +168,7 @@ impl Scratch {
             sigma_r: b,
             actuation: c,
             constraint: d,
-            sew_margin: e,
+            min_tension: e,
             margin: f,
         }
     }
@@ -182,7 +182,7 @@ impl Scratch {
                 actuation: c[2][i] <= 0.0,
                 constraint: c[3][i] <= 0.0,
             },
-            sew_margin: c[4][i],
+            min_tension: c[4][i],
             margin: c[5][i],
         }
     }
