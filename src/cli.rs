@@ -276,7 +276,6 @@ fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
 }
 
 fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
     use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary, task};
 
     let origin = args.design.display().to_string();
@@ -336,14 +335,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         }
     };
     let started = std::time::Instant::now();
-    let solvers = thread_local::ThreadLocal::new();
-    let design_ref = &design;
-    let lp_margin = move |_: usize, p: &Vec3| -> Option<f64> {
-        let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(&req.wrench, req.limits)));
-        let g = crate::pose::PoseGeometry::at(design_ref, p);
-        let m = crate::pose::m_matrix_pairs(design_ref, &g.cables);
-        cell.borrow_mut().margin(&m).ok()
-    };
+    let lp_margin = crate::workspace::feasibility::clarabel_margin_fn(&design, &req.wrench, req.limits);
     let margin_fn = clarabel.then_some(lp_margin);
     let summary = summary::summarise(
         &kernel,

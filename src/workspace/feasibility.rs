@@ -91,6 +91,23 @@ impl WrenchSet {
     }
 }
 
+/// The requirement margin by the Clarabel LP at any position of P, one
+/// reusable solver per thread (for [`crate::workspace::summary::summarise`]'s
+/// override). None where the solver reports the pose singular or fails.
+pub fn clarabel_margin_fn<'a>(
+    design: &'a crate::design::Design,
+    set: &'a WrenchSet,
+    limits: TensionLimits,
+) -> impl Fn(usize, &crate::design::Vec3) -> Option<f64> + Sync + 'a {
+    let solvers = thread_local::ThreadLocal::new();
+    move |_: usize, p: &crate::design::Vec3| {
+        let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(set, limits)));
+        let g = crate::pose::PoseGeometry::at(design, p);
+        let m = crate::pose::m_matrix_pairs(design, &g.cables);
+        cell.borrow_mut().margin(&m).ok()
+    }
+}
+
 /// Why a margin could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FeasibilityError {
@@ -921,52 +938,5 @@ mod tests {
         }
         eprintln!("near plane Pi: {ok} solved, {singular} singular, largest relative difference {worst:e}");
         assert!(ok > 0 && singular > 0);
-    }
-
-    /// Poses per second of both solvers on one thread over the test grid
-    /// (general design, 16 vertices, limits 1..400 N). A measurement, not a
-    /// test: `cargo test --release --lib feasibility -- --ignored --nocapture`.
-    #[test]
-    #[ignore]
-    fn measure_poses_per_second() {
-        let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
-        let points = grid(&design);
-        let ms: Vec<Matrix6<f64>> = points.iter().map(|p| m_at(&design, p)).collect();
-        let set = wrench_set(&design);
-        let limits = LIMITS[0];
-        let mut lp = ClarabelSolver::new(&set, limits);
-        let mut cf = ClosedForm::new(&set, limits);
-        let time = |solver: &mut dyn TensionSolver, reps: usize| {
-            let start = std::time::Instant::now();
-            let mut sum = 0.0;
-            for _ in 0..reps {
-                for m in &ms {
-                    sum += solver.margin(m).unwrap_or(0.0);
-                }
-            }
-            let rate = (reps * ms.len()) as f64 / start.elapsed().as_secs_f64();
-            std::hint::black_box(sum);
-            rate
-        };
-        time(&mut lp, 1);
-        let lp_rate = time(&mut lp, 3);
-        let mut lp1 = ClarabelSolver::new(&WrenchSet::gravity_only(design.mass, design.gravity), limits);
-        time(&mut lp1, 1);
-        let lp1_rate = time(&mut lp1, 3);
-        time(&mut cf, 10);
-        let cf_rate = time(&mut cf, 300);
-        let mut lp_iters = 0u64;
-        for m in &ms {
-            lp.margin(m).ok();
-            lp_iters += lp.solver.as_ref().map_or(0, |s| s.solution.iterations as u64);
-        }
-        eprintln!(
-            "one thread, {} poses, 16 vertices: Clarabel {lp_rate:.0} poses/s ({:.1} us/pose, {:.1} iterations), \
-             closed form {cf_rate:.0} poses/s ({:.3} us/pose); Clarabel gravity only (1 vertex) {lp1_rate:.0} poses/s",
-            ms.len(),
-            1e6 / lp_rate,
-            lp_iters as f64 / ms.len() as f64,
-            1e6 / cf_rate
-        );
     }
 }
