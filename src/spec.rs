@@ -374,7 +374,30 @@ impl DesignSpec {
     /// [`DesignSpec::validate`] and in [`crate::design::Design::new`].
     pub fn from_file(path: &Path) -> Result<Self, SpecError> {
         let text = read_text(path)?;
-        parse_json(&text, &path.display().to_string())
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Parse a design spec from JSON text; `origin` names it in errors.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, SpecError> {
+        let spec: DesignSpec = parse_json(text, origin)?;
+        // serde's derived readers also take an array for a nested section:
+        // insist on objects, as the format says
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| SpecError::invalid(origin, "", e.to_string()))?;
+        for path in ["workspace", "workspace.box", "tension_limits", "wrench_set"] {
+            let mut v = Some(&value);
+            for key in path.split('.') {
+                v = v.and_then(|x| x.get(key));
+            }
+            if let Some(v) = v.filter(|v| !v.is_object()) {
+                return Err(SpecError::invalid(
+                    origin,
+                    path,
+                    format!("expected a JSON object {{...}}, found {v}"),
+                ));
+            }
+        }
+        Ok(spec)
     }
 
     /// Gravity in m/s^2 (the default when omitted).
