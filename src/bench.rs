@@ -42,6 +42,11 @@ pub struct BenchReport {
     pub sensitivity_poses_per_second_array_of_structs: f64,
     /// sigma_p + sigma_r of a midpoint design (eq. 15), all threads
     pub midpoint_poses_per_second: f64,
+    /// general design, all threads, on a cache-resident batch of 2^16 poses
+    /// evaluated 16 times per timed run (no streaming from memory)
+    pub sensitivity_poses_per_second_in_cache: f64,
+    /// midpoint design, the same cache-resident measurement
+    pub midpoint_poses_per_second_in_cache: f64,
     /// the same on one thread
     pub midpoint_poses_per_second_1_thread: f64,
     /// everything `cspr analyse` computes per pose (J, all indices, norms,
@@ -159,6 +164,17 @@ pub fn run(n: usize) -> BenchReport {
     let aos_rate = rate(n, || kg.eval_batch(&points, &mut aos));
     let midpoint = rate(n, || km.eval_soa(soa.view(), batch.columns()));
     let midpoint_1 = rate(single, || km.eval_soa_serial(head, first(&mut batch, single)));
+    let small = n.min(1 << 16);
+    let hot = Positions::new(&soa.x[..small], &soa.y[..small], &soa.z[..small]);
+    let in_cache = |k: &SensitivityKernel, b: &mut SensitivityBatch| {
+        rate(16 * small, || {
+            for _ in 0..16 {
+                k.eval_soa(hot, first(b, small));
+            }
+        })
+    };
+    let sensitivity_hot = in_cache(&kg, &mut batch);
+    let midpoint_hot = in_cache(&km, &mut batch);
     let full_n = (n / 16).max(1);
     let mut full_out = Vec::with_capacity(full_n);
     let full = rate(full_n, || {
@@ -197,6 +213,8 @@ pub fn run(n: usize) -> BenchReport {
         sensitivity_poses_per_second_portable_1_thread: portable_1,
         sensitivity_poses_per_second_array_of_structs: aos_rate,
         midpoint_poses_per_second: midpoint,
+        sensitivity_poses_per_second_in_cache: sensitivity_hot,
+        midpoint_poses_per_second_in_cache: midpoint_hot,
         midpoint_poses_per_second_1_thread: midpoint_1,
         full_poses_per_second: full,
         method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
