@@ -16,7 +16,6 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
@@ -448,25 +447,12 @@ fn write_png_atomic<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), Plo
 where
     F: FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
 {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
     let write_err = |source| PlotError::Write {
         path: path_str(path),
         source,
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| write_err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name")))?;
     // the extension must stay .png: the encoder picks the format from it
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}.png",
-        name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    let (dir, tmp) = crate::io::temp_beside(path, ".png").map_err(write_err)?;
     let result = (|| {
         {
             let root = BitMapBackend::new(&tmp, size).into_drawing_area();
@@ -477,10 +463,7 @@ where
             root.present()
                 .map_err(|e| write_err(std::io::Error::other(e.to_string())))?;
         }
-        std::fs::File::open(&tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(write_err)?;
-        std::fs::rename(&tmp, path).map_err(write_err)
+        crate::io::commit_temp(&tmp, path, &dir).map_err(write_err)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -1683,16 +1666,20 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
     }
     // out-of-range triangles with the extreme value
     let note_style = font(z.tick * 0.9).pos(Pos::new(HPos::Left, VPos::Bottom));
-    if cr.clipped_hi {
-        let tip = (bx0 + bar_w / 2, cy0);
-        let poly = vec![tip, (bx0, bar_top), (bx0 + bar_w, bar_top)];
-        root.draw(&Polygon::new(poly.clone(), viridis(1.0).filled()))
+    // a filled, outlined triangle from the bar's end `base_y` to its tip
+    let triangle = |tip_y: i32, base_y: i32, fill: f64| -> Result<(), String> {
+        let tip = (bx0 + bar_w / 2, tip_y);
+        let poly = vec![tip, (bx0, base_y), (bx0 + bar_w, base_y)];
+        root.draw(&Polygon::new(poly.clone(), viridis(fill).filled()))
             .map_err(de)?;
         root.draw(&PathElement::new(
             [poly, vec![tip]].concat(),
             BLACK.stroke_width(z.thin()),
         ))
-        .map_err(de)?;
+        .map_err(de)
+    };
+    if cr.clipped_hi {
+        triangle(cy0, bar_top, 1.0)?;
         root.draw_text(
             &format!("max {}", fmt_sig(raw_max, 3)),
             &note_style,
@@ -1701,15 +1688,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap
         .map_err(de)?;
     }
     if cr.clipped_lo {
-        let tip = (bx0 + bar_w / 2, cy1);
-        let poly = vec![tip, (bx0, bar_bot), (bx0 + bar_w, bar_bot)];
-        root.draw(&Polygon::new(poly.clone(), viridis(0.0).filled()))
-            .map_err(de)?;
-        root.draw(&PathElement::new(
-            [poly, vec![tip]].concat(),
-            BLACK.stroke_width(z.thin()),
-        ))
-        .map_err(de)?;
+        triangle(cy1, bar_bot, 0.0)?;
         let style = font(z.tick * 0.9).pos(Pos::new(HPos::Left, VPos::Top));
         root.draw_text(&low_note, &style, (bx0, cy1 + z.px(3.0))).map_err(de)?;
     }
