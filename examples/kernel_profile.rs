@@ -24,8 +24,10 @@ fn main() {
     let k = SensitivityKernel::new(&design);
     let points = PositionBuffer::from_points(&bench_points(n));
     let mut out = SensitivityBatch::with_len(n);
+    // best of a fixed number of repetitions (about 2e7 poses in all, at least 5)
+    let reps = (20_000_000 / n.max(1)).max(5);
     let mut dt = f64::INFINITY;
-    for _ in 0..5 {
+    for _ in 0..reps {
         let t = std::time::Instant::now();
         k.eval_soa_serial_at(level, points.view(), out.columns());
         dt = dt.min(t.elapsed().as_secs_f64());

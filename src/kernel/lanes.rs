@@ -19,8 +19,13 @@ pub trait Lane:
     /// self * b + c, fused where the instruction set has FMA (AVX2, AVX-512),
     /// two roundings on the portable path.
     fn mul_add(self, b: Self, c: Self) -> Self;
-    /// Square root.
+    /// Square root (correctly rounded).
     fn sqrt(self) -> Self;
+    /// 1 / sqrt(self) to within a few ulp: AVX-512's 14-bit estimate refined by two
+    /// Newton steps on the FMA ports (the divider is the bottleneck of the
+    /// kernels: one zmm square root costs ~24 cycles of it); exact elsewhere.
+    /// +inf for 0.
+    fn rsqrt(self) -> Self;
     /// Absolute value.
     fn abs(self) -> Self;
     /// Larger of the two.
@@ -43,6 +48,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn rsqrt(self) -> Self {
+        1.0 / f64::sqrt(self)
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -133,6 +142,13 @@ impl<S: pulp::Simd> Lane for Lanes<S> {
         Lanes {
             simd: self.simd,
             v: self.simd.sqrt_f64s(self.v),
+        }
+    }
+    #[inline(always)]
+    fn rsqrt(self) -> Self {
+        match rsqrt_estimate(self.simd, self.v) {
+            Some(y) => newton_rsqrt(self, Lanes { simd: self.simd, v: y }),
+            None => self.splat_like(1.0) / self.sqrt(),
         }
     }
     #[inline(always)]
@@ -244,6 +260,14 @@ impl<S: pulp::Simd> Lane for Lanes2<S> {
         }
     }
     lanes2_unary!(sqrt, sqrt_f64s);
+    #[inline(always)]
+    fn rsqrt(self) -> Self {
+        let s = self.simd;
+        match (rsqrt_estimate(s, self.v[0]), rsqrt_estimate(s, self.v[1])) {
+            (Some(a), Some(b)) => newton_rsqrt(self, Lanes2 { simd: s, v: [a, b] }),
+            _ => self.splat_like(1.0) / self.sqrt(),
+        }
+    }
     lanes2_unary!(abs, abs_f64s);
     #[inline(always)]
     fn max(self, o: Self) -> Self {
@@ -274,6 +298,43 @@ impl<S: pulp::Simd> Lane for Lanes2<S> {
             ],
         }
     }
+}
+
+/// AVX-512's `vrsqrt14pd` (relative error < 2^-14) when `S` is pulp's
+/// AVX-512 token, `None` for every other instruction set (AVX2 has no f64
+/// estimate). The type test is resolved at compile time.
+#[inline(always)]
+fn rsqrt_estimate<S: pulp::Simd>(simd: S, x: S::f64s) -> Option<S::f64s> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::any::TypeId;
+        use std::mem::transmute_copy;
+        if TypeId::of::<S>() == TypeId::of::<pulp::x86::V4>() {
+            // SAFETY: S is V4, so S::f64s is f64x8 (same type, same layout).
+            unsafe {
+                let v4: pulp::x86::V4 = transmute_copy(&simd);
+                let x: pulp::f64x8 = transmute_copy(&x);
+                let y: pulp::f64x8 = pulp::cast(v4.avx512f._mm512_rsqrt14_pd(pulp::cast(x)));
+                return Some(transmute_copy(&y));
+            }
+        }
+    }
+    let _ = (simd, x);
+    None
+}
+
+/// Two Newton steps y <- y - (y / 2)(x y^2 - 1) on an estimate of 1/sqrt(x)
+/// (four FMA-port operations each): the relative error goes 2^-14 -> 2^-27
+/// -> rounding.
+#[inline(always)]
+fn newton_rsqrt<T: Lane>(x: T, mut y: T) -> T {
+    let minus_one = x.splat_like(-1.0);
+    let minus_half = x.splat_like(-0.5);
+    for _ in 0..2 {
+        let e = (x * y).mul_add(y, minus_one);
+        y = (minus_half * y).mul_add(e, y);
+    }
+    y
 }
 
 /// A 3-vector of lanes.
@@ -330,6 +391,73 @@ impl<T: Lane> Sub for V3<T> {
             x: self.x - o.x,
             y: self.y - o.y,
             z: self.z - o.z,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Inputs from 1e-300 to 1e300 with varied mantissas, and the extremes.
+    fn inputs() -> Vec<f64> {
+        let mut xs: Vec<f64> = (0..6000)
+            .map(|i| {
+                let m = 1.0 + (i as f64 * 0.618_033_988_75).fract();
+                m * 10f64.powf(-300.0 + 0.1 * i as f64)
+            })
+            .collect();
+        xs.extend([f64::MIN_POSITIVE, 1.0, 4.0, 0.25, 2.0, 3.0, f64::MAX / 4.0]);
+        xs
+    }
+
+    /// Largest error of `f` against 1 / sqrt(x) in f64, in units of eps.
+    fn worst_rsqrt_error(f: impl Fn(&[f64; 8]) -> [f64; 8]) -> f64 {
+        let xs = inputs();
+        let mut worst: f64 = 0.0;
+        for c in xs.chunks(8) {
+            let mut x = [1.0; 8];
+            x[..c.len()].copy_from_slice(c);
+            let y = f(&x);
+            for (xi, yi) in x.iter().zip(y) {
+                let exact = 1.0 / xi.sqrt();
+                worst = worst.max(((yi - exact) / exact).abs() / f64::EPSILON);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn rsqrt_is_accurate_at_every_level() {
+        let scalar = worst_rsqrt_error(|x| x.map(|v| v.rsqrt()));
+        assert_eq!(scalar, 0.0);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                use pulp::Simd;
+                // the estimate path must really be taken
+                assert!(rsqrt_estimate(simd, simd.splat_f64s(2.0)).is_some());
+                let e = worst_rsqrt_error(|x| {
+                    let v = Lanes {
+                        simd,
+                        v: pulp::cast(*x),
+                    }
+                    .rsqrt();
+                    pulp::cast(v.v)
+                });
+                assert!(e <= 3.0, "AVX-512 rsqrt is {e} eps off");
+                let two = Lanes2 {
+                    simd,
+                    v: [simd.splat_f64s(2.0); 2],
+                }
+                .rsqrt();
+                let two: [f64; 8] = pulp::cast(two.v[1]);
+                assert!((two[0] - std::f64::consts::FRAC_1_SQRT_2).abs() <= 2.0 * f64::EPSILON);
+            }
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                use pulp::Simd;
+                assert!(rsqrt_estimate(simd, simd.splat_f64s(2.0)).is_none());
+            }
         }
     }
 }

@@ -2,9 +2,15 @@
 //!
 //! Both kernels work on the unnormalised cable vectors l_k = A*_k - p: every
 //! column of J for pair k is the same expression in l_k scaled by rho_k
-//! (eqs. 8-10 are homogeneous in each e_k), so no vector is normalised and
-//! only five square roots (three lengths, two indices) and two divisions
-//! (general) or one (midpoint) are taken per pose.
+//! (eqs. 8-10 are homogeneous in each e_k), so no vector is normalised.
+//!
+//! Square roots and divisions run on the divider, which is the scarce unit:
+//! on the Xeon this was tuned on, one AVX-512 square root occupies it for ~24
+//! cycles and a division ~16, while the two FMA ports retire two vector
+//! operations per cycle. So the three cable lengths (and, for the midpoint
+//! form, both indices) go through [`Lane::rsqrt`], an estimate refined by
+//! Newton steps on the FMA ports; the general form keeps two square roots
+//! and one division.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
 //! columns enter J_p s as sigma_k (c_i + c_j) (equal signs) or
@@ -68,8 +74,22 @@ fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
         V3::splat(p.x, k.a_star[1]) - *p,
         V3::splat(p.x, k.a_star[2]) - *p,
     ];
-    let rho = [l[0].dot(l[0]).sqrt(), l[1].dot(l[1]).sqrt(), l[2].dot(l[2]).sqrt()];
+    let rho = [length(l[0]), length(l[1]), length(l[2])];
     (l, rho)
+}
+
+/// |v| as |v|^2 / sqrt(|v|^2) through [`Lane::rsqrt`] (0 for v = 0).
+#[inline(always)]
+fn length<T: Lane>(v: V3<T>) -> T {
+    let n = v.dot(v);
+    n * n.max(n.splat_like(f64::MIN_POSITIVE)).rsqrt()
+}
+
+/// sqrt(x) / d for x >= 0, d > 0, as x / sqrt(x d^2) through
+/// [`Lane::rsqrt`]: no division, no correctly rounded square root.
+#[inline(always)]
+fn sqrt_over<T: Lane>(x: T, d: T) -> T {
+    x * (x * (d * d)).max(x.splat_like(f64::MIN_POSITIVE)).rsqrt()
 }
 
 /// a x + b y + c z for vectors a, b, c and lane scalars x, y, z.
@@ -194,12 +214,16 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     let constraint = (det_d.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
-    // separate reciprocals: one of the determinants may be zero (a shared
-    // 1 / (det_d det_l) would turn the finite index into 0 * inf = NaN)
-    let inv_d = p.x.splat_like(1.0) / det_d.abs();
-    let sigma_p = best.sqrt() * inv_d / det_l.abs();
+    // one division for both indices: the determinants are clamped to their
+    // singularity thresholds first, so a zero one cannot turn the other,
+    // finite index into 0 * inf (a clamped index is replaced by +inf below).
+    // The magnitudes stay within (design size)^18, as in the unclamped form.
+    let dd_c = det_d.abs().max(p.x.splat_like(k.tol_constraint_pi_a) * rho3);
+    let dl_c = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
+    let inv = p.x.splat_like(1.0) / (dd_c * dl_c);
+    let sigma_p = best.sqrt() * inv;
     let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
-    let sigma_r = two * sigma_r_from(&v).sqrt() * inv_d;
+    let sigma_r = two * sigma_r_from(&v).sqrt() * (dl_c * inv);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
     let out = KernelOut {
@@ -239,14 +263,14 @@ pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<
     let det_a = pt[0].dot(q[0]);
     let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
     let rho3 = rho[0] * rho[1] * rho[2];
-    // one division for both indices: the determinants are clamped to their
-    // singularity thresholds first, so a zero one cannot turn the other,
-    // finite index into 0 * inf (the clamped index is replaced by +inf below)
+    // no division: sqrt(x) / d = x / sqrt(x d^2) on the FMA ports (the
+    // magnitudes stay within (design size)^12). The determinants are clamped
+    // to their singularity thresholds first, so a zero one cannot produce
+    // 0 * inf (the clamped index is replaced by +inf below)
     let dl = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
     let da = det_a.abs().max(p.x.splat_like(k.tol_constraint_pi_a / 8.0) * rho3);
-    let inv = p.x.splat_like(1.0) / (dl * da);
-    let sigma_p = sigma_r_from(&h).sqrt() * (da * inv);
-    let sigma_r = sigma_r_from(&v).sqrt() * (dl * inv);
+    let sigma_p = sqrt_over(sigma_r_from(&h), dl);
+    let sigma_r = sqrt_over(sigma_r_from(&v), da);
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)
