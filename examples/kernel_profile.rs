@@ -1,6 +1,7 @@
 //! Run one kernel on one thread for profiling (instruction counts with
 //! `valgrind --tool=callgrind`, which does not decode AVX-512: use avx2).
-//! Usage: kernel_profile [general|midpoint] [avx512|avx2|portable] [poses]
+//! Usage: kernel_profile [general|midpoint] [avx512|avx2|portable] [poses] [serial|parallel]
+//! (parallel: across the rayon pool at the best level)
 
 use cspr::bench::{bench_points, reference_design};
 use cspr::design::Vec3;
@@ -15,6 +16,7 @@ fn main() {
         _ => SimdLevel::Avx2,
     };
     let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let parallel = args.get(4).is_some_and(|s| s == "parallel");
     let offset = if form == "midpoint" {
         Vec3::zeros()
     } else {
@@ -29,7 +31,11 @@ fn main() {
     let mut dt = f64::INFINITY;
     for _ in 0..reps {
         let t = std::time::Instant::now();
-        k.eval_soa_serial_at(level, points.view(), out.columns());
+        if parallel {
+            k.eval_soa(points.view(), out.columns());
+        } else {
+            k.eval_soa_serial_at(level, points.view(), out.columns());
+        }
         dt = dt.min(t.elapsed().as_secs_f64());
     }
     let s: f64 = out.sigma_p.iter().chain(&out.sigma_r).sum();

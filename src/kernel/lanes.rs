@@ -21,8 +21,8 @@ pub trait Lane:
     fn mul_add(self, b: Self, c: Self) -> Self;
     /// Square root (correctly rounded).
     fn sqrt(self) -> Self;
-    /// 1 / sqrt(self) to within a few ulp: AVX-512's 14-bit estimate refined by two
-    /// Newton steps on the FMA ports (the divider is the bottleneck of the
+    /// 1 / sqrt(self) to within a few ulp: AVX-512's 14-bit estimate refined by
+    /// one fourth-order step on the FMA ports (the divider is the bottleneck of the
     /// kernels: one zmm square root costs ~24 cycles of it); exact elsewhere.
     /// +inf for 0.
     fn rsqrt(self) -> Self;
@@ -147,7 +147,7 @@ impl<S: pulp::Simd> Lane for Lanes<S> {
     #[inline(always)]
     fn rsqrt(self) -> Self {
         match rsqrt_estimate(self.simd, self.v) {
-            Some(y) => newton_rsqrt(self, Lanes { simd: self.simd, v: y }),
+            Some(y) => refine_rsqrt(self, Lanes { simd: self.simd, v: y }),
             None => self.splat_like(1.0) / self.sqrt(),
         }
     }
@@ -264,7 +264,7 @@ impl<S: pulp::Simd> Lane for Lanes2<S> {
     fn rsqrt(self) -> Self {
         let s = self.simd;
         match (rsqrt_estimate(s, self.v[0]), rsqrt_estimate(s, self.v[1])) {
-            (Some(a), Some(b)) => newton_rsqrt(self, Lanes2 { simd: s, v: [a, b] }),
+            (Some(a), Some(b)) => refine_rsqrt(self, Lanes2 { simd: s, v: [a, b] }),
             _ => self.splat_like(1.0) / self.sqrt(),
         }
     }
@@ -323,18 +323,17 @@ fn rsqrt_estimate<S: pulp::Simd>(simd: S, x: S::f64s) -> Option<S::f64s> {
     None
 }
 
-/// Two Newton steps y <- y - (y / 2)(x y^2 - 1) on an estimate of 1/sqrt(x)
-/// (four FMA-port operations each): the relative error goes 2^-14 -> 2^-27
-/// -> rounding.
+/// One fourth-order correction of an estimate y of 1/sqrt(x): with
+/// e = 1 - x y^2, 1/sqrt(x) = y (1 - e)^(-1/2) = y (1 + e/2 + 3e^2/8 + 5e^3/16 + ...),
+/// so the relative error goes from |e| / 2 < 2^-14 to about 35 e^4 / 128 < 2^-53
+/// (rounding level) in six FMA-port operations (two Newton steps take eight).
 #[inline(always)]
-fn newton_rsqrt<T: Lane>(x: T, mut y: T) -> T {
-    let minus_one = x.splat_like(-1.0);
-    let minus_half = x.splat_like(-0.5);
-    for _ in 0..2 {
-        let e = (x * y).mul_add(y, minus_one);
-        y = (minus_half * y).mul_add(e, y);
-    }
-    y
+fn refine_rsqrt<T: Lane>(x: T, y: T) -> T {
+    let e = (-(x * y)).mul_add(y, x.splat_like(1.0));
+    let p = e
+        .mul_add(x.splat_like(5.0 / 16.0), x.splat_like(3.0 / 8.0))
+        .mul_add(e, x.splat_like(0.5));
+    (y * e).mul_add(p, y)
 }
 
 /// A 3-vector of lanes.

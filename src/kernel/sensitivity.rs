@@ -9,7 +9,7 @@
 //! cycles and a division ~16, while the two FMA ports retire two vector
 //! operations per cycle. So the three cable lengths (and, for the midpoint
 //! form, both indices) go through [`Lane::rsqrt`], an estimate refined by
-//! Newton steps on the FMA ports; the general form keeps two square roots
+//! one polynomial step on the FMA ports; the general form keeps two square roots
 //! and one division.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
