@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::defaults::Tolerances;
 use crate::design::{Design, Vec3};
+use crate::kernel::batch::{run_at, BatchOp};
 use crate::kernel::{
     detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
     SimdLevel,
@@ -52,6 +53,15 @@ pub struct BenchReport {
     /// everything `cspr analyse` computes per pose (J, all indices, norms,
     /// worst patterns, tensions), general design, all threads
     pub full_poses_per_second: f64,
+    /// f64 lanes per vector register at `simd_level`
+    pub lanes: usize,
+    /// vector fused multiply-adds per second on all threads (independent
+    /// chains, registers only), measured in the same run: the machine's
+    /// arithmetic peak as it was while the figures above were taken (a
+    /// neighbour's load on a shared host shows up here too)
+    pub fma_vectors_per_second_peak: f64,
+    /// the same as GFlop/s (2 flops per lane per FMA)
+    pub fma_peak_gflops: f64,
     /// seconds for a 10^6-point workspace summary (general design, tension
     /// limits and a wrench set, closed-form margins, both indices, statistics),
     /// all threads
@@ -142,6 +152,74 @@ fn rate(n: usize, mut f: impl FnMut()) -> f64 {
     n as f64 / best
 }
 
+/// f64 lanes per register at `level` (downgraded as [`run_at`] does).
+fn lanes_at(level: SimdLevel) -> usize {
+    struct Lanes(usize);
+    impl pulp::WithSimd for &mut Lanes {
+        type Output = ();
+        fn with_simd<S: pulp::Simd>(self, _: S) {
+            self.0 = S::F64_LANES;
+        }
+    }
+    impl BatchOp for &mut Lanes {
+        fn run_portable(self) {
+            self.0 = 1;
+        }
+    }
+    let mut l = Lanes(1);
+    run_at(level, &mut l);
+    l.0
+}
+
+/// Vector FMAs per second on every thread of the pool at once: 12
+/// independent accumulator chains per thread (enough to cover the FMA
+/// latency on both ports), best of a few repeats.
+fn fma_peak(level: SimdLevel) -> f64 {
+    const ITERS: u64 = 20_000_000;
+    const CHAINS: usize = 12;
+    struct Chains(f64);
+    impl pulp::WithSimd for &mut Chains {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) {
+            let b = simd.splat_f64s(0.999_999);
+            let c = simd.splat_f64s(1e-7);
+            let mut acc = [simd.splat_f64s(1.0); CHAINS];
+            for _ in 0..ITERS {
+                for a in acc.iter_mut() {
+                    *a = simd.mul_add_e_f64s(*a, b, c);
+                }
+            }
+            let sum = acc.iter().fold(simd.splat_f64s(0.0), |s, a| simd.add_f64s(s, *a));
+            self.0 = simd.reduce_sum_f64s(sum);
+        }
+    }
+    impl BatchOp for &mut Chains {
+        fn run_portable(self) {
+            let mut acc = [1.0f64; CHAINS];
+            for _ in 0..ITERS {
+                for a in acc.iter_mut() {
+                    *a = a.mul_add(0.999_999, 1e-7);
+                }
+            }
+            self.0 = acc.iter().sum();
+        }
+    }
+    let threads = rayon::current_num_threads();
+    let ops = (ITERS as usize * CHAINS * threads) as f64;
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t = Instant::now();
+        rayon::broadcast(|_| {
+            let mut c = Chains(0.0);
+            run_at(level, &mut c);
+            std::hint::black_box(c.0);
+        });
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    ops / best
+}
+
 /// Run all measurements on `n` poses.
 pub fn run(n: usize) -> BenchReport {
     let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
@@ -200,7 +278,12 @@ pub fn run(n: usize) -> BenchReport {
     };
     let clarabel = margins(&|| Box::new(ClarabelSolver::new(&req.wrench, req.limits)));
     let lu = margins(&|| Box::new(ClosedForm::new(&req.wrench, req.limits)));
+    let lanes = lanes_at(level);
+    let fma = fma_peak(level);
     BenchReport {
+        lanes,
+        fma_vectors_per_second_peak: fma,
+        fma_peak_gflops: fma * 2.0 * lanes as f64 / 1e9,
         workspace_summary_1e6_points_s: ws,
         workspace_points_per_second: grid.len() as f64 / ws,
         clarabel_poses_per_second: clarabel,
@@ -219,6 +302,7 @@ pub fn run(n: usize) -> BenchReport {
         full_poses_per_second: full,
         method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16, \
-                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid",
+                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid; \
+                 FMA peak: 12 independent chains per thread on every thread at once, best of 3",
     }
 }

@@ -906,6 +906,9 @@ fn bench_reports_positive_rates() {
         "sensitivity_poses_per_second",
         "midpoint_poses_per_second",
         "full_poses_per_second",
+        "fma_vectors_per_second_peak",
+        "fma_peak_gflops",
+        "lanes",
         "threads",
     ] {
         let x = f(&v[k], k);
