@@ -26,6 +26,9 @@ pub trait Lane:
     /// kernels: one zmm square root costs ~24 cycles of it); exact elsewhere.
     /// +inf for 0.
     fn rsqrt(self) -> Self;
+    /// True when [`Lane::rsqrt`] runs on an estimate (cheaper than a square
+    /// root), false when it is 1 / sqrt. A constant per type, folded away.
+    fn has_rsqrt_estimate(self) -> bool;
     /// Absolute value.
     fn abs(self) -> Self;
     /// Larger of the two.
@@ -52,6 +55,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn rsqrt(self) -> Self {
         1.0 / f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn has_rsqrt_estimate(self) -> bool {
+        false
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -150,6 +157,10 @@ impl<S: pulp::Simd> Lane for Lanes<S> {
             Some(y) => refine_rsqrt(self, Lanes { simd: self.simd, v: y }),
             None => self.splat_like(1.0) / self.sqrt(),
         }
+    }
+    #[inline(always)]
+    fn has_rsqrt_estimate(self) -> bool {
+        is_v4::<S>()
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -268,6 +279,10 @@ impl<S: pulp::Simd> Lane for Lanes2<S> {
             _ => self.splat_like(1.0) / self.sqrt(),
         }
     }
+    #[inline(always)]
+    fn has_rsqrt_estimate(self) -> bool {
+        is_v4::<S>()
+    }
     lanes2_unary!(abs, abs_f64s);
     #[inline(always)]
     fn max(self, o: Self) -> Self {
@@ -300,16 +315,28 @@ impl<S: pulp::Simd> Lane for Lanes2<S> {
     }
 }
 
+/// True when `S` is pulp's AVX-512 token (resolved at compile time).
+#[inline(always)]
+fn is_v4<S: pulp::Simd>() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::any::TypeId::of::<S>() == std::any::TypeId::of::<pulp::x86::V4>()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// AVX-512's `vrsqrt14pd` (relative error < 2^-14) when `S` is pulp's
 /// AVX-512 token, `None` for every other instruction set (AVX2 has no f64
-/// estimate). The type test is resolved at compile time.
+/// estimate).
 #[inline(always)]
 fn rsqrt_estimate<S: pulp::Simd>(simd: S, x: S::f64s) -> Option<S::f64s> {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::any::TypeId;
         use std::mem::transmute_copy;
-        if TypeId::of::<S>() == TypeId::of::<pulp::x86::V4>() {
+        if is_v4::<S>() {
             // SAFETY: S is V4, so S::f64s is f64x8 (same type, same layout).
             unsafe {
                 let v4: pulp::x86::V4 = transmute_copy(&simd);
@@ -436,6 +463,11 @@ mod tests {
                 use pulp::Simd;
                 // the estimate path must really be taken
                 assert!(rsqrt_estimate(simd, simd.splat_f64s(2.0)).is_some());
+                assert!(Lanes {
+                    simd,
+                    v: simd.splat_f64s(2.0)
+                }
+                .has_rsqrt_estimate());
                 let e = worst_rsqrt_error(|x| {
                     let v = Lanes {
                         simd,
@@ -456,6 +488,11 @@ mod tests {
             if let Some(simd) = pulp::x86::V3::try_new() {
                 use pulp::Simd;
                 assert!(rsqrt_estimate(simd, simd.splat_f64s(2.0)).is_none());
+                assert!(!Lanes {
+                    simd,
+                    v: simd.splat_f64s(2.0)
+                }
+                .has_rsqrt_estimate());
             }
         }
     }

@@ -7,10 +7,10 @@
 //! Square roots and divisions run on the divider, which is the scarce unit:
 //! on the Xeon this was tuned on, one AVX-512 square root occupies it for ~24
 //! cycles and a division ~16, while the two FMA ports retire two vector
-//! operations per cycle. So the three cable lengths (and, for the midpoint
-//! form, both indices) go through [`Lane::rsqrt`], an estimate refined by
-//! one polynomial step on the FMA ports; the general form keeps two square roots
-//! and one division.
+//! operations per cycle. So with AVX-512 all square roots go through
+//! [`Lane::rsqrt`], an estimate refined by one polynomial step on the FMA
+//! ports; the midpoint form then needs no division and the general form one.
+//! Other instruction sets (no f64 estimate) use correctly rounded roots.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
 //! columns enter J_p s as sigma_k (c_i + c_j) (equal signs) or
@@ -78,18 +78,38 @@ fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
     (l, rho)
 }
 
-/// |v| as |v|^2 / sqrt(|v|^2) through [`Lane::rsqrt`] (0 for v = 0).
+/// |v| through [`root`].
 #[inline(always)]
 fn length<T: Lane>(v: V3<T>) -> T {
-    let n = v.dot(v);
-    n * n.max(n.splat_like(f64::MIN_POSITIVE)).rsqrt()
+    root(v.dot(v))
 }
 
-/// sqrt(x) / d for x >= 0, d > 0, as x / sqrt(x d^2) through
-/// [`Lane::rsqrt`]: no division, no correctly rounded square root.
+/// sqrt(x) for x >= 0: x / sqrt(x) through the estimate of [`Lane::rsqrt`]
+/// where the lane type has one (0 for x = 0), else the correctly rounded root.
 #[inline(always)]
-fn sqrt_over<T: Lane>(x: T, d: T) -> T {
-    x * (x * (d * d)).max(x.splat_like(f64::MIN_POSITIVE)).rsqrt()
+fn root<T: Lane>(x: T) -> T {
+    if x.has_rsqrt_estimate() {
+        x * x.max(x.splat_like(f64::MIN_POSITIVE)).rsqrt()
+    } else {
+        x.sqrt()
+    }
+}
+
+/// (sqrt(x1) / d1, sqrt(x2) / d2) for x >= 0, d > 0. With an rsqrt estimate,
+/// x / sqrt(x d^2) each (no division; x d^2 must stay within f64's range),
+/// else two square roots and one shared division.
+#[inline(always)]
+fn roots_over<T: Lane>(x1: T, d1: T, x2: T, d2: T) -> (T, T) {
+    if x1.has_rsqrt_estimate() {
+        let tiny = x1.splat_like(f64::MIN_POSITIVE);
+        (
+            x1 * (x1 * (d1 * d1)).max(tiny).rsqrt(),
+            x2 * (x2 * (d2 * d2)).max(tiny).rsqrt(),
+        )
+    } else {
+        let inv = x1.splat_like(1.0) / (d1 * d2);
+        (x1.sqrt() * (d2 * inv), x2.sqrt() * (d1 * inv))
+    }
 }
 
 /// a x + b y + c z for vectors a, b, c and lane scalars x, y, z.
@@ -221,9 +241,9 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     let dd_c = det_d.abs().max(p.x.splat_like(k.tol_constraint_pi_a) * rho3);
     let dl_c = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
     let inv = p.x.splat_like(1.0) / (dd_c * dl_c);
-    let sigma_p = best.sqrt() * inv;
+    let sigma_p = root(best) * inv;
     let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
-    let sigma_r = two * sigma_r_from(&v).sqrt() * (dl_c * inv);
+    let sigma_r = two * root(sigma_r_from(&v)) * (dl_c * inv);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
     let out = KernelOut {
@@ -263,14 +283,13 @@ pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<
     let det_a = pt[0].dot(q[0]);
     let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
     let rho3 = rho[0] * rho[1] * rho[2];
-    // no division: sqrt(x) / d = x / sqrt(x d^2) on the FMA ports (the
-    // magnitudes stay within (design size)^12). The determinants are clamped
+    // with AVX-512, no division: sqrt(x) / d = x / sqrt(x d^2) on the FMA
+    // ports (magnitudes within (design size)^12). The determinants are clamped
     // to their singularity thresholds first, so a zero one cannot produce
     // 0 * inf (the clamped index is replaced by +inf below)
     let dl = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
     let da = det_a.abs().max(p.x.splat_like(k.tol_constraint_pi_a / 8.0) * rho3);
-    let sigma_p = sqrt_over(sigma_r_from(&h), dl);
-    let sigma_r = sqrt_over(sigma_r_from(&v), da);
+    let (sigma_p, sigma_r) = roots_over(sigma_r_from(&h), dl, sigma_r_from(&v), da);
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)
