@@ -4,6 +4,7 @@
 //! Exit codes: 0 success; 1 invalid input or an output that cannot be written
 //! (the message names the file, field and value); 2 bad command-line usage.
 
+use crate::defaults::{MAX_BENCH_POSES, MAX_GRID_OUT_POINTS};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
@@ -146,12 +147,6 @@ struct BenchArgs {
     #[arg(long, default_value_t = 1_000_000)]
     poses: usize,
 }
-
-/// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
-const MAX_BENCH_POSES: usize = 20_000_000;
-
-/// Most grid points `--grid-out` writes (a CSV of about 2 GB).
-const MAX_GRID_OUT_POINTS: usize = 20_000_000;
 
 /// Everything that can go wrong after the command line parsed.
 #[derive(Debug, thiserror::Error)]

@@ -11,6 +11,62 @@ pub const GRAVITY: f64 = 9.81;
 /// would overflow squared lengths far sooner than f64 does.
 pub const MAX_COORDINATE: f64 = 1e6;
 
+/// Largest grid a spec or command line may ask for (points).
+pub const MAX_GRID_POINTS: usize = 100_000_000;
+
+/// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
+pub const MAX_BENCH_POSES: usize = 20_000_000;
+
+/// Most grid points `--grid-out` writes (a CSV of about 2 GB).
+pub const MAX_GRID_OUT_POINTS: usize = 20_000_000;
+
+/// Golden-section search of `cspr profile` stops when its bracket is below
+/// this, relative to max(|z|, 1e-3 design size).
+pub const PROFILE_MINIMUM_TOL: f64 = 1e-9;
+
+/// Pivot threshold of the singularity test shared by both solvers.
+///
+/// M is first scaled by blocks: the force rows (0..3) and the moment rows
+/// (3..6) are each divided by their largest |entry|, so the test does not
+/// depend on the length unit (the moment rows carry it) and the scaled matrix
+/// has max-norm 1. M is declared singular when the LU factorisation with
+/// partial pivoting of that scaled matrix has a pivot |U_ii| below this
+/// value (or M is not finite, or a block is zero).
+///
+/// Why 1e-6. Near the actuation singularity the smallest pivot tracks
+/// |det M_sup| closely (and the constraint one tracks pi_A normalised), so the
+/// pivot is roughly the relative distance to the singular surface; the
+/// tensions grow like load / pivot. Measured on the three test designs while
+/// approaching plane Pi: with pivots >= 1e-6 the LP always solved and agreed
+/// with the closed form to <= 5e-7 relative; between 1e-8 and 1e-7 it failed
+/// (InsufficientProgress, MaxIterations, false infeasibility) or was off by
+/// up to 100 %, and below ~1e-9 it was mostly unusable, while the closed form
+/// stays accurate to ~eps / pivot. A pivot of 1e-6 means tensions of order
+/// 1e6 times the load (within ~1e-6 of the design size from the singular
+/// surface), physically meaningless, so both solvers call such poses
+/// singular and agree on that set. The pose classifier's det(M_sup) and pi_A
+/// tolerances ([`Tolerances`], 1e-9) are tighter: poses
+/// with 1e-9 < |det M_sup| < ~1e-6 have finite J_p in
+/// [`crate::pose::evaluate`] (and in [`crate::workspace::feasibility::closed_form_margin_from_jp`]) but are
+/// `Singular` here. The test grids' smallest pivot is ~4e-4.
+pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
+
+/// Termination tolerance of the tension LP (Clarabel's `tol_gap_abs`,
+/// `tol_gap_rel`, `tol_feas`, `tol_infeas_abs`, `tol_infeas_rel`; the same
+/// value as Clarabel's defaults, set explicitly so they cannot drift). The
+/// solver stops when the duality gap is below this absolutely (N) or
+/// relative to |t|, and the residuals are below it relative to the data
+/// norms. Measured against the closed form: margins agree to ~2e-9 relative
+/// (to max(1, |t|)) on the test grids and to ~5e-7 within 1e-6 of the design
+/// size from a singular surface. 1e-9 gains one digit on the grids but made
+/// Clarabel stop at `AlmostSolved` near singular poses that 1e-8 solves;
+/// 1e-7 would save ~5 % of the iterations only.
+pub const LP_TOLERANCE: f64 = 1e-8;
+
+/// Iteration cap of the tension LP (Clarabel's default is 200; these LPs
+/// take ~10 iterations on the test grids).
+pub const LP_MAX_ITER: u32 = 100;
+
 /// Tolerances used to build a [`crate::design::Design`] and classify poses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {

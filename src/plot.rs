@@ -83,7 +83,7 @@ pub struct Overlay {
 pub struct Heatmap<'a> {
     /// Title, drawn on top.
     pub title: String,
-    /// Horizontal axis label, with unit, e.g. "x [mm]".
+    /// Horizontal axis label, with unit, e.g. `"x [mm]"`.
     pub x_label: String,
     /// Vertical axis label, with unit.
     pub y_label: String,

@@ -411,9 +411,9 @@ pub struct MapReport {
     pub x: Vec<f64>,
     /// y samples.
     pub y: Vec<f64>,
-    /// sigma_p[iy][ix]
+    /// `sigma_p[iy][ix]`
     pub sigma_p: Vec<Vec<Option<f64>>>,
-    /// sigma_r[iy][ix], rad per unit
+    /// `sigma_r[iy][ix]`, rad per unit
     pub sigma_r: Vec<Vec<Option<f64>>>,
     /// in the static equilibrium workspace
     pub in_sew: Vec<Vec<bool>>,

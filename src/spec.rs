@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::defaults::MAX_COORDINATE;
+use crate::defaults::{MAX_COORDINATE, MAX_GRID_POINTS};
 
 /// The length unit of every length in a design spec, a points file and the
 /// reports made from them.
@@ -133,9 +133,6 @@ fn zero_payload() -> Vec<f64> {
 fn zero_acceleration() -> Vec<f64> {
     vec![0.0; 3]
 }
-
-/// Largest grid a spec or command line may ask for (points).
-pub const MAX_GRID_POINTS: usize = 100_000_000;
 
 /// A validated workspace grid request: inclusive linspaces per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -146,7 +146,7 @@ fn p95_by_sorting(values: &[f64]) -> f64 {
 /// written here from the documented rule rather than taken from cspr.
 /// The grid-size limit as the error message writes it.
 fn max_points() -> &'static str {
-    Box::leak(cspr::spec::MAX_GRID_POINTS.to_string().into_boxed_str())
+    Box::leak(cspr::defaults::MAX_GRID_POINTS.to_string().into_boxed_str())
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -1092,7 +1092,7 @@ fn bad_sections() -> Vec<(&'static str, Edit, Vec<&'static str>)> {
             "points_per_axis product over the limit",
             |d| {
                 // 1000 x 1000 x (MAX / 1e6 + 1) > MAX_GRID_POINTS
-                let nz = cspr::spec::MAX_GRID_POINTS / 1_000_000 + 1;
+                let nz = cspr::defaults::MAX_GRID_POINTS / 1_000_000 + 1;
                 d["workspace"]["points_per_axis"] = json!([1000, 1000, nz]);
             },
             vec!["workspace.points_per_axis", "1000", max_points()],

@@ -7,6 +7,7 @@
 //! cables), the fast default; and the linear programme solved by Clarabel, the
 //! general and certifying path.
 
+use crate::defaults::{LP_MAX_ITER, LP_TOLERANCE, SINGULAR_PIVOT_TOL};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -193,33 +194,6 @@ pub fn closed_form_margin_from_jp(j_p: &Matrix3x6<f64>, set: &WrenchSet, limits:
 // Numerical singularity of M
 // ---------------------------------------------------------------------------
 
-/// Pivot threshold of the singularity test shared by both solvers.
-///
-/// M is first scaled by blocks: the force rows (0..3) and the moment rows
-/// (3..6) are each divided by their largest |entry|, so the test does not
-/// depend on the length unit (the moment rows carry it) and the scaled matrix
-/// has max-norm 1. M is declared singular when the LU factorisation with
-/// partial pivoting of that scaled matrix has a pivot |U_ii| below this
-/// value (or M is not finite, or a block is zero).
-///
-/// Why 1e-6. Near the actuation singularity the smallest pivot tracks
-/// |det M_sup| closely (and the constraint one tracks pi_A normalised), so the
-/// pivot is roughly the relative distance to the singular surface; the
-/// tensions grow like load / pivot. Measured on the three test designs while
-/// approaching plane Pi: with pivots >= 1e-6 the LP always solved and agreed
-/// with the closed form to <= 5e-7 relative; between 1e-8 and 1e-7 it failed
-/// (InsufficientProgress, MaxIterations, false infeasibility) or was off by
-/// up to 100 %, and below ~1e-9 it was mostly unusable, while the closed form
-/// stays accurate to ~eps / pivot. A pivot of 1e-6 means tensions of order
-/// 1e6 times the load (within ~1e-6 of the design size from the singular
-/// surface), physically meaningless, so both solvers call such poses
-/// singular and agree on that set. The pose classifier's det(M_sup) and pi_A
-/// tolerances ([`crate::defaults::Tolerances`], 1e-9) are tighter: poses
-/// with 1e-9 < |det M_sup| < ~1e-6 have finite J_p in
-/// [`crate::pose::evaluate`] (and in [`closed_form_margin_from_jp`]) but are
-/// `Singular` here. The test grids' smallest pivot is ~4e-4.
-pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
-
 /// M scaled by blocks and LU-factorised; `None` when M is numerically
 /// singular (see [`SINGULAR_PIVOT_TOL`]) or not finite.
 struct ScaledLu {
@@ -352,22 +326,6 @@ impl TensionSolver for ClosedForm {
 // ---------------------------------------------------------------------------
 // Clarabel LP
 // ---------------------------------------------------------------------------
-
-/// Termination tolerance of the tension LP (Clarabel's `tol_gap_abs`,
-/// `tol_gap_rel`, `tol_feas`, `tol_infeas_abs`, `tol_infeas_rel`; the same
-/// value as Clarabel's defaults, set explicitly so they cannot drift). The
-/// solver stops when the duality gap is below this absolutely (N) or
-/// relative to |t|, and the residuals are below it relative to the data
-/// norms. Measured against the closed form: margins agree to ~2e-9 relative
-/// (to max(1, |t|)) on the test grids and to ~5e-7 within 1e-6 of the design
-/// size from a singular surface. 1e-9 gains one digit on the grids but made
-/// Clarabel stop at `AlmostSolved` near singular poses that 1e-8 solves;
-/// 1e-7 would save ~5 % of the iterations only.
-pub const LP_TOLERANCE: f64 = 1e-8;
-
-/// Iteration cap of the tension LP (Clarabel's default is 200; these LPs
-/// take ~10 iterations on the test grids).
-pub const LP_MAX_ITER: u32 = 100;
 
 /// The Clarabel settings of the tension LP, all in one place: quiet; the
 /// tolerances of [`LP_TOLERANCE`]; presolve off and structural zeros kept

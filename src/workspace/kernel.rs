@@ -145,7 +145,7 @@ impl WorkspaceKernel {
         }
     }
 
-    /// A row of points (xs[i], y, z) at the best SIMD level.
+    /// A row of points `(xs[i], y, z)` at the best SIMD level.
     pub fn eval_row(&self, xs: &[f64], y: f64, z: f64, out: RowOut<'_>) {
         self.eval_row_at(detected_level(), xs, y, z, out)
     }

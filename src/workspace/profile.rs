@@ -6,6 +6,7 @@
 //! samples and then narrowed by golden-section search, which needs only that
 //! the function is unimodal inside the bracket, down to 1e-9 relative in z.
 
+use crate::defaults::PROFILE_MINIMUM_TOL;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -107,7 +108,7 @@ pub fn profile(design: &Design, x: f64, y: f64, z0: f64, z1: f64, n: usize) -> P
 }
 
 /// Bracket the smallest finite sample and narrow it by golden-section search
-/// until the bracket is below 1e-9 of max(|z|, 1e-3 scale).
+/// until the bracket is below [`PROFILE_MINIMUM_TOL`] of max(|z|, 1e-3 scale).
 pub fn locate_minimum(f: &dyn Fn(f64) -> f64, zs: &[f64], values: &[f64], scale: f64) -> Option<Minimum> {
     let (i, &v) = values
         .iter()
@@ -121,7 +122,7 @@ pub fn locate_minimum(f: &dyn Fn(f64) -> f64, zs: &[f64], values: &[f64], scale:
     let mut x2 = a + INV_PHI * (c - a);
     let (mut f1, mut f2) = (f(x1), f(x2));
     for _ in 0..200 {
-        let tol = 1e-9 * best_z.abs().max(1e-3 * scale);
+        let tol = PROFILE_MINIMUM_TOL * best_z.abs().max(1e-3 * scale);
         if (c - a).abs() <= tol {
             break;
         }
