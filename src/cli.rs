@@ -332,13 +332,16 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let lp_margin = crate::workspace::feasibility::clarabel_margin_fn(&design, &req.wrench, req.limits);
     let margin_fn = clarabel.then_some(lp_margin);
-    let summary = summary::summarise(
-        &kernel,
-        &grid,
-        level,
-        margin_fn.as_ref().map(|f| f as &summary::MarginFn),
-        &progress,
-    );
+    let margin_override = margin_fn.as_ref().map(|f| f as &summary::MarginFn);
+    // with --grid-out the points are kept (evaluated once, then summarised);
+    // without, the summary streams the rows
+    let (summary, points) = if args.grid_out.is_some() {
+        let points = summary::evaluate_grid(&kernel, &grid, level, margin_override, &progress);
+        (summary::summarise_points(&grid, &points), Some(points))
+    } else {
+        let s = summary::summarise(&kernel, &grid, level, margin_override, &progress);
+        (s, None)
+    };
     let elapsed_s = started.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -378,15 +381,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         elapsed_s,
     };
     // everything is computed before anything is written
-    let csv = args.grid_out.as_ref().map(|_| {
-        let points = summary::evaluate_grid(
-            &kernel,
-            &grid,
-            level,
-            margin_fn.as_ref().map(|f| f as &summary::MarginFn),
-        );
-        crate::report::grid_csv(&grid, &points, design.unit, req.explicit)
-    });
+    let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit, req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
         crate::io::write_atomic(path, csv.as_bytes())?;
     }

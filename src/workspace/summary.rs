@@ -230,13 +230,36 @@ pub fn summarise(
         )
         .map(|(acc, _)| acc)
         .reduce(Acc::default, Acc::merge);
+    finish(grid, acc)
+}
+
+/// The summary of points already evaluated by [`evaluate_grid`]: the same
+/// as [`summarise`] (which streams the rows instead of storing them), up to
+/// the order of floating-point sums.
+pub fn summarise_points(grid: &Grid, points: &[PointResult]) -> Summary {
+    let [nx, ny, _] = grid.n;
+    assert_eq!(points.len(), grid.len(), "one result per grid point");
+    let acc = points
+        .par_chunks(nx)
+        .enumerate()
+        .fold(Acc::default, |mut acc, (row, results)| {
+            let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
+            for (ix, r) in results.iter().enumerate() {
+                acc.add(row * nx + ix, w_yz * grid.trapezoid_weight(0, ix), r);
+            }
+            acc
+        })
+        .reduce(Acc::default, Acc::merge);
+    finish(grid, acc)
+}
+
+fn finish(grid: &Grid, mut acc: Acc) -> Summary {
     let located = |o: Option<(f64, usize)>| {
         o.map(|(value, i)| Located {
             value,
             position: grid.point(i).into(),
         })
     };
-    let mut acc = acc;
     Summary {
         points: grid.len(),
         actuation_singular: acc.actuation,
@@ -253,16 +276,19 @@ pub fn summarise(
     }
 }
 
-/// Every grid point's result in grid order (x fastest), for `--grid-out`;
-/// `margin_override` as in [`summarise`] (NaN where it could not solve).
+/// Every grid point's result in grid order (x fastest), for `--grid-out`
+/// (then [`summarise_points`]); `margin_override` and `progress` as in
+/// [`summarise`] (the margin is NaN where the override could not solve).
 pub fn evaluate_grid(
     kernel: &WorkspaceKernel,
     grid: &Grid,
     level: SimdLevel,
     margin_override: Option<&MarginFn<'_>>,
+    progress: &(dyn Fn(u64) + Sync),
 ) -> Vec<PointResult> {
     let xs = grid.axis(0);
     let [nx, ny, nz] = grid.n;
+    let done = AtomicU64::new(0);
     let mut out = vec![PointResult::default(); grid.len()];
     out.par_chunks_mut(nx).enumerate().for_each_init(
         || Scratch::new(nx),
@@ -275,6 +301,7 @@ pub fn evaluate_grid(
                     d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
                 }
             }
+            progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
         },
     );
     debug_assert_eq!(out.len(), nx * ny * nz);
@@ -294,5 +321,46 @@ mod tests {
         assert!((s.mean - 50.5).abs() < 1e-12);
         assert_eq!(stats(&mut [7.0]).unwrap().p95, 7.0);
         assert!(stats(&mut []).is_none());
+    }
+
+    /// The stored route (`evaluate_grid` + `summarise_points`, for
+    /// `--grid-out`) and the streaming one agree, override and all.
+    #[test]
+    fn stored_and_streamed_summaries_agree() {
+        use crate::bench::{bench_requirement, reference_design};
+        use crate::kernel::detected_level;
+        let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let kernel = WorkspaceKernel::new(&design, &bench_requirement(&design));
+        // the top face lies on plane Pi (through the A*_k), so singular
+        // points are included
+        let z_pi = design.a_star[0].z;
+        let grid = Grid {
+            min: [-0.6, -0.5, z_pi - 1.5],
+            max: [0.5, 0.6, z_pi],
+            n: [23, 19, 31],
+        };
+        let level = detected_level();
+        let odd = |i: usize, p: &Vec3| (i % 7 != 3).then_some(p.z + 0.5);
+        for margin in [None, Some(&odd as &MarginFn)] {
+            let streamed = summarise(&kernel, &grid, level, margin, &|_| {});
+            let points = evaluate_grid(&kernel, &grid, level, margin, &|_| {});
+            let stored = summarise_points(&grid, &points);
+            assert!(streamed.actuation_singular + streamed.constraint_singular > 0);
+            assert!(streamed.in_sew > 0 && streamed.in_sew < grid.len());
+            assert_eq!(margin.is_some(), streamed.unsolved > 0);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(1.0);
+            assert!(close(stored.sew_weight, streamed.sew_weight));
+            let (a, b) = (stored.sigma_p.unwrap(), streamed.sigma_p.unwrap());
+            assert!(close(a.mean, b.mean) && a.p95 == b.p95 && a.max == b.max);
+            let (a, b) = (stored.sigma_r.unwrap(), streamed.sigma_r.unwrap());
+            assert!(close(a.mean, b.mean) && a.p95 == b.p95 && a.max == b.max);
+            let same_sums = Summary {
+                sew_weight: streamed.sew_weight,
+                sigma_p: streamed.sigma_p,
+                sigma_r: streamed.sigma_r,
+                ..stored
+            };
+            assert_eq!(same_sums, streamed);
+        }
     }
 }
