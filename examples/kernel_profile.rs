@@ -1,7 +1,9 @@
-//! Run one kernel on one thread for profiling (instruction counts with
-//! `valgrind --tool=callgrind`, which does not decode AVX-512: use avx2).
+//! Time one kernel, best of ~2e7 poses, for A/B comparisons of kernel
+//! changes (and instruction counts with `valgrind --tool=callgrind`, which
+//! does not decode AVX-512: use avx2).
 //! Usage: kernel_profile [general|midpoint] [avx512|avx2|portable] [poses] [serial|parallel]
-//! (parallel: across the rayon pool at the best level)
+//! serial (default): one thread at the given level; parallel: the rayon pool
+//! at the best level the CPU has (the level argument is then ignored).
 
 use cspr::bench::{bench_points, reference_design};
 use cspr::design::Vec3;

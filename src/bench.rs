@@ -154,19 +154,19 @@ fn rate(n: usize, mut f: impl FnMut()) -> f64 {
 
 /// f64 lanes per register at `level` (downgraded as [`run_at`] does).
 fn lanes_at(level: SimdLevel) -> usize {
-    struct Lanes(usize);
-    impl pulp::WithSimd for &mut Lanes {
+    struct Width(usize);
+    impl pulp::WithSimd for &mut Width {
         type Output = ();
         fn with_simd<S: pulp::Simd>(self, _: S) {
             self.0 = S::F64_LANES;
         }
     }
-    impl BatchOp for &mut Lanes {
+    impl BatchOp for &mut Width {
         fn run_portable(self) {
             self.0 = 1;
         }
     }
-    let mut l = Lanes(1);
+    let mut l = Width(1);
     run_at(level, &mut l);
     l.0
 }
@@ -198,8 +198,10 @@ fn fma_peak(level: SimdLevel) -> f64 {
         fn run_portable(self) {
             let mut acc = [1.0f64; CHAINS];
             for _ in 0..ITERS {
+                // a multiply and an add (f64::mul_add would be a library
+                // call without the FMA target feature)
                 for a in acc.iter_mut() {
-                    *a = a.mul_add(0.999_999, 1e-7);
+                    *a = *a * 0.999_999 + 1e-7;
                 }
             }
             self.0 = acc.iter().sum();

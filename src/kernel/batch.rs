@@ -234,16 +234,20 @@ impl SensitivityKernel {
             !midpoint || design.midpoint,
             "midpoint form requested for a non-midpoint design"
         );
-        let v = |x: &Vec3| [x.x, x.y, x.z];
+        // in units of the design size (see KernelDesign), rounded to a power
+        // of two so that every scaling is exact
+        let size = 2f64.powi(design.scale.log2().round() as i32);
+        let v = |x: &Vec3| [x.x / size, x.y / size, x.z / size];
         SensitivityKernel {
             consts: KernelDesign {
+                inv_size: 1.0 / size,
                 a_star: design.a_star.each_ref().map(v),
                 d: design.d.each_ref().map(v),
                 segment_mid: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
                 b_first: PAIRS.map(|(i, _)| v(&design.b[i])),
                 tol_actuation: design.tol.actuation,
-                tol_constraint_pi_a: design.tol.constraint * design.d_norm_product,
-                zero_length: design.zero_length(),
+                tol_constraint_pi_a: design.tol.constraint * design.d_norm_product / size.powi(3),
+                zero_length: design.zero_length() / size,
             },
             midpoint,
         }
@@ -428,8 +432,9 @@ impl pulp::WithSimd for SoaOp<'_> {
         let (rh, rt) = S::as_mut_simd_f64s(out.sigma_r);
         let (fh, ft) = out.singular.split_at_mut(xh.len() * w);
         // midpoint: pairs of registers first (two interleaved chains hide the
-        // square-root latency); the general kernel has too many live values
-        // for that and runs one register at a time
+        // latency of its long dependency chains, square roots included; this
+        // measured faster than one register at a time); the general kernel has
+        // too many live values for that (it spills) and runs one register at a time
         let pairs = if self.kernel.midpoint { xh.len() / 2 } else { 0 };
         for r in 0..pairs {
             let (a, c) = (2 * r, 2 * r + 1);
@@ -515,6 +520,63 @@ mod tests {
             }
         }
         assert!(singular >= 9, "the singular poses must be exercised ({singular})");
+    }
+
+    /// The design scaled by `f` (every point, so the unit stays).
+    fn scaled(d: &Design, f: f64) -> Design {
+        Design::new(
+            "scaled",
+            d.unit,
+            d.a.map(|x| x * f),
+            d.b.map(|x| x * f),
+            d.mass,
+            d.gravity,
+            d.tol,
+        )
+        .unwrap()
+    }
+
+    /// The kernels work in units of the design size, so tiny and huge robots
+    /// (and poses far away) stay within f64's range: before that, a midpoint
+    /// design 1e-14 units across lost sigma_r on AVX-512 and a general one
+    /// 1e-18 across had sigma_p = 0 at every level.
+    #[test]
+    fn batch_matches_reference_path_at_extreme_sizes() {
+        for f in [1e-20, 1e-14, 1e-6, 1e5] {
+            for d in [
+                reference_design(Vec3::zeros()),
+                reference_design(Vec3::new(0.013, -0.021, 0.008)),
+            ] {
+                let d = scaled(&d, f);
+                let k = SensitivityKernel::new(&d);
+                let mut points: Vec<Vec3> = bench_points(200).iter().map(|p| p * f).collect();
+                // far away: 1e6 units (the spec's limit), or 1e4 design sizes
+                points.extend([Vec3::new(3e5, -2e5, -1e6), Vec3::new(1e4 * f, 2e4 * f, -3e4 * f)]);
+                for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
+                    let mut out = vec![Sensitivity::default(); points.len()];
+                    k.eval_batch_serial_at(level, &points, &mut out);
+                    for (p, s) in points.iter().zip(&out) {
+                        let r = evaluate(&d, p);
+                        assert_eq!(s.singular, r.singular, "{f:e} {level:?} {p:?}");
+                        let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
+                        let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
+                        let far = p.norm() > 1e3 * d.scale;
+                        let rel = if far { 1e-6 } else { 1e-11 };
+                        let near = |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= rel * b;
+                        assert!(
+                            near(s.sigma_p, sp),
+                            "{f:e} {level:?} {p:?}: sigma_p {} vs {sp}",
+                            s.sigma_p
+                        );
+                        assert!(
+                            near(s.sigma_r, sr),
+                            "{f:e} {level:?} {p:?}: sigma_r {} vs {sr}",
+                            s.sigma_r
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

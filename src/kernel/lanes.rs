@@ -21,10 +21,11 @@ pub trait Lane:
     fn mul_add(self, b: Self, c: Self) -> Self;
     /// Square root (correctly rounded).
     fn sqrt(self) -> Self;
-    /// 1 / sqrt(self) to within a few ulp: AVX-512's 14-bit estimate refined by
-    /// one fourth-order step on the FMA ports (the divider is the bottleneck of the
-    /// kernels: one zmm square root costs ~24 cycles of it); exact elsewhere.
-    /// +inf for 0.
+    /// 1 / sqrt(self) for positive, finite lanes, within ~1 ulp: with AVX-512
+    /// the 14-bit estimate `vrsqrt14pd` refined by one fourth-order step on the
+    /// FMA ports (the divider is the bottleneck of the kernels: one zmm square
+    /// root costs ~24 cycles of it); elsewhere 1 / sqrt (two roundings). 0 and
+    /// +inf give NaN with the estimate: callers clamp first.
     fn rsqrt(self) -> Self;
     /// True when [`Lane::rsqrt`] runs on an estimate (cheaper than a square
     /// root), false when it is 1 / sqrt. A constant per type, folded away.
@@ -433,11 +434,19 @@ mod tests {
                 m * 10f64.powf(-300.0 + 0.1 * i as f64)
             })
             .collect();
-        xs.extend([f64::MIN_POSITIVE, 1.0, 4.0, 0.25, 2.0, 3.0, f64::MAX / 4.0]);
+        xs.extend([f64::MIN_POSITIVE, 1.0, 4.0, 0.25, 2.0, 3.0, f64::MAX / 4.0, f64::MAX]);
+        // subnormals: the kernels' clamp is the smallest one
+        xs.extend([
+            f64::from_bits(1),
+            f64::from_bits(3),
+            f64::from_bits(1 << 30),
+            f64::MIN_POSITIVE / 3.0,
+        ]);
         xs
     }
 
-    /// Largest error of `f` against 1 / sqrt(x) in f64, in units of eps.
+    /// Largest error of `f` against 1 / sqrt(x) in f64, in units of eps (of
+    /// the result, so subnormal inputs count like any other).
     fn worst_rsqrt_error(f: impl Fn(&[f64; 8]) -> [f64; 8]) -> f64 {
         let xs = inputs();
         let mut worst: f64 = 0.0;
@@ -476,7 +485,8 @@ mod tests {
                     .rsqrt();
                     pulp::cast(v.v)
                 });
-                assert!(e <= 3.0, "AVX-512 rsqrt is {e} eps off");
+                // measured 1.13 (against 1 / sqrt, itself within 0.75 eps)
+                assert!(e <= 1.5, "AVX-512 rsqrt is {e} eps off");
                 let two = Lanes2 {
                     simd,
                     v: [simd.splat_f64s(2.0); 2],

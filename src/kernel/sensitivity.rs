@@ -22,21 +22,32 @@
 use super::lanes::{Lane, V3};
 
 /// Per-design constants of the kernels (reusable across all poses).
+///
+/// Lengths are in units of the design size (`Design::scale` rounded to a
+/// power of two, so the scaling is exact: the results are those of the
+/// unscaled arithmetic, bit for bit, wherever that does not over- or
+/// underflow). The kernels scale each position by `inv_size` first, so every
+/// intermediate quantity is a power of (distance / design size) whatever the
+/// unit or the size of the robot, and f64's range holds out to ~1e25 design
+/// sizes.
 #[derive(Debug, Clone, Copy)]
 pub struct KernelDesign {
-    /// A*_k (pair exit points), design unit.
+    /// 1 / design size (a power of two), per design unit.
+    pub inv_size: f64,
+    /// A*_k (pair exit points), design sizes.
     pub a_star: [[f64; 3]; 3],
-    /// b_i of the first cable of each pair (b_1, b_3, b_5), design unit.
+    /// b_i of the first cable of each pair (b_1, b_3, b_5), design sizes.
     pub b_first: [[f64; 3]; 3],
-    /// d_k = b_i - b_j, design unit.
+    /// d_k = b_i - b_j, design sizes.
     pub d: [[f64; 3]; 3],
-    /// m_k = (b_i + b_j) / 2, the segment midpoints relative to P.
+    /// m_k = (b_i + b_j) / 2, the segment midpoints relative to P, design sizes.
     pub segment_mid: [[f64; 3]; 3],
-    /// actuation tolerance on |det M_sup|.
+    /// actuation tolerance on |det M_sup| (dimensionless).
     pub tol_actuation: f64,
-    /// constraint tolerance times |d_12||d_34||d_56| (threshold on |pi_A|).
+    /// constraint tolerance times |d_12||d_34||d_56| (threshold on |pi_A|),
+    /// cubed design sizes.
     pub tol_constraint_pi_a: f64,
-    /// a cable shorter than this is zero-length (both singularities), design unit.
+    /// a cable shorter than this is zero-length (both singularities), design sizes.
     pub zero_length: f64,
 }
 
@@ -69,14 +80,22 @@ pub fn max_signed_sum_sq<T: Lane>(n: T, a: T, b: T, c: T) -> T {
 
 #[inline(always)]
 fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
-    let l = [
-        V3::splat(p.x, k.a_star[0]) - *p,
-        V3::splat(p.x, k.a_star[1]) - *p,
-        V3::splat(p.x, k.a_star[2]) - *p,
-    ];
+    // l_k = A*_k - p, in design sizes: one FMA per coordinate
+    let s = p.x.splat_like(-k.inv_size);
+    let cable = |a: [f64; 3]| V3 {
+        x: p.x.mul_add(s, p.x.splat_like(a[0])),
+        y: p.y.mul_add(s, p.x.splat_like(a[1])),
+        z: p.z.mul_add(s, p.x.splat_like(a[2])),
+    };
+    let l = [cable(k.a_star[0]), cable(k.a_star[1]), cable(k.a_star[2])];
     let rho = [length(l[0]), length(l[1]), length(l[2])];
     (l, rho)
 }
+
+/// The smallest positive f64 (subnormal): the clamp that keeps 0 * rsqrt(0)
+/// = 0 * inf away while leaving every positive input, subnormals included,
+/// unchanged (the AVX-512 estimate handles subnormals).
+const TINY: f64 = f64::from_bits(1);
 
 /// |v| through [`root`].
 #[inline(always)]
@@ -89,7 +108,7 @@ fn length<T: Lane>(v: V3<T>) -> T {
 #[inline(always)]
 fn root<T: Lane>(x: T) -> T {
     if x.has_rsqrt_estimate() {
-        x * x.max(x.splat_like(f64::MIN_POSITIVE)).rsqrt()
+        x * x.max(x.splat_like(TINY)).rsqrt()
     } else {
         x.sqrt()
     }
@@ -101,7 +120,7 @@ fn root<T: Lane>(x: T) -> T {
 #[inline(always)]
 fn roots_over<T: Lane>(x1: T, d1: T, x2: T, d2: T) -> (T, T) {
     if x1.has_rsqrt_estimate() {
-        let tiny = x1.splat_like(f64::MIN_POSITIVE);
+        let tiny = x1.splat_like(TINY);
         (
             x1 * (x1 * (d1 * d1)).max(tiny).rsqrt(),
             x2 * (x2 * (d2 * d2)).max(tiny).rsqrt(),
@@ -237,13 +256,14 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     // one division for both indices: the determinants are clamped to their
     // singularity thresholds first, so a zero one cannot turn the other,
     // finite index into 0 * inf (a clamped index is replaced by +inf below).
-    // The magnitudes stay within (design size)^18, as in the unclamped form.
+    // best grows like (distance / size)^12, det_d det_l like its 6th power.
     let dd_c = det_d.abs().max(p.x.splat_like(k.tol_constraint_pi_a) * rho3);
     let dl_c = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
     let inv = p.x.splat_like(1.0) / (dd_c * dl_c);
     let sigma_p = root(best) * inv;
     let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
-    let sigma_r = two * root(sigma_r_from(&v)) * (dl_c * inv);
+    // 2 / size: sigma_r per design unit
+    let sigma_r = p.x.splat_like(2.0 * k.inv_size) * root(sigma_r_from(&v)) * (dl_c * inv);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
     let out = KernelOut {
@@ -255,7 +275,8 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     let columns = PairColumns {
         same: [u[0][0], u[1][0], u[2][0]],
         opposite: [u[0][1], u[1][1], u[2][1]],
-        scale: p.x.splat_like(1.0) / (det_l * det_d),
+        // 1 / (det L det D~) where the pose is regular (inv with its sign)
+        scale: (det_l * det_d).select_le(p.x.splat_like(0.0), -inv, inv),
     };
     (out, columns)
 }
@@ -284,12 +305,13 @@ pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<
     let v = [q[0].scale(rho[0]), q[1].scale(rho[1]), q[2].scale(rho[2])];
     let rho3 = rho[0] * rho[1] * rho[2];
     // with AVX-512, no division: sqrt(x) / d = x / sqrt(x d^2) on the FMA
-    // ports (magnitudes within (design size)^12). The determinants are clamped
-    // to their singularity thresholds first, so a zero one cannot produce
-    // 0 * inf (the clamped index is replaced by +inf below)
+    // ports (x d^2 grows like (distance / size)^12). The determinants are
+    // clamped to their singularity thresholds first, so a zero one cannot
+    // produce 0 * inf (the clamped index is replaced by +inf below)
     let dl = det_l.abs().max(p.x.splat_like(k.tol_actuation) * rho3);
     let da = det_a.abs().max(p.x.splat_like(k.tol_constraint_pi_a / 8.0) * rho3);
     let (sigma_p, sigma_r) = roots_over(sigma_r_from(&h), dl, sigma_r_from(&v), da);
+    let sigma_r = sigma_r * p.x.splat_like(k.inv_size); // per design unit
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)
