@@ -1,4 +1,4 @@
-//! Time one kernel, best of ~2e7 poses, for A/B comparisons of kernel
+//! Time one kernel, best of repeats totalling ~2e7 poses, for A/B comparisons of kernel
 //! changes (and instruction counts with `valgrind --tool=callgrind`, which
 //! does not decode AVX-512: use avx2).
 //! Usage: kernel_profile [general|midpoint] [avx512|avx2|portable] [poses] [serial|parallel]

@@ -11,6 +11,12 @@ pub const GRAVITY: f64 = 9.81;
 /// would overflow squared lengths far sooner than f64 does.
 pub const MAX_COORDINATE: f64 = 1e6;
 
+/// Smallest accepted design size (the largest distance of an exit point from
+/// their centroid, or of an attachment point from P), in the design's own
+/// unit. A robot 1e-30 m or mm across is a mistake; far below it the exact
+/// path's products of up to nine lengths (pi_A) underflow.
+pub const MIN_DESIGN_SIZE: f64 = 1e-30;
+
 /// Largest grid a spec or command line may ask for (points).
 pub const MAX_GRID_POINTS: usize = 100_000_000;
 

@@ -10,7 +10,7 @@
 
 use nalgebra::Vector3;
 
-use crate::defaults::Tolerances;
+use crate::defaults::{Tolerances, MIN_DESIGN_SIZE};
 use crate::spec::{DesignSpec, SpecError, Unit};
 
 /// A 3-vector of f64: positions, directions, cross products.
@@ -95,6 +95,17 @@ impl Design {
         let scale = frame.max(platform);
         if scale == 0.0 {
             return Err(("exit_points".into(), "all exit and attachment points coincide".into()));
+        }
+        if scale < MIN_DESIGN_SIZE {
+            return Err((
+                "exit_points".into(),
+                format!(
+                    "the design is {scale:.3e} {} across (exit points around their centroid, attachment points \
+                     around P); expected at least {MIN_DESIGN_SIZE:e} {}: check the unit",
+                    unit.symbol(),
+                    unit.symbol()
+                ),
+            ));
         }
         let u = unit.symbol();
         let mut a_star = [Vec3::zeros(); 3];

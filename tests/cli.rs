@@ -581,6 +581,19 @@ fn rejects_out_of_range_and_nonpositive_values() {
             vec!["gravity", "0 m/s^2", "> 0"],
         ),
         (
+            // the reference design shrunk to 1e-31 m
+            design_variant(dir.path(), case, "tiny.json", |d| {
+                for key in ["exit_points", "attachment_points"] {
+                    for p in d[key].as_array_mut().unwrap() {
+                        for x in p.as_array_mut().unwrap() {
+                            *x = json!(x.as_f64().unwrap() * 1e-31);
+                        }
+                    }
+                }
+            }),
+            vec!["exit_points", "across", "1e-30 m", "check the unit"],
+        ),
+        (
             design_variant(dir.path(), case, "noname.json", |d| d["name"] = json!("")),
             vec!["name", "must not be empty"],
         ),

@@ -236,8 +236,11 @@ impl SensitivityKernel {
         );
         // in units of the design size (see KernelDesign), rounded to a power
         // of two so that every scaling is exact
-        let size = 2f64.powi(design.scale.log2().round() as i32);
+        let size = power_of_two_near(design.scale);
         let v = |x: &Vec3| [x.x / size, x.y / size, x.z / size];
+        // |d_12||d_34||d_56| from the scaled d (the unscaled product can
+        // underflow for a tiny design)
+        let d_norm_product: f64 = design.d.iter().map(|d| (d / size).norm()).product();
         SensitivityKernel {
             consts: KernelDesign {
                 inv_size: 1.0 / size,
@@ -246,7 +249,7 @@ impl SensitivityKernel {
                 segment_mid: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
                 b_first: PAIRS.map(|(i, _)| v(&design.b[i])),
                 tol_actuation: design.tol.actuation,
-                tol_constraint_pi_a: design.tol.constraint * design.d_norm_product / size.powi(3),
+                tol_constraint_pi_a: design.tol.constraint * d_norm_product,
                 zero_length: design.zero_length() / size,
             },
             midpoint,
@@ -359,6 +362,13 @@ impl SensitivityKernel {
             .zip(out.par_chunks_mut(CHUNK))
             .for_each(|(p, o)| self.eval_batch_serial_at(level, p, o));
     }
+}
+
+/// The power of two nearest to `x` (> 0) in log scale, built from its
+/// exponent bits (exact, and kept within the normal range).
+fn power_of_two_near(x: f64) -> f64 {
+    let e = (x.log2().round() as i64).clamp(-1022, 1023);
+    f64::from_bits(((e + 1023) as u64) << 52)
 }
 
 #[inline(always)]
@@ -539,10 +549,11 @@ mod tests {
     /// The kernels work in units of the design size, so tiny and huge robots
     /// (and poses far away) stay within f64's range: before that, a midpoint
     /// design 1e-14 units across lost sigma_r on AVX-512 and a general one
-    /// 1e-18 across had sigma_p = 0 at every level.
+    /// 1e-18 across had sigma_p = 0 at every level. (`Design::new` rejects
+    /// designs below `MIN_DESIGN_SIZE`.)
     #[test]
     fn batch_matches_reference_path_at_extreme_sizes() {
-        for f in [1e-20, 1e-14, 1e-6, 1e5] {
+        for f in [1e-29, 1e-14, 1e-6, 1e5] {
             for d in [
                 reference_design(Vec3::zeros()),
                 reference_design(Vec3::new(0.013, -0.021, 0.008)),
@@ -550,13 +561,21 @@ mod tests {
                 let d = scaled(&d, f);
                 let k = SensitivityKernel::new(&d);
                 let mut points: Vec<Vec3> = bench_points(200).iter().map(|p| p * f).collect();
-                // far away: 1e6 units (the spec's limit), or 1e4 design sizes
-                points.extend([Vec3::new(3e5, -2e5, -1e6), Vec3::new(1e4 * f, 2e4 * f, -3e4 * f)]);
+                // far away: 1e6 units (the spec's limit: singular for the small
+                // designs, whose cables are then parallel), 1e3 and 1e4 design sizes
+                points.extend([
+                    Vec3::new(3e5, -2e5, -1e6),
+                    Vec3::new(3e2 * f, -2e2 * f, -1e3 * f),
+                    Vec3::new(1e4 * f, 2e4 * f, -3e4 * f),
+                ]);
+                let mut far_regular = 0;
                 for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
                     let mut out = vec![Sensitivity::default(); points.len()];
                     k.eval_batch_serial_at(level, &points, &mut out);
                     for (p, s) in points.iter().zip(&out) {
                         let r = evaluate(&d, p);
+                        let n = p.norm() / d.scale;
+                        far_regular += (n > 1e2 && n < 1e5 && !r.singular.any()) as usize;
                         assert_eq!(s.singular, r.singular, "{f:e} {level:?} {p:?}");
                         let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
                         let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
@@ -575,6 +594,8 @@ mod tests {
                         );
                     }
                 }
+                // the poses 1e3 and 1e4 sizes away are regular, and checked at every level
+                assert_eq!(far_regular, 2 * 3, "{f:e}");
             }
         }
     }

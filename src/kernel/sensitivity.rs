@@ -59,9 +59,11 @@ pub struct KernelOut<T> {
     pub sigma_p: T,
     /// sigma_r = |J_r|_(inf,2), rad per design unit
     pub sigma_r: T,
-    /// |det L| - tol rho_1 rho_3 rho_5 (<= 0: actuation-singular)
+    /// min(|det L| - tol rho_1 rho_3 rho_5, shortest rho - zero length), in
+    /// (cubed) design sizes: only its sign is meaningful (<= 0: actuation-singular)
     pub actuation: T,
-    /// |pi_A~| - tol |d||d||d| rho_1 rho_3 rho_5 (<= 0: constraint-singular)
+    /// the same with |pi_A~| - tol |d||d||d| rho_1 rho_3 rho_5: only its sign
+    /// is meaningful (<= 0: constraint-singular)
     pub constraint: T,
 }
 

@@ -54,9 +54,10 @@ pub struct RowOut<'a> {
     pub sigma_p: &'a mut [f64],
     /// sigma_r per point
     pub sigma_r: &'a mut [f64],
-    /// |det| margins: <= 0 actuation-singular
+    /// <= 0 where actuation-singular (only the sign is meaningful, see
+    /// [`crate::kernel::sensitivity::KernelOut`])
     pub actuation: &'a mut [f64],
-    /// <= 0 constraint-singular
+    /// <= 0 where constraint-singular (only the sign is meaningful)
     pub constraint: &'a mut [f64],
     /// gravity-only min tension
     pub min_tension: &'a mut [f64],

@@ -234,8 +234,7 @@ pub fn summarise(
 }
 
 /// The summary of points already evaluated by [`evaluate_grid`]: the same
-/// as [`summarise`] (which streams the rows instead of storing them), up to
-/// the order of floating-point sums.
+/// as [`summarise`], which streams the rows instead of storing them.
 pub fn summarise_points(grid: &Grid, points: &[PointResult]) -> Summary {
     let [nx, ny, _] = grid.n;
     assert_eq!(points.len(), grid.len(), "one result per grid point");
@@ -348,19 +347,9 @@ mod tests {
             assert!(streamed.actuation_singular + streamed.constraint_singular > 0);
             assert!(streamed.in_sew > 0 && streamed.in_sew < grid.len());
             assert_eq!(margin.is_some(), streamed.unsolved > 0);
-            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(1.0);
-            assert!(close(stored.sew_weight, streamed.sew_weight));
-            let (a, b) = (stored.sigma_p.unwrap(), streamed.sigma_p.unwrap());
-            assert!(close(a.mean, b.mean) && a.p95 == b.p95 && a.max == b.max);
-            let (a, b) = (stored.sigma_r.unwrap(), streamed.sigma_r.unwrap());
-            assert!(close(a.mean, b.mean) && a.p95 == b.p95 && a.max == b.max);
-            let same_sums = Summary {
-                sew_weight: streamed.sew_weight,
-                sigma_p: streamed.sigma_p,
-                sigma_r: streamed.sigma_r,
-                ..stored
-            };
-            assert_eq!(same_sums, streamed);
+            // exactly: the weights are multiples of 1/8 (exact sums) and the
+            // index values are merged in grid order by both routes
+            assert_eq!(stored, streamed);
         }
     }
 }
