@@ -1,6 +1,7 @@
 # cspr: the two commands a fresh machine needs are `make run` (main job on
 # the shipped default design) and `make test` (everything CI checks).
 CARGO ?= cargo
+DOC_TARGET ?= $(or $(CARGO_TARGET_DIR),target)/rustdoc-check
 DESIGN ?= designs/prototype-mm.json
 POINTS ?= designs/prototype-mm.points.json
 
@@ -46,7 +47,9 @@ test: lint
 lint:
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
-	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
+	# its own target folder: sharing one with clippy made cargo 1.95 reuse a
+	# corrupted target-info probe from .rustc_info.json (in whichever ran second)
+	CARGO_TARGET_DIR="$(DOC_TARGET)" RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
 
 fmt:
 	$(CARGO) fmt
