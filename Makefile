@@ -44,11 +44,12 @@ examples: plots
 test: lint
 	$(CARGO) test --release --locked
 
+# rustdoc runs in its own target folder: sharing one with clippy made cargo
+# 1.95 reuse a corrupted target-info probe from .rustc_info.json (in
+# whichever of the two ran second).
 lint:
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
-	# its own target folder: sharing one with clippy made cargo 1.95 reuse a
-	# corrupted target-info probe from .rustc_info.json (in whichever ran second)
 	CARGO_TARGET_DIR="$(DOC_TARGET)" RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
 
 fmt:
