@@ -47,11 +47,13 @@ lint:
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
 
-# API docs with broken intra-doc links as errors. Not part of `make test`:
-# on this machine a fresh `cargo doc` fails at random (cargo's target-info
-# probe of rustc reads garbage), so CI would be flaky.
+# API docs (target/rustdoc/doc/cspr/index.html) with broken intra-doc links
+# as errors. Not part of `make test`: on this machine a fresh `cargo doc`
+# fails at random (cargo's target-info probe of rustc reads garbage) and can
+# leave the failed probe in the target folder's .rustc_info.json, where a
+# later clippy picks it up; hence its own target folder, and no CI step.
 doc:
-	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
+	CARGO_TARGET_DIR=target/rustdoc RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
 
 fmt:
 	$(CARGO) fmt
