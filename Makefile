@@ -4,11 +4,11 @@ CARGO ?= cargo
 DESIGN ?= designs/prototype-mm.json
 POINTS ?= designs/prototype-mm.points.json
 
-.PHONY: all build run analyse workspace plots examples test lint rustc-probe doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build run analyse workspace plots examples test lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
-build: rustc-probe
+build:
 	$(CARGO) build --release --locked
 
 # Main job (for now: analyse the default design; the optimiser comes later).
@@ -43,26 +43,13 @@ examples: plots
 test: lint
 	$(CARGO) test --release --locked
 
-lint: rustc-probe
+lint:
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
 
-# On the development machine cargo 1.95's probe of rustc ("failed to run
-# `rustc` to learn about target-specific information", rustc reading another
-# process's error text as its input) fails at random, about one time in three,
-# and cargo caches the failure in the target folder's .rustc_info.json, so
-# every later command fails too. `cargo tree` runs the same probe cheaply:
-# retry it (dropping the cached failure) until it succeeds, so that clippy,
-# test and doc find a good probe in the cache. The last try shows its error.
-TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
-rustc-probe:
-	@for i in 1 2 3 4 5 6 7 8 9; do \
-		$(CARGO) tree --locked >/dev/null 2>&1 && exit 0; \
-		rm -f "$(TARGET_DIR)/.rustc_info.json"; \
-	done; $(CARGO) tree --locked >/dev/null
-
-# API docs (target/doc/cspr/index.html) with broken intra-doc links as errors.
-doc: rustc-probe
+# API docs alone (target/doc/cspr/index.html), broken intra-doc links as errors.
+doc:
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
 
 fmt:
@@ -76,7 +63,7 @@ bench: build
 bench-numpy:
 	python3 bench/numpy_workspace.py
 
-bench-criterion: rustc-probe
+bench-criterion:
 	$(CARGO) bench --locked --bench kernels
 
 clean:
