@@ -3,6 +3,8 @@
 CARGO ?= cargo
 DESIGN ?= designs/prototype-mm.json
 POINTS ?= designs/prototype-mm.points.json
+# the binary, wherever cargo puts it (CARGO_TARGET_DIR is honoured)
+BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 
 .PHONY: all build run analyse workspace plots examples test lint doc fmt bench bench-criterion bench-numpy clean
 
@@ -15,22 +17,22 @@ build:
 run: analyse
 analyse: build
 	@mkdir -p reports
-	./target/release/cspr analyse $(DESIGN) --points $(POINTS) --out reports/prototype-mm.analyse.json
+	$(BIN) analyse $(DESIGN) --points $(POINTS) --out reports/prototype-mm.analyse.json
 	@echo "wrote reports/prototype-mm.analyse.json"
 
 # Workspace summary of the default design (grid, limits, wrench set from its spec).
 workspace: build
 	@mkdir -p reports
-	./target/release/cspr workspace $(DESIGN) --out reports/prototype-mm.workspace.json --grid-out reports/prototype-mm.grid.csv
+	$(BIN) workspace $(DESIGN) --out reports/prototype-mm.workspace.json --grid-out reports/prototype-mm.grid.csv
 	@echo "wrote reports/prototype-mm.workspace.json and reports/prototype-mm.grid.csv"
 
 # Figures of the default design: a profile along the central vertical line
 # (like the paper's Fig. 3) and sigma_r / sigma_p maps at z = -900 mm (Figs. 2, 4).
 plots: build
 	@mkdir -p reports/prototype-mm
-	./target/release/cspr profile $(DESIGN) --x 0 --y 0 --z-min -3000 --z-max -50 \
+	$(BIN) profile $(DESIGN) --x 0 --y 0 --z-min -3000 --z-max -50 \
 		--out reports/prototype-mm/profile.json --plot reports/prototype-mm/profile.svg
-	./target/release/cspr map $(DESIGN) --z -900 --box2d=-1400,-1000,1400,1400 --n 241,217 \
+	$(BIN) map $(DESIGN) --z -900 --box2d=-1400,-1000,1400,1400 --n 241,217 \
 		--out reports/prototype-mm/map.json --plot reports/prototype-mm
 	@echo "wrote reports/prototype-mm/{profile.svg,sigma_r.png,sigma_p.png}"
 
@@ -56,7 +58,7 @@ fmt:
 	$(CARGO) fmt
 
 bench: build
-	./target/release/cspr bench
+	$(BIN) bench
 
 # The vectorised numpy evaluation of the same 10^6-point workspace summary
 # (needs python3 with numpy).
