@@ -127,6 +127,15 @@ impl Acc {
         }
     }
 
+    /// The results of grid row `row`, weighted by the trapezoidal rule.
+    fn add_row(&mut self, grid: &Grid, row: usize, results: &[PointResult]) {
+        let [nx, ny, _] = grid.n;
+        let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
+        for (ix, r) in results.iter().enumerate() {
+            self.add(row * nx + ix, w_yz * grid.trapezoid_weight(0, ix), r);
+        }
+    }
+
     fn merge(mut self, mut o: Acc) -> Acc {
         self.actuation += o.actuation;
         self.constraint += o.constraint;
@@ -149,15 +158,42 @@ impl Acc {
     }
 }
 
-/// Per-row scratch columns (one allocation per rayon task, not per point).
+/// Per-row scratch columns and results (one allocation per rayon task, not
+/// per point).
 struct Scratch {
     cols: [Vec<f64>; 6],
+    points: Vec<PointResult>,
 }
 
 impl Scratch {
     fn new(n: usize) -> Self {
         Scratch {
             cols: std::array::from_fn(|_| vec![0.0; n]),
+            points: vec![PointResult::default(); n],
+        }
+    }
+
+    /// Grid row `row` (x varying) into `dst`, with the margin replaced by
+    /// `margin_override` at non-singular points (NaN where it could not solve).
+    #[allow(clippy::too_many_arguments)]
+    fn eval_row(
+        &mut self,
+        kernel: &WorkspaceKernel,
+        grid: &Grid,
+        xs: &[f64],
+        level: SimdLevel,
+        margin_override: Option<&MarginFn<'_>>,
+        row: usize,
+        dst: &mut [PointResult],
+    ) {
+        let (nx, ny) = (grid.n[0], grid.n[1]);
+        let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+        kernel.eval_row_at(level, xs, y, z, self.out());
+        for (ix, d) in dst.iter_mut().enumerate() {
+            *d = self.point(ix);
+            if let (Some(f), false) = (margin_override, d.singular.any()) {
+                d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
+            }
         }
     }
 
@@ -211,19 +247,10 @@ pub fn summarise(
         .fold(
             || (Acc::default(), Scratch::new(nx)),
             |(mut acc, mut scratch), row| {
-                let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
-                let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
-                kernel.eval_row_at(level, &xs, y, z, scratch.out());
-                for (ix, &x) in xs.iter().enumerate() {
-                    let i = row * nx + ix;
-                    let weight = w_yz * grid.trapezoid_weight(0, ix);
-                    let mut r = scratch.point(ix);
-                    if let (Some(f), false) = (margin_override, r.singular.any()) {
-                        // NaN marks "not solved" inside the accumulator only
-                        r.margin = f(i, &Vec3::new(x, y, z)).unwrap_or(f64::NAN);
-                    }
-                    acc.add(i, weight, &r);
-                }
+                let mut points = std::mem::take(&mut scratch.points);
+                scratch.eval_row(kernel, grid, &xs, level, margin_override, row, &mut points);
+                acc.add_row(grid, row, &points);
+                scratch.points = points;
                 progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
                 (acc, scratch)
             },
@@ -236,16 +263,13 @@ pub fn summarise(
 /// The summary of points already evaluated by [`evaluate_grid`]: the same
 /// as [`summarise`], which streams the rows instead of storing them.
 pub fn summarise_points(grid: &Grid, points: &[PointResult]) -> Summary {
-    let [nx, ny, _] = grid.n;
+    let nx = grid.n[0];
     assert_eq!(points.len(), grid.len(), "one result per grid point");
     let acc = points
         .par_chunks(nx)
         .enumerate()
         .fold(Acc::default, |mut acc, (row, results)| {
-            let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
-            for (ix, r) in results.iter().enumerate() {
-                acc.add(row * nx + ix, w_yz * grid.trapezoid_weight(0, ix), r);
-            }
+            acc.add_row(grid, row, results);
             acc
         })
         .reduce(Acc::default, Acc::merge);
@@ -292,14 +316,7 @@ pub fn evaluate_grid(
     out.par_chunks_mut(nx).enumerate().for_each_init(
         || Scratch::new(nx),
         |scratch, (row, dst)| {
-            let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
-            kernel.eval_row_at(level, &xs, y, z, scratch.out());
-            for (ix, d) in dst.iter_mut().enumerate() {
-                *d = scratch.point(ix);
-                if let (Some(f), false) = (margin_override, d.singular.any()) {
-                    d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
-                }
-            }
+            scratch.eval_row(kernel, grid, &xs, level, margin_override, row, dst);
             progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
         },
     );
