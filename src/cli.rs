@@ -362,22 +362,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
             acceleration: req.wrench.acceleration,
             vertices: req.wrench.vertex_forces().len(),
         }),
-        points: summary.points,
-        singular: crate::report::SingularCounts {
-            actuation: summary.actuation_singular,
-            constraint: summary.constraint_singular,
-        },
-        in_sew: summary.in_sew,
-        sew_fraction: summary.in_sew as f64 / summary.points as f64,
-        sew_volume: grid.cell_volume().map(|v| v * summary.sew_weight),
-        wrench_feasible: req.explicit.then_some(summary.feasible),
-        unsolved: summary.unsolved,
-        sigma_p: summary.sigma_p,
-        sigma_r: summary.sigma_r,
-        worst_sigma_p: summary.worst_sigma_p,
-        worst_sigma_r: summary.worst_sigma_r,
-        min_tension_margin: summary.min_margin.map(|m| m.value),
-        min_tension_margin_at: summary.min_margin.map(|m| m.position),
+        metrics: crate::report::WorkspaceMetrics::new(&grid, &summary, req.explicit),
         elapsed_s,
     };
     // everything is computed before anything is written

@@ -222,6 +222,17 @@ pub struct WorkspaceReport {
     pub tension_limits: Option<LimitsReport>,
     /// The wrench set in force; null when none given (gravity alone).
     pub wrench_set: Option<WrenchReport>,
+    /// What the grid holds: counts, volumes, index statistics, margins.
+    #[serde(flatten)]
+    pub metrics: WorkspaceMetrics,
+    /// Wall-clock time of the evaluation, s.
+    pub elapsed_s: f64,
+}
+
+/// The summary of a design over a workspace grid, as `cspr workspace`
+/// reports it (and the optimiser's `metrics`, with the same keys and meaning).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WorkspaceMetrics {
     /// Grid points.
     pub points: usize,
     /// Singular points by kind.
@@ -250,8 +261,45 @@ pub struct WorkspaceReport {
     pub min_tension_margin: Option<f64>,
     /// Where that margin occurs.
     pub min_tension_margin_at: Option<[f64; 3]>,
-    /// Wall-clock time of the evaluation, s.
-    pub elapsed_s: f64,
+    /// Smallest |det M_sup| over all points (eq. 7a; the clearance from plane
+    /// Pi, dimensionless, 0 to 1).
+    pub min_det_m_sup: Option<f64>,
+    /// Where that clearance occurs.
+    pub min_det_m_sup_at: Option<[f64; 3]>,
+    /// Smallest |pi_A| / (|d_12||d_34||d_56|) over all points (eq. 7b; the
+    /// clearance from quadric Sigma, dimensionless, 0 to 1).
+    pub min_pi_a_ratio: Option<f64>,
+    /// Where that clearance occurs.
+    pub min_pi_a_ratio_at: Option<[f64; 3]>,
+}
+
+impl WorkspaceMetrics {
+    /// From a grid summary; `explicit`: the requirement has tension limits or
+    /// a wrench set (so `wrench_feasible` is reported).
+    pub fn new(grid: &crate::workspace::grid::Grid, s: &crate::workspace::summary::Summary, explicit: bool) -> Self {
+        WorkspaceMetrics {
+            points: s.points,
+            singular: SingularCounts {
+                actuation: s.actuation_singular,
+                constraint: s.constraint_singular,
+            },
+            in_sew: s.in_sew,
+            sew_fraction: s.in_sew as f64 / s.points as f64,
+            sew_volume: grid.cell_volume().map(|v| v * s.sew_weight),
+            wrench_feasible: explicit.then_some(s.feasible),
+            unsolved: s.unsolved,
+            sigma_p: s.sigma_p,
+            sigma_r: s.sigma_r,
+            worst_sigma_p: s.worst_sigma_p,
+            worst_sigma_r: s.worst_sigma_r,
+            min_tension_margin: s.min_margin.map(|m| m.value),
+            min_tension_margin_at: s.min_margin.map(|m| m.position),
+            min_det_m_sup: s.min_det_m_sup.map(|m| m.value),
+            min_det_m_sup_at: s.min_det_m_sup.map(|m| m.position),
+            min_pi_a_ratio: s.min_pi_a_ratio.map(|m| m.value),
+            min_pi_a_ratio_at: s.min_pi_a_ratio.map(|m| m.position),
+        }
+    }
 }
 
 /// Units of a workspace report.
@@ -309,7 +357,7 @@ pub struct WrenchReport {
 }
 
 /// Singular grid points by kind.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SingularCounts {
     /// on plane Pi
     pub actuation: usize,

@@ -251,6 +251,7 @@ impl SensitivityKernel {
                 tol_actuation: design.tol.actuation,
                 tol_constraint_pi_a: design.tol.constraint * d_norm_product,
                 zero_length: design.zero_length() / size,
+                inv_d_norm_product: 1.0 / d_norm_product,
             },
             midpoint,
         }
@@ -386,14 +387,14 @@ fn finish(sigma_p: f64, sigma_r: f64, actuation: f64, constraint: f64) -> Sensit
 /// Singularity flags of one register of poses; the common all-regular case
 /// costs one horizontal minimum.
 #[inline(always)]
-fn store_flags<S: pulp::Simd>(simd: S, flags: &mut [SingularFlags], o: &KernelOut<Lanes<S>>) {
-    if simd.reduce_min_f64s(o.actuation.min(o.constraint).v) > 0.0 {
+fn store_flags<S: pulp::Simd>(simd: S, flags: &mut [SingularFlags], actuation: Lanes<S>, constraint: Lanes<S>) {
+    if simd.reduce_min_f64s(actuation.min(constraint).v) > 0.0 {
         flags.fill(SingularFlags::default());
         return;
     }
     let mut margins = [[0.0f64; MAX_LANES]; 2];
-    simd.partial_store_f64s(&mut margins[0][..S::F64_LANES], o.actuation.v);
-    simd.partial_store_f64s(&mut margins[1][..S::F64_LANES], o.constraint.v);
+    simd.partial_store_f64s(&mut margins[0][..S::F64_LANES], actuation.v);
+    simd.partial_store_f64s(&mut margins[1][..S::F64_LANES], constraint.v);
     for (l, f) in flags.iter_mut().enumerate() {
         *f = SingularFlags {
             actuation: margins[0][l] <= 0.0,
@@ -460,13 +461,8 @@ impl pulp::WithSimd for SoaOp<'_> {
             rh[c] = o.sigma_r.v[1];
             let half = |x: Lanes2<S>, k: usize| Lanes { simd, v: x.v[k] };
             for (k, reg) in [a, c].into_iter().enumerate() {
-                let one = KernelOut {
-                    sigma_p: half(o.sigma_p, k),
-                    sigma_r: half(o.sigma_r, k),
-                    actuation: half(o.actuation, k),
-                    constraint: half(o.constraint, k),
-                };
-                store_flags(simd, &mut fh[reg * w..(reg + 1) * w], &one);
+                let flags = &mut fh[reg * w..(reg + 1) * w];
+                store_flags(simd, flags, half(o.actuation, k), half(o.constraint, k));
             }
         }
         for (r, flags) in fh.chunks_exact_mut(w).enumerate().skip(2 * pairs) {
@@ -478,7 +474,7 @@ impl pulp::WithSimd for SoaOp<'_> {
             });
             ph[r] = o.sigma_p.v;
             rh[r] = o.sigma_r.v;
-            store_flags(simd, flags, &o);
+            store_flags(simd, flags, o.actuation, o.constraint);
         }
         if !xt.is_empty() {
             let load = |s: &[f64]| Lanes {
@@ -492,7 +488,7 @@ impl pulp::WithSimd for SoaOp<'_> {
             });
             simd.partial_store_f64s(pt, o.sigma_p.v);
             simd.partial_store_f64s(rt, o.sigma_r.v);
-            store_flags(simd, ft, &o);
+            store_flags(simd, ft, o.actuation, o.constraint);
         }
     }
 }

@@ -49,6 +49,8 @@ pub struct KernelDesign {
     pub tol_constraint_pi_a: f64,
     /// a cable shorter than this is zero-length (both singularities), design sizes.
     pub zero_length: f64,
+    /// 1 / (|d_12||d_34||d_56|), per cubed design size (normalises pi_A, eq. 7b).
+    pub inv_d_norm_product: f64,
 }
 
 /// Kernel output for a lane-set: sigmas are +inf where infinite; `actuation`
@@ -65,6 +67,35 @@ pub struct KernelOut<T> {
     /// the same with |pi_A~| - tol |d||d||d| rho_1 rho_3 rho_5: only its sign
     /// is meaningful (<= 0: constraint-singular)
     pub constraint: T,
+    /// |det M_sup| (eq. 7a), dimensionless, in [0, 1]: the clearance from
+    /// plane Pi (0 where a cable has zero length)
+    pub det_m_sup: T,
+    /// |pi_A| / (|d_12||d_34||d_56|) (eq. 7b), dimensionless, in [0, 1]: the
+    /// clearance from quadric Sigma (0 where a cable has zero length)
+    pub pi_a_ratio: T,
+}
+
+/// The clearances of [`KernelOut`] from |det L|, |pi_A~| (both times
+/// rho_1 rho_3 rho_5, design sizes cubed), rho_1 rho_3 rho_5 and the
+/// zero-length test `short` (<= 0: a cable of zero length). One reciprocal
+/// square root, no division where the lane type has an estimate; callers that
+/// do not read the clearances get this optimised away.
+#[inline(always)]
+fn clearances<T: Lane>(k: &KernelDesign, det_l: T, pi_a: T, rho3: T, short: T) -> (T, T) {
+    let r2 = (rho3 * rho3).max(rho3.splat_like(TINY));
+    let inv = if r2.has_rsqrt_estimate() {
+        r2.rsqrt()
+    } else {
+        rho3.splat_like(1.0) / r2.sqrt()
+    };
+    let zero = rho3.splat_like(0.0);
+    let det = short.select_le(zero, zero, (det_l.abs() * inv).min(rho3.splat_like(1.0)));
+    let pi = short.select_le(
+        zero,
+        zero,
+        (pi_a.abs() * inv * rho3.splat_like(k.inv_d_norm_product)).min(rho3.splat_like(1.0)),
+    );
+    (det, pi)
 }
 
 /// max over s2, s3 in {-1, 1} of |u1 + s2 u2 + s3 u3|^2, given
@@ -268,11 +299,14 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
     let sigma_r = p.x.splat_like(2.0 * k.inv_size) * root(sigma_r_from(&v)) * (dl_c * inv);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
+    let (det_m_sup, pi_a_ratio) = clearances(k, det_l, det_d, rho3, short);
     let out = KernelOut {
         sigma_p: constraint.select_le(zero, inf, actuation.select_le(zero, inf, sigma_p)),
         sigma_r: constraint.select_le(zero, inf, sigma_r),
         actuation,
         constraint,
+        det_m_sup,
+        pi_a_ratio,
     };
     let columns = PairColumns {
         same: [u[0][0], u[1][0], u[2][0]],
@@ -320,11 +354,14 @@ pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<
     let constraint = (p.x.splat_like(8.0) * det_a.abs() - p.x.splat_like(k.tol_constraint_pi_a) * rho3).min(short);
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
+    let (det_m_sup, pi_a_ratio) = clearances(k, det_l, p.x.splat_like(8.0) * det_a, rho3, short);
     let out = KernelOut {
         sigma_p: actuation.select_le(zero, inf, sigma_p),
         sigma_r: constraint.select_le(zero, inf, sigma_r),
         actuation,
         constraint,
+        det_m_sup,
+        pi_a_ratio,
     };
     let z = V3 {
         x: zero,

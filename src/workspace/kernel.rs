@@ -14,7 +14,7 @@ use crate::design::Design;
 use crate::kernel::batch::{run_at, BatchOp};
 use crate::kernel::lanes::{Lane, Lanes, V3};
 use crate::kernel::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
-use crate::kernel::{detected_level, SensitivityKernel, SimdLevel};
+use crate::kernel::{detected_level, Positions, SensitivityKernel, SimdLevel};
 use crate::pose::SingularFlags;
 use crate::workspace::task::Requirement;
 
@@ -46,10 +46,16 @@ pub struct PointResult {
     pub min_tension: f64,
     /// the requirement's margin t, N (>= 0: wrench-feasible)
     pub margin: f64,
+    /// |det M_sup| (eq. 7a): the clearance from plane Pi, dimensionless, in [0, 1]
+    pub det_m_sup: f64,
+    /// |pi_A| / (|d_12||d_34||d_56|) (eq. 7b): the clearance from quadric
+    /// Sigma, dimensionless, in [0, 1]
+    pub pi_a_ratio: f64,
 }
 
-/// Output columns of one row.
-pub struct RowOut<'a> {
+/// Output columns of a batch of points (a grid row or a list of positions),
+/// one slice per quantity, all as long as the batch.
+pub struct Columns<'a> {
     /// sigma_p per point
     pub sigma_p: &'a mut [f64],
     /// sigma_r per point
@@ -63,6 +69,105 @@ pub struct RowOut<'a> {
     pub min_tension: &'a mut [f64],
     /// requirement margin
     pub margin: &'a mut [f64],
+    /// |det M_sup|
+    pub det_m_sup: &'a mut [f64],
+    /// |pi_A| / (|d_12||d_34||d_56|)
+    pub pi_a_ratio: &'a mut [f64],
+}
+
+/// How many columns [`Columns`] has (the kernel's outputs per point).
+const OUTPUTS: usize = 8;
+
+impl<'a> Columns<'a> {
+    /// The columns in kernel order (the order of [`WorkspaceKernel::lanes`]).
+    fn into_array(self) -> [&'a mut [f64]; OUTPUTS] {
+        [
+            self.sigma_p,
+            self.sigma_r,
+            self.actuation,
+            self.constraint,
+            self.min_tension,
+            self.margin,
+            self.det_m_sup,
+            self.pi_a_ratio,
+        ]
+    }
+
+    fn check(&self, n: usize) {
+        let lens = [
+            self.sigma_p.len(),
+            self.sigma_r.len(),
+            self.actuation.len(),
+            self.constraint.len(),
+            self.min_tension.len(),
+            self.margin.len(),
+            self.det_m_sup.len(),
+            self.pi_a_ratio.len(),
+        ];
+        assert!(
+            lens.iter().all(|&l| l == n),
+            "output columns must match the batch length"
+        );
+    }
+}
+
+/// Owned output columns for batches of up to `len` points, allocated once
+/// and reused (per thread) across batches and designs.
+#[derive(Debug, Clone, Default)]
+pub struct ColumnBuffer {
+    cols: [Vec<f64>; OUTPUTS],
+}
+
+impl ColumnBuffer {
+    /// Room for `n` points.
+    pub fn with_len(n: usize) -> Self {
+        ColumnBuffer {
+            cols: std::array::from_fn(|_| vec![0.0; n]),
+        }
+    }
+
+    /// Points it holds.
+    pub fn len(&self) -> usize {
+        self.cols[0].len()
+    }
+
+    /// True when it holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The first `n` entries of every column, for the kernel to write.
+    pub fn columns(&mut self, n: usize) -> Columns<'_> {
+        let [a, b, c, d, e, f, g, h] = &mut self.cols;
+        Columns {
+            sigma_p: &mut a[..n],
+            sigma_r: &mut b[..n],
+            actuation: &mut c[..n],
+            constraint: &mut d[..n],
+            min_tension: &mut e[..n],
+            margin: &mut f[..n],
+            det_m_sup: &mut g[..n],
+            pi_a_ratio: &mut h[..n],
+        }
+    }
+
+    /// Point `i` as written by the kernel.
+    #[inline]
+    pub fn point(&self, i: usize) -> PointResult {
+        let c = &self.cols;
+        PointResult {
+            sigma_p: c[0][i],
+            sigma_r: c[1][i],
+            singular: SingularFlags {
+                actuation: c[2][i] <= 0.0,
+                constraint: c[3][i] <= 0.0,
+            },
+            min_tension: c[4][i],
+            margin: c[5][i],
+            det_m_sup: c[6][i],
+            pi_a_ratio: c[7][i],
+        }
+    }
 }
 
 impl WorkspaceKernel {
@@ -84,15 +189,25 @@ impl WorkspaceKernel {
         }
     }
 
+    /// Every output of one register of poses, in [`Columns`] order.
     #[inline(always)]
-    fn lanes<T: Lane>(&self, p: V3<T>) -> [T; 6] {
+    fn lanes<T: Lane>(&self, p: V3<T>) -> [T; OUTPUTS] {
         let (o, c) = if self.midpoint {
             midpoint_with_columns(&self.consts, p)
         } else {
             general_with_columns(&self.consts, p)
         };
         let (sew, margin) = self.margins(&c, p.x);
-        [o.sigma_p, o.sigma_r, o.actuation, o.constraint, sew, margin]
+        [
+            o.sigma_p,
+            o.sigma_r,
+            o.actuation,
+            o.constraint,
+            sew,
+            margin,
+            o.det_m_sup,
+            o.pi_a_ratio,
+        ]
     }
 
     /// Gravity-only minimum tension and the requirement's margin.
@@ -143,101 +258,144 @@ impl WorkspaceKernel {
             },
             min_tension: r[4],
             margin: r[5],
+            det_m_sup: r[6],
+            pi_a_ratio: r[7],
         }
     }
 
     /// A row of points `(xs[i], y, z)` at the best SIMD level.
-    pub fn eval_row(&self, xs: &[f64], y: f64, z: f64, out: RowOut<'_>) {
+    pub fn eval_row(&self, xs: &[f64], y: f64, z: f64, out: Columns<'_>) {
         self.eval_row_at(detected_level(), xs, y, z, out)
     }
 
     /// A row of points at a chosen level (downgraded to one the CPU has).
-    pub fn eval_row_at(&self, level: SimdLevel, xs: &[f64], y: f64, z: f64, out: RowOut<'_>) {
-        let n = xs.len();
-        assert!(
-            [
-                out.sigma_p.len(),
-                out.sigma_r.len(),
-                out.actuation.len(),
-                out.constraint.len()
-            ]
-            .iter()
-            .chain([out.min_tension.len(), out.margin.len()].iter())
-            .all(|&l| l == n),
-            "row outputs must match the row length"
-        );
+    pub fn eval_row_at(&self, level: SimdLevel, xs: &[f64], y: f64, z: f64, out: Columns<'_>) {
+        out.check(xs.len());
         run_at(
             level,
-            RowOp {
+            PointsOp {
                 kernel: self,
-                xs,
-                y,
-                z,
+                input: Input::Row { xs, y, z },
+                out,
+            },
+        )
+    }
+
+    /// Points in structure-of-arrays layout, on the calling thread, at a
+    /// chosen level (downgraded to one the CPU has). The serial path of the
+    /// optimiser's task evaluator: parallelism goes across designs.
+    pub fn eval_points_at(&self, level: SimdLevel, pos: Positions<'_>, out: Columns<'_>) {
+        out.check(pos.len());
+        run_at(
+            level,
+            PointsOp {
+                kernel: self,
+                input: Input::Points(pos),
                 out,
             },
         )
     }
 }
 
-struct RowOp<'a> {
-    kernel: &'a WorkspaceKernel,
-    xs: &'a [f64],
-    y: f64,
-    z: f64,
-    out: RowOut<'a>,
+/// What a batch runs over: a grid row (x varying, y and z fixed) or a list
+/// of positions.
+#[derive(Clone, Copy)]
+enum Input<'a> {
+    Row { xs: &'a [f64], y: f64, z: f64 },
+    Points(Positions<'a>),
 }
 
-impl BatchOp for RowOp<'_> {
+struct PointsOp<'a> {
+    kernel: &'a WorkspaceKernel,
+    input: Input<'a>,
+    out: Columns<'a>,
+}
+
+impl BatchOp for PointsOp<'_> {
     fn run_portable(self) {
-        let o = self.out;
-        for (i, &x) in self.xs.iter().enumerate() {
-            let r = self.kernel.lanes(V3 {
-                x,
-                y: self.y,
-                z: self.z,
-            });
-            o.sigma_p[i] = r[0];
-            o.sigma_r[i] = r[1];
-            o.actuation[i] = r[2];
-            o.constraint[i] = r[3];
-            o.min_tension[i] = r[4];
-            o.margin[i] = r[5];
+        let mut o = self.out.into_array();
+        for i in 0..o[0].len() {
+            let p = match self.input {
+                Input::Row { xs, y, z } => V3 { x: xs[i], y, z },
+                Input::Points(pos) => V3 {
+                    x: pos.x[i],
+                    y: pos.y[i],
+                    z: pos.z[i],
+                },
+            };
+            let r = self.kernel.lanes(p);
+            for (col, v) in o.iter_mut().zip(r) {
+                col[i] = v;
+            }
         }
     }
 }
 
-impl pulp::WithSimd for RowOp<'_> {
+/// Store one register of every output at register index `r` of the heads.
+#[inline(always)]
+fn store_full<S: pulp::Simd>(heads: &mut [&mut [S::f64s]; OUTPUTS], r: usize, v: &[Lanes<S>; OUTPUTS]) {
+    for k in 0..OUTPUTS {
+        heads[k][r] = v[k].v;
+    }
+}
+
+impl pulp::WithSimd for PointsOp<'_> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let (xh, xt) = S::as_simd_f64s(self.xs);
-        let o = self.out;
-        let cols: [&mut [f64]; 6] = [o.sigma_p, o.sigma_r, o.actuation, o.constraint, o.min_tension, o.margin];
-        let [c0, c1, c2, c3, c4, c5] = cols.map(|c| S::as_mut_simd_f64s(c));
+        let [c0, c1, c2, c3, c4, c5, c6, c7] = self.out.into_array();
+        let (h0, t0) = S::as_mut_simd_f64s(c0);
+        let (h1, t1) = S::as_mut_simd_f64s(c1);
+        let (h2, t2) = S::as_mut_simd_f64s(c2);
+        let (h3, t3) = S::as_mut_simd_f64s(c3);
+        let (h4, t4) = S::as_mut_simd_f64s(c4);
+        let (h5, t5) = S::as_mut_simd_f64s(c5);
+        let (h6, t6) = S::as_mut_simd_f64s(c6);
+        let (h7, t7) = S::as_mut_simd_f64s(c7);
+        let mut heads = [h0, h1, h2, h3, h4, h5, h6, h7];
+        let tails = [t0, t1, t2, t3, t4, t5, t6, t7];
         let lanes = |v| Lanes { simd, v };
-        let (y, z) = (lanes(simd.splat_f64s(self.y)), lanes(simd.splat_f64s(self.z)));
-        for (r, &x) in xh.iter().enumerate() {
-            let v = self.kernel.lanes(V3 { x: lanes(x), y, z });
-            c0.0[r] = v[0].v;
-            c1.0[r] = v[1].v;
-            c2.0[r] = v[2].v;
-            c3.0[r] = v[3].v;
-            c4.0[r] = v[4].v;
-            c5.0[r] = v[5].v;
-        }
-        if !xt.is_empty() {
-            let v = self.kernel.lanes(V3 {
-                x: lanes(simd.partial_load_f64s(xt)),
-                y,
-                z,
-            });
-            simd.partial_store_f64s(c0.1, v[0].v);
-            simd.partial_store_f64s(c1.1, v[1].v);
-            simd.partial_store_f64s(c2.1, v[2].v);
-            simd.partial_store_f64s(c3.1, v[3].v);
-            simd.partial_store_f64s(c4.1, v[4].v);
-            simd.partial_store_f64s(c5.1, v[5].v);
+        // the tail point (partial register), if any
+        let tail = match self.input {
+            Input::Row { xs, y, z } => {
+                let (xh, xt) = S::as_simd_f64s(xs);
+                let (y, z) = (lanes(simd.splat_f64s(y)), lanes(simd.splat_f64s(z)));
+                for (r, &x) in xh.iter().enumerate() {
+                    let v = self.kernel.lanes(V3 { x: lanes(x), y, z });
+                    store_full(&mut heads, r, &v);
+                }
+                (!xt.is_empty()).then(|| V3 {
+                    x: lanes(simd.partial_load_f64s(xt)),
+                    y,
+                    z,
+                })
+            }
+            Input::Points(pos) => {
+                let (xh, xt) = S::as_simd_f64s(pos.x);
+                let (yh, yt) = S::as_simd_f64s(pos.y);
+                let (zh, zt) = S::as_simd_f64s(pos.z);
+                for r in 0..xh.len() {
+                    let p = V3 {
+                        x: lanes(xh[r]),
+                        y: lanes(yh[r]),
+                        z: lanes(zh[r]),
+                    };
+                    let v = self.kernel.lanes(p);
+                    store_full(&mut heads, r, &v);
+                }
+                (!xt.is_empty()).then(|| V3 {
+                    x: lanes(simd.partial_load_f64s(xt)),
+                    y: lanes(simd.partial_load_f64s(yt)),
+                    z: lanes(simd.partial_load_f64s(zt)),
+                })
+            }
+        };
+        if let Some(p) = tail {
+            let v = self.kernel.lanes(p);
+            for (t, x) in tails.into_iter().zip(v) {
+                simd.partial_store_f64s(t, x.v);
+            }
         }
     }
 }
@@ -273,28 +431,28 @@ mod tests {
             let k = WorkspaceKernel::new(&d, &req);
             let xs: Vec<f64> = (0..37).map(|i| -0.9 + 0.05 * i as f64).collect();
             let (mut in_sew, mut feasible) = (0, 0);
+            let mut clearance_range = (f64::INFINITY, 0.0f64);
             for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
                 for z in [-0.2, -0.6, -1.3] {
-                    let mut cols: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; xs.len()]);
-                    let [a, b, c, e, f, g] = &mut cols;
-                    k.eval_row_at(
-                        level,
-                        &xs,
-                        0.1,
-                        z,
-                        RowOut {
-                            sigma_p: a,
-                            sigma_r: b,
-                            actuation: c,
-                            constraint: e,
-                            min_tension: f,
-                            margin: g,
-                        },
-                    );
+                    let mut buf = ColumnBuffer::with_len(xs.len());
+                    k.eval_row_at(level, &xs, 0.1, z, buf.columns(xs.len()));
+                    // the same points as a list of positions
+                    let (ys, zs) = (vec![0.1; xs.len()], vec![z; xs.len()]);
+                    let mut listed = ColumnBuffer::with_len(xs.len());
+                    k.eval_points_at(level, Positions::new(&xs, &ys, &zs), listed.columns(xs.len()));
+                    let cols = &buf.cols;
                     for (i, &x) in xs.iter().enumerate() {
                         let r = evaluate(&d, &Vec3::new(x, 0.1, z));
                         let one = k.eval(x, 0.1, z);
                         assert_eq!(one.singular, r.singular);
+                        assert_eq!(buf.point(i), listed.point(i));
+                        let got = buf.point(i);
+                        // clearances against the reference path's det(M_sup) and pi_A
+                        let pi_ratio = r.pi_a.abs() / d.d_norm_product;
+                        assert!((got.det_m_sup - r.det_m_sup.abs()).abs() <= 1e-12, "{got:?} {r:?}");
+                        assert!((got.pi_a_ratio - pi_ratio).abs() <= 1e-12, "{got:?} {pi_ratio}");
+                        clearance_range.0 = clearance_range.0.min(got.det_m_sup);
+                        clearance_range.1 = clearance_range.1.max(got.pi_a_ratio);
                         assert!((cols[0][i] - one.sigma_p).abs() <= 1e-12 * one.sigma_p);
                         if r.singular.any() {
                             continue;
@@ -315,6 +473,11 @@ mod tests {
                 }
             }
             assert!(in_sew > 0 && feasible > 0 && feasible < in_sew, "{in_sew} {feasible}");
+            // the clearances compared above are not trivially 0 or 1
+            assert!(
+                clearance_range.0 < 0.5 && clearance_range.1 > 0.5,
+                "{clearance_range:?}"
+            );
         }
     }
 }

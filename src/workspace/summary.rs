@@ -8,9 +8,8 @@ use serde::Serialize;
 
 use crate::design::Vec3;
 use crate::kernel::SimdLevel;
-use crate::pose::SingularFlags;
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::{PointResult, RowOut, WorkspaceKernel};
+use crate::workspace::kernel::{ColumnBuffer, PointResult, WorkspaceKernel};
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -61,6 +60,11 @@ pub struct Summary {
     pub worst_sigma_r: Option<Located>,
     /// smallest requirement margin over non-singular points, N
     pub min_margin: Option<Located>,
+    /// smallest |det M_sup| over all points (clearance from plane Pi)
+    pub min_det_m_sup: Option<Located>,
+    /// smallest |pi_A| / (|d_12||d_34||d_56|) over all points (clearance
+    /// from quadric Sigma)
+    pub min_pi_a_ratio: Option<Located>,
 }
 
 /// Nearest-rank statistics by selection (no sort); `values` is reordered.
@@ -90,6 +94,8 @@ struct Acc {
     worst_p: Option<(f64, usize)>,
     worst_r: Option<(f64, usize)>,
     min_margin: Option<(f64, usize)>,
+    min_det: Option<(f64, usize)>,
+    min_pi: Option<(f64, usize)>,
 }
 
 fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(f64, usize)> {
@@ -101,6 +107,8 @@ fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(
 
 impl Acc {
     fn add(&mut self, i: usize, weight: f64, r: &PointResult) {
+        self.min_det = better(self.min_det, r.det_m_sup, i, false);
+        self.min_pi = better(self.min_pi, r.pi_a_ratio, i, false);
         if r.singular.actuation {
             self.actuation += 1;
             return;
@@ -149,6 +157,8 @@ impl Acc {
             (&mut self.worst_p, o.worst_p, true),
             (&mut self.worst_r, o.worst_r, true),
             (&mut self.min_margin, o.min_margin, false),
+            (&mut self.min_det, o.min_det, false),
+            (&mut self.min_pi, o.min_pi, false),
         ] {
             if let Some((v, i)) = theirs {
                 *mine = better(*mine, v, i, larger);
@@ -161,14 +171,14 @@ impl Acc {
 /// Per-row scratch columns and results (one allocation per rayon task, not
 /// per point).
 struct Scratch {
-    cols: [Vec<f64>; 6],
+    cols: ColumnBuffer,
     points: Vec<PointResult>,
 }
 
 impl Scratch {
     fn new(n: usize) -> Self {
         Scratch {
-            cols: std::array::from_fn(|_| vec![0.0; n]),
+            cols: ColumnBuffer::with_len(n),
             points: vec![PointResult::default(); n],
         }
     }
@@ -188,38 +198,12 @@ impl Scratch {
     ) {
         let (nx, ny) = (grid.n[0], grid.n[1]);
         let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
-        kernel.eval_row_at(level, xs, y, z, self.out());
+        kernel.eval_row_at(level, xs, y, z, self.cols.columns(nx));
         for (ix, d) in dst.iter_mut().enumerate() {
-            *d = self.point(ix);
+            *d = self.cols.point(ix);
             if let (Some(f), false) = (margin_override, d.singular.any()) {
                 d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
             }
-        }
-    }
-
-    fn out(&mut self) -> RowOut<'_> {
-        let [a, b, c, d, e, f] = &mut self.cols;
-        RowOut {
-            sigma_p: a,
-            sigma_r: b,
-            actuation: c,
-            constraint: d,
-            min_tension: e,
-            margin: f,
-        }
-    }
-
-    fn point(&self, i: usize) -> PointResult {
-        let c = &self.cols;
-        PointResult {
-            sigma_p: c[0][i],
-            sigma_r: c[1][i],
-            singular: SingularFlags {
-                actuation: c[2][i] <= 0.0,
-                constraint: c[3][i] <= 0.0,
-            },
-            min_tension: c[4][i],
-            margin: c[5][i],
         }
     }
 }
@@ -296,6 +280,8 @@ fn finish(grid: &Grid, mut acc: Acc) -> Summary {
         worst_sigma_p: located(acc.worst_p),
         worst_sigma_r: located(acc.worst_r),
         min_margin: located(acc.min_margin),
+        min_det_m_sup: located(acc.min_det),
+        min_pi_a_ratio: located(acc.min_pi),
     }
 }
 
