@@ -37,8 +37,30 @@ enum Command {
     /// Maps of sigma_r and sigma_p on a horizontal slice with the static
     /// workspace boundary and the singularity loci (Figs. 2, 4), JSON and PNGs.
     Map(MapArgs),
+    /// Optimise a design: search a family of layouts for the smallest
+    /// sigma_r / sigma_p over the task workspace under its constraints, write
+    /// the design report (JSON) and its plots.
+    Optimise(OptimiseArgs),
     /// Measure the per-pose kernels on this machine (JSON on stdout).
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct OptimiseArgs {
+    /// Optimisation spec (JSON with a "family" section).
+    spec: PathBuf,
+    /// Write the report here (atomically); default reports/SPEC_STEM.json.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Seed of the start points and swarms (overrides optimiser.seed).
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// Folder for the plots; default: the report's path without ".json".
+    #[arg(long, value_name = "DIR", conflicts_with = "no_plots")]
+    plots: Option<PathBuf>,
+    /// Write the report only, no plots.
+    #[arg(long)]
+    no_plots: bool,
 }
 
 #[derive(Debug, Args)]
@@ -176,14 +198,15 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         }
     };
     let result = match cli.command {
-        Command::Analyse(a) => analyse(a),
-        Command::Workspace(w) => workspace(w),
-        Command::Profile(p) => profile(p),
-        Command::Map(m) => map(m),
-        Command::Bench(b) => bench(b),
+        Command::Analyse(a) => analyse(a).map(|_| 0),
+        Command::Workspace(w) => workspace(w).map(|_| 0),
+        Command::Profile(p) => profile(p).map(|_| 0),
+        Command::Map(m) => map(m).map(|_| 0),
+        Command::Optimise(o) => optimise(o),
+        Command::Bench(b) => bench(b).map(|_| 0),
     };
     match result {
-        Ok(()) => 0,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
             1
@@ -464,6 +487,159 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     }
     let report = crate::report::MapReport::new(&design, &m, req.explicit);
     emit(&to_json(&report), args.out.as_deref())
+}
+
+/// Exit code of `cspr optimise` when the best design found violates a
+/// constraint (the report is written, with `"feasible": false`).
+pub const EXIT_INFEASIBLE: i32 = 3;
+
+/// Exit code of `cspr optimise` when Ctrl-C or SIGTERM stopped the search
+/// (the report of the best design so far is written, `"interrupted": true`).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+
+    let origin = args.spec.display().to_string();
+    let text = crate::spec::read_text(&args.spec)?;
+    // check the spec before touching any output
+    crate::optimise::job::parse_spec(&text, &origin, args.seed)?;
+    let out = match &args.out {
+        Some(p) => {
+            check_output_folder(p)?;
+            p.clone()
+        }
+        None => {
+            let stem = args
+                .spec
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "design".into());
+            std::fs::create_dir_all("reports")
+                .map_err(|e| CliError::Other(format!("reports: cannot create folder: {e}")))?;
+            PathBuf::from("reports").join(format!("{stem}.json"))
+        }
+    };
+    let plots = (!args.no_plots).then(|| args.plots.clone().unwrap_or_else(|| out.with_extension("")));
+    if let Some(dir) = &plots {
+        if dir == &out {
+            return Err(CliError::Other(format!(
+                "{}: the plot folder would be the report itself: give --plots DIR or an --out ending in .json",
+                dir.display()
+            )));
+        }
+    }
+    // Ctrl-C / SIGTERM: the first stops the search (the best design so far is
+    // still written), a second one exits at once
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(EXIT_INTERRUPTED);
+            }
+            eprintln!(
+                "\ninterrupted: finishing the current iterations and writing the best design so far (again to quit)"
+            );
+        });
+    }
+    let bar = spinner();
+    let progress = {
+        let bar = bar.clone();
+        move |n: u64| {
+            if let Some(b) = &bar {
+                b.set_position(n);
+            }
+        }
+    };
+    let job = crate::optimise::job::run(&text, &origin, args.seed, &interrupt, progress).map_err(|e| match e {
+        crate::optimise::job::JobError::Spec(s) => CliError::Spec(s),
+        crate::optimise::job::JobError::Failed(m) => CliError::Other(m),
+    })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut report = job.report.clone();
+    if let Some(dir) = &plots {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))?;
+        let files = crate::figures::optimise::optimise_plots(dir, &job)?;
+        let folder = dir
+            .strip_prefix(out.parent().unwrap_or(Path::new("")))
+            .unwrap_or(dir)
+            .to_path_buf();
+        let rel = |f: &str| folder.join(f).display().to_string();
+        report.plots = Some(crate::report::optimise::PlotFiles {
+            convergence: rel(&files.convergence),
+            layout: rel(&files.layout),
+            sigma_r_map: rel(&files.sigma_r_map),
+            sigma_p_map: rel(&files.sigma_p_map),
+            profile: rel(&files.profile),
+        });
+    }
+    if let Some(path) = crate::report::finite::first_non_finite(&report) {
+        return Err(CliError::Other(format!(
+            "internal error: the report has a non-finite value at {path}; nothing written"
+        )));
+    }
+    crate::io::write_atomic(&out, to_json(&report).as_bytes())?;
+    let o = &report.objective;
+    eprintln!(
+        "{}: objective {:.6} (initial design 1), sigma_r x {:.4}, sigma_p x {:.4}; {}{}; {} evaluations in {:.2} s -> {}",
+        report.name,
+        o.optimum.objective,
+        o.optimum.sigma_r_ratio,
+        o.optimum.sigma_p_ratio,
+        if report.feasible { "feasible" } else { "INFEASIBLE" },
+        if report.interrupted { ", interrupted" } else { "" },
+        report.evaluations,
+        report.search_s,
+        out.display()
+    );
+    Ok(if report.interrupted {
+        EXIT_INTERRUPTED
+    } else if !report.feasible {
+        let failing: Vec<&str> = [
+            ("non_singular", report.constraints.non_singular.holds),
+            ("min_det_m_sup", report.constraints.min_det_m_sup.holds),
+            ("min_pi_a_ratio", report.constraints.min_pi_a_ratio.holds),
+            ("min_tension_margin", report.constraints.min_tension_margin.holds),
+            (
+                "installation_space",
+                report.constraints.installation_space.as_ref().is_none_or(|r| r.holds),
+            ),
+            ("clarabel_check", report.clarabel_check.holds),
+        ]
+        .into_iter()
+        .filter(|(_, h)| !h)
+        .map(|(n, _)| n)
+        .collect();
+        eprintln!(
+            "warning: no design in the family satisfies every constraint; the best found violates {} (see \
+             \"constraints\" in the report)",
+            failing.join(", ")
+        );
+        EXIT_INFEASIBLE
+    } else {
+        0
+    })
+}
+
+/// A stderr spinner counting evaluations, on a terminal only.
+fn spinner() -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {pos} evaluations ({per_sec})")
+    {
+        bar.set_style(style);
+    }
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    Some(bar)
 }
 
 fn bench(args: BenchArgs) -> Result<(), CliError> {

@@ -20,6 +20,53 @@ pub const MIN_DESIGN_SIZE: f64 = 1e-30;
 /// Largest grid a spec or command line may ask for (points).
 pub const MAX_GRID_POINTS: usize = 100_000_000;
 
+/// Largest task grid an optimisation spec may ask for (points): the
+/// optimiser evaluates it thousands of times (a 10^6-point grid takes ~20-50
+/// ms per evaluation on 2 cores).
+pub const MAX_TASK_GRID_POINTS: usize = 1_000_000;
+
+/// Most optimiser starts a spec may ask for.
+pub const MAX_OPTIMISER_STARTS: usize = 1000;
+
+/// Most iterations per optimiser start.
+pub const MAX_OPTIMISER_ITERATIONS: usize = 1_000_000;
+
+/// Most particles per swarm.
+pub const MAX_OPTIMISER_PARTICLES: usize = 10_000;
+
+/// Default clearance minima of the optimiser's constraints: |det M_sup| and
+/// the pi_A ratio (both dimensionless, 0 to 1) at every task grid point. A
+/// pose at 1e-3 has sensitivities of order 1e3 times their typical values.
+pub const MIN_CLEARANCE: f64 = 1e-3;
+
+/// A family whose segment size (platform radius, half length) can fall below
+/// this fraction of its frame size is rejected: at 1e-6 of the design size a
+/// pair's two cables coincide ([`Tolerances::degenerate_pair`]).
+pub const MIN_PAIR_RATIO: f64 = 1e-5;
+
+/// Weight of the constraint violation in the penalised objective (exact L1
+/// penalty): objective + PENALTY_WEIGHT x violation, where the objective is 1
+/// at the initial design and every violation term is dimensionless (a
+/// clearance or margin shortfall relative to its bound, a fraction of grid
+/// points, an excursion relative to the design size). Larger than any
+/// trade-off rate of the normalised objective against a normalised
+/// constraint seen on the shipped specs, so optima are feasible where a
+/// feasible design exists.
+pub const PENALTY_WEIGHT: f64 = 100.0;
+
+/// The penalty of the optimiser aims this far inside every constraint
+/// (relative to the bound's scale: the clearance minima times 1 + this, the
+/// margin bound plus this times m g, the installation space shrunk by this
+/// times the design size), so that the optimum of the penalised objective,
+/// which an exact penalty puts on the boundary it aims at, satisfies the
+/// constraints themselves and not just to within the solver's precision.
+pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
+
+/// Inside the optimiser's statistics an index counts at most this many times
+/// its scale (its statistic at the initial design): infinite values at
+/// singular points stay finite and graded (their count raises the mean).
+pub const SIGMA_CAP: f64 = 1e4;
+
 /// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
 pub const MAX_BENCH_POSES: usize = 20_000_000;
 

@@ -18,6 +18,7 @@ pub mod figures;
 pub mod io;
 pub mod kernel;
 pub mod norms;
+pub mod optimise;
 pub mod plot;
 pub mod pose;
 pub mod report;

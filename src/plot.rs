@@ -145,6 +145,14 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Logarithmic y axis (decade ticks).
     pub log_y: bool,
+    /// The same length per pixel on both axes (a drawing, e.g. a robot's
+    /// layout): the ranges are widened to match; no clipping of outliers.
+    /// Ignored with `log_y`.
+    pub equal_aspect: bool,
+    /// Show every point: no clipping of the y range at percentiles (which
+    /// otherwise keeps a blown-up tail near a singularity from flattening
+    /// the rest).
+    pub full_range: bool,
     /// Labelled points (x, y, label), e.g. the located minima; labelled
     /// like [`Heatmap::markers`].
     pub markers: Vec<(f64, f64, String)>,
@@ -210,20 +218,31 @@ pub fn line_svg(path: &Path, plot: &LinePlot, size: (u32, u32)) -> Result<(), Pl
 /// the height of `size`) into one SVG at `path`, like the paper's Fig. 3
 /// (rotational sensitivity on top, translational below).
 pub fn line_svgs_stacked(path: &Path, plots: &[LinePlot], size: (u32, u32)) -> Result<(), PlotError> {
+    line_svgs_grid(path, plots, 1, size)
+}
+
+/// Render `plots` as panels in rows of `columns` (left to right, then top
+/// to bottom; each panel gets an equal share of `size`) into one SVG.
+pub fn line_svgs_grid(path: &Path, plots: &[LinePlot], columns: usize, size: (u32, u32)) -> Result<(), PlotError> {
     let invalid = |reason: String| PlotError::Invalid {
         path: path.display().to_string(),
         reason,
     };
-    if plots.is_empty() {
+    if plots.is_empty() || columns == 0 {
         return Err(invalid("no plot to draw (empty list of panels)".into()));
     }
     check_size(size).map_err(invalid)?;
-    let panel_h = size.1 / plots.len() as u32;
-    if panel_h < MIN_SIZE.1 {
+    let columns = columns.min(plots.len());
+    let rows = plots.len().div_ceil(columns);
+    let panel_w = size.0 / columns as u32;
+    let panel_h = size.1 / rows as u32;
+    if panel_h < MIN_SIZE.1 || panel_w < MIN_SIZE.0 {
         return Err(invalid(format!(
-            "{} panels in {} px leave {panel_h} px each (at least {} needed)",
+            "{} panels in {} x {} px leave {panel_w} x {panel_h} px each (at least {} x {} needed)",
             plots.len(),
+            size.0,
             size.1,
+            MIN_SIZE.0,
             MIN_SIZE.1
         )));
     }
@@ -236,10 +255,11 @@ pub fn line_svgs_stacked(path: &Path, plots: &[LinePlot], size: (u32, u32)) -> R
     let k = SVG_OVERSAMPLE;
     write_svg_atomic(path, (size.0 * k, size.1 * k), size, |root| {
         for (i, p) in plots.iter().enumerate() {
+            let (col, row) = ((i % columns) as u32, (i / columns) as u32);
             let rect = IRect {
-                x: 0,
-                y: (i as u32 * panel_h * k) as i32,
-                w: size.0 * k,
+                x: (col * panel_w * k) as i32,
+                y: (row * panel_h * k) as i32,
+                w: panel_w * k,
                 h: panel_h * k,
             };
             draw_line_panel(root, rect, p, k)?;
@@ -1750,9 +1770,19 @@ fn draw_line_panel<DB: DrawingBackend>(
             xs.push(mx);
         }
     }
+    let equal = plot.equal_aspect && !plot.log_y;
     let xr = robust_range(&mut xs, 0.0, f64::INFINITY, 0.0);
-    let (xlo, xhi) = xr.map_or((0.0, 1.0), |r| (r.lo, r.hi));
-    let yr = robust_range(&mut ys, 0.05, 1.5, 0.5);
+    let (mut xlo, mut xhi) = xr.map_or((0.0, 1.0), |r| (r.lo, r.hi));
+    if equal {
+        let pad = 0.05 * (xhi - xlo);
+        xlo -= pad;
+        xhi += pad;
+    }
+    let yr = if equal || plot.full_range {
+        robust_range(&mut ys, 0.0, f64::INFINITY, 0.0)
+    } else {
+        robust_range(&mut ys, 0.05, 1.5, 0.5)
+    };
     let (mut ylo, mut yhi) = yr.map_or((0.0, 1.0), |r| (r.lo, r.hi));
     for &(mx, my, _) in &plot.markers {
         if mx.is_finite() && ok_y(my) {
@@ -1810,7 +1840,7 @@ fn draw_line_panel<DB: DrawingBackend>(
     let xl = (z.tick * 1.3 + z.label * 1.6 + 10.0 * z.s).ceil() as i32;
     let top = z.px(8.0);
     let ph = area.h as i32 - title_h - top - xl - legend_h - pad;
-    let yaxis = if plot.log_y {
+    let mut yaxis = if plot.log_y {
         log_axis(ylo, yhi, ((ph as f64 / (45.0 * z.s)) as usize).clamp(2, 12))
     } else {
         linear_axis(ylo, yhi, ((ph as f64 / (50.0 * z.s)) as usize).clamp(2, 10))
@@ -1821,6 +1851,18 @@ fn draw_line_panel<DB: DrawingBackend>(
     let x_end_w = max_text_w(root, &[x_probe.label(xlo), x_probe.label(xhi), "-0000".into()], z.tick) as i32;
     let right_margin = x_end_w / 2 + z.px(6.0);
     let pw = area.w as i32 - 2 * pad - yl - right_margin;
+    if equal && pw > 0 && ph > 0 {
+        // widen the range with less length per pixel to match the other
+        let (ux, uy) = ((xhi - xlo) / pw as f64, (yhi - ylo) / ph as f64);
+        if ux > uy {
+            let (c, h) = (0.5 * (ylo + yhi), 0.5 * ux * ph as f64);
+            (ylo, yhi) = (c - h, c + h);
+            yaxis = linear_axis(ylo, yhi, ((ph as f64 / (50.0 * z.s)) as usize).clamp(2, 10));
+        } else {
+            let (c, h) = (0.5 * (xlo + xhi), 0.5 * uy * pw as f64);
+            (xlo, xhi) = (c - h, c + h);
+        }
+    }
     if pw < 50 || ph < 40 {
         return Err(format!(
             "panel '{}' ({} x {} px) is too small for the plot, its labels and legend",
@@ -2152,6 +2194,8 @@ mod tests {
                     },
                 ],
                 log_y: true,
+                equal_aspect: false,
+                full_range: false,
                 markers: vec![(0.3, 4e-3, "min design B: 4.0e-3 at s = 0.30".into())],
             },
             LinePlot {
@@ -2166,6 +2210,8 @@ mod tests {
                     style: OverlayStyle::Solid,
                 }],
                 log_y: false,
+                equal_aspect: false,
+                full_range: false,
                 markers: vec![(min_p.0, min_p.1, format!("min {:.3} at s = {:.2}", min_p.1, min_p.0))],
             },
         ]
@@ -2198,6 +2244,8 @@ mod tests {
                 style: OverlayStyle::Solid,
             }],
             log_y: true,
+            equal_aspect: false,
+            full_range: false,
             markers: vec![],
         };
         let r = dir.path().join("empty.svg");
@@ -2268,6 +2316,8 @@ mod tests {
                 },
             ],
             log_y: true,
+            equal_aspect: false,
+            full_range: false,
             markers: vec![(f64::NAN, 1.0, "nan".into()), (2.0, 2.0, "two".into())],
         };
         let p = dir.path().join("odd.svg");

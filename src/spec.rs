@@ -14,9 +14,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::defaults::{MAX_COORDINATE, MAX_GRID_POINTS};
 
+pub mod optimise;
+
 /// The length unit of every length in a design spec, a points file and the
 /// reports made from them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum Unit {
     /// metres
     #[serde(rename = "m")]
@@ -54,7 +56,7 @@ impl fmt::Display for Unit {
 pub type Points6 = [Vector3<f64>; 6];
 
 /// A design spec exactly as written in JSON (see README, "Design spec").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignSpec {
     /// Free-form design name, copied into every report.
@@ -62,8 +64,10 @@ pub struct DesignSpec {
     /// Length unit of every length in the spec.
     pub unit: Unit,
     /// Frame exit points a_1..a_6, frame coordinates, z up.
+    #[schemars(length(equal = 6), inner(length(equal = 3)))]
     pub exit_points: Vec<Vec<f64>>,
     /// Platform attachment points b_1..b_6, platform frame, relative to P.
+    #[schemars(length(equal = 6), inner(length(equal = 3)))]
     pub attachment_points: Vec<Vec<f64>>,
     /// Platform mass in kg (> 0).
     pub mass: f64,
@@ -82,7 +86,7 @@ pub struct DesignSpec {
 }
 
 /// `"workspace": {"box": {"min": [x,y,z], "max": [x,y,z]}, "points_per_axis": [nx, ny, nz]}`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorkspaceSpec {
     /// the box, design unit
@@ -93,7 +97,7 @@ pub struct WorkspaceSpec {
 }
 
 /// An axis-aligned box, design unit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     /// lower corner [x, y, z]
@@ -103,7 +107,7 @@ pub struct BoxSpec {
 }
 
 /// `"tension_limits": {"min": 1.0, "max": 400.0}`, N per cable.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TensionLimitsSpec {
     /// smallest tension, N (>= 0; 0 when omitted)
@@ -115,7 +119,7 @@ pub struct TensionLimitsSpec {
 }
 
 /// `"wrench_set": {"payload": [0.0, 2.0], "acceleration": [ax, ay, az]}`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WrenchSetSpec {
     /// extra mass carried, kg: [lowest, highest] (0 <= lowest <= highest)
@@ -269,7 +273,7 @@ impl WrenchSetSpec {
 }
 
 /// A list of platform positions, in the design's unit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointsSpec {
     /// Positions of P, frame coordinates.
@@ -358,6 +362,28 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> R
     Ok(parsed)
 }
 
+/// serde's derived readers also take an array (of the fields in order) for a
+/// nested section: insist on JSON objects at these dotted paths, as the
+/// formats say.
+pub fn require_objects(text: &str, paths: &[&str], origin: &str) -> Result<(), SpecError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| SpecError::invalid(origin, "", e.to_string()))?;
+    for path in paths {
+        let mut v = Some(&value);
+        for key in path.split('.') {
+            v = v.and_then(|x| x.get(key));
+        }
+        if let Some(v) = v.filter(|v| !v.is_object()) {
+            return Err(SpecError::invalid(
+                origin,
+                *path,
+                format!("expected a JSON object {{...}}, found {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Read a file as UTF-8 text.
 pub fn read_text(path: &Path) -> Result<String, SpecError> {
     std::fs::read_to_string(path).map_err(|source| SpecError::Io {
@@ -377,23 +403,11 @@ impl DesignSpec {
     /// Parse a design spec from JSON text; `origin` names it in errors.
     pub fn from_json(text: &str, origin: &str) -> Result<Self, SpecError> {
         let spec: DesignSpec = parse_json(text, origin)?;
-        // serde's derived readers also take an array for a nested section:
-        // insist on objects, as the format says
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| SpecError::invalid(origin, "", e.to_string()))?;
-        for path in ["workspace", "workspace.box", "tension_limits", "wrench_set"] {
-            let mut v = Some(&value);
-            for key in path.split('.') {
-                v = v.and_then(|x| x.get(key));
-            }
-            if let Some(v) = v.filter(|v| !v.is_object()) {
-                return Err(SpecError::invalid(
-                    origin,
-                    path,
-                    format!("expected a JSON object {{...}}, found {v}"),
-                ));
-            }
-        }
+        require_objects(
+            text,
+            &["workspace", "workspace.box", "tension_limits", "wrench_set"],
+            origin,
+        )?;
         Ok(spec)
     }
 

@@ -1,5 +1,6 @@
 //! The workspace layer: grids of poses, tension feasibility, statistics.
 
+pub mod evaluator;
 pub mod feasibility;
 pub mod grid;
 pub mod kernel;

@@ -12,7 +12,7 @@ use crate::workspace::grid::Grid;
 use crate::workspace::kernel::{ColumnBuffer, PointResult, WorkspaceKernel};
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Stats {
     /// arithmetic mean
     pub mean: f64,
@@ -23,7 +23,7 @@ pub struct Stats {
 }
 
 /// A value and where it occurs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Located {
     /// the value
     pub value: f64,

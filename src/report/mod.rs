@@ -8,6 +8,9 @@ use crate::design::Design;
 use crate::pose::{PoseResult, Singularity};
 use crate::spec::Unit;
 
+pub mod finite;
+pub mod optimise;
+
 /// Report format version, bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -231,7 +234,7 @@ pub struct WorkspaceReport {
 
 /// The summary of a design over a workspace grid, as `cspr workspace`
 /// reports it (and the optimiser's `metrics`, with the same keys and meaning).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct WorkspaceMetrics {
     /// Grid points.
     pub points: usize,
@@ -303,7 +306,7 @@ impl WorkspaceMetrics {
 }
 
 /// Units of a workspace report.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct WorkspaceUnits {
     /// positions
     pub length: String,
@@ -357,7 +360,7 @@ pub struct WrenchReport {
 }
 
 /// Singular grid points by kind.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct SingularCounts {
     /// on plane Pi
     pub actuation: usize,

@@ -43,6 +43,8 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<(), Pl
             series("sigma_r,z", GREEN, col(|q| q.sigma_r_z), OverlayStyle::Dashed),
         ],
         log_y: true,
+        equal_aspect: false,
+        full_range: false,
         markers: p
             .minimum_sigma_r
             .iter()
@@ -59,6 +61,8 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<(), Pl
             series("sigma_p,z", GREEN, col(|q| q.sigma_p_z), OverlayStyle::Dashed),
         ],
         log_y: true,
+        equal_aspect: false,
+        full_range: false,
         markers: p
             .minimum_sigma_p
             .iter()
@@ -72,6 +76,17 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<(), Pl
 /// static equilibrium workspace, with its boundary (and the wrench-feasible
 /// one when a requirement is given), plane Pi and quadric Sigma drawn.
 pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> Result<(), PlotError> {
+    map_plots_with(dir, design, m, explicit, &[])
+}
+
+/// [`map_plots`] with more zero-contour overlays (e.g. a task box).
+pub fn map_plots_with(
+    dir: &Path,
+    design: &Design,
+    m: &SliceMap,
+    explicit: bool,
+    extra: &[Overlay],
+) -> Result<(), PlotError> {
     let unit = design.unit;
     let mask = m.in_sew();
     let mut overlays = vec![
@@ -102,6 +117,7 @@ pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> R
             style: OverlayStyle::Dashed,
         });
     }
+    overlays.extend(extra.iter().cloned());
     let markers: Vec<(f64, f64, String)> = design
         .a
         .iter()
@@ -132,3 +148,5 @@ pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> R
     }
     Ok(())
 }
+
+pub mod optimise;

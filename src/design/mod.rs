@@ -10,6 +10,8 @@
 
 use nalgebra::Vector3;
 
+pub mod family;
+
 use crate::defaults::{Tolerances, MIN_DESIGN_SIZE};
 use crate::spec::{DesignSpec, SpecError, Unit};
 

@@ -1,0 +1,247 @@
+//! The figures beside an optimisation report: convergence of every start,
+//! the layout of the optimum over the initial design, its sigma maps at
+//! mid-height of the task box and its z-profile through the box centre.
+
+use std::path::Path;
+
+use crate::design::{Design, Vec3};
+use crate::optimise::job::Job;
+use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
+use crate::report::optimise::PlotFiles;
+use crate::report::ProfileReport;
+use crate::workspace::kernel::WorkspaceKernel;
+
+/// Samples per axis of the sigma maps.
+const MAP_SAMPLES: usize = 161;
+/// Samples of the z-profile.
+const PROFILE_SAMPLES: usize = 300;
+
+const PALETTE: [(u8, u8, u8); 8] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+];
+
+/// Write every figure of a job into `dir` (which must exist) and return
+/// their file names.
+pub fn optimise_plots(dir: &Path, job: &Job) -> Result<PlotFiles, PlotError> {
+    let files = PlotFiles {
+        convergence: "convergence.svg".into(),
+        layout: "layout.svg".into(),
+        sigma_r_map: "sigma_r.png".into(),
+        sigma_p_map: "sigma_p.png".into(),
+        profile: "profile.svg".into(),
+    };
+    convergence_plot(&dir.join(&files.convergence), job)?;
+    layout_plot(&dir.join(&files.layout), job)?;
+    let g = &job.grid;
+    let centre = |k: usize| 0.5 * (g.min[k] + g.max[k]);
+    // the maps cover the task box and a quarter of its size around it
+    let widen = |k: usize| {
+        let h = 0.75 * (g.max[k] - g.min[k]).max(1e-9 * job.design.scale);
+        (centre(k) - h, centre(k) + h)
+    };
+    let kernel = WorkspaceKernel::new(&job.design, &job.requirement);
+    let m = crate::workspace::map::slice_map(
+        &job.design,
+        &kernel,
+        centre(2),
+        widen(0),
+        widen(1),
+        (MAP_SAMPLES, MAP_SAMPLES),
+    );
+    let task_box: Vec<f64> = (0..m.ny)
+        .flat_map(|iy| (0..m.nx).map(move |ix| (ix, iy)))
+        .map(|(ix, iy)| {
+            let (x, y) = (m.coord(0, ix), m.coord(1, iy));
+            (x - g.min[0]).min(g.max[0] - x).min(y - g.min[1]).min(g.max[1] - y)
+        })
+        .collect();
+    let extra = [crate::plot::Overlay {
+        label: "task box".into(),
+        colour: (44, 160, 44),
+        field: task_box,
+        style: OverlayStyle::Dashed,
+    }];
+    super::map_plots_with(dir, &job.design, &m, job.requirement.explicit, &extra)?;
+    let (z0, z1) = if g.max[2] > g.min[2] {
+        (g.min[2], g.max[2])
+    } else {
+        (g.min[2] - 0.5 * job.design.scale, g.min[2] + 0.5 * job.design.scale)
+    };
+    let p = crate::workspace::profile::profile(&job.design, centre(0), centre(1), z0, z1, PROFILE_SAMPLES);
+    super::profile_plot(
+        &dir.join(&files.profile),
+        &ProfileReport::new(&job.design, p),
+        job.design.unit,
+    )?;
+    Ok(files)
+}
+
+/// The best cost after each iteration of every start (log scale) and, below,
+/// its distance to the best cost of the whole search (where the starts
+/// converge and how far).
+pub fn convergence_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
+    let r = &job.report;
+    let best = r.trace.iter().map(|s| s.cost).fold(f64::INFINITY, f64::min);
+    let series = |gap: bool| -> Vec<Series> {
+        r.trace
+            .iter()
+            .map(|s| Series {
+                label: format!(
+                    "start {}{}",
+                    s.start,
+                    if s.start == r.best_start { " (best)" } else { "" }
+                ),
+                colour: PALETTE[s.start % PALETTE.len()],
+                xs: (0..s.trace.len()).map(|i| i as f64).collect(),
+                ys: s.trace.iter().map(|&c| if gap { c - best } else { c }).collect(),
+                style: if s.start == r.best_start {
+                    OverlayStyle::Solid
+                } else {
+                    OverlayStyle::Dashed
+                },
+            })
+            .collect()
+    };
+    let method = match r.solver.method {
+        crate::spec::optimise::MethodSpec::NelderMead => "Nelder-Mead",
+        crate::spec::optimise::MethodSpec::ParticleSwarm => "particle swarm",
+    };
+    let cost = LinePlot {
+        title: format!("{}: convergence ({method}, {} evaluations)", r.name, r.evaluations),
+        x_label: "iteration".into(),
+        y_label: "best cost (1 = initial design)".into(),
+        series: series(false),
+        log_y: true,
+        equal_aspect: false,
+        full_range: true,
+        markers: Vec::new(),
+    };
+    let gap = LinePlot {
+        title: format!("distance to the best cost found, {best:.9}"),
+        x_label: "iteration".into(),
+        y_label: "best cost - best of all starts".into(),
+        series: series(true),
+        log_y: true,
+        equal_aspect: false,
+        full_range: true,
+        markers: Vec::new(),
+    };
+    line_svgs_stacked(path, &[cost, gap], (900, 900))
+}
+
+/// Top (x-y) and side (x-z) views: the frame triangle of the A*_k, the exit
+/// points, the cables to the platform at the task box centre, the platform,
+/// the task box and the installation space; the initial design dashed.
+pub fn layout_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
+    let g = &job.grid;
+    let centre = Vec3::new(
+        0.5 * (g.min[0] + g.max[0]),
+        0.5 * (g.min[1] + g.max[1]),
+        0.5 * (g.min[2] + g.max[2]),
+    );
+    let unit = job.design.unit;
+    let view = |axes: (usize, usize), title: &str| {
+        let mut series = Vec::new();
+        for (d, initial) in [(&job.initial, true), (&job.design, false)] {
+            series.extend(design_series(d, &centre, axes, initial));
+        }
+        series.push(box_series("task box", (44, 160, 44), g.min.into(), g.max.into(), axes));
+        if let Some(b) = &job.installation {
+            series.push(box_series("installation space", (127, 127, 127), b.0, b.1, axes));
+        }
+        let name = ["x", "y", "z"];
+        LinePlot {
+            title: title.into(),
+            x_label: format!("{} [{unit}]", name[axes.0]),
+            y_label: format!("{} [{unit}]", name[axes.1]),
+            series,
+            log_y: false,
+            equal_aspect: true,
+            full_range: false,
+            markers: job
+                .design
+                .a
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (a[axes.0], a[axes.1], format!("A{}", i + 1)))
+                .collect(),
+        }
+    };
+    let top = view(
+        (0, 1),
+        &format!("{}: top view (initial design dashed)", job.report.name),
+    );
+    let side = view((0, 2), "side view");
+    line_svgs_grid(path, &[top, side], 2, (1400, 700))
+}
+
+/// Polylines of one design (NaN separates the pieces of a series).
+fn design_series(d: &Design, centre: &Vec3, (i, j): (usize, usize), initial: bool) -> Vec<Series> {
+    let gap = (f64::NAN, f64::NAN);
+    let pt = |v: &Vec3| (v[i], v[j]);
+    let style = if initial {
+        OverlayStyle::Dashed
+    } else {
+        OverlayStyle::Solid
+    };
+    let (frame_c, cable_c, platform_c) = if initial {
+        ((170, 170, 170), (150, 190, 225), (245, 190, 140))
+    } else {
+        ((60, 60, 60), (31, 119, 180), (255, 127, 14))
+    };
+    let tag = if initial { " (initial)" } else { "" };
+    let mut frame: Vec<(f64, f64)> = (0..4).map(|k| pt(&d.a_star[k % 3])).collect();
+    frame.push(gap);
+    let mut cables = Vec::new();
+    for k in 0..6 {
+        cables.push(pt(&d.a[k]));
+        cables.push(pt(&(centre + d.b[k])));
+        cables.push(gap);
+    }
+    // the attachment points around their centroid, as a closed polygon
+    let mid = d.b.iter().sum::<Vec3>() / 6.0;
+    let mut order: Vec<usize> = (0..6).collect();
+    order.sort_by(|&p, &q| {
+        let ang = |k: usize| (d.b[k][j] - mid[j]).atan2(d.b[k][i] - mid[i]);
+        ang(p).total_cmp(&ang(q))
+    });
+    let mut platform: Vec<(f64, f64)> = order.iter().map(|&k| pt(&(centre + d.b[k]))).collect();
+    platform.push(platform[0]);
+    let series = |label: &str, colour, pts: Vec<(f64, f64)>| Series {
+        label: format!("{label}{tag}"),
+        colour,
+        xs: pts.iter().map(|p| p.0).collect(),
+        ys: pts.iter().map(|p| p.1).collect(),
+        style,
+    };
+    vec![
+        series("frame triangle A*", frame_c, frame),
+        series("cables", cable_c, cables),
+        series("platform", platform_c, platform),
+    ]
+}
+
+/// The outline of a box in a view.
+fn box_series(label: &str, colour: (u8, u8, u8), lo: Vec3, hi: Vec3, (i, j): (usize, usize)) -> Series {
+    let pts = [
+        (lo[i], lo[j]),
+        (hi[i], lo[j]),
+        (hi[i], hi[j]),
+        (lo[i], hi[j]),
+        (lo[i], lo[j]),
+    ];
+    Series {
+        label: label.into(),
+        colour,
+        xs: pts.iter().map(|p| p.0).collect(),
+        ys: pts.iter().map(|p| p.1).collect(),
+        style: OverlayStyle::Solid,
+    }
+}

@@ -1,0 +1,363 @@
+//! The objective: one cost function over a family, a task and its
+//! constraints, shared by `cspr optimise` and the exploration commands.
+//!
+//! cost = J + PENALTY_WEIGHT x V, where
+//! - J = (w_r S_r / s_r + w_p S_p / s_p) / (w_r + w_p), S the chosen statistic
+//!   of sigma_r and sigma_p over ALL task grid points and s its value at the
+//!   initial design (so J = 1 there): the two indices have different units
+//!   and are never added raw;
+//! - V >= 0 the constraint violation, dimensionless and graded (0 exactly
+//!   when every constraint holds), see [`Violation`].
+//!
+//! Evaluations run on the calling thread with per-thread buffers (nothing is
+//! allocated per call with the closed-form margins), so starts and particles
+//! run in parallel.
+
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::Serialize;
+use thread_local::ThreadLocal;
+
+use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT, SIGMA_CAP};
+use crate::design::family::{Family, MAX_PARAMETERS};
+use crate::design::{Design, Vec3};
+use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
+use crate::spec::SpecError;
+use crate::workspace::evaluator::{Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
+use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
+use crate::workspace::grid::Grid;
+use crate::workspace::kernel::WorkspaceKernel;
+use crate::workspace::task::Requirement;
+
+/// The scales that make the two terms of J dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct Scales {
+    /// s_p: the statistic of sigma_p at the initial design (dimensionless)
+    pub sigma_p: f64,
+    /// s_r: the statistic of sigma_r at the initial design, rad per design unit
+    pub sigma_r: f64,
+    /// how they were found: `"initial design, all points"`, `"initial
+    /// design, non-singular points"` or a fallback (see [`Objective::new`])
+    pub source: &'static str,
+}
+
+/// The constraint violation of one design, term by term (all dimensionless,
+/// >= 0, 0 where the constraint holds).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, schemars::JsonSchema)]
+pub struct Violation {
+    /// the fraction of grid points that are singular
+    pub singular: f64,
+    /// max(0, 1 - min |det M_sup| / bound) + the mean of the same per point
+    pub det_m_sup: f64,
+    /// the same for the pi_A ratio
+    pub pi_a_ratio: f64,
+    /// max(0, bound - min margin) / scale + the mean of the same per
+    /// non-singular point (an unsolved point counts 1), scale = the weight
+    /// m g (N)
+    pub tension_margin: f64,
+    /// how far the farthest exit point is outside the installation space
+    /// shrunk by the back-off, in design sizes
+    pub installation_space: f64,
+}
+
+impl Violation {
+    /// The sum of the terms.
+    pub fn total(&self) -> f64 {
+        self.singular + self.det_m_sup + self.pi_a_ratio + self.tension_margin + self.installation_space
+    }
+}
+
+/// One evaluated design.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// J + PENALTY_WEIGHT x V: what the solvers minimise
+    pub cost: f64,
+    /// J (1 at the initial design)
+    pub objective: f64,
+    /// S_r / s_r
+    pub sigma_r_ratio: f64,
+    /// S_p / s_p
+    pub sigma_p_ratio: f64,
+    /// V, by term
+    pub violation: Violation,
+    /// the task grid's numbers
+    pub task: TaskMetrics,
+    /// largest distance of an exit point outside the installation space,
+    /// design unit (0 inside, or without one)
+    pub installation_excess: f64,
+    /// every constraint holds
+    pub feasible: bool,
+}
+
+/// The cost function of a family over a task (see the module docs).
+pub struct Objective {
+    family: Family,
+    task: TaskGrid,
+    requirement: Requirement,
+    criteria: TaskCriteria,
+    /// `criteria` with every bound moved inside by [`CONSTRAINT_BACKOFF`]:
+    /// what the penalty measures against
+    aim: TaskCriteria,
+    weights: [f64; 2],
+    scales: Scales,
+    installation: Option<(Vec3, Vec3)>,
+    tension_solver: TensionSolverSpec,
+    scratch: ThreadLocal<RefCell<TaskScratch>>,
+    evaluations: AtomicU64,
+    progress: Option<Box<dyn Fn(u64) + Send + Sync>>,
+}
+
+impl std::fmt::Debug for Objective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Objective")
+            .field("family", &self.family)
+            .field("grid", self.task.grid())
+            .field("criteria", &self.criteria)
+            .field("scales", &self.scales)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Objective {
+    /// Build from a spec (validated here): the family, the task grid laid out
+    /// once, the requirement, and the scales from the initial design. The
+    /// scales are the statistic at the initial design over all grid points;
+    /// where the initial design is singular somewhere, over its non-singular
+    /// points; where an index is infinite everywhere, 1 for sigma_p and
+    /// 1 / (largest |b_i|) for sigma_r.
+    pub fn new(spec: &OptimiseSpec, origin: &str) -> Result<Self, SpecError> {
+        spec.validate(origin)?;
+        let family = Family::from_spec(spec);
+        let initial = crate::design::family::check_initial(&family, origin)?;
+        let design_spec = spec.design_spec(&[[1.0, 0.0, 0.0]; 6], &[[1.0, 0.0, 0.0]; 6]);
+        let requirement = Requirement::from_spec(&design_spec, &initial, origin)?;
+        let grid = Grid::from(spec.workspace.validate(origin)?);
+        let task = TaskGrid::new(grid);
+        let statistic = spec.objective.statistic;
+        let kernel = WorkspaceKernel::new(&initial, &requirement);
+        let (sp, sr, all_finite) = task.index_statistics(&kernel, statistic);
+        let platform = initial.b.iter().map(|b| b.norm()).fold(0.0, f64::max);
+        let scales = Scales {
+            sigma_p: sp.unwrap_or(1.0),
+            sigma_r: sr.unwrap_or(1.0 / platform),
+            source: match (sp, sr) {
+                (Some(_), Some(_)) if all_finite => "initial design, all points",
+                (Some(_), Some(_)) => "initial design, non-singular points",
+                _ => "fallback: 1 for sigma_p, 1 / (largest |b_i| of the initial design) for sigma_r",
+            },
+        };
+        let c = &spec.constraints;
+        let criteria = TaskCriteria {
+            statistic,
+            cap_sigma_p: SIGMA_CAP * scales.sigma_p,
+            cap_sigma_r: SIGMA_CAP * scales.sigma_r,
+            min_det_m_sup: c.min_det_m_sup,
+            min_pi_a_ratio: c.min_pi_a_ratio,
+            min_margin: c.min_tension_margin,
+            margin_scale: initial.weight(),
+        };
+        let aim = TaskCriteria {
+            min_det_m_sup: criteria.min_det_m_sup * (1.0 + CONSTRAINT_BACKOFF),
+            min_pi_a_ratio: criteria.min_pi_a_ratio * (1.0 + CONSTRAINT_BACKOFF),
+            min_margin: criteria.min_margin + CONSTRAINT_BACKOFF * criteria.margin_scale,
+            ..criteria
+        };
+        let w = &spec.objective.weights;
+        let installation = spec.installation_space.as_ref().map(|b| {
+            let v = |c: &[f64]| Vec3::new(c[0], c[1], c[2]);
+            (v(&b.min), v(&b.max))
+        });
+        Ok(Objective {
+            family,
+            task,
+            requirement,
+            criteria,
+            aim,
+            weights: [w.sigma_r, w.sigma_p],
+            scales,
+            installation,
+            tension_solver: c.tension_solver,
+            scratch: ThreadLocal::new(),
+            evaluations: AtomicU64::new(0),
+            progress: None,
+        })
+    }
+
+    /// Call `f` with the number of evaluations so far, every 64 evaluations
+    /// (from any thread): for a progress bar.
+    pub fn with_progress(mut self, f: impl Fn(u64) + Send + Sync + 'static) -> Self {
+        self.progress = Some(Box::new(f));
+        self
+    }
+
+    /// The family searched.
+    pub fn family(&self) -> &Family {
+        &self.family
+    }
+
+    /// The task grid.
+    pub fn grid(&self) -> &Grid {
+        self.task.grid()
+    }
+
+    /// The requirement every grid point must meet.
+    pub fn requirement(&self) -> &Requirement {
+        &self.requirement
+    }
+
+    /// The statistic, caps and bounds used per evaluation.
+    pub fn criteria(&self) -> &TaskCriteria {
+        &self.criteria
+    }
+
+    /// The scales of J.
+    pub fn scales(&self) -> Scales {
+        self.scales
+    }
+
+    /// The installation space (min, max corners), if the spec has one.
+    pub fn installation(&self) -> Option<(Vec3, Vec3)> {
+        self.installation
+    }
+
+    /// How margins are computed during the search.
+    pub fn tension_solver(&self) -> TensionSolverSpec {
+        self.tension_solver
+    }
+
+    /// Evaluations so far (all threads).
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations.load(Ordering::Relaxed)
+    }
+
+    /// The design at a full parameter vector (named `name`).
+    pub fn design(&self, full: &[f64], name: &str) -> Result<Design, (String, String)> {
+        self.family.design(full, name)
+    }
+
+    /// Evaluate the design at a full parameter vector.
+    pub fn evaluate(&self, full: &[f64]) -> Evaluation {
+        let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(p) = &self.progress {
+            if n % 64 == 0 {
+                p(n);
+            }
+        }
+        let design = match self.family.design(full, "") {
+            Ok(d) => d,
+            // a validated family keeps its designs valid; should one fail
+            // anyway, it is as bad as a design singular everywhere
+            Err(_) => return self.invalid(),
+        };
+        let kernel = WorkspaceKernel::new(&design, &self.requirement);
+        let cell = self.scratch.get_or(|| RefCell::new(self.task.scratch()));
+        let mut scratch = cell.borrow_mut();
+        let task = match self.tension_solver {
+            TensionSolverSpec::ClosedForm => self.task.evaluate(&kernel, &self.aim, &mut scratch, None),
+            TensionSolverSpec::Clarabel => {
+                // a fresh solver per design: its scaling comes from the first
+                // pose, so every evaluation is independent of the thread
+                let mut lp = ClarabelSolver::new(&self.requirement.wrench, self.requirement.limits);
+                let mut margin = |p: &Vec3| {
+                    let g = crate::pose::PoseGeometry::at(&design, p);
+                    lp.margin(&crate::pose::m_matrix_pairs(&design, &g.cables)).ok()
+                };
+                self.task.evaluate(&kernel, &self.aim, &mut scratch, Some(&mut margin))
+            }
+        };
+        let excess = self.installation_excess(&design);
+        self.assemble(task, excess, design.scale)
+    }
+
+    /// The cost at the free parameters (in `family().free()` order).
+    pub fn cost(&self, free: &[f64]) -> f64 {
+        let mut full = [0.0; MAX_PARAMETERS];
+        let full = &mut full[..self.family.parameters().len()];
+        self.family.fill(free, full);
+        self.evaluate(full).cost
+    }
+
+    /// The signed distance of the farthest exit point outside the
+    /// installation space (negative inside), design unit; None without one.
+    fn installation_excess(&self, design: &Design) -> Option<f64> {
+        let (lo, hi) = self.installation?;
+        let mut worst = f64::NEG_INFINITY;
+        for a in &design.a {
+            for k in 0..3 {
+                worst = worst.max(lo[k] - a[k]).max(a[k] - hi[k]);
+            }
+        }
+        Some(worst)
+    }
+
+    fn assemble(&self, task: TaskMetrics, excess: Option<f64>, size: f64) -> Evaluation {
+        let [wr, wp] = self.weights;
+        let sigma_r_ratio = task.sigma_r / self.scales.sigma_r;
+        let sigma_p_ratio = task.sigma_p / self.scales.sigma_p;
+        let objective = (wr * sigma_r_ratio + wp * sigma_p_ratio) / (wr + wp);
+        let c = &self.aim;
+        let n = task.points as f64;
+        let shortfall = |min: f64, bound: f64, sum: f64| {
+            if bound > 0.0 {
+                (1.0 - min / bound).max(0.0) + sum / n
+            } else {
+                0.0
+            }
+        };
+        let margin_worst = if task.min_margin.is_finite() {
+            ((c.min_margin - task.min_margin) / c.margin_scale).max(0.0)
+        } else {
+            0.0
+        };
+        let violation = Violation {
+            singular: task.singular as f64 / n,
+            det_m_sup: shortfall(task.min_det_m_sup, c.min_det_m_sup, task.det_shortfall),
+            pi_a_ratio: shortfall(task.min_pi_a_ratio, c.min_pi_a_ratio, task.pi_shortfall),
+            tension_margin: margin_worst + task.margin_shortfall / n,
+            installation_space: excess.map_or(0.0, |e| (e / size + CONSTRAINT_BACKOFF).max(0.0)),
+        };
+        let excess = excess.map_or(0.0, |e| e.max(0.0));
+        let feasible = self.holds(&task, excess);
+        Evaluation {
+            cost: objective + PENALTY_WEIGHT * violation.total(),
+            objective,
+            sigma_r_ratio,
+            sigma_p_ratio,
+            violation,
+            task,
+            installation_excess: excess,
+            feasible,
+        }
+    }
+
+    /// Every constraint holds (see [`crate::optimise::constraints`]).
+    fn holds(&self, t: &TaskMetrics, excess: f64) -> bool {
+        crate::optimise::constraints::all_hold(t, &self.criteria, self.requirement.explicit, excess)
+    }
+
+    /// The evaluation of a design that could not be built: every point
+    /// singular, nothing feasible.
+    fn invalid(&self) -> Evaluation {
+        let task = TaskMetrics {
+            points: self.task.len(),
+            singular: self.task.len(),
+            unsolved: 0,
+            in_sew: 0,
+            sigma_p: self.criteria.cap_sigma_p,
+            sigma_r: self.criteria.cap_sigma_r,
+            min_det_m_sup: 0.0,
+            min_pi_a_ratio: 0.0,
+            min_margin: f64::INFINITY,
+            det_shortfall: self.task.len() as f64,
+            pi_shortfall: self.task.len() as f64,
+            margin_shortfall: 0.0,
+        };
+        self.assemble(task, None, 1.0)
+    }
+
+    /// The statistic this objective uses.
+    pub fn statistic(&self) -> Statistic {
+        self.criteria.statistic
+    }
+}
