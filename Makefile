@@ -1,20 +1,49 @@
-# cspr: the two commands a fresh machine needs are `make run` (main job on
-# the shipped default design) and `make test` (everything CI checks).
+# cspr: the two commands a fresh machine needs are `make run` (main job:
+# optimise the shipped default spec) and `make test` (everything CI checks).
 CARGO ?= cargo
 DESIGN ?= designs/prototype-mm.json
 POINTS ?= designs/prototype-mm.points.json
+# the default optimisation spec (make run)
+SPEC ?= designs/prototype-mm-opt.json
+# every optimisation spec (a "family" section) and its report (make optimise)
+OPT_SPECS := $(shell grep -l '"family"' designs/*.json)
+OPT_REPORTS := $(patsubst designs/%.json,reports/%.json,$(OPT_SPECS))
 # the binary, wherever cargo puts it (CARGO_TARGET_DIR is honoured)
 BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 
-.PHONY: all build run analyse workspace plots examples test lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build run optimise analyse workspace plots examples schemas test lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
 build:
 	$(CARGO) build --release --locked
 
-# Main job (for now: analyse the default design; the optimiser comes later).
-run: analyse
+# The binary when it is missing (a report rule asked for it directly).
+$(BIN):
+	$(CARGO) build --release --locked
+
+# Main job: optimise the default spec -> reports/prototype-mm-opt.json and its
+# plots in reports/prototype-mm-opt/ (always rerun; `make optimise` is incremental).
+run: build
+	@mkdir -p reports
+	$(BIN) optimise $(SPEC) --out reports/$(notdir $(SPEC))
+
+# Every optimisation spec in designs/ -> reports/STEM.json (+ plots), redone
+# only when its spec or the binary changed; `make -j optimise` runs them in
+# parallel. Exit code 3 (no feasible design; the report says so) is a result,
+# not a failure of the batch.
+optimise: build
+	@$(MAKE) --no-print-directory $(OPT_REPORTS)
+
+reports/%.json: designs/%.json $(BIN)
+	@mkdir -p reports
+	$(BIN) optimise $< --out $@ || [ $$? -eq 3 ]
+
+# Regenerate the JSON Schemas in schemas/ from the Rust types (a test checks
+# that the committed files match).
+schemas: build
+	$(BIN) schemas --out-dir schemas
+
 analyse: build
 	@mkdir -p reports
 	$(BIN) analyse $(DESIGN) --points $(POINTS) --out reports/prototype-mm.analyse.json

@@ -41,8 +41,18 @@ enum Command {
     /// sigma_r / sigma_p over the task workspace under its constraints, write
     /// the design report (JSON) and its plots.
     Optimise(OptimiseArgs),
+    /// Write the JSON Schemas of the design spec, the points file, the
+    /// optimisation spec and the design report into a folder.
+    Schemas(SchemasArgs),
     /// Measure the per-pose kernels on this machine (JSON on stdout).
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct SchemasArgs {
+    /// Folder to write the *.schema.json files into (must exist).
+    #[arg(long, value_name = "DIR")]
+    out_dir: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -203,6 +213,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         Command::Profile(p) => profile(p).map(|_| 0),
         Command::Map(m) => map(m).map(|_| 0),
         Command::Optimise(o) => optimise(o),
+        Command::Schemas(a) => schemas(a).map(|_| 0),
         Command::Bench(b) => bench(b).map(|_| 0),
     };
     match result {
@@ -624,6 +635,19 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
     } else {
         0
     })
+}
+
+fn schemas(args: SchemasArgs) -> Result<(), CliError> {
+    if !args.out_dir.is_dir() {
+        return Err(CliError::Other(format!(
+            "{}: --out-dir: not a folder (create it first)",
+            args.out_dir.display()
+        )));
+    }
+    for (name, text) in crate::schemas::all() {
+        crate::io::write_atomic(&args.out_dir.join(name), text.as_bytes())?;
+    }
+    Ok(())
 }
 
 /// A stderr spinner counting evaluations, on a terminal only.

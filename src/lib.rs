@@ -22,5 +22,6 @@ pub mod optimise;
 pub mod plot;
 pub mod pose;
 pub mod report;
+pub mod schemas;
 pub mod spec;
 pub mod workspace;

@@ -28,7 +28,7 @@ const SIMPLEX_STEP: f64 = 0.25;
 
 /// Nelder-Mead restarts from its own result (a fresh simplex) while that
 /// improves the cost by more than the tolerance, at most this many times.
-const MAX_RESTARTS: usize = 4;
+const MAX_RESTARTS: usize = 50;
 
 /// A swarm stops when its best cost has improved by less than the
 /// tolerance over this many iterations.
@@ -300,8 +300,17 @@ fn nelder_mead(
             v[k] += if y[k] >= 0.0 { -SIMPLEX_STEP } else { SIMPLEX_STEP };
             simplex.push(v);
         }
+        // the adaptive expansion and shrink of Gao and Han (2012), which keep
+        // the simplex from stalling as the dimension grows (the standard
+        // 2 and 1/2 for n = 2); argmin caps the contraction at 1/2, which is
+        // also theirs for n <= 2
+        let dim = n as f64;
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(s.tolerance)
+            .and_then(|nm| nm.with_alpha(1.0))
+            .and_then(|nm| nm.with_gamma(1.0 + 2.0 / dim))
+            .and_then(|nm| nm.with_rho((0.75 - 0.5 / dim).min(0.5)))
+            .and_then(|nm| nm.with_sigma(1.0 - 1.0 / dim))
             .map_err(to_argmin)?;
         let recorder = Trace::default();
         let supervised = Supervised {

@@ -1,0 +1,42 @@
+//! JSON Schemas (draft 2020-12) of cspr's input and output formats,
+//! generated from the Rust types with schemars: what `cspr schemas` writes
+//! and what `schemas/` at the top of the repository holds (a test checks the
+//! committed files against these).
+
+use schemars::generate::SchemaSettings;
+use schemars::JsonSchema;
+
+use crate::report::optimise::OptimiseReport;
+use crate::spec::optimise::OptimiseSpec;
+use crate::spec::{DesignSpec, PointsSpec};
+
+/// Schema of an input format (what the parser accepts: defaults optional).
+fn input<T: JsonSchema>() -> schemars::Schema {
+    SchemaSettings::draft2020_12()
+        .for_deserialize()
+        .into_generator()
+        .into_root_schema_for::<T>()
+}
+
+/// Schema of an output format (what the writer produces).
+fn output<T: JsonSchema>() -> schemars::Schema {
+    SchemaSettings::draft2020_12()
+        .for_serialize()
+        .into_generator()
+        .into_root_schema_for::<T>()
+}
+
+/// Every schema: (file name, pretty JSON with a trailing newline).
+pub fn all() -> Vec<(&'static str, String)> {
+    let pretty = |s: schemars::Schema| {
+        let mut t = serde_json::to_string_pretty(&s).expect("schemas serialise");
+        t.push('\n');
+        t
+    };
+    vec![
+        ("design-spec.schema.json", pretty(input::<DesignSpec>())),
+        ("points.schema.json", pretty(input::<PointsSpec>())),
+        ("optimise-spec.schema.json", pretty(input::<OptimiseSpec>())),
+        ("optimise-report.schema.json", pretty(output::<OptimiseReport>())),
+    ]
+}
