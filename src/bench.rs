@@ -72,6 +72,14 @@ pub struct BenchReport {
     pub clarabel_poses_per_second: f64,
     /// the same margins by the closed form per pose (LU of M), all threads
     pub closed_form_lu_poses_per_second: f64,
+    /// objective evaluations of the optimiser per second, all threads (one
+    /// evaluation per design, designs in parallel): the shipped default spec
+    /// (`designs/prototype-mm-opt.json`: symmetric family, 10^3-point task
+    /// grid, tension limits, wrench set, clearances, installation space),
+    /// parameters from a Latin hypercube in its bounds
+    pub objective_evaluations_per_second: f64,
+    /// the same on one thread
+    pub objective_evaluations_per_second_1_thread: f64,
     /// timing rule
     pub method: &'static str,
 }
@@ -222,6 +230,38 @@ fn fma_peak(level: SimdLevel) -> f64 {
     ops / best
 }
 
+/// The shipped default optimisation spec (`make run`).
+pub const DEFAULT_SPEC: &str = include_str!("../designs/prototype-mm-opt.json");
+
+/// Objective evaluations per second of the default spec on `n / 50` designs
+/// (all threads, then one).
+fn objective_rates(n: usize) -> (f64, f64) {
+    use crate::optimise::objective::Objective;
+    use crate::optimise::solvers::{start_points, Bounds};
+    let spec =
+        crate::spec::optimise::OptimiseSpec::from_json(DEFAULT_SPEC, "default spec").expect("the default spec parses");
+    let objective = Objective::new(&spec, "default spec").expect("the default spec is valid");
+    let family = objective.family();
+    let init: Vec<f64> = family
+        .free()
+        .iter()
+        .map(|&i| family.parameters()[i].spec.init())
+        .collect();
+    let designs = start_points(&init, &Bounds::new(&family.free_bounds()), (n / 50).max(64), 1);
+    let all = rate(designs.len(), || {
+        designs.par_iter().for_each(|x| {
+            std::hint::black_box(objective.cost(x));
+        })
+    });
+    let few = &designs[..(designs.len() / 2).max(32)];
+    let one = rate(few.len(), || {
+        for x in few {
+            std::hint::black_box(objective.cost(x));
+        }
+    });
+    (all, one)
+}
+
 /// Run all measurements on `n` poses.
 pub fn run(n: usize) -> BenchReport {
     let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
@@ -280,6 +320,7 @@ pub fn run(n: usize) -> BenchReport {
     };
     let clarabel = margins(&|| Box::new(ClarabelSolver::new(&req.wrench, req.limits)));
     let lu = margins(&|| Box::new(ClosedForm::new(&req.wrench, req.limits)));
+    let (objective, objective_1) = objective_rates(n);
     let lanes = lanes_at(level);
     let fma = fma_peak(level);
     BenchReport {
@@ -290,6 +331,8 @@ pub fn run(n: usize) -> BenchReport {
         workspace_points_per_second: grid.len() as f64 / ws,
         clarabel_poses_per_second: clarabel,
         closed_form_lu_poses_per_second: lu,
+        objective_evaluations_per_second: objective,
+        objective_evaluations_per_second_1_thread: objective_1,
         threads: rayon::current_num_threads(),
         simd_level: level,
         poses: n,
@@ -304,7 +347,8 @@ pub fn run(n: usize) -> BenchReport {
         full_poses_per_second: full,
         method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16, \
-                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid; \
+                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid, \
+                 objective on poses/50 (at least 64) designs of the default spec; \
                  FMA peak: 12 independent chains per thread on every thread at once, best of 3",
     }
 }

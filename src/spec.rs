@@ -401,7 +401,28 @@ impl DesignSpec {
     }
 
     /// Parse a design spec from JSON text; `origin` names it in errors.
+    ///
+    /// A design report of `cspr optimise` is read as its `design` section,
+    /// so the optimum can be analysed as it is; an optimisation spec gets a
+    /// message that says what to do with it.
     pub fn from_json(text: &str, origin: &str) -> Result<Self, SpecError> {
+        if let Ok(serde_json::Value::Object(top)) = serde_json::from_str::<serde_json::Value>(text) {
+            if top.contains_key("schema_version") && top.get("design").is_some_and(|d| d.is_object()) {
+                let inner = serde_json::to_string(&top["design"]).map_err(|e| SpecError::Json {
+                    path: origin.to_string(),
+                    message: e.to_string(),
+                })?;
+                return Self::from_json(&inner, &format!("{origin}: design"));
+            }
+            if top.contains_key("family") && !top.contains_key("exit_points") {
+                return Err(SpecError::invalid(
+                    origin,
+                    "family",
+                    "this is an optimisation spec, not a design: run `cspr optimise` on it, then analyse its \
+                     report (reports/NAME.json), whose \"design\" section is the optimum",
+                ));
+            }
+        }
         let spec: DesignSpec = parse_json(text, origin)?;
         require_objects(
             text,

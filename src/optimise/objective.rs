@@ -24,7 +24,7 @@ use crate::design::family::{Family, MAX_PARAMETERS};
 use crate::design::{Design, Vec3};
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
-use crate::workspace::evaluator::{Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
+use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
 use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
@@ -37,9 +37,13 @@ pub struct Scales {
     pub sigma_p: f64,
     /// s_r: the statistic of sigma_r at the initial design, rad per design unit
     pub sigma_r: f64,
-    /// how they were found: `"initial design, all points"`, `"initial
-    /// design, non-singular points"` or a fallback (see [`Objective::new`])
-    pub source: &'static str,
+    /// how s_p was found: `"initial design, all points"`, `"initial design,
+    /// finite points"` (it is infinite somewhere) or `"fallback: 1"` (infinite
+    /// everywhere)
+    pub sigma_p_source: &'static str,
+    /// how s_r was found: as `sigma_p_source`, the fallback being
+    /// `"fallback: 1 / largest |b_i|"`
+    pub sigma_r_source: &'static str,
 }
 
 /// The constraint violation of one design, term by term (all dimensionless,
@@ -136,16 +140,18 @@ impl Objective {
         let task = TaskGrid::new(grid);
         let statistic = spec.objective.statistic;
         let kernel = WorkspaceKernel::new(&initial, &requirement);
-        let (sp, sr, all_finite) = task.index_statistics(&kernel, statistic);
+        let (sp, sr) = task.index_statistics(&kernel, statistic);
         let platform = initial.b.iter().map(|b| b.norm()).fold(0.0, f64::max);
+        let source = |s: &Option<FiniteStatistic>, fallback| match s {
+            Some(s) if s.all_points => "initial design, all points",
+            Some(_) => "initial design, finite points",
+            None => fallback,
+        };
         let scales = Scales {
-            sigma_p: sp.unwrap_or(1.0),
-            sigma_r: sr.unwrap_or(1.0 / platform),
-            source: match (sp, sr) {
-                (Some(_), Some(_)) if all_finite => "initial design, all points",
-                (Some(_), Some(_)) => "initial design, non-singular points",
-                _ => "fallback: 1 for sigma_p, 1 / (largest |b_i| of the initial design) for sigma_r",
-            },
+            sigma_p: sp.map_or(1.0, |s| s.value),
+            sigma_r: sr.map_or(1.0 / platform, |s| s.value),
+            sigma_p_source: source(&sp, "fallback: 1"),
+            sigma_r_source: source(&sr, "fallback: 1 / largest |b_i|"),
         };
         let c = &spec.constraints;
         let criteria = TaskCriteria {
@@ -359,5 +365,121 @@ impl Objective {
     /// The statistic this objective uses.
     pub fn statistic(&self) -> Statistic {
         self.criteria.statistic
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped default spec's task with every family parameter free.
+    fn objective(extra: &str) -> Objective {
+        let text = format!(
+            r#"{{"name": "t", "unit": "mm", "mass": 1.2,
+                "family": {{"kind": "symmetric",
+                    "frame_radius": {{"min": 500, "max": 3000, "init": 1700}},
+                    "platform_radius": {{"min": 40, "max": 150, "init": 150}},
+                    "segment_angle": {{"min": -90, "max": 90, "init": 0}}}},
+                "workspace": {{"box": {{"min": [-250, -250, -1300], "max": [250, 250, -500]}},
+                               "points_per_axis": [6, 6, 6]}},
+                "tension_limits": {{"min": 1.0, "max": 60.0}},
+                "wrench_set": {{"payload": [0.0, 0.5], "acceleration": [0.5, 0.5, 1.0]}},
+                "constraints": {{"min_tension_margin": 0.5}}{extra}}}"#
+        );
+        let spec = OptimiseSpec::from_json(&text, "t.json").unwrap();
+        Objective::new(&spec, "t.json").unwrap()
+    }
+
+    fn at(o: &Objective, free: [f64; 3]) -> Evaluation {
+        let mut full = vec![0.0; o.family().parameters().len()];
+        o.family().fill(&free, &mut full);
+        o.evaluate(&full)
+    }
+
+    /// The initial design has objective 1 exactly, whatever the statistic
+    /// (the scales are its own statistics), and a feasible design pays no
+    /// penalty.
+    #[test]
+    fn objective_is_one_at_the_initial_design() {
+        for stat in ["mean", "p95", "max"] {
+            let o = objective(&format!(r#", "objective": {{"statistic": "{stat}"}}"#));
+            let e = at(&o, [1700.0, 150.0, 0.0]);
+            assert_eq!(e.objective, 1.0, "{stat}");
+            assert!(
+                e.feasible && e.violation.total() == 0.0 && e.cost == 1.0,
+                "{stat}: {e:?}"
+            );
+            assert_eq!(o.scales().sigma_p_source, "initial design, all points");
+            assert_eq!(o.scales().sigma_r_source, "initial design, all points");
+        }
+    }
+
+    /// Moving further into infeasibility always costs more, and the cost
+    /// stays finite: shrinking the frame (tension margins fall below the
+    /// bound, then points leave the static workspace) and turning the
+    /// segments towards radial (the pi_A clearance falls, up to singular
+    /// everywhere at 90 deg).
+    #[test]
+    fn infeasible_designs_get_a_graded_finite_penalty() {
+        let o = objective("");
+        let mut last = f64::NEG_INFINITY;
+        let mut terms = Vec::new();
+        for radius in [1700.0, 1500.0, 1300.0, 1100.0, 900.0, 700.0, 600.0, 500.0] {
+            let e = at(&o, [radius, 150.0, 0.0]);
+            assert!(e.cost.is_finite());
+            assert!(e.cost > last, "R = {radius}: cost {} after {last}", e.cost);
+            last = e.cost;
+            terms.push((radius, e.violation.tension_margin, e.task.in_sew));
+        }
+        assert!(terms[1].1 > 0.0 && terms[7].2 < 216, "{terms:?}");
+        let mut last = f64::NEG_INFINITY;
+        for angle in [60.0, 80.0, 85.0, 88.0, 89.5, 89.99, 90.0] {
+            let e = at(&o, [1700.0, 150.0, angle]);
+            assert!(e.cost.is_finite() && e.objective.is_finite(), "{angle}: {e:?}");
+            assert!(e.cost > last, "angle {angle}: cost {} after {last}", e.cost);
+            last = e.cost;
+        }
+        let radial = at(&o, [1700.0, 150.0, 90.0]);
+        assert_eq!(radial.task.singular, radial.task.points);
+        assert!(!radial.feasible && radial.violation.singular == 1.0);
+    }
+
+    /// The installation space: the farther an exit point is outside, the
+    /// higher the cost; inside, no penalty.
+    #[test]
+    fn installation_space_is_graded() {
+        let o = objective(r#", "installation_space": {"min": [-2000, -2000, -10], "max": [2000, 2000, 10]}"#);
+        assert!(at(&o, [1700.0, 150.0, 0.0]).feasible);
+        let (a, b) = (at(&o, [2100.0, 150.0, 0.0]), at(&o, [2400.0, 150.0, 0.0]));
+        assert!(a.installation_excess > 0.0 && b.installation_excess > a.installation_excess);
+        assert!(!a.feasible && b.cost - b.objective > a.cost - a.objective && a.cost > a.objective);
+    }
+
+    /// With the initial design constraint-singular everywhere (radial
+    /// segments) sigma_r's scale falls back to 1 / platform size, sigma_p's
+    /// is still its own (a midpoint design's J_p stays finite on Sigma, and
+    /// does not depend on the segments), and everything stays finite.
+    #[test]
+    fn singular_initial_design_gets_fallback_scales() {
+        let spec = |angle: f64| {
+            let text = format!(
+                r#"{{"name": "t", "unit": "mm", "mass": 1.0,
+                "family": {{"kind": "symmetric", "frame_radius": 1000,
+                           "platform_radius": 80, "segment_angle": {{"min": 0, "max": 90, "init": {angle}}}}},
+                "workspace": {{"box": {{"min": [-100, -100, -900], "max": [100, 100, -500]}}, "points_per_axis": [3, 3, 3]}}}}"#
+            );
+            Objective::new(&OptimiseSpec::from_json(&text, "t.json").unwrap(), "t.json").unwrap()
+        };
+        let (o, tangential) = (spec(90.0), spec(0.0));
+        let s = o.scales();
+        assert_eq!(s.sigma_r_source, "fallback: 1 / largest |b_i|");
+        assert_eq!(s.sigma_p_source, "initial design, all points");
+        assert!((s.sigma_r - 1.0 / 80.0).abs() < 1e-15);
+        assert!((s.sigma_p - tangential.scales().sigma_p).abs() < 1e-12 * s.sigma_p);
+        let e = o.evaluate(&o.family().initial());
+        assert!(e.cost.is_finite() && !e.feasible);
+        let mut full = o.family().initial();
+        full[4] = 0.0;
+        assert!(o.evaluate(&full).cost < e.cost);
     }
 }

@@ -302,9 +302,9 @@ fn nelder_mead(
         }
         // the adaptive expansion and shrink of Gao and Han (2012), which keep
         // the simplex from stalling as the dimension grows (the standard
-        // 2 and 1/2 for n = 2); argmin caps the contraction at 1/2, which is
+        // 2 and 1/2 for n <= 2); argmin caps the contraction at 1/2, which is
         // also theirs for n <= 2
-        let dim = n as f64;
+        let dim = n.max(2) as f64;
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(s.tolerance)
             .and_then(|nm| nm.with_alpha(1.0))

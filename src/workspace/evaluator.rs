@@ -265,10 +265,14 @@ impl TaskGrid {
 
 impl TaskGrid {
     /// The statistic of sigma_p and of sigma_r over the points where each is
-    /// finite (None where it is finite nowhere), and whether both are finite
-    /// at every point: the scales of an objective whose initial design may be
-    /// singular somewhere. Allocates; run once.
-    pub fn index_statistics(&self, kernel: &WorkspaceKernel, statistic: Statistic) -> (Option<f64>, Option<f64>, bool) {
+    /// finite, each with whether that is every point (None where it is
+    /// finite nowhere): the scales of an objective whose initial design may
+    /// be singular somewhere. Allocates; run once.
+    pub fn index_statistics(
+        &self,
+        kernel: &WorkspaceKernel,
+        statistic: Statistic,
+    ) -> (Option<FiniteStatistic>, Option<FiniteStatistic>) {
         let n = self.len();
         let mut cols = ColumnBuffer::with_len(n);
         let pos = Positions::new(&self.x, &self.y, &self.z);
@@ -293,9 +297,19 @@ impl TaskGrid {
                 Statistic::P95 => p95(v),
             })
         };
-        let all = vp.len() == n && vr.len() == n;
-        (reduce(&mut vp), reduce(&mut vr), all)
+        let (all_p, all_r) = (vp.len() == n, vr.len() == n);
+        let with = |all_points| move |value| FiniteStatistic { value, all_points };
+        (reduce(&mut vp).map(with(all_p)), reduce(&mut vr).map(with(all_r)))
     }
+}
+
+/// A statistic over the points where an index is finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FiniteStatistic {
+    /// the statistic
+    pub value: f64,
+    /// the index is finite at every point
+    pub all_points: bool,
 }
 
 /// Nearest-rank 95th percentile by selection (`values` is reordered).

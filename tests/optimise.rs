@@ -1,0 +1,951 @@
+//! End-to-end tests of `cspr optimise` through the binary: known optimal
+//! layouts (from the paper's claims and independent scans with the
+//! reference path `pose::evaluate`), both solvers on the shipped specs,
+//! determinism, interrupt, an infeasible task, the report and its plots,
+//! every spec rejection path, and the JSON Schemas.
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use cspr::defaults::Tolerances;
+use cspr::design::{Design, Vec3};
+use cspr::pose::evaluate;
+use cspr::spec::Unit;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use tempfile::TempDir;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cspr");
+
+// ---------------------------------------------------------------- helpers
+
+fn manifest(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
+    p
+}
+
+fn read_json(path: &Path) -> Value {
+    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    for bad in ["NaN", "Infinity"] {
+        assert!(!t.contains(bad), "{} contains {bad}", path.display());
+    }
+    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn num(v: &Value, path: &str) -> f64 {
+    let mut x = v;
+    for k in path.split('.') {
+        x = match k.parse::<usize>() {
+            Ok(i) => &x[i],
+            Err(_) => &x[k],
+        };
+    }
+    x.as_f64().unwrap_or_else(|| panic!("{path} is not a number: {x}"))
+}
+
+/// Run `cspr optimise SPEC --out DIR/NAME.json [extra]` and return the
+/// process output and the report.
+fn optimise(dir: &Path, spec: &Value, name: &str, extra: &[&str]) -> (Output, Value) {
+    let spec_path = write_json(dir, &format!("{name}.spec.json"), spec);
+    let out = dir.join(format!("{name}.json"));
+    let mut args: Vec<String> = vec![
+        "optimise".into(),
+        spec_path.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let o = run(&args);
+    assert!(
+        out.exists(),
+        "{name}: no report (exit {:?}): {}",
+        o.status.code(),
+        text(&o.stderr)
+    );
+    (o, read_json(&out))
+}
+
+/// `optimise` that must succeed with a feasible design.
+fn optimise_ok(dir: &Path, spec: &Value, name: &str) -> Value {
+    let (o, r) = optimise(dir, spec, name, &["--no-plots"]);
+    assert_eq!(o.status.code(), Some(0), "{name}: {}", text(&o.stderr));
+    assert_eq!(r["feasible"], true, "{name}: {:#}", r["constraints"]);
+    r
+}
+
+/// A free parameter's optimum from a report.
+fn param(r: &Value, name: &str) -> f64 {
+    r["parameters"][name]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no parameter {name}: {:#}", r["parameters"]))
+}
+
+/// A symmetric-family spec (mm) with a static requirement over a small box.
+fn symmetric_spec(family: Value) -> Value {
+    json!({
+        "name": "test", "unit": "mm", "mass": 1.0,
+        "family": family,
+        "workspace": {"box": {"min": [-150, -150, -1400], "max": [150, 150, -600]}, "points_per_axis": [7, 7, 9]},
+        "objective": {"statistic": "mean", "weights": {"sigma_r": 1.0, "sigma_p": 1.0}},
+        "optimiser": {"method": "nelder-mead", "starts": 3, "max_iterations": 600, "seed": 3}
+    })
+}
+
+/// The symmetric family's points, written out from the definition
+/// (independently of the library's family code).
+fn symmetric_points(radius: f64, height: f64, rotation: f64, r: f64, angle: f64) -> ([Vec3; 6], [Vec3; 6]) {
+    let mut a = [Vec3::zeros(); 6];
+    let mut b = [Vec3::zeros(); 6];
+    for k in 0..3 {
+        let th = (rotation + 120.0 * k as f64).to_radians();
+        let t = Vec3::new(-th.sin(), th.cos(), 0.0);
+        let n = Vec3::new(th.cos(), th.sin(), 0.0);
+        let u = angle.to_radians().cos() * t + angle.to_radians().sin() * n;
+        let anchor = Vec3::new(radius * th.cos(), radius * th.sin(), height);
+        b[2 * k] = r * u;
+        b[2 * k + 1] = -r * u;
+        a[2 * k] = anchor + b[2 * k];
+        a[2 * k + 1] = anchor + b[2 * k + 1];
+    }
+    (a, b)
+}
+
+fn grid_points(min: [f64; 3], max: [f64; 3], n: [usize; 3]) -> Vec<Vec3> {
+    let v = |k: usize, i: usize| {
+        if n[k] == 1 {
+            min[k]
+        } else {
+            min[k] + (max[k] - min[k]) * i as f64 / (n[k] - 1) as f64
+        }
+    };
+    let mut out = Vec::new();
+    for iz in 0..n[2] {
+        for iy in 0..n[1] {
+            for ix in 0..n[0] {
+                out.push(Vec3::new(v(0, ix), v(1, iy), v(2, iz)));
+            }
+        }
+    }
+    out
+}
+
+/// Mean sigma_r and sigma_p over the points by the reference path (None if
+/// any point is singular or outside the static workspace).
+fn mean_sigmas(a: [Vec3; 6], b: [Vec3; 6], points: &[Vec3]) -> Option<(f64, f64)> {
+    let d = Design::new("", Unit::Mm, a, b, 1.0, 9.81, Tolerances::default()).ok()?;
+    let (mut sr, mut sp) = (0.0, 0.0);
+    for p in points {
+        let r = evaluate(&d, p);
+        if !r.in_sew {
+            return None;
+        }
+        sr += r.rotation_indices?.sigma;
+        sp += r.position_indices?.sigma;
+    }
+    Some((sr / points.len() as f64, sp / points.len() as f64))
+}
+
+// ------------------------------------------------------ known optima
+
+/// sigma_r scales as 1/size and sigma_p does not depend on the platform
+/// (midpoint design, A* fixed): the platform radius goes to its upper bound,
+/// where sigma_r has fallen by exactly init/max and sigma_p not at all.
+#[test]
+fn platform_radius_goes_to_its_upper_bound() {
+    let dir = TempDir::new().unwrap();
+    let spec = symmetric_spec(json!({
+        "kind": "symmetric", "frame_radius": 1200.0,
+        "platform_radius": {"min": 40, "max": 150, "init": 60}
+    }));
+    let r = optimise_ok(dir.path(), &spec, "radius");
+    let fp = &r["free_parameters"][0];
+    assert_eq!(fp["at_bound"], "max", "{fp}");
+    assert!((param(&r, "platform_radius") - 150.0).abs() < 1e-6, "{fp}");
+    let o = &r["objective"]["optimum"];
+    assert!((num(o, "sigma_r_ratio") - 60.0 / 150.0).abs() < 1e-6, "{o}");
+    assert!((num(o, "sigma_p_ratio") - 1.0).abs() < 1e-12, "{o}");
+    // the report's design is the optimum: cspr workspace agrees with its metrics
+    assert!((num(&r, "metrics.sigma_r.mean") / num(&r, "initial_metrics.sigma_r.mean") - 0.4).abs() < 1e-6);
+}
+
+/// Tangential segments beat radial ones (radial segments are
+/// constraint-singular everywhere): from near-radial, the segment angle
+/// goes to 0 deg, and a dense scan of the objective by the reference path
+/// has its smallest value there too.
+#[test]
+fn tangential_segments_beat_radial_ones() {
+    let dir = TempDir::new().unwrap();
+    let spec = symmetric_spec(json!({
+        "kind": "symmetric", "frame_radius": 1200.0, "platform_radius": 100.0,
+        "segment_angle": {"min": -85, "max": 85, "init": 75}
+    }));
+    let r = optimise_ok(dir.path(), &spec, "angle");
+    let s = param(&r, "segment_angle");
+    assert!(s.abs() < 0.5, "segment angle {s} deg: expected tangential (0)");
+    let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [7, 7, 9]);
+    let scan: Vec<(f64, f64)> = (-85..=85)
+        .into_par_iter()
+        .map(|deg| {
+            let (a, b) = symmetric_points(1200.0, 0.0, 90.0, 100.0, deg as f64);
+            (deg as f64, mean_sigmas(a, b, &points).map_or(f64::INFINITY, |m| m.0))
+        })
+        .collect();
+    let best = scan.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1)).unwrap();
+    assert_eq!(best.0, 0.0, "{scan:?}");
+    // near radial is much worse, exactly radial is singular everywhere
+    assert!(scan.iter().find(|x| x.0 == 85.0).unwrap().1 > 5.0 * best.1);
+    let mut radial = spec.clone();
+    radial["family"]["segment_angle"] = json!(90.0);
+    radial["family"]["platform_radius"] = json!({"min": 50, "max": 150, "init": 100});
+    let (o, rr) = optimise(dir.path(), &radial, "radial", &["--no-plots"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert_eq!(rr["feasible"], false);
+    assert_eq!(num(&rr, "constraints.non_singular.value"), num(&rr, "metrics.points"));
+    assert_eq!(num(&rr, "metrics.singular.constraint"), num(&rr, "metrics.points"));
+}
+
+/// A frame-radius optimum for a fixed task box, against a dense 1-D scan of
+/// the same objective computed with the reference path: (mean sigma_r /
+/// its value at R = 1500 + mean sigma_p / its value at 1500) / 2.
+#[test]
+fn frame_radius_optimum_matches_a_dense_scan() {
+    let dir = TempDir::new().unwrap();
+    let spec = symmetric_spec(json!({
+        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0
+    }));
+    let r = optimise_ok(dir.path(), &spec, "frame");
+    let got = param(&r, "frame_radius");
+    let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [7, 7, 9]);
+    let j_at = |radius: f64| -> Option<(f64, f64)> {
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        mean_sigmas(a, b, &points)
+    };
+    let (r0, p0) = j_at(1500.0).unwrap();
+    let j = |radius: f64| j_at(radius).map_or(f64::INFINITY, |(sr, sp)| 0.5 * (sr / r0 + sp / p0));
+    // dense scan (1 mm steps), then golden-section inside the best bracket
+    let scan: Vec<(f64, f64)> = (600..=2400).into_par_iter().map(|k| (k as f64, j(k as f64))).collect();
+    let i = (0..scan.len())
+        .min_by(|&a, &b| scan[a].1.total_cmp(&scan[b].1))
+        .unwrap();
+    assert!(
+        i > 0 && i + 1 < scan.len(),
+        "the scan's optimum is at a bound: {:?}",
+        scan[i]
+    );
+    let (mut lo, mut hi) = (scan[i - 1].0, scan[i + 1].0);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    while hi - lo > 1e-6 {
+        let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if j(x1) < j(x2) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    let best = 0.5 * (lo + hi);
+    assert!((got - best).abs() < 1.0, "optimiser R = {got} mm, scan R = {best} mm");
+    let reported = num(&r, "objective.optimum.objective");
+    assert!((reported - j(got)).abs() < 1e-9, "{reported} vs {}", j(got));
+    assert!(reported - j(best) < 1e-6, "{reported} vs the scan's {}", j(best));
+    assert!((num(&r, "objective.initial.objective") - 1.0).abs() < 1e-12);
+}
+
+/// The azimuth (deg, in (-180, 180]) of the tangent at vertex k of the
+/// anchor triangle with its first vertex at 90 deg.
+fn tangent_azimuth(k: usize) -> f64 {
+    let a = 180.0 + 120.0 * k as f64;
+    if a > 180.0 {
+        a - 360.0
+    } else {
+        a
+    }
+}
+
+/// From an asymmetric start of the free family, with a 3-fold symmetric
+/// task (the vertical line through the centre of an equilateral anchor
+/// triangle) and the segment lengths bounded, the optimum is symmetric:
+/// equal segment lengths (all at the bound) and every segment tangential.
+#[test]
+fn free_family_recovers_the_symmetric_layout() {
+    let dir = TempDir::new().unwrap();
+    let pairs: Vec<Value> = (0..3)
+        .map(|k| {
+            let th = 90.0 + 120.0 * k as f64;
+            let (s, c) = th.to_radians().sin_cos();
+            let tangent = tangent_azimuth(k);
+            let (az0, h0) = (tangent + [25.0, -40.0, 10.0][k], [30.0, 55.0, 80.0][k]);
+            json!({
+                "anchor": [1000.0 * c, 1000.0 * s, 0.0],
+                "azimuth": {"min": tangent - 70.0, "max": tangent + 70.0, "init": az0},
+                "half_length": {"min": 20, "max": 100, "init": h0}
+            })
+        })
+        .collect();
+    let spec = json!({
+        "name": "free", "unit": "mm", "mass": 1.0,
+        "family": {"kind": "free", "pairs": pairs},
+        "workspace": {"box": {"min": [0, 0, -1400], "max": [1, 1, -500]}, "points_per_axis": [1, 1, 12]},
+        "objective": {"statistic": "mean", "weights": {"sigma_r": 1.0, "sigma_p": 0.0}},
+        "optimiser": {"method": "nelder-mead", "starts": 4, "max_iterations": 3000, "seed": 5}
+    });
+    let r = optimise_ok(dir.path(), &spec, "free");
+    for k in 0..3 {
+        let h = param(&r, &format!("pairs[{k}].half_length"));
+        assert!((h - 100.0).abs() < 1e-3, "pair {k}: half length {h}");
+        let tangent = tangent_azimuth(k);
+        let az = param(&r, &format!("pairs[{k}].azimuth"));
+        assert!(
+            (az - tangent).abs() < 0.5,
+            "pair {k}: azimuth {az}, tangential {tangent}"
+        );
+    }
+    assert!(num(&r, "objective.optimum.objective") < num(&r, "objective.initial.objective"));
+}
+
+/// Both solvers on both shipped specs: the same optimum (objective to 1e-3
+/// relative; the prototype's parameters too, its optimum being unique).
+#[test]
+fn both_solvers_agree_on_the_shipped_specs() {
+    let dir = TempDir::new().unwrap();
+    for spec_file in ["designs/prototype-mm-opt.json", "designs/hall-m-opt.json"] {
+        let base = read_json(&manifest(spec_file));
+        let mut results = Vec::new();
+        for method in ["nelder-mead", "particle-swarm"] {
+            let mut s = base.clone();
+            s["optimiser"]["method"] = json!(method);
+            if method == "nelder-mead" {
+                s["optimiser"].as_object_mut().unwrap().remove("particles");
+                s["optimiser"]["max_iterations"] = json!(4000);
+                s["optimiser"]["starts"] = json!(8);
+            } else {
+                s["optimiser"]["max_iterations"] = json!(1500);
+            }
+            let name = format!(
+                "{}-{method}",
+                Path::new(spec_file).file_stem().unwrap().to_string_lossy()
+            );
+            results.push(optimise_ok(dir.path(), &s, &name));
+        }
+        let (a, b) = (&results[0], &results[1]);
+        let (ja, jb) = (
+            num(a, "objective.optimum.objective"),
+            num(b, "objective.optimum.objective"),
+        );
+        assert!(
+            (ja - jb).abs() <= 1e-3 * ja,
+            "{spec_file}: Nelder-Mead {ja}, particle swarm {jb}"
+        );
+        if spec_file.contains("prototype") {
+            for (name, tol) in [
+                ("frame_radius", 0.05),
+                ("platform_radius", 1e-3),
+                ("segment_angle", 1.0),
+            ] {
+                let (x, y) = (param(a, name), param(b, name));
+                assert!((x - y).abs() < tol, "{name}: {x} vs {y}");
+            }
+        }
+    }
+}
+
+// ------------------------------------------------- the run and its report
+
+fn without_timing(mut r: Value) -> Value {
+    for k in ["elapsed_s", "search_s", "objective_evaluations_per_second"] {
+        r.as_object_mut().unwrap().remove(k);
+    }
+    r
+}
+
+/// The same spec and seed give the same report (timing aside) and the same
+/// plots on 1 and 2 threads; another seed other start points.
+#[test]
+fn reports_are_deterministic_for_a_seed() {
+    let dir = TempDir::new().unwrap();
+    let spec = manifest("designs/prototype-mm-opt.json");
+    let mut reports = Vec::new();
+    for (threads, name) in [("1", "one"), ("2", "two")] {
+        let out = dir.path().join(format!("{name}.json"));
+        let o = Command::new(BIN)
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                OsStr::new("optimise"),
+                spec.as_os_str(),
+                OsStr::new("--out"),
+                out.as_os_str(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        reports.push(read_json(&out));
+    }
+    let (mut one, mut two) = (without_timing(reports[0].clone()), without_timing(reports[1].clone()));
+    // the plot paths name their folders
+    one.as_object_mut().unwrap().remove("plots");
+    two.as_object_mut().unwrap().remove("plots");
+    assert_eq!(one, two, "reports differ between 1 and 2 threads");
+    for f in [
+        "layout.svg",
+        "convergence.svg",
+        "profile.svg",
+        "sigma_r.png",
+        "sigma_p.png",
+    ] {
+        let a = std::fs::read(dir.path().join("one").join(f)).unwrap();
+        let b = std::fs::read(dir.path().join("two").join(f)).unwrap();
+        assert!(a == b, "{f} differs between runs");
+    }
+    let out = dir.path().join("seeded.json");
+    let o = run(&[
+        OsStr::new("optimise"),
+        spec.as_os_str(),
+        OsStr::new("--seed"),
+        OsStr::new("99"),
+        OsStr::new("--no-plots"),
+        OsStr::new("--out"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let seeded = read_json(&out);
+    assert_eq!(seeded["seed"], 99);
+    assert_eq!(
+        seeded["trace"][0]["initial"], one["trace"][0]["initial"],
+        "start 0 is the init"
+    );
+    assert_ne!(seeded["trace"][1]["initial"], one["trace"][1]["initial"]);
+}
+
+/// The report: schema version, tool, spec hash, the optimum as a plain
+/// design that `cspr workspace` reads (the report itself too) and that
+/// reproduces the metrics, every constraint with value / bound / holds, the
+/// Clarabel recheck, a trace per start, plots beside it.
+#[test]
+fn the_report_is_complete_and_reproducible() {
+    let dir = TempDir::new().unwrap();
+    let spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let (o, r) = optimise(dir.path(), &spec, "proto", &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let stderr = text(&o.stderr);
+    assert!(stderr.contains("feasible") && stderr.contains("proto.json"), "{stderr}");
+    assert_eq!(r["schema_version"], 1);
+    assert_eq!(r["tool"]["name"], "cspr");
+    // the spec's hash, by an independent tool
+    let sum = Command::new("sha256sum")
+        .arg(dir.path().join("proto.spec.json"))
+        .output()
+        .expect("sha256sum (coreutils) is needed by this test");
+    let sum = text(&sum.stdout);
+    assert_eq!(
+        r["spec"]["sha256"].as_str().unwrap(),
+        sum.split_whitespace().next().unwrap()
+    );
+    assert_eq!(r["tension_solver"], "closed-form");
+    assert_eq!(r["interrupted"], false);
+    assert!(num(&r, "evaluations") > 100.0 && num(&r, "objective_evaluations_per_second") > 0.0);
+    for k in [
+        "frame_radius",
+        "frame_height",
+        "frame_rotation",
+        "platform_radius",
+        "segment_angle",
+    ] {
+        assert!(
+            r["parameters"][k].is_number() && r["initial_parameters"][k].is_number(),
+            "{k}"
+        );
+    }
+    for c in [
+        "non_singular",
+        "min_det_m_sup",
+        "min_pi_a_ratio",
+        "min_tension_margin",
+        "installation_space",
+        "parameter_bounds",
+    ] {
+        let row = &r["constraints"][c];
+        assert!(
+            row["bound"].is_number() && row["holds"] == true && row["value"].is_number(),
+            "{c}: {row}"
+        );
+    }
+    assert!(num(&r, "constraints.min_tension_margin.value") >= 0.5);
+    assert_eq!(r["clarabel_check"]["holds"], true);
+    assert!(num(&r, "clarabel_check.largest_difference") < 1e-6);
+    assert_eq!(r["trace"].as_array().unwrap().len(), 4);
+    for t in r["trace"].as_array().unwrap() {
+        let tr = t["trace"].as_array().unwrap();
+        assert_eq!(tr.len(), t["iterations"].as_u64().unwrap() as usize + 1);
+        assert!(
+            tr.windows(2).all(|w| w[1].as_f64() <= w[0].as_f64()),
+            "trace not monotone"
+        );
+    }
+    // the design section and the report file itself, through cspr workspace
+    let design = write_json(dir.path(), "design.json", &r["design"]);
+    for input in [design, dir.path().join("proto.json")] {
+        let o = run(&[OsStr::new("workspace"), input.as_os_str()]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let w: Value = serde_json::from_slice(&o.stdout).unwrap();
+        for (k, v) in r["metrics"].as_object().unwrap() {
+            assert_eq!(&w[k], v, "metrics.{k}");
+        }
+    }
+    let o = run(&[
+        OsStr::new("analyse"),
+        dir.path().join("proto.json").as_os_str(),
+        OsStr::new("--point"),
+        OsStr::new("0,0,-900"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for f in ["convergence", "layout", "profile", "sigma_r_map", "sigma_p_map"] {
+        let p = dir.path().join(r["plots"][f].as_str().unwrap());
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        if f.ends_with("map") {
+            assert_eq!(&bytes[..4], b"\x89PNG", "{f}");
+        } else {
+            assert!(text(&bytes).contains("<svg"), "{f}");
+        }
+    }
+    // --no-plots writes none and reports none
+    let (_, r2) = optimise(dir.path(), &spec, "bare", &["--no-plots"]);
+    assert!(r2["plots"].is_null());
+    assert!(!dir.path().join("bare").exists());
+}
+
+/// Without --out the report goes to reports/STEM.json, plots in reports/STEM/.
+#[test]
+fn default_output_is_reports_stem() {
+    let dir = TempDir::new().unwrap();
+    let spec = write_json(
+        dir.path(),
+        "my-robot.json",
+        &read_json(&manifest("designs/prototype-mm-opt.json")),
+    );
+    let o = Command::new(BIN)
+        .current_dir(dir.path())
+        .args([OsStr::new("optimise"), spec.as_os_str()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(dir.path().join("reports/my-robot.json").is_file());
+    assert!(dir.path().join("reports/my-robot/layout.svg").is_file());
+}
+
+/// Clarabel margins in the loop: reported as used, and the same optimum as
+/// the closed form (the margins agree to ~1e-9).
+#[test]
+fn clarabel_in_the_loop_finds_the_same_optimum() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = json!([3, 3, 3]);
+    spec["optimiser"]["starts"] = json!(1);
+    spec["optimiser"]["max_iterations"] = json!(120);
+    let closed = optimise_ok(dir.path(), &spec, "closed");
+    spec["constraints"]["tension_solver"] = json!("clarabel");
+    let lp = optimise_ok(dir.path(), &spec, "lp");
+    assert_eq!(lp["tension_solver"], "clarabel");
+    let (a, b) = (
+        num(&closed, "objective.optimum.objective"),
+        num(&lp, "objective.optimum.objective"),
+    );
+    assert!((a - b).abs() < 1e-5 * a, "{a} vs {b}");
+}
+
+/// A task no design of the family can do (the anchors are fixed, so the
+/// tensions are too, and the payload is too heavy for the limits): a clear
+/// message, exit code 3, a report with "feasible": false that says which
+/// constraint fails.
+#[test]
+fn an_infeasible_task_is_reported_as_such() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/hall-m-opt.json"));
+    for k in 0..3 {
+        spec["family"]["pairs"][k]["anchor"][2] = json!(3.0);
+    }
+    spec["tension_limits"] = json!({"min": 5.0, "max": 100.0});
+    spec["wrench_set"] = json!({"payload": [0.0, 20.0], "acceleration": [1.0, 1.0, 2.0]});
+    spec["optimiser"]["max_iterations"] = json!(100);
+    spec["optimiser"]["starts"] = json!(2);
+    let (o, r) = optimise(dir.path(), &spec, "heavy", &["--no-plots"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let stderr = text(&o.stderr);
+    assert!(
+        stderr.contains("INFEASIBLE") && stderr.contains("min_tension_margin"),
+        "{stderr}"
+    );
+    assert_eq!(r["feasible"], false);
+    assert_eq!(r["constraints"]["min_tension_margin"]["holds"], false);
+    assert!(num(&r, "constraints.min_tension_margin.value") < 0.0);
+    assert!(num(&r, "objective.optimum.violation.tension_margin") > 0.0);
+    assert!(num(&r, "objective.optimum.cost") > num(&r, "objective.optimum.objective"));
+}
+
+/// Ctrl-C stops the search and still writes the best design so far, marked
+/// interrupted (exit code 130); the design is valid.
+#[cfg(unix)]
+#[test]
+fn interrupt_writes_the_best_design_so_far() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = json!([40, 40, 40]);
+    spec["optimiser"]["max_iterations"] = json!(1_000_000);
+    spec["optimiser"]["tolerance"] = json!(0.0);
+    let spec_path = write_json(dir.path(), "long.spec.json", &spec);
+    let out = dir.path().join("long.json");
+    let child = Command::new(BIN)
+        .args([
+            OsStr::new("optimise"),
+            spec_path.as_os_str(),
+            OsStr::new("--no-plots"),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    let r = read_json(&out);
+    assert_eq!(r["interrupted"], true);
+    assert!(r["trace"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|t| t["termination"] == "interrupted"));
+    let design = write_json(dir.path(), "design.json", &r["design"]);
+    let o = run(&[
+        OsStr::new("analyse"),
+        design.as_os_str(),
+        OsStr::new("--point"),
+        OsStr::new("0,0,-900"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+// ---------------------------------------------------------- rejections
+
+/// Every way a spec can be wrong: exit code 1, a message naming the field
+/// (and the value), no report.
+#[test]
+fn bad_specs_are_rejected_with_the_field_named() {
+    let dir = TempDir::new().unwrap();
+    let good = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let hall = read_json(&manifest("designs/hall-m-opt.json"));
+    type Edit = fn(&mut Value);
+    let cases: Vec<(&str, Value, Edit, &[&str])> = vec![
+        (
+            "unknown top key",
+            good.clone(),
+            |s| s["familly"] = json!({}),
+            &["unknown field `familly`"],
+        ),
+        (
+            "misspelt family key",
+            good.clone(),
+            |s| s["family"]["platfrom_radius"] = json!(1.0),
+            &["platfrom_radius"],
+        ),
+        (
+            "misspelt optimiser key",
+            good.clone(),
+            |s| s["optimiser"]["start"] = json!(2),
+            &["unknown field `start`"],
+        ),
+        (
+            "misspelt bound key",
+            good.clone(),
+            |s| s["family"]["platform_radius"] = json!({"min": 1, "maxi": 2}),
+            &["maxi"],
+        ),
+        (
+            "unknown kind",
+            good.clone(),
+            |s| s["family"]["kind"] = json!("spiral"),
+            &["spiral"],
+        ),
+        (
+            "min > max",
+            good.clone(),
+            |s| s["family"]["platform_radius"] = json!({"min": 150, "max": 40, "init": 80}),
+            &["family.platform_radius", "min = 150"],
+        ),
+        (
+            "init outside",
+            good.clone(),
+            |s| s["family"]["segment_angle"] = json!({"min": -10, "max": 10, "init": 30}),
+            &["family.segment_angle.init", "30"],
+        ),
+        (
+            "no free parameter",
+            good.clone(),
+            |s| {
+                s["family"] = json!({"kind": "symmetric", "frame_radius": 1000, "platform_radius": 80});
+            },
+            &["family", "every parameter is fixed"],
+        ),
+        (
+            "negative weight",
+            good.clone(),
+            |s| s["objective"]["weights"]["sigma_p"] = json!(-1.0),
+            &["objective.weights.sigma_p", "-1"],
+        ),
+        (
+            "zero weights",
+            good.clone(),
+            |s| s["objective"]["weights"] = json!({"sigma_r": 0.0, "sigma_p": 0.0}),
+            &["objective.weights", "both weights are 0"],
+        ),
+        (
+            "unknown statistic",
+            good.clone(),
+            |s| s["objective"]["statistic"] = json!("median"),
+            &["objective.statistic", "median"],
+        ),
+        (
+            "unknown method",
+            good.clone(),
+            |s| s["optimiser"]["method"] = json!("simplex"),
+            &["optimiser.method", "simplex"],
+        ),
+        (
+            "grid over the cap",
+            good.clone(),
+            |s| s["workspace"]["points_per_axis"] = json!([200, 200, 200]),
+            &["workspace.points_per_axis", "8000000"],
+        ),
+        (
+            "zero starts",
+            good.clone(),
+            |s| s["optimiser"]["starts"] = json!(0),
+            &["optimiser.starts", "0"],
+        ),
+        (
+            "particles with Nelder-Mead",
+            good.clone(),
+            |s| s["optimiser"]["particles"] = json!(10),
+            &["optimiser.particles"],
+        ),
+        (
+            "negative margin",
+            good.clone(),
+            |s| s["constraints"]["min_tension_margin"] = json!(-1.0),
+            &["constraints.min_tension_margin", "-1"],
+        ),
+        (
+            "clearance of 1",
+            good.clone(),
+            |s| s["constraints"]["min_det_m_sup"] = json!(1.0),
+            &["constraints.min_det_m_sup"],
+        ),
+        (
+            "unknown tension solver",
+            good.clone(),
+            |s| s["constraints"]["tension_solver"] = json!("simplex"),
+            &["constraints.tension_solver"],
+        ),
+        (
+            "negative radius",
+            good.clone(),
+            |s| s["family"]["frame_radius"] = json!({"min": -5, "max": 100, "init": 50}),
+            &["family.frame_radius.min", "-5"],
+        ),
+        (
+            "angle out of range",
+            good.clone(),
+            |s| s["family"]["segment_angle"] = json!(400),
+            &["family.segment_angle", "400"],
+        ),
+        (
+            "degenerate segment",
+            good.clone(),
+            |s| s["family"]["platform_radius"] = json!({"min": 1e-4, "max": 100, "init": 50}),
+            &["family.platform_radius", "degenerate"],
+        ),
+        (
+            "no workspace",
+            good.clone(),
+            |s| {
+                s.as_object_mut().unwrap().remove("workspace");
+            },
+            &["missing field `workspace`"],
+        ),
+        (
+            "section not an object",
+            good.clone(),
+            |s| s["optimiser"] = json!([1, 2]),
+            &["optimiser"],
+        ),
+        (
+            "installation box inverted",
+            good.clone(),
+            |s| s["installation_space"] = json!({"min": [0, 0, 0], "max": [-1, 1, 1]}),
+            &["installation_space", "min x"],
+        ),
+        ("mass", good.clone(), |s| s["mass"] = json!(0.0), &["mass", "0"]),
+        (
+            "bad grid",
+            good.clone(),
+            |s| s["workspace"]["points_per_axis"] = json!([3, 0, 3]),
+            &["workspace.points_per_axis[1]"],
+        ),
+        (
+            "two pairs",
+            hall.clone(),
+            |s| {
+                s["family"]["pairs"].as_array_mut().unwrap().pop();
+            },
+            &["family.pairs", "found 2"],
+        ),
+        (
+            "anchor of two",
+            hall.clone(),
+            |s| s["family"]["pairs"][1]["anchor"] = json!([1.0, 2.0]),
+            &["family.pairs[1].anchor", "found 2"],
+        ),
+        (
+            "offset on a midpoint pair",
+            hall.clone(),
+            |s| s["family"]["pairs"][0]["offset"] = json!([0, 0, 0]),
+            &["family.pairs[0].offset"],
+        ),
+        (
+            "missing offset",
+            hall.clone(),
+            |s| s["family"]["midpoint"] = json!(false),
+            &["family.pairs[0].offset", "missing"],
+        ),
+        (
+            "elevation out of range",
+            hall.clone(),
+            |s| s["family"]["pairs"][2]["elevation"] = json!(95),
+            &["family.pairs[2].elevation", "95"],
+        ),
+    ];
+    for (what, base, edit, needles) in cases {
+        let mut spec = base;
+        edit(&mut spec);
+        let p = write_json(dir.path(), "bad.json", &spec);
+        let out = dir.path().join("bad-report.json");
+        let o = run(&[
+            OsStr::new("optimise"),
+            p.as_os_str(),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{what}: {err}");
+        assert!(err.starts_with("error: ") && err.contains("bad.json"), "{what}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: expected '{n}' in: {err}");
+        }
+        assert!(!out.exists(), "{what}: a report was written");
+    }
+    // a design spec given to optimise, an optimisation spec given to analyse
+    let o = run(&[
+        OsStr::new("optimise"),
+        manifest("designs/prototype-mm.json").as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("this is a design spec"), "{}", text(&o.stderr));
+    let o = run(&[
+        OsStr::new("analyse"),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        OsStr::new("--point"),
+        OsStr::new("0,0,-900"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("cspr optimise"), "{}", text(&o.stderr));
+    // usage errors: exit code 2
+    for args in [
+        vec!["optimise"],
+        vec!["optimise", "x.json", "--seed", "-3"],
+        vec!["optimise", "x.json", "--plots", "d", "--no-plots"],
+    ] {
+        assert_eq!(run(&args).status.code(), Some(2), "{args:?}");
+    }
+    // an output folder that does not exist fails before the search
+    let o = run(&[
+        OsStr::new("optimise"),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        OsStr::new("--out"),
+        dir.path().join("no/such/folder/r.json").as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("does not exist"), "{}", text(&o.stderr));
+}
+
+// ------------------------------------------------------------- schemas
+
+/// The committed schemas are the ones the types generate, and the shipped
+/// specs, the design specs and a produced report validate against them.
+#[test]
+fn schemas_are_current_and_validate() {
+    let dir = TempDir::new().unwrap();
+    for (name, text) in cspr::schemas::all() {
+        let committed = std::fs::read_to_string(manifest("schemas").join(name))
+            .unwrap_or_else(|e| panic!("schemas/{name}: {e} (run `make schemas`)"));
+        assert!(committed == text, "schemas/{name} is out of date: run `make schemas`");
+    }
+    let schema = |name: &str| {
+        let s = read_json(&manifest("schemas").join(name));
+        jsonschema::validator_for(&s).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let check = |v: &jsonschema::Validator, what: &str, doc: &Value| {
+        let errors: Vec<String> = v
+            .iter_errors(doc)
+            .map(|e| format!("{} at {}", e, e.instance_path()))
+            .collect();
+        assert!(errors.is_empty(), "{what}: {errors:#?}");
+    };
+    let spec_schema = schema("optimise-spec.schema.json");
+    let design_schema = schema("design-spec.schema.json");
+    let report_schema = schema("optimise-report.schema.json");
+    for f in std::fs::read_dir(manifest("designs")).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension() != Some(OsStr::new("json")) {
+            continue;
+        }
+        let doc = read_json(&p);
+        if doc.get("family").is_some() {
+            check(&spec_schema, &p.display().to_string(), &doc);
+            assert!(!design_schema.is_valid(&doc), "{} passes as a design", p.display());
+        } else if doc.get("exit_points").is_some() {
+            check(&design_schema, &p.display().to_string(), &doc);
+        }
+    }
+    let (_, r) = optimise(
+        dir.path(),
+        &read_json(&manifest("designs/hall-m-opt.json")),
+        "hall",
+        &[],
+    );
+    check(&report_schema, "report", &r);
+    check(&design_schema, "report.design", &r["design"]);
+    // the schema can fail: a report with a wrong type does not validate
+    let mut broken = r.clone();
+    broken["feasible"] = json!("yes");
+    assert!(!report_schema.is_valid(&broken));
+}
