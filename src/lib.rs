@@ -2,13 +2,17 @@
 //!
 //! Data flows one way, one module per stage:
 //!
-//! `spec` (JSON) -> `design` (immutable geometry) -> `pose` (one pose: cables,
-//! Jacobian, singularities, indices, statics; `kernel` for batches of poses)
-//! -> `report` (JSON out) -> `cli` (thin: parse, call, print).
+//! `spec` (JSON) -> `design` (immutable geometry; `design::family`:
+//! parametric layouts) -> `pose` (one pose: cables, Jacobian, singularities,
+//! indices, statics; `kernel` for batches of poses) -> `workspace` (grids,
+//! statistics, tension feasibility; `workspace::evaluator` for the
+//! optimiser) -> `optimise` (objective, constraints, solvers, the job) ->
+//! `report` / `figures` / `schemas` (JSON, plots, JSON Schemas out) -> `cli`
+//! (thin: parse, call, print).
 //!
 //! Equation numbers refer to Mottola, Gosselin, Carricato, "Effect of
 //! Actuation Errors on a Purely-Translational Spatial Cable-Driven Parallel
-//! Robot" (see `shared/paper/NOTES.md` for the corrections used here).
+//! Robot" (see `docs/paper-notes.md` for the corrections used here).
 
 pub mod bench;
 pub mod cli;

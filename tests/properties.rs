@@ -7,7 +7,7 @@
 //! (0, 0, 2 R). Segment vectors t_k = b_i - b_j of length 0.02 R..0.3 R,
 //! within 1 rad of the triangle's tangent and tilted by up to 0.5 rad, either
 //! sense (never radial: radial segments are constraint-singular everywhere,
-//! see `shared/paper/NOTES.md`). Midpoint designs have b_i = t_k / 2,
+//! see `docs/paper-notes.md`). Midpoint designs have b_i = t_k / 2,
 //! b_j = -t_k / 2; general designs b_i = (1 - f_k) t_k + o, b_j = -f_k t_k + o
 //! with f_k in (0.2, 0.8) and a common offset |o_x|, |o_y|, |o_z| < 0.1 R.
 //! Always a_i = A*_k + b_i, so the parallelogram condition holds to rounding.
@@ -1247,7 +1247,7 @@ fn p8_plane_pi_is_actuation_singular() {
 }
 
 /// Off Pi by h (along its normal) sigma_p grows like 1/h and J_r is continuous
-/// (NOTES.md: the paper's "sigma_p -> 0" at Pi is a typo for infinity). With
+/// (docs/paper-notes.md: the paper's "sigma_p -> 0" at Pi is a typo for infinity). With
 /// h = 1e-6 R, sigma_p(h) h = |K| + O(h / R) and J_r(h / 10) = J_r(0) + O(h / R)
 /// times the pose's conditioning; a bounded sigma_p would miss by a factor 10.
 #[test]

@@ -1,7 +1,7 @@
 //! Closed forms of the midpoint architecture (P at the middle of every
 //! B_iB_j, so b_j = -b_i): eqs. (15), (17), (18), with 3 x 3 matrices only.
 //!
-//! (15b) as printed has a sign error (see `shared/paper/NOTES.md`); the form
+//! (15b) as printed has a sign error (see `docs/paper-notes.md`); the form
 //! used here is J_r = -A'^-T D / 2 with A' = [pi_1, pi_3, pi_5].
 
 use nalgebra::{Matrix3, Matrix3x6};
