@@ -11,6 +11,10 @@ OPT_REPORTS := $(patsubst designs/%.json,reports/%.json,$(OPT_SPECS))
 # the binary, wherever cargo puts it (CARGO_TARGET_DIR is honoured)
 BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 
+# a recipe that fails (e.g. an interrupted optimisation, exit 130) leaves no
+# target behind that a later make would take as up to date
+.DELETE_ON_ERROR:
+
 .PHONY: all build run optimise analyse workspace plots examples schemas test lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build

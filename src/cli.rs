@@ -509,13 +509,14 @@ pub const EXIT_INFEASIBLE: i32 = 3;
 pub const EXIT_INTERRUPTED: i32 = 130;
 
 fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
+    use crate::optimise::job::{self, JobError, Stage};
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
 
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
-    // check the spec before touching any output
-    crate::optimise::job::parse_spec(&text, &origin, args.seed)?;
+    let spec = job::parse_spec(&text, &origin, args.seed)?;
+    // every output is checked before the search
     let out = match &args.out {
         Some(p) => {
             check_output_folder(p)?;
@@ -532,6 +533,13 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
             PathBuf::from("reports").join(format!("{stem}.json"))
         }
     };
+    if out.is_dir() {
+        return Err(CliError::Other(format!(
+            "{}: --out: is a folder; give the report's file name (e.g. {}/REPORT.json)",
+            out.display(),
+            out.display()
+        )));
+    }
     let plots = (!args.no_plots).then(|| args.plots.clone().unwrap_or_else(|| out.with_extension("")));
     if let Some(dir) = &plots {
         if dir == &out {
@@ -540,6 +548,13 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
                 dir.display()
             )));
         }
+        if dir.exists() && !dir.is_dir() {
+            return Err(CliError::Other(format!(
+                "{}: --plots: exists and is not a folder",
+                dir.display()
+            )));
+        }
+        check_output_folder(dir)?;
     }
     // Ctrl-C / SIGTERM: the first stops the search (the best design so far is
     // still written), a second one exits at once
@@ -550,44 +565,51 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
             if flag.swap(true, Ordering::SeqCst) {
                 std::process::exit(EXIT_INTERRUPTED);
             }
-            eprintln!(
-                "\ninterrupted: finishing the current iterations and writing the best design so far (again to quit)"
-            );
+            eprintln!("\ninterrupted: stopping and writing the best design so far (again to quit at once)");
         });
     }
     let bar = spinner();
     let progress = {
         let bar = bar.clone();
-        move |n: u64| {
+        move |stage: Stage| {
             if let Some(b) = &bar {
-                b.set_position(n);
+                b.set_message(match stage {
+                    Stage::Search(n) => format!("search: {n} evaluations"),
+                    Stage::Recheck(done, total) => format!("Clarabel recheck of the optimum: {done} of {total} points"),
+                });
             }
         }
     };
-    let job = crate::optimise::job::run(&text, &origin, args.seed, &interrupt, progress).map_err(|e| match e {
-        crate::optimise::job::JobError::Spec(s) => CliError::Spec(s),
-        crate::optimise::job::JobError::Failed(m) => CliError::Other(m),
+    let job = job::run(&spec, &text, &origin, &interrupt, progress).map_err(|e| match e {
+        JobError::Spec(s) => CliError::Spec(s),
+        JobError::Failed(m) => CliError::Other(m),
     })?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let mut report = job.report.clone();
     if let Some(dir) = &plots {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))?;
-        let files = crate::figures::optimise::optimise_plots(dir, &job)?;
-        let folder = dir
-            .strip_prefix(out.parent().unwrap_or(Path::new("")))
-            .unwrap_or(dir)
-            .to_path_buf();
-        let rel = |f: &str| folder.join(f).display().to_string();
-        report.plots = Some(crate::report::optimise::PlotFiles {
-            convergence: rel(&files.convergence),
-            layout: rel(&files.layout),
-            sigma_r_map: rel(&files.sigma_r_map),
-            sigma_p_map: rel(&files.sigma_p_map),
-            profile: rel(&files.profile),
-        });
+        let drawn = std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))
+            .and_then(|_| Ok(crate::figures::optimise::optimise_plots(dir, &job)?));
+        match drawn {
+            Ok(files) => {
+                let folder = dir
+                    .strip_prefix(out.parent().unwrap_or(Path::new("")))
+                    .unwrap_or(dir)
+                    .to_path_buf();
+                let rel = |f: &str| folder.join(f).display().to_string();
+                report.plots = Some(crate::report::optimise::PlotFiles {
+                    convergence: rel(&files.convergence),
+                    layout: rel(&files.layout),
+                    sigma_r_map: rel(&files.sigma_r_map),
+                    sigma_p_map: rel(&files.sigma_p_map),
+                    profile: rel(&files.profile),
+                });
+            }
+            // the search is not thrown away for a plot: the report is written
+            Err(e) => eprintln!("warning: plots not written ({e}); the report is"),
+        }
     }
     if let Some(path) = crate::report::finite::first_non_finite(&report) {
         return Err(CliError::Other(format!(
@@ -597,9 +619,11 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
     crate::io::write_atomic(&out, to_json(&report).as_bytes())?;
     let o = &report.objective;
     eprintln!(
-        "{}: objective {:.6} (initial design 1), sigma_r x {:.4}, sigma_p x {:.4}; {}{}; {} evaluations in {:.2} s -> {}",
+        "{}: objective {:.6} from {:.6} at the initial design (sigma_r x {:.4}, sigma_p x {:.4}); {}{}; {} evaluations \
+         in {:.2} s -> {}",
         report.name,
         o.optimum.objective,
+        o.initial.objective,
         o.optimum.sigma_r_ratio,
         o.optimum.sigma_p_ratio,
         if report.feasible { "feasible" } else { "INFEASIBLE" },
@@ -608,33 +632,36 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
         report.search_s,
         out.display()
     );
-    Ok(if report.interrupted {
-        EXIT_INTERRUPTED
-    } else if !report.feasible {
-        let failing: Vec<&str> = [
-            ("non_singular", report.constraints.non_singular.holds),
-            ("min_det_m_sup", report.constraints.min_det_m_sup.holds),
-            ("min_pi_a_ratio", report.constraints.min_pi_a_ratio.holds),
-            ("min_tension_margin", report.constraints.min_tension_margin.holds),
-            (
-                "installation_space",
-                report.constraints.installation_space.as_ref().is_none_or(|r| r.holds),
-            ),
-            ("clarabel_check", report.clarabel_check.holds),
-        ]
-        .into_iter()
-        .filter(|(_, h)| !h)
-        .map(|(n, _)| n)
-        .collect();
+    if report.interrupted {
+        return Ok(EXIT_INTERRUPTED);
+    }
+    if !report.feasible {
+        let mut failing = report.constraints.failing();
+        if report.clarabel_check.holds == Some(false) {
+            failing.push("clarabel_check");
+        }
         eprintln!(
-            "warning: no design in the family satisfies every constraint; the best found violates {} (see \
-             \"constraints\" in the report)",
+            "warning: no design found satisfies every constraint; the best violates {} (see \"constraints\" in \
+             the report)",
             failing.join(", ")
         );
-        EXIT_INFEASIBLE
-    } else {
-        0
-    })
+        return Ok(EXIT_INFEASIBLE);
+    }
+    Ok(0)
+}
+
+/// A stderr spinner with a message, on a terminal only.
+fn spinner() -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}") {
+        bar.set_style(style);
+    }
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    Some(bar)
 }
 
 fn schemas(args: SchemasArgs) -> Result<(), CliError> {
@@ -648,22 +675,6 @@ fn schemas(args: SchemasArgs) -> Result<(), CliError> {
         crate::io::write_atomic(&args.out_dir.join(name), text.as_bytes())?;
     }
     Ok(())
-}
-
-/// A stderr spinner counting evaluations, on a terminal only.
-fn spinner() -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new_spinner();
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {pos} evaluations ({per_sec})")
-    {
-        bar.set_style(style);
-    }
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    Some(bar)
 }
 
 fn bench(args: BenchArgs) -> Result<(), CliError> {

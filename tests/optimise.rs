@@ -374,27 +374,39 @@ fn without_timing(mut r: Value) -> Value {
     r
 }
 
+/// Run a spec file with `RAYON_NUM_THREADS` set and return the report.
+fn optimise_with_threads(spec: &Path, out: &Path, threads: &str, extra: &[&str]) -> Value {
+    let o = Command::new(BIN)
+        .env("RAYON_NUM_THREADS", threads)
+        .args([
+            OsStr::new("optimise"),
+            spec.as_os_str(),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    read_json(out)
+}
+
 /// The same spec and seed give the same report (timing aside) and the same
-/// plots on 1 and 2 threads; another seed other start points.
+/// plots on 1 and 2 threads, for Nelder-Mead (serial starts in parallel),
+/// the particle swarm (each swarm's evaluations in parallel) and Clarabel
+/// margins in the search; another seed gives other start points.
 #[test]
 fn reports_are_deterministic_for_a_seed() {
     let dir = TempDir::new().unwrap();
     let spec = manifest("designs/prototype-mm-opt.json");
     let mut reports = Vec::new();
     for (threads, name) in [("1", "one"), ("2", "two")] {
-        let out = dir.path().join(format!("{name}.json"));
-        let o = Command::new(BIN)
-            .env("RAYON_NUM_THREADS", threads)
-            .args([
-                OsStr::new("optimise"),
-                spec.as_os_str(),
-                OsStr::new("--out"),
-                out.as_os_str(),
-            ])
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-        reports.push(read_json(&out));
+        reports.push(optimise_with_threads(
+            &spec,
+            &dir.path().join(format!("{name}.json")),
+            threads,
+            &[],
+        ));
     }
     let (mut one, mut two) = (without_timing(reports[0].clone()), without_timing(reports[1].clone()));
     // the plot paths name their folders
@@ -412,18 +424,29 @@ fn reports_are_deterministic_for_a_seed() {
         let b = std::fs::read(dir.path().join("two").join(f)).unwrap();
         assert!(a == b, "{f} differs between runs");
     }
-    let out = dir.path().join("seeded.json");
-    let o = run(&[
-        OsStr::new("optimise"),
-        spec.as_os_str(),
-        OsStr::new("--seed"),
-        OsStr::new("99"),
-        OsStr::new("--no-plots"),
-        OsStr::new("--out"),
-        out.as_os_str(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    let seeded = read_json(&out);
+    // the swarm, and Clarabel in the loop (small grid)
+    let hall = manifest("designs/hall-m-opt.json");
+    let mut lp = read_json(&spec);
+    lp["workspace"]["points_per_axis"] = json!([3, 3, 3]);
+    lp["optimiser"]["max_iterations"] = json!(60);
+    lp["constraints"]["tension_solver"] = json!("clarabel");
+    let lp = write_json(dir.path(), "lp.spec.json", &lp);
+    for (spec, name) in [(&hall, "hall"), (&lp, "lp")] {
+        let runs: Vec<Value> = ["1", "2"]
+            .iter()
+            .map(|t| {
+                let out = dir.path().join(format!("{name}-{t}.json"));
+                without_timing(optimise_with_threads(spec, &out, t, &["--no-plots"]))
+            })
+            .collect();
+        assert_eq!(runs[0], runs[1], "{name}: reports differ between 1 and 2 threads");
+    }
+    let seeded = optimise_with_threads(
+        &spec,
+        &dir.path().join("seeded.json"),
+        "2",
+        &["--seed", "99", "--no-plots"],
+    );
     assert_eq!(seeded["seed"], 99);
     assert_eq!(
         seeded["trace"][0]["initial"], one["trace"][0]["initial"],
@@ -529,6 +552,58 @@ fn the_report_is_complete_and_reproducible() {
     assert!(!dir.path().join("bare").exists());
 }
 
+/// An installation space that binds: the frame radius stops where the first
+/// exit point reaches the room's wall, every exit point inside it; and the
+/// other statistics: the optimiser's p95 and max of each index over all
+/// points equal the `cspr workspace` statistics of the feasible optimum
+/// (over in-SEW points: here all of them).
+#[test]
+fn installation_space_and_statistics_through_the_binary() {
+    let dir = TempDir::new().unwrap();
+    // sigma_p alone, no tension limits: the frame wants R of about 1.2 m,
+    // the room allows exit points up to y = 1000 mm (the first vertex's pair
+    // is at y = R)
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let s = spec.as_object_mut().unwrap();
+    s.remove("tension_limits");
+    s.remove("wrench_set");
+    spec["objective"]["weights"] = json!({"sigma_r": 0.0, "sigma_p": 1.0});
+    spec["installation_space"] = json!({"min": [-3000, -3000, -100], "max": [3000, 3000, 100]});
+    let open = optimise_ok(dir.path(), &spec, "open");
+    assert!(
+        param(&open, "frame_radius") > 1100.0,
+        "{}",
+        param(&open, "frame_radius")
+    );
+    spec["installation_space"]["max"][1] = json!(1000.0);
+    let r = optimise_ok(dir.path(), &spec, "room");
+    let row = &r["constraints"]["installation_space"];
+    assert_eq!(row["holds"], true, "{row}");
+    let ymax = r["design"]["exit_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a[1].as_f64().unwrap())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(ymax <= 1000.0 && ymax > 1000.0 - 0.01, "highest exit point y = {ymax}");
+    assert!(num(&r, "objective.optimum.objective") > num(&open, "objective.optimum.objective"));
+    let free = read_json(&manifest("designs/prototype-mm-opt.json"));
+    for stat in ["mean", "p95", "max"] {
+        let mut s = free.clone();
+        s["objective"]["statistic"] = json!(stat);
+        let r = optimise_ok(dir.path(), &s, stat);
+        assert_eq!(num(&r, "metrics.in_sew"), num(&r, "metrics.points"));
+        for index in ["sigma_r", "sigma_p"] {
+            let (got, want) = (
+                num(&r, &format!("objective.optimum.{index}")),
+                num(&r, &format!("metrics.{index}.{stat}")),
+            );
+            assert!((got - want).abs() <= 1e-12 * want, "{stat} {index}: {got} vs {want}");
+        }
+        assert_eq!(num(&r, "objective.initial.objective"), 1.0, "{stat}");
+    }
+}
+
 /// Without --out the report goes to reports/STEM.json, plots in reports/STEM/.
 #[test]
 fn default_output_is_reports_stem() {
@@ -597,18 +672,12 @@ fn an_infeasible_task_is_reported_as_such() {
     assert!(num(&r, "objective.optimum.cost") > num(&r, "objective.optimum.objective"));
 }
 
-/// Ctrl-C stops the search and still writes the best design so far, marked
-/// interrupted (exit code 130); the design is valid.
+/// Start `cspr optimise` on a spec, send SIGINT after `delay`, and return
+/// the exit code, stderr and the report.
 #[cfg(unix)]
-#[test]
-fn interrupt_writes_the_best_design_so_far() {
-    let dir = TempDir::new().unwrap();
-    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
-    spec["workspace"]["points_per_axis"] = json!([40, 40, 40]);
-    spec["optimiser"]["max_iterations"] = json!(1_000_000);
-    spec["optimiser"]["tolerance"] = json!(0.0);
-    let spec_path = write_json(dir.path(), "long.spec.json", &spec);
-    let out = dir.path().join("long.json");
+fn interrupted(dir: &Path, spec: &Value, name: &str, delay_ms: u64) -> (Option<i32>, String, Value) {
+    let spec_path = write_json(dir, &format!("{name}.spec.json"), spec);
+    let out = dir.join(format!("{name}.json"));
     let child = Command::new(BIN)
         .args([
             OsStr::new("optimise"),
@@ -620,21 +689,38 @@ fn interrupt_writes_the_best_design_so_far() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    std::thread::sleep(std::time::Duration::from_millis(delay_ms));
     let killed = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
-    let r = read_json(&out);
+    (o.status.code(), text(&o.stderr), read_json(&out))
+}
+
+/// Ctrl-C stops the search and still writes the best design so far, marked
+/// interrupted (exit code 130): the design is valid and the reported
+/// optimum is the best cost of all starts.
+#[cfg(unix)]
+#[test]
+fn interrupt_writes_the_best_design_so_far() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = json!([40, 40, 40]);
+    spec["optimiser"]["max_iterations"] = json!(1_000_000);
+    spec["optimiser"]["tolerance"] = json!(0.0);
+    let (code, stderr, r) = interrupted(dir.path(), &spec, "long", 1500);
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
     assert_eq!(r["interrupted"], true);
-    assert!(r["trace"]
-        .as_array()
-        .unwrap()
+    let traces = r["trace"].as_array().unwrap();
+    assert!(traces.iter().all(|t| t["termination"] == "interrupted"), "{traces:?}");
+    let best = traces
         .iter()
-        .any(|t| t["termination"] == "interrupted"));
+        .map(|t| t["cost"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(num(&r, "objective.optimum.cost"), best);
     let design = write_json(dir.path(), "design.json", &r["design"]);
     let o = run(&[
         OsStr::new("analyse"),
@@ -643,6 +729,25 @@ fn interrupt_writes_the_best_design_so_far() {
         OsStr::new("0,0,-900"),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+/// Ctrl-C after the search, during the (slow) Clarabel recheck of a large
+/// grid, stops the recheck: the report is written, interrupted, with the
+/// recheck marked incomplete.
+#[cfg(unix)]
+#[test]
+fn interrupt_during_the_recheck_is_honoured() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = json!([60, 60, 60]);
+    spec["optimiser"]["starts"] = json!(1);
+    spec["optimiser"]["max_iterations"] = json!(2);
+    let (code, stderr, r) = interrupted(dir.path(), &spec, "recheck", 2500);
+    assert_eq!(code, Some(130), "{stderr}");
+    assert_eq!(r["interrupted"], true);
+    assert_eq!(r["trace"][0]["termination"], "maximum iterations reached");
+    assert_eq!(r["clarabel_check"]["complete"], false);
+    assert!(r["clarabel_check"]["holds"].is_null());
 }
 
 // ---------------------------------------------------------- rejections

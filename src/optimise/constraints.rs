@@ -51,44 +51,90 @@ pub struct ConstraintsReport {
 }
 
 impl ConstraintsReport {
-    /// True when every constraint holds.
-    pub fn all_hold(&self) -> bool {
+    /// The names of the constraints that do not hold, in report order.
+    pub fn failing(&self) -> Vec<&'static str> {
         [
-            &self.non_singular,
-            &self.min_det_m_sup,
-            &self.min_pi_a_ratio,
-            &self.min_tension_margin,
-            &self.parameter_bounds,
+            ("non_singular", Some(&self.non_singular)),
+            ("min_det_m_sup", Some(&self.min_det_m_sup)),
+            ("min_pi_a_ratio", Some(&self.min_pi_a_ratio)),
+            ("min_tension_margin", Some(&self.min_tension_margin)),
+            ("installation_space", self.installation_space.as_ref()),
+            ("parameter_bounds", Some(&self.parameter_bounds)),
         ]
         .into_iter()
-        .chain(self.installation_space.as_ref())
-        .all(|r| r.holds)
+        .filter(|(_, r)| r.is_some_and(|r| !r.holds))
+        .map(|(n, _)| n)
+        .collect()
+    }
+
+    /// True when every constraint holds.
+    pub fn all_hold(&self) -> bool {
+        self.failing().is_empty()
     }
 }
 
-/// Whether the tension constraint holds (`explicit`: limits or a wrench set
-/// were given, so the margin is the wrench-feasibility margin).
-pub fn margin_holds(t: &TaskMetrics, c: &TaskCriteria, explicit: bool) -> bool {
-    let regular = t.points - t.singular;
-    regular > 0
-        && t.unsolved == 0
-        && t.min_margin >= c.min_margin
-        && (explicit || c.min_margin > 0.0 || t.min_margin > 0.0)
+/// The tension rule: with `min_margin` the smallest margin over the solved
+/// non-singular points (None when there is none) and `unsolved` the points
+/// that could not be solved, the constraint holds when every point was
+/// solved and the margin is at least `bound`, and, without tension limits or
+/// a wrench set (`explicit` false) and a zero bound, strictly positive (all
+/// cables taut).
+pub fn margin_rule(min_margin: Option<f64>, unsolved: usize, bound: f64, explicit: bool) -> bool {
+    unsolved == 0 && min_margin.is_some_and(|m| m >= bound && (explicit || bound > 0.0 || m > 0.0))
 }
 
-/// Every constraint of the penalty holds (the parameter bounds hold by
+/// Which constraints of the penalty hold (the parameter bounds hold by
 /// construction of the search).
-pub fn all_hold(t: &TaskMetrics, c: &TaskCriteria, explicit: bool, installation_excess: f64) -> bool {
-    t.singular == 0
-        && t.min_det_m_sup >= c.min_det_m_sup
-        && t.min_pi_a_ratio >= c.min_pi_a_ratio
-        && margin_holds(t, c, explicit)
-        && installation_excess <= 0.0
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Holds {
+    /// no singular grid point
+    pub non_singular: bool,
+    /// |det M_sup| at or above its minimum everywhere
+    pub min_det_m_sup: bool,
+    /// the pi_A ratio at or above its minimum everywhere
+    pub min_pi_a_ratio: bool,
+    /// the tension rule ([`margin_rule`])
+    pub min_tension_margin: bool,
+    /// every exit point inside the installation space (true without one)
+    pub installation_space: bool,
 }
 
-/// The report of a design's constraints. `installation_excess` is None
-/// without an installation space; `bounds_excess` the largest excursion of a
-/// free parameter outside its bounds (0 for any design the search returns).
+impl Holds {
+    /// From a design's task metrics; `installation_excess` is the signed
+    /// distance of the farthest exit point outside the installation space
+    /// (None without one).
+    pub fn of(t: &TaskMetrics, c: &TaskCriteria, explicit: bool, installation_excess: Option<f64>) -> Self {
+        let regular = t.points > t.singular;
+        Holds {
+            non_singular: t.singular == 0,
+            min_det_m_sup: t.min_det_m_sup >= c.min_det_m_sup,
+            min_pi_a_ratio: t.min_pi_a_ratio >= c.min_pi_a_ratio,
+            min_tension_margin: margin_rule(
+                (regular && t.min_margin.is_finite()).then_some(t.min_margin),
+                t.unsolved,
+                c.min_margin,
+                explicit,
+            ),
+            installation_space: installation_excess.is_none_or(|e| e <= 0.0),
+        }
+    }
+
+    /// All of them.
+    pub fn all(&self) -> bool {
+        self.non_singular
+            && self.min_det_m_sup
+            && self.min_pi_a_ratio
+            && self.min_tension_margin
+            && self.installation_space
+    }
+}
+
+/// The report of a design's constraints. `installation_excess` is the
+/// signed distance of the farthest exit point outside the installation
+/// space (None without one); `bounds_excess` the largest excursion of a free
+/// parameter outside its bounds (0 for any design the search returns: the
+/// solvers' coordinate maps keep every parameter inside, so this row is a
+/// record rather than a check that can fail).
 pub fn report(
     t: &TaskMetrics,
     c: &TaskCriteria,
@@ -97,6 +143,7 @@ pub fn report(
     installation_excess: Option<f64>,
     bounds_excess: f64,
 ) -> ConstraintsReport {
+    let holds = Holds::of(t, c, explicit, installation_excess);
     let row = |description: String, value: Option<f64>, bound: f64, relation, unit: String, holds| ConstraintRow {
         description,
         value,
@@ -121,7 +168,7 @@ pub fn report(
             0.0,
             "<=",
             "points".into(),
-            t.singular == 0,
+            holds.non_singular,
         ),
         min_det_m_sup: row(
             "clearance from plane Pi: |det M_sup| at every grid point".into(),
@@ -129,7 +176,7 @@ pub fn report(
             c.min_det_m_sup,
             ">=",
             "1 (dimensionless)".into(),
-            t.min_det_m_sup >= c.min_det_m_sup,
+            holds.min_det_m_sup,
         ),
         min_pi_a_ratio: row(
             "clearance from quadric Sigma: |pi_A| / (|d_12||d_34||d_56|) at every grid point".into(),
@@ -137,7 +184,7 @@ pub fn report(
             c.min_pi_a_ratio,
             ">=",
             "1 (dimensionless)".into(),
-            t.min_pi_a_ratio >= c.min_pi_a_ratio,
+            holds.min_pi_a_ratio,
         ),
         min_tension_margin: row(
             if t.unsolved > 0 {
@@ -152,7 +199,7 @@ pub fn report(
             c.min_margin,
             ">=",
             "N".into(),
-            margin_holds(t, c, explicit),
+            holds.min_tension_margin,
         ),
         installation_space: installation_excess.map(|e| {
             row(
@@ -161,7 +208,7 @@ pub fn report(
                 0.0,
                 "<=",
                 unit.symbol().into(),
-                e <= 0.0,
+                holds.installation_space,
             )
         }),
         parameter_bounds: row(

@@ -4,7 +4,7 @@
 //! optimum's margins with Clarabel, and assemble the report. Files are the
 //! caller's business (the CLI writes the report and the plots).
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -24,7 +24,7 @@ use crate::report::optimise::{
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
 use crate::spec::optimise::OptimiseSpec;
 use crate::spec::{DesignSpec, SpecError};
-use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
+use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
 use crate::workspace::summary::summarise;
@@ -72,17 +72,30 @@ pub fn parse_spec(text: &str, origin: &str, seed: Option<u64>) -> Result<Optimis
     Ok(spec)
 }
 
-/// Run the whole job. `progress` gets the evaluation count now and then.
+/// Where a job is, for a progress display.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// searching: objective evaluations so far
+    Search(u64),
+    /// rechecking the optimum's margins with Clarabel: points done, of all
+    Recheck(u64, u64),
+}
+
+/// Run the whole job on a parsed spec (`text` is the spec file's bytes, for
+/// the report's hash). `interrupt`, once set, stops the search (see
+/// [`optimise`]) and the Clarabel recheck; the report is marked interrupted.
+/// `progress` is told where the job is now and then.
 pub fn run(
+    spec: &OptimiseSpec,
     text: &str,
     origin: &str,
-    seed: Option<u64>,
     interrupt: &AtomicBool,
-    progress: impl Fn(u64) + Send + Sync + 'static,
+    progress: impl Fn(Stage) + Send + Sync + 'static,
 ) -> Result<Job, JobError> {
     let started = Instant::now();
-    let spec = parse_spec(text, origin, seed)?;
-    let objective = Objective::new(&spec, origin)?.with_progress(progress);
+    let progress = std::sync::Arc::new(progress);
+    let search = progress.clone();
+    let objective = Objective::new(spec, origin)?.with_progress(move |n| search(Stage::Search(n)));
     let o = &spec.optimiser;
     let settings = SolverSettings {
         method: o.method,
@@ -100,9 +113,19 @@ pub fn run(
     };
     let design = named(&outcome.best)?;
     let initial = named(&outcome.initial)?;
-    let report = assemble(
-        &spec, text, origin, &objective, &settings, &outcome, &design, &initial, started,
+    let recheck = clarabel_check(
+        &design,
+        objective.requirement(),
+        objective.grid(),
+        spec.constraints.min_tension_margin,
+        interrupt,
+        &|done, total| progress(Stage::Recheck(done, total)),
     );
+    let mut report = assemble(
+        spec, text, origin, &objective, &settings, &outcome, &design, &initial, recheck,
+    );
+    report.interrupted = outcome.interrupted || interrupt.load(Ordering::Relaxed);
+    report.elapsed_s = started.elapsed().as_secs_f64();
     Ok(Job {
         report,
         design,
@@ -126,54 +149,78 @@ pub fn metrics(design: &Design, req: &Requirement, grid: &Grid) -> WorkspaceMetr
 }
 
 /// The design's margins by the Clarabel LP at every non-singular grid
-/// point, against the closed form's.
-pub fn clarabel_check(design: &Design, req: &Requirement, grid: &Grid, min_margin: f64) -> ClarabelCheck {
+/// point, against the closed form's, in fixed chunks of points (each with a
+/// fresh solver, so the result does not depend on the thread count). Stops
+/// early, marked incomplete, once `interrupt` is set; `progress` gets the
+/// points done and the total.
+pub fn clarabel_check(
+    design: &Design,
+    req: &Requirement,
+    grid: &Grid,
+    min_margin: f64,
+    interrupt: &AtomicBool,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> ClarabelCheck {
     let kernel = WorkspaceKernel::new(design, req);
     let n = grid.len();
-    let chunks: Vec<(f64, usize, usize, f64, bool)> = (0..n.div_ceil(RECHECK_CHUNK))
+    let done = AtomicU64::new(0);
+    let chunks: Vec<Option<ChunkCheck>> = (0..n.div_ceil(RECHECK_CHUNK))
         .into_par_iter()
         .map(|c| {
+            if interrupt.load(Ordering::Relaxed) {
+                return None;
+            }
             let mut lp = ClarabelSolver::new(&req.wrench, req.limits);
-            let (mut min, mut at, mut unsolved, mut diff, mut any) = (f64::INFINITY, 0, 0, 0.0f64, false);
-            for i in c * RECHECK_CHUNK..((c + 1) * RECHECK_CHUNK).min(n) {
+            let mut out = ChunkCheck::default();
+            let points = c * RECHECK_CHUNK..((c + 1) * RECHECK_CHUNK).min(n);
+            let count = points.len() as u64;
+            for i in points {
                 let p = grid.point(i);
                 let closed = kernel.eval(p.x, p.y, p.z);
                 if closed.singular.any() {
                     continue;
                 }
-                let g = crate::pose::PoseGeometry::at(design, &p);
-                match lp.margin(&crate::pose::m_matrix_pairs(design, &g.cables)) {
+                match margin_at(&mut lp, design, &p) {
                     Ok(t) => {
-                        any = true;
-                        diff = diff.max((t - closed.margin).abs());
-                        if t < min {
-                            (min, at) = (t, i);
+                        out.difference = out.difference.max((t - closed.margin).abs());
+                        if out.min.is_none_or(|(m, _)| t < m) {
+                            out.min = Some((t, i));
                         }
                     }
-                    Err(_) => unsolved += 1,
+                    Err(_) => out.unsolved += 1,
                 }
             }
-            (min, at, unsolved, diff, any)
+            progress(done.fetch_add(count, Ordering::Relaxed) + count, n as u64);
+            Some(out)
         })
         .collect();
-    let mut best: Option<(f64, usize)> = None;
-    let (mut unsolved, mut diff) = (0, 0.0f64);
-    for &(min, at, u, d, any) in &chunks {
-        unsolved += u;
-        diff = diff.max(d);
-        if any && best.is_none_or(|(b, _)| min < b) {
-            best = Some((min, at));
+    let complete = chunks.iter().all(Option::is_some);
+    let mut all = ChunkCheck::default();
+    for c in chunks.iter().flatten() {
+        all.unsolved += c.unsolved;
+        all.difference = all.difference.max(c.difference);
+        if let Some((m, i)) = c.min {
+            if all.min.is_none_or(|(b, _)| m < b) {
+                all.min = Some((m, i));
+            }
         }
     }
-    let holds =
-        unsolved == 0 && best.is_some_and(|(m, _)| m >= min_margin && (req.explicit || min_margin > 0.0 || m > 0.0));
     ClarabelCheck {
-        min_tension_margin: best.map(|b| b.0),
-        min_tension_margin_at: best.map(|b| grid.point(b.1).into()),
-        unsolved,
-        largest_difference: diff,
-        holds,
+        complete,
+        min_tension_margin: all.min.map(|b| b.0),
+        min_tension_margin_at: all.min.map(|b| grid.point(b.1).into()),
+        unsolved: all.unsolved,
+        largest_difference: all.difference,
+        holds: complete.then(|| constraints::margin_rule(all.min.map(|b| b.0), all.unsolved, min_margin, req.explicit)),
     }
+}
+
+/// What one chunk of the recheck found.
+#[derive(Debug, Clone, Copy, Default)]
+struct ChunkCheck {
+    min: Option<(f64, usize)>,
+    unsolved: usize,
+    difference: f64,
 }
 
 fn constraints_of(objective: &Objective, e: &Evaluation, bounds_excess: f64) -> constraints::ConstraintsReport {
@@ -182,7 +229,7 @@ fn constraints_of(objective: &Objective, e: &Evaluation, bounds_excess: f64) -> 
         objective.criteria(),
         objective.requirement().explicit,
         objective.family().unit(),
-        objective.installation().map(|_| e.installation_excess),
+        e.installation_excess,
         bounds_excess,
     )
 }
@@ -197,7 +244,7 @@ fn assemble(
     outcome: &Outcome,
     design: &Design,
     initial: &Design,
-    started: Instant,
+    clarabel: ClarabelCheck,
 ) -> OptimiseReport {
     let family = objective.family();
     let grid = objective.grid();
@@ -236,8 +283,7 @@ fn assemble(
         })
         .collect();
     let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
-    let clarabel = clarabel_check(design, req, grid, spec.constraints.min_tension_margin);
-    let feasible = constraints.all_hold() && clarabel.holds;
+    let feasible = constraints.all_hold() && clarabel.holds != Some(false);
     OptimiseReport {
         schema_version: SCHEMA_VERSION,
         tool: ToolInfo::this(),
@@ -280,14 +326,5 @@ fn assemble(
         trace: outcome.starts.clone(),
         units: WorkspaceUnits::for_unit(spec.unit),
         plots: None,
-    }
-    .with_elapsed(started)
-}
-
-impl OptimiseReport {
-    /// Set `elapsed_s` from `started`.
-    fn with_elapsed(mut self, started: Instant) -> Self {
-        self.elapsed_s = started.elapsed().as_secs_f64();
-        self
     }
 }

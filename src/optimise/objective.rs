@@ -25,7 +25,7 @@ use crate::design::{Design, Vec3};
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
 use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
-use crate::workspace::feasibility::{ClarabelSolver, TensionSolver};
+use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
 use crate::workspace::task::Requirement;
@@ -56,9 +56,9 @@ pub struct Violation {
     pub det_m_sup: f64,
     /// the same for the pi_A ratio
     pub pi_a_ratio: f64,
-    /// max(0, bound - min margin) / scale + the mean of the same per
-    /// non-singular point (an unsolved point counts 1), scale = the weight
-    /// m g (N)
+    /// max(0, bound - min margin) / scale + the sum of the same over the
+    /// non-singular points (an unsolved point counts 1) divided by all grid
+    /// points, scale = the weight m g (N)
     pub tension_margin: f64,
     /// how far the farthest exit point is outside the installation space
     /// shrunk by the back-off, in design sizes
@@ -87,9 +87,9 @@ pub struct Evaluation {
     pub violation: Violation,
     /// the task grid's numbers
     pub task: TaskMetrics,
-    /// largest distance of an exit point outside the installation space,
-    /// design unit (0 inside, or without one)
-    pub installation_excess: f64,
+    /// signed distance of the farthest exit point outside the installation
+    /// space, design unit (negative inside; None without one)
+    pub installation_excess: Option<f64>,
     /// every constraint holds
     pub feasible: bool,
 }
@@ -246,7 +246,7 @@ impl Objective {
     pub fn evaluate(&self, full: &[f64]) -> Evaluation {
         let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(p) = &self.progress {
-            if n % 64 == 0 {
+            if n.is_multiple_of(64) {
                 p(n);
             }
         }
@@ -265,10 +265,7 @@ impl Objective {
                 // a fresh solver per design: its scaling comes from the first
                 // pose, so every evaluation is independent of the thread
                 let mut lp = ClarabelSolver::new(&self.requirement.wrench, self.requirement.limits);
-                let mut margin = |p: &Vec3| {
-                    let g = crate::pose::PoseGeometry::at(&design, p);
-                    lp.margin(&crate::pose::m_matrix_pairs(&design, &g.cables)).ok()
-                };
+                let mut margin = |p: &Vec3| margin_at(&mut lp, &design, p).ok();
                 self.task.evaluate(&kernel, &self.aim, &mut scratch, Some(&mut margin))
             }
         };
@@ -323,8 +320,8 @@ impl Objective {
             tension_margin: margin_worst + task.margin_shortfall / n,
             installation_space: excess.map_or(0.0, |e| (e / size + CONSTRAINT_BACKOFF).max(0.0)),
         };
-        let excess = excess.map_or(0.0, |e| e.max(0.0));
-        let feasible = self.holds(&task, excess);
+        let feasible =
+            crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
         Evaluation {
             cost: objective + PENALTY_WEIGHT * violation.total(),
             objective,
@@ -335,11 +332,6 @@ impl Objective {
             installation_excess: excess,
             feasible,
         }
-    }
-
-    /// Every constraint holds (see [`crate::optimise::constraints`]).
-    fn holds(&self, t: &TaskMetrics, excess: f64) -> bool {
-        crate::optimise::constraints::all_hold(t, &self.criteria, self.requirement.explicit, excess)
     }
 
     /// The evaluation of a design that could not be built: every point
@@ -451,7 +443,8 @@ mod tests {
         let o = objective(r#", "installation_space": {"min": [-2000, -2000, -10], "max": [2000, 2000, 10]}"#);
         assert!(at(&o, [1700.0, 150.0, 0.0]).feasible);
         let (a, b) = (at(&o, [2100.0, 150.0, 0.0]), at(&o, [2400.0, 150.0, 0.0]));
-        assert!(a.installation_excess > 0.0 && b.installation_excess > a.installation_excess);
+        let (ea, eb) = (a.installation_excess.unwrap(), b.installation_excess.unwrap());
+        assert!(ea > 0.0 && eb > ea);
         assert!(!a.feasible && b.cost - b.objective > a.cost - a.objective && a.cost > a.objective);
     }
 

@@ -30,6 +30,10 @@ const SIMPLEX_STEP: f64 = 0.25;
 /// improves the cost by more than the tolerance, at most this many times.
 const MAX_RESTARTS: usize = 50;
 
+/// Most trace entries a start keeps: longer traces keep every k-th
+/// iteration (and the last), k = `trace_stride`, so a report stays small.
+const MAX_TRACE: usize = 10_000;
+
 /// A swarm stops when its best cost has improved by less than the
 /// tolerance over this many iterations.
 const STAGNATION_WINDOW: usize = 60;
@@ -152,8 +156,25 @@ pub struct StartRecord {
     pub evaluations: u64,
     /// why it stopped
     pub termination: String,
-    /// the best cost so far after each iteration (entry 0: before the first)
+    /// the best cost so far after each iteration (entry 0: before the
+    /// first), every `trace_stride`-th iteration when there are more than
+    /// 10 000 (the last one always)
     pub trace: Vec<f64>,
+    /// iterations between trace entries (1: every iteration)
+    pub trace_stride: usize,
+}
+
+/// Keep at most [`MAX_TRACE`] entries of a trace: every k-th and the last.
+fn thin(trace: Vec<f64>) -> (Vec<f64>, usize) {
+    if trace.len() <= MAX_TRACE {
+        return (trace, 1);
+    }
+    let stride = (trace.len() - 1).div_ceil(MAX_TRACE - 1);
+    let mut out: Vec<f64> = trace.iter().copied().step_by(stride).collect();
+    if !(trace.len() - 1).is_multiple_of(stride) {
+        out.push(trace[trace.len() - 1]);
+    }
+    (out, stride)
 }
 
 /// The problem as argmin sees it: solver coordinates -> free values -> cost.
@@ -368,6 +389,7 @@ fn nelder_mead(
     for i in 1..trace.len() {
         trace[i] = trace[i].min(trace[i - 1]);
     }
+    let (trace, trace_stride) = thin(trace);
     Ok(StartRecord {
         start,
         initial: x0.to_vec(),
@@ -378,6 +400,7 @@ fn nelder_mead(
         evaluations,
         termination,
         trace,
+        trace_stride,
     })
 }
 
@@ -436,6 +459,7 @@ fn particle_swarm(
         .run()
         .map_err(to_argmin)?;
     let state = result.state();
+    let (trace, trace_stride) = thin(recorder.take());
     let best = state
         .get_best_param()
         .map(|p| p.position.clone())
@@ -454,7 +478,8 @@ fn particle_swarm(
         restarts: 0,
         evaluations: count as u64 + state.get_func_counts().get("cost_count").copied().unwrap_or(0),
         termination: reason_text(state.get_termination_reason()),
-        trace: recorder.take(),
+        trace,
+        trace_stride,
     })
 }
 
@@ -513,6 +538,16 @@ mod tests {
         }
         assert_eq!(b.excess(&[39.0, 0.0]), 1.0);
         assert_eq!(b.excess(&[100.0, 81.5]), 1.5);
+    }
+
+    #[test]
+    fn long_traces_are_thinned() {
+        let short: Vec<f64> = (0..=100).map(f64::from).collect();
+        assert_eq!(thin(short.clone()), (short, 1));
+        let long: Vec<f64> = (0..=25_000).map(f64::from).collect();
+        let (t, k) = thin(long);
+        assert!(t.len() <= MAX_TRACE && k == 3, "{} {k}", t.len());
+        assert_eq!((t[0], t[1], *t.last().unwrap()), (0.0, 3.0, 25_000.0));
     }
 
     #[test]

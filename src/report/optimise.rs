@@ -39,7 +39,8 @@ pub struct OptimiseReport {
     pub family: String,
     /// the search was stopped by Ctrl-C / SIGTERM: the design is the best found so far
     pub interrupted: bool,
-    /// every constraint holds at the optimum (and Clarabel's recheck agrees)
+    /// every constraint holds at the optimum (and Clarabel's recheck, where
+    /// complete, agrees)
     pub feasible: bool,
     /// objective evaluations of the search
     pub evaluations: u64,
@@ -180,7 +181,9 @@ pub struct ObjectiveReport {
 pub struct ObjectiveTerms {
     /// what the solvers minimise: objective + penalty_weight x violation
     pub cost: f64,
-    /// (w_r sigma_r_ratio + w_p sigma_p_ratio) / (w_r + w_p): 1 at the initial design
+    /// (w_r sigma_r_ratio + w_p sigma_p_ratio) / (w_r + w_p): 1 at the
+    /// initial design where its indices are finite at every grid point (the
+    /// scales' sources say "all points"), more where it is singular somewhere
     pub objective: f64,
     /// the statistic of sigma_r over all grid points, rad per unit (capped
     /// at SIGMA_CAP scales where infinite)
@@ -213,6 +216,8 @@ impl ObjectiveTerms {
 /// The optimum's tension margins by the Clarabel LP over the task grid.
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ClarabelCheck {
+    /// every grid point was checked (false when Ctrl-C stopped the recheck)
+    pub complete: bool,
     /// smallest margin over the solved non-singular points, N
     pub min_tension_margin: Option<f64>,
     /// where it occurs
@@ -221,8 +226,9 @@ pub struct ClarabelCheck {
     pub unsolved: usize,
     /// largest |Clarabel - closed form| margin difference over the solved points, N
     pub largest_difference: f64,
-    /// the tension constraint holds by the LP's margins too
-    pub holds: bool,
+    /// the tension constraint holds by the LP's margins too (null when the
+    /// recheck is not complete)
+    pub holds: Option<bool>,
 }
 
 /// The plots beside a report (relative paths).

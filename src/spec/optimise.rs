@@ -468,6 +468,7 @@ impl OptimiseSpec {
                 ));
             }
         }
+        check_family(text, origin)?;
         let spec: OptimiseSpec = parse_json(text, origin)?;
         require_objects(text, OBJECT_SECTIONS, origin)?;
         Ok(spec)
@@ -679,6 +680,42 @@ impl OptimiseSpec {
         }
         Ok(())
     }
+}
+
+/// Parse the `family` section on its own, by its `kind`, so that an error
+/// inside it names its full path (serde's tagged enums buffer the section
+/// and lose it): `family.pairs[2].half_length: unknown field `inti``.
+fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
+    let Ok(serde_json::Value::Object(top)) = serde_json::from_str::<serde_json::Value>(text) else {
+        return Ok(()); // not an object: parse_json says why
+    };
+    let Some(family) = top.get("family").and_then(|f| f.as_object()) else {
+        return Ok(()); // missing or not an object: reported by the full parse
+    };
+    let fail = |field: String, message: String| Err(SpecError::invalid(origin, field, message));
+    let kinds = "expected \"symmetric\" or \"free\"";
+    let kind = match family.get("kind") {
+        None => return fail("family.kind".into(), format!("missing: {kinds}")),
+        Some(serde_json::Value::String(k)) => k.as_str(),
+        Some(other) => return fail("family.kind".into(), format!("{other}: {kinds}")),
+    };
+    let mut body = family.clone();
+    body.remove("kind");
+    let inner = serde_json::Value::Object(body);
+    let result = match kind {
+        "symmetric" => serde_path_to_error::deserialize::<_, SymmetricFamilySpec>(&inner).map(|_| ()),
+        "free" => serde_path_to_error::deserialize::<_, FreeFamilySpec>(&inner).map(|_| ()),
+        other => return fail("family.kind".into(), format!("unknown kind \"{other}\": {kinds}")),
+    };
+    result.or_else(|e| {
+        let path = e.path().to_string();
+        let field = if path.is_empty() || path == "." {
+            "family".to_string()
+        } else {
+            format!("family.{path}")
+        };
+        fail(field, e.into_inner().to_string())
+    })
 }
 
 impl FamilySpec {

@@ -15,6 +15,7 @@ use crate::design::Vec3;
 use crate::kernel::{detected_level, Positions, SimdLevel};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::{ColumnBuffer, WorkspaceKernel};
+use crate::workspace::summary::stats;
 
 /// Points evaluated per kernel batch (the scratch columns stay in cache).
 const BATCH: usize = 1024;
@@ -257,7 +258,10 @@ impl TaskGrid {
         (m.sigma_p, m.sigma_r) = match c.statistic {
             Statistic::Mean => (sum_p / n as f64, sum_r / n as f64),
             Statistic::Max => (max_p, max_r),
-            Statistic::P95 => (p95(&mut scratch.values_p), p95(&mut scratch.values_r)),
+            Statistic::P95 => {
+                let p95 = |v: &mut Vec<f64>| stats(v).map_or(0.0, |s| s.p95);
+                (p95(&mut scratch.values_p), p95(&mut scratch.values_r))
+            }
         };
         m
     }
@@ -287,16 +291,7 @@ impl TaskGrid {
                 vr.push(r.sigma_r);
             }
         }
-        let reduce = |v: &mut Vec<f64>| -> Option<f64> {
-            if v.is_empty() {
-                return None;
-            }
-            Some(match statistic {
-                Statistic::Mean => v.iter().sum::<f64>() / v.len() as f64,
-                Statistic::Max => v.iter().copied().fold(0.0, f64::max),
-                Statistic::P95 => p95(v),
-            })
-        };
+        let reduce = |v: &mut Vec<f64>| stats(v).map(|s| s.get(statistic));
         let (all_p, all_r) = (vp.len() == n, vr.len() == n);
         let with = |all_points| move |value| FiniteStatistic { value, all_points };
         (reduce(&mut vp).map(with(all_p)), reduce(&mut vr).map(with(all_r)))
@@ -312,19 +307,11 @@ pub struct FiniteStatistic {
     pub all_points: bool,
 }
 
-/// Nearest-rank 95th percentile by selection (`values` is reordered).
-fn p95(values: &mut [f64]) -> f64 {
-    let n = values.len();
-    let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
-    *values.select_nth_unstable_by(rank - 1, f64::total_cmp).1
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::bench::{bench_requirement, reference_design};
     use crate::pose::evaluate;
-    use crate::workspace::summary::stats;
 
     fn criteria(statistic: Statistic) -> TaskCriteria {
         TaskCriteria {

@@ -103,10 +103,19 @@ pub fn clarabel_margin_fn<'a>(
     let solvers = thread_local::ThreadLocal::new();
     move |_: usize, p: &crate::design::Vec3| {
         let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(set, limits)));
-        let g = crate::pose::PoseGeometry::at(design, p);
-        let m = crate::pose::m_matrix_pairs(design, &g.cables);
-        cell.borrow_mut().margin(&m).ok()
+        margin_at(&mut *cell.borrow_mut(), design, p).ok()
     }
+}
+
+/// The margin of `design` with P at `p` by `solver` (M of eq. 3 from the
+/// pose's pair cables).
+pub fn margin_at<S: TensionSolver + ?Sized>(
+    solver: &mut S,
+    design: &crate::design::Design,
+    p: &crate::design::Vec3,
+) -> Result<f64, FeasibilityError> {
+    let g = crate::pose::PoseGeometry::at(design, p);
+    solver.margin(&crate::pose::m_matrix_pairs(design, &g.cables))
 }
 
 /// Why a margin could not be computed.

@@ -67,6 +67,18 @@ pub struct Summary {
     pub min_pi_a_ratio: Option<Located>,
 }
 
+impl Stats {
+    /// The one a statistic names.
+    pub fn get(&self, statistic: crate::workspace::evaluator::Statistic) -> f64 {
+        use crate::workspace::evaluator::Statistic;
+        match statistic {
+            Statistic::Mean => self.mean,
+            Statistic::P95 => self.p95,
+            Statistic::Max => self.max,
+        }
+    }
+}
+
 /// Nearest-rank statistics by selection (no sort); `values` is reordered.
 pub fn stats(values: &mut [f64]) -> Option<Stats> {
     if values.is_empty() {
