@@ -44,7 +44,8 @@ enum Command {
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the design report into a folder.
     Schemas(SchemasArgs),
-    /// Measure the per-pose kernels on this machine (JSON on stdout).
+    /// Measure the kernels, the workspace summary and the optimiser's
+    /// objective on this machine (JSON on stdout).
     Bench(BenchArgs),
 }
 

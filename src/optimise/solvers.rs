@@ -178,6 +178,7 @@ fn thin(trace: Vec<f64>) -> (Vec<f64>, usize) {
 }
 
 /// The problem as argmin sees it: solver coordinates -> free values -> cost.
+#[derive(Clone, Copy)]
 struct Mapped<'a> {
     objective: &'a Objective,
     bounds: &'a Bounds,
@@ -342,14 +343,7 @@ fn nelder_mead(
             history: Vec::new(),
         };
         let left = (s.max_iterations - iterations) as u64;
-        let result = Executor::new(
-            Mapped {
-                objective,
-                bounds,
-                sine: true,
-            },
-            supervised,
-        )
+        let result = Executor::new(problem, supervised)
         .configure(|st| st.max_iters(left).counting(true))
         .add_observer(recorder.clone(), ObserverMode::Always)
         .run()
@@ -464,15 +458,10 @@ fn particle_swarm(
         .get_best_param()
         .map(|p| p.position.clone())
         .ok_or_else(|| "optimiser failed: the swarm has no best particle".to_string())?;
-    let mapped = Mapped {
-        objective,
-        bounds,
-        sine: false,
-    };
     Ok(StartRecord {
         start,
         initial: x0.to_vec(),
-        best: mapped.free(&best),
+        best: problem.free(&best),
         cost: state.get_best_cost(),
         iterations: state.get_iter() as usize,
         restarts: 0,
