@@ -39,9 +39,14 @@ run: build
 optimise: build
 	@$(MAKE) --no-print-directory $(OPT_REPORTS)
 
+# The report is written under a temporary name and moved into place only when
+# cspr finished (0, or 3: infeasible): an interrupted run leaves no report
+# that a later make would take as up to date, however make itself was stopped.
 reports/%.json: designs/%.json $(BIN)
 	@mkdir -p reports
-	$(BIN) optimise $< --out $@ || [ $$? -eq 3 ]
+	@rm -f $@.part
+	$(BIN) optimise $< --out $@.part --plots $(basename $@); code=$$?; \
+	if [ $$code -eq 0 ] || [ $$code -eq 3 ]; then mv -f $@.part $@; else rm -f $@.part; exit $$code; fi
 
 # Regenerate the JSON Schemas in schemas/ from the Rust types (a test checks
 # that the committed files match).

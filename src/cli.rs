@@ -196,6 +196,9 @@ pub enum CliError {
     /// anything else, already worded for the user
     #[error("{0}")]
     Other(String),
+    /// a command line that cannot work (exit code 2), already worded
+    #[error("{0}")]
+    Usage(String),
 }
 
 /// Run the command line; returns the process exit code.
@@ -221,7 +224,11 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            1
+            if matches!(e, CliError::Usage(_)) {
+                2
+            } else {
+                1
+            }
         }
     }
 }
@@ -541,11 +548,23 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
             out.display()
         )));
     }
+    if same_file(&out, &args.spec) {
+        return Err(CliError::Usage(format!(
+            "{}: the report would overwrite its own spec: give --out another file",
+            out.display()
+        )));
+    }
     let plots = (!args.no_plots).then(|| args.plots.clone().unwrap_or_else(|| out.with_extension("")));
     if let Some(dir) = &plots {
         if dir == &out {
             return Err(CliError::Other(format!(
                 "{}: the plot folder would be the report itself: give --plots DIR or an --out ending in .json",
+                dir.display()
+            )));
+        }
+        if same_file(dir, &args.spec) {
+            return Err(CliError::Usage(format!(
+                "{}: the plot folder is the spec itself: give --plots DIR",
                 dir.display()
             )));
         }
@@ -619,20 +638,35 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
     }
     crate::io::write_atomic(&out, to_json(&report).as_bytes())?;
     let o = &report.objective;
+    let initial = if report.initial_constraints.all_hold() {
+        format!("{:.6}", o.initial.objective)
+    } else {
+        format!(
+            "{:.6}, infeasible: cost {:.6} with its penalty",
+            o.initial.objective, o.initial.cost
+        )
+    };
     eprintln!(
-        "{}: objective {:.6} from {:.6} at the initial design (sigma_r x {:.4}, sigma_p x {:.4}); {}{}; {} evaluations \
-         in {:.2} s -> {}",
+        "{}: objective {:.6} (initial design {initial}); sigma_r x {:.4}, sigma_p x {:.4}; {}{}; {} evaluations, \
+         search {:.2} s, run {:.2} s -> {}",
         report.name,
         o.optimum.objective,
-        o.initial.objective,
         o.optimum.sigma_r_ratio,
         o.optimum.sigma_p_ratio,
         if report.feasible { "feasible" } else { "INFEASIBLE" },
         if report.interrupted { ", interrupted" } else { "" },
         report.evaluations,
         report.search_s,
+        report.elapsed_s,
         out.display()
     );
+    if !report.converged && !report.interrupted {
+        eprintln!(
+            "warning: every start stopped at optimiser.max_iterations = {} before its cost settled: the result may \
+             not be converged (raise max_iterations, or try the other method)",
+            report.solver.max_iterations
+        );
+    }
     if report.interrupted {
         return Ok(EXIT_INTERRUPTED);
     }
@@ -689,6 +723,15 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
     }
     let report = crate::bench::run(args.poses);
     emit(&to_json(&report), None)
+}
+
+/// True when both paths name the same existing file or folder (through
+/// symlinks and other spellings).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 /// Fail early, before a long computation, when an output's folder does not

@@ -328,6 +328,18 @@ impl SpecError {
 /// top level must be a JSON object (serde would also take an array of the
 /// fields in order, which no one writes on purpose).
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, SpecError> {
+    parse_json_with_sections(text, origin, &[])
+}
+
+/// [`parse_json`], insisting also that the nested sections at these dotted
+/// paths, where present, are JSON objects (serde's derived readers would
+/// take an array of the fields in order there too). Syntax errors are
+/// reported as such (with line and column), before any field is read.
+pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
+    text: &str,
+    origin: &str,
+    sections: &[&str],
+) -> Result<T, SpecError> {
     let fail = |message: String| SpecError::Json {
         path: origin.to_string(),
         message,
@@ -335,40 +347,37 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> R
     if text.trim().is_empty() {
         return Err(fail("file is empty: expected a JSON object {...}".into()));
     }
-    if !text.trim_start().starts_with('{') {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| fail(format!("not valid JSON: {e}")))?;
-        let found = match value {
-            serde_json::Value::Array(_) => "an array",
-            serde_json::Value::String(_) => "a string",
-            serde_json::Value::Number(_) => "a number",
-            serde_json::Value::Bool(_) => "a boolean",
-            _ => "null",
-        };
+    let value: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(e) => {
+            // a value that does not fit (a number out of range) has a field;
+            // a syntax error has only a place (serde's path would end in `?`)
+            let de = &mut serde_json::Deserializer::from_str(text);
+            if let Err(typed) = serde_path_to_error::deserialize::<_, T>(&mut *de) {
+                let path = typed.path().to_string();
+                if !(path.is_empty() || path == "." || path.ends_with('?')) {
+                    return Err(fail(format!("{path}: {}", typed.into_inner())));
+                }
+            }
+            return Err(fail(format!(
+                "not valid JSON: {e} (JSON has no NaN, Infinity, comments or trailing commas)"
+            )));
+        }
+    };
+    let found = match &value {
+        serde_json::Value::Object(_) => None,
+        serde_json::Value::Array(_) => Some("an array"),
+        serde_json::Value::String(_) => Some("a string"),
+        serde_json::Value::Number(_) => Some("a number"),
+        serde_json::Value::Bool(_) => Some("a boolean"),
+        serde_json::Value::Null => Some("null"),
+    };
+    if let Some(found) = found {
         return Err(fail(format!(
             "expected a JSON object {{...}} at the top level, found {found}"
         )));
     }
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let parsed: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        fail(if path.is_empty() || path == "." {
-            inner.to_string()
-        } else {
-            format!("{path}: {inner}")
-        })
-    })?;
-    de.end().map_err(|e| fail(format!("not valid JSON: {e}")))?;
-    Ok(parsed)
-}
-
-/// serde's derived readers also take an array (of the fields in order) for a
-/// nested section: insist on JSON objects at these dotted paths, as the
-/// formats say.
-pub fn require_objects(text: &str, paths: &[&str], origin: &str) -> Result<(), SpecError> {
-    let value: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| SpecError::invalid(origin, "", e.to_string()))?;
-    for path in paths {
+    for path in sections {
         let mut v = Some(&value);
         for key in path.split('.') {
             v = v.and_then(|x| x.get(key));
@@ -381,7 +390,17 @@ pub fn require_objects(text: &str, paths: &[&str], origin: &str) -> Result<(), S
             ));
         }
     }
-    Ok(())
+    // from the text (not the value), so that errors keep their line and column
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        fail(if path.is_empty() || path == "." {
+            inner.to_string()
+        } else {
+            format!("{path}: {inner}")
+        })
+    })
 }
 
 /// Read a file as UTF-8 text.
@@ -423,13 +442,11 @@ impl DesignSpec {
                 ));
             }
         }
-        let spec: DesignSpec = parse_json(text, origin)?;
-        require_objects(
+        parse_json_with_sections(
             text,
-            &["workspace", "workspace.box", "tension_limits", "wrench_set"],
             origin,
-        )?;
-        Ok(spec)
+            &["workspace", "workspace.box", "tension_limits", "wrench_set"],
+        )
     }
 
     /// Gravity in m/s^2 (the default when omitted).

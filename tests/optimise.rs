@@ -604,6 +604,24 @@ fn installation_space_and_statistics_through_the_binary() {
     }
 }
 
+/// A search cut short by max_iterations says so: `converged` false and a
+/// warning; a converged one neither.
+#[test]
+fn unconverged_searches_are_flagged() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let r = optimise_ok(dir.path(), &spec, "settled");
+    assert_eq!(r["converged"], true);
+    spec["optimiser"]["max_iterations"] = json!(3);
+    let (o, r) = optimise(dir.path(), &spec, "short", &["--no-plots"]);
+    assert_eq!(r["converged"], false);
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("may not be converged") && err.contains("max_iterations = 3"),
+        "{err}"
+    );
+}
+
 /// Without --out the report goes to reports/STEM.json, plots in reports/STEM/.
 #[test]
 fn default_output_is_reports_stem() {
@@ -748,6 +766,7 @@ fn interrupt_during_the_recheck_is_honoured() {
     assert_eq!(r["trace"][0]["termination"], "maximum iterations reached");
     assert_eq!(r["clarabel_check"]["complete"], false);
     assert!(r["clarabel_check"]["holds"].is_null());
+    assert_eq!(r["feasible"], false, "an unchecked optimum is not reported feasible");
 }
 
 // ---------------------------------------------------------- rejections
@@ -991,6 +1010,50 @@ fn bad_specs_are_rejected_with_the_field_named() {
     ] {
         assert_eq!(run(&args).status.code(), Some(2), "{args:?}");
     }
+    // the report may not overwrite its spec (also through another spelling)
+    let spec_copy = write_json(dir.path(), "mine.json", &good);
+    let before = std::fs::read(&spec_copy).unwrap();
+    for out in [spec_copy.clone(), dir.path().join(".").join("mine.json")] {
+        let o = run(&[
+            OsStr::new("optimise"),
+            spec_copy.as_os_str(),
+            OsStr::new("--out"),
+            out.as_os_str(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("overwrite its own spec"),
+            "{}",
+            text(&o.stderr)
+        );
+    }
+    let reports = dir.path().join("reports");
+    std::fs::create_dir_all(&reports).unwrap();
+    let inside = write_json(&reports, "mine.json", &good);
+    let o = Command::new(BIN)
+        .current_dir(dir.path())
+        .args([OsStr::new("optimise"), OsStr::new("reports/mine.json")])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert_eq!(std::fs::read(&spec_copy).unwrap(), before);
+    assert_eq!(read_json(&inside), good);
+    // a report given as a spec, a syntax error
+    let (_, report) = optimise(dir.path(), &good, "made", &["--no-plots"]);
+    let report_path = write_json(dir.path(), "made-again.json", &report);
+    let o = run(&[OsStr::new("optimise"), report_path.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("this is a design report"),
+        "{}",
+        text(&o.stderr)
+    );
+    let broken = dir.path().join("comma.json");
+    std::fs::write(&broken, r#"{"name": "x", "optimiser": {"starts": 2,}}"#).unwrap();
+    let o = run(&[OsStr::new("optimise"), broken.as_os_str()]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err.contains("not valid JSON") && !err.contains('?'), "{err}");
     // an output folder that does not exist fails before the search
     let o = run(&[
         OsStr::new("optimise"),

@@ -116,7 +116,7 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
     let cost = LinePlot {
         title: format!("{}: convergence ({method}, {} evaluations)", r.name, r.evaluations),
         x_label: "iteration".into(),
-        y_label: "best cost (1 = initial design)".into(),
+        y_label: "best cost (objective + penalty)".into(),
         series: series(false),
         log_y: true,
         equal_aspect: false,

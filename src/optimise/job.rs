@@ -15,7 +15,7 @@ use crate::design::Design;
 use crate::kernel::detected_level;
 use crate::optimise::constraints;
 use crate::optimise::objective::{Evaluation, Objective};
-use crate::optimise::solvers::SolverSettings;
+use crate::optimise::solvers::{SolverSettings, CONVERGED};
 use crate::optimise::{optimise, Outcome};
 use crate::report::optimise::{
     ClarabelCheck, FreeParameter, NamedValues, ObjectiveReport, ObjectiveTerms, OptimiseReport, SpecInfo, ToolInfo,
@@ -210,7 +210,7 @@ pub fn clarabel_check(
         min_tension_margin: all.min.map(|b| b.0),
         min_tension_margin_at: all.min.map(|b| grid.point(b.1).into()),
         unsolved: all.unsolved,
-        largest_difference: all.difference,
+        largest_difference: all.min.map(|_| all.difference),
         holds: complete.then(|| constraints::margin_rule(all.min.map(|b| b.0), all.unsolved, min_margin, req.explicit)),
     }
 }
@@ -283,7 +283,8 @@ fn assemble(
         })
         .collect();
     let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
-    let feasible = constraints.all_hold() && clarabel.holds != Some(false);
+    let feasible = constraints.all_hold() && clarabel.holds == Some(true);
+    let converged = outcome.starts[outcome.best_start].termination == CONVERGED;
     OptimiseReport {
         schema_version: SCHEMA_VERSION,
         tool: ToolInfo::this(),
@@ -299,6 +300,7 @@ fn assemble(
         family: spec.family.kind().into(),
         interrupted: outcome.interrupted,
         feasible,
+        converged,
         evaluations: outcome.evaluations,
         elapsed_s: 0.0,
         search_s: outcome.search_s,

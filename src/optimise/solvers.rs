@@ -156,8 +156,8 @@ pub struct StartRecord {
     pub evaluations: u64,
     /// why it stopped
     pub termination: String,
-    /// the best cost so far after each iteration (entry 0: before the
-    /// first), every `trace_stride`-th iteration when there are more than
+    /// the best cost so far after each iteration (entry 0: the best of the
+    /// initial simplex or swarm), every `trace_stride`-th iteration when there are more than
     /// 10 000 (the last one always)
     pub trace: Vec<f64>,
     /// iterations between trace entries (1: every iteration)
@@ -280,11 +280,14 @@ impl Trace {
     }
 }
 
+/// The termination text of a start whose cost settled to the tolerance.
+pub const CONVERGED: &str = "converged (cost change below tolerance)";
+
 fn reason_text(r: Option<&TerminationReason>) -> String {
     match r {
         Some(TerminationReason::Interrupt) => "interrupted".into(),
         Some(TerminationReason::MaxItersReached) => "maximum iterations reached".into(),
-        Some(TerminationReason::SolverConverged) => "converged (cost change below tolerance)".into(),
+        Some(TerminationReason::SolverConverged) => CONVERGED.into(),
         Some(other) => other.text().to_string(),
         None => "not terminated".into(),
     }
@@ -344,10 +347,10 @@ fn nelder_mead(
         };
         let left = (s.max_iterations - iterations) as u64;
         let result = Executor::new(problem, supervised)
-        .configure(|st| st.max_iters(left).counting(true))
-        .add_observer(recorder.clone(), ObserverMode::Always)
-        .run()
-        .map_err(to_argmin)?;
+            .configure(|st| st.max_iters(left).counting(true))
+            .add_observer(recorder.clone(), ObserverMode::Always)
+            .run()
+            .map_err(to_argmin)?;
         let state = result.state();
         let part = recorder.take();
         match (trace.last_mut(), part.split_first()) {

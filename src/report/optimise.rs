@@ -39,9 +39,12 @@ pub struct OptimiseReport {
     pub family: String,
     /// the search was stopped by Ctrl-C / SIGTERM: the design is the best found so far
     pub interrupted: bool,
-    /// every constraint holds at the optimum (and Clarabel's recheck, where
-    /// complete, agrees)
+    /// every constraint holds at the optimum and Clarabel's recheck is
+    /// complete and agrees (false when an interrupt cut the recheck short)
     pub feasible: bool,
+    /// the best start ended because its cost settled (to `solver.tolerance`),
+    /// not at `solver.max_iterations` or by an interrupt
+    pub converged: bool,
     /// objective evaluations of the search
     pub evaluations: u64,
     /// wall-clock time of the whole run, s (timing: differs between runs)
@@ -224,8 +227,9 @@ pub struct ClarabelCheck {
     pub min_tension_margin_at: Option<[f64; 3]>,
     /// non-singular points the LP could not solve
     pub unsolved: usize,
-    /// largest |Clarabel - closed form| margin difference over the solved points, N
-    pub largest_difference: f64,
+    /// largest |Clarabel - closed form| margin difference over the solved
+    /// points, N (null when no point was solved)
+    pub largest_difference: Option<f64>,
     /// the tension constraint holds by the LP's margins too (null when the
     /// recheck is not complete)
     pub holds: Option<bool>,

@@ -12,7 +12,7 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::{
-    check_box, parse_json, point3, read_text, require_objects, BoxSpec, DesignSpec, SpecError, TensionLimitsSpec, Unit,
+    check_box, parse_json_with_sections, point3, read_text, BoxSpec, DesignSpec, SpecError, TensionLimitsSpec, Unit,
     WorkspaceSpec, WrenchSetSpec,
 };
 use crate::defaults::{
@@ -459,19 +459,28 @@ impl OptimiseSpec {
     /// exit and attachment points, no family) gets a message that says so.
     pub fn from_json(text: &str, origin: &str) -> Result<Self, SpecError> {
         if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            if value.get("schema_version").is_some() && value.get("design").is_some() {
+                let spec = value.pointer("/spec/path").and_then(|p| p.as_str()).unwrap_or("?");
+                return Err(SpecError::invalid(
+                    origin,
+                    "schema_version",
+                    format!(
+                        "this is a design report of cspr optimise, not an optimisation spec: it was made from {spec}; \
+                         run cspr optimise on that spec (cspr analyse and cspr workspace read this report as it is)"
+                    ),
+                ));
+            }
             if value.get("family").is_none() && value.get("exit_points").is_some() {
                 return Err(SpecError::invalid(
                     origin,
                     "family",
                     "missing: this is a design spec (exit_points, attachment_points); an optimisation spec has a \
-                     \"family\" section instead (README, \"Optimisation spec\")",
+                     \"family\" section instead (README, \"The optimisation spec\")",
                 ));
             }
         }
         check_family(text, origin)?;
-        let spec: OptimiseSpec = parse_json(text, origin)?;
-        require_objects(text, OBJECT_SECTIONS, origin)?;
-        Ok(spec)
+        parse_json_with_sections(text, origin, OBJECT_SECTIONS)
     }
 
     /// Gravity in m/s^2 (the default when omitted).
