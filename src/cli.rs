@@ -51,7 +51,7 @@ enum Command {
 
 #[derive(Debug, Args)]
 struct SchemasArgs {
-    /// Folder to write the *.schema.json files into (must exist).
+    /// Folder to write the *.schema.json files into (made when missing).
     #[arg(long, value_name = "DIR")]
     out_dir: PathBuf,
 }
@@ -190,6 +190,9 @@ pub enum CliError {
     /// output could not be written
     #[error(transparent)]
     Write(#[from] crate::io::WriteError),
+    /// outputs refused before the work
+    #[error(transparent)]
+    Output(#[from] crate::io::OutputError),
     /// a plot could not be drawn
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
@@ -211,12 +214,13 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             return code;
         }
     };
+    let signals = Signals::install();
     let result = match cli.command {
         Command::Analyse(a) => analyse(a).map(|_| 0),
         Command::Workspace(w) => workspace(w).map(|_| 0),
         Command::Profile(p) => profile(p).map(|_| 0),
         Command::Map(m) => map(m).map(|_| 0),
-        Command::Optimise(o) => optimise(o),
+        Command::Optimise(o) => optimise(o, &signals),
         Command::Schemas(a) => schemas(a).map(|_| 0),
         Command::Bench(b) => bench(b).map(|_| 0),
     };
@@ -224,12 +228,98 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            if matches!(e, CliError::Usage(_)) {
+            if matches!(
+                e,
+                CliError::Usage(_) | CliError::Output(crate::io::OutputError::Usage(_))
+            ) {
                 2
             } else {
                 1
             }
         }
+    }
+}
+
+/// Ctrl-C and SIGTERM, for every command: the temporary files of outputs not
+/// yet written are removed and the process exits with 130; except while a
+/// command has asked for a graceful stop (the optimiser's search), when the
+/// first signal only sets `interrupt` and a second one exits.
+struct Signals {
+    interrupt: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    graceful: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Signals {
+    fn install() -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::Arc;
+        let s = Signals {
+            interrupt: Arc::new(AtomicBool::new(false)),
+            graceful: Arc::new(AtomicBool::new(false)),
+        };
+        let (interrupt, graceful) = (s.interrupt.clone(), s.graceful.clone());
+        let _ = ctrlc::set_handler(move || {
+            if graceful.load(Ordering::SeqCst) && !interrupt.swap(true, Ordering::SeqCst) {
+                eprintln!("\ninterrupted: stopping and writing the best design so far (again to quit at once)");
+                return;
+            }
+            crate::io::remove_live_temporaries();
+            std::process::exit(EXIT_INTERRUPTED);
+        });
+        s
+    }
+}
+
+/// The outputs of a command: staged while it runs, written together at the
+/// end; the JSON report to its `--out` file, or to stdout after the files.
+struct Outputs {
+    staging: crate::io::Staging,
+}
+
+impl Outputs {
+    /// Check every output before the work (see [`crate::io::plan`]).
+    fn plan(inputs: &[&Path], outputs: &[crate::io::Output<'_>]) -> Result<Self, CliError> {
+        crate::io::plan(inputs, outputs)?;
+        Ok(Outputs {
+            staging: crate::io::Staging::new(),
+        })
+    }
+
+    /// Stage rendered files (a folder output's files: the folder may be new).
+    fn put_files(&mut self, files: &crate::figures::Rendered) -> Result<(), CliError> {
+        for (path, bytes) in files {
+            self.staging.put_in_new_folder(path, bytes)?;
+        }
+        Ok(())
+    }
+
+    /// Stage `text` for `out`, commit everything, then print `text` to
+    /// stdout when there is no `out`.
+    fn finish(mut self, text: &str, out: Option<&Path>) -> Result<(), CliError> {
+        if let Some(path) = out {
+            self.staging.put(path, text.as_bytes())?;
+        }
+        self.staging.commit()?;
+        match out {
+            Some(_) => Ok(()),
+            None => {
+                use std::io::Write;
+                let mut stdout = std::io::stdout().lock();
+                stdout
+                    .write_all(text.as_bytes())
+                    .and_then(|_| stdout.flush())
+                    .map_err(|e| CliError::Other(format!("stdout: {e}")))
+            }
+        }
+    }
+}
+
+/// A file output.
+fn file<'a>(flag: &'a str, path: &'a Path) -> crate::io::Output<'a> {
+    crate::io::Output {
+        flag,
+        path,
+        target: crate::io::Target::File,
     }
 }
 
@@ -240,6 +330,11 @@ pub fn load_design(path: &Path) -> Result<Design, CliError> {
 }
 
 fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
+    let inputs: Vec<&Path> = std::iter::once(args.design.as_path())
+        .chain(args.points.as_deref())
+        .collect();
+    let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
+    let outputs = Outputs::plan(&inputs, &outs)?;
     let design = load_design(&args.design)?;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
@@ -261,7 +356,7 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
             report.poses[i].position
         )));
     }
-    emit(&to_json(&report), args.out.as_deref())
+    outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
 /// Parse `k` comma-separated numbers from a flag.
@@ -348,9 +443,11 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         max: max.into(),
         n,
     };
-    for path in [&args.out, &args.grid_out].into_iter().flatten() {
-        check_output_folder(path)?;
-    }
+    let outs: Vec<_> = [("--out", &args.out), ("--grid-out", &args.grid_out)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
+        .collect();
+    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     if args.grid_out.is_some() && grid.len() > MAX_GRID_OUT_POINTS {
         return Err(SpecError::invalid(
             "command line",
@@ -410,9 +507,9 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     // everything is computed before anything is written
     let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit, req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
-        crate::io::write_atomic(path, csv.as_bytes())?;
+        outputs.staging.put(path, csv.as_bytes())?;
     }
-    emit(&to_json(&report), args.out.as_deref())
+    outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
 fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
@@ -428,10 +525,20 @@ fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
 }
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
-    let design = load_design(&args.design)?;
-    for path in [&args.out, &args.plot].into_iter().flatten() {
-        check_output_folder(path)?;
+    if let Some(p) = &args.plot {
+        if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("svg")) {
+            return Err(CliError::Usage(format!(
+                "--plot {}: profiles are drawn as SVG: give a file name ending in .svg",
+                p.display()
+            )));
+        }
     }
+    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
+        .collect();
+    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
+    let design = load_design(&args.design)?;
     let (x, y) = (finite(args.x, "--x")?, finite(args.y, "--y")?);
     let (z0, z1) = (finite(args.z_min, "--z-min")?, finite(args.z_max, "--z-max")?);
     if z0 >= z1 {
@@ -453,9 +560,10 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     let p = crate::workspace::profile::profile(&design, x, y, z0, z1, args.n);
     let report = crate::report::ProfileReport::new(&design, p);
     if let Some(path) = &args.plot {
-        crate::figures::profile_plot(path, &report, design.unit)?;
+        let svg = crate::figures::profile_plot(path, &report, design.unit)?;
+        outputs.staging.put(path, svg.as_bytes())?;
     }
-    emit(&to_json(&report), args.out.as_deref())
+    outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
 fn map(args: MapArgs) -> Result<(), CliError> {
@@ -465,9 +573,26 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     let design = Design::from_spec(&spec, &origin)?;
     let req = task::Requirement::from_spec(&spec, &design, &origin)?;
     let z = finite(args.z, "--z")?;
-    if let Some(path) = &args.out {
-        check_output_folder(path)?;
+    if let Some(p) = &args.plot {
+        if p.extension()
+            .is_some_and(|e| ["png", "svg"].iter().any(|x| e.eq_ignore_ascii_case(x)))
+        {
+            return Err(CliError::Usage(format!(
+                "--plot {}: map writes two images ({}) into a folder: give the folder",
+                p.display(),
+                crate::figures::MAP_FILES.join(", ")
+            )));
+        }
     }
+    let mut outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
+    if let Some(p) = &args.plot {
+        outs.push(crate::io::Output {
+            flag: "--plot",
+            path: p,
+            target: crate::io::Target::Folder(&crate::figures::MAP_FILES),
+        });
+    }
+    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let (x, y) = match (&args.box2d, task::grid_from_spec(&spec, &origin)?) {
         (Some(b), _) => {
             let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
@@ -500,12 +625,10 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     let kernel = WorkspaceKernel::new(&design, &req);
     let m = crate::workspace::map::slice_map(&design, &kernel, z, x, y, (n[0], n[1]));
     if let Some(dir) = &args.plot {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))?;
-        crate::figures::map_plots(dir, &design, &m, req.explicit)?;
+        outputs.put_files(&crate::figures::map_plots(dir, &design, &m, req.explicit)?)?;
     }
     let report = crate::report::MapReport::new(&design, &m, req.explicit);
-    emit(&to_json(&report), args.out.as_deref())
+    outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
 /// Exit code of `cspr optimise` when the best design found violates a
@@ -516,78 +639,50 @@ pub const EXIT_INFEASIBLE: i32 = 3;
 /// (the report of the best design so far is written, `"interrupted": true`).
 pub const EXIT_INTERRUPTED: i32 = 130;
 
-fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
+fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     use crate::optimise::job::{self, JobError, Stage};
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
+    use std::sync::atomic::Ordering;
 
     let origin = args.spec.display().to_string();
-    let text = crate::spec::read_text(&args.spec)?;
-    let spec = job::parse_spec(&text, &origin, args.seed)?;
-    // every output is checked before the search
     let out = match &args.out {
-        Some(p) => {
-            check_output_folder(p)?;
-            p.clone()
-        }
+        Some(p) => p.clone(),
         None => {
             let stem = args
                 .spec
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "design".into());
-            std::fs::create_dir_all("reports")
-                .map_err(|e| CliError::Other(format!("reports: cannot create folder: {e}")))?;
             PathBuf::from("reports").join(format!("{stem}.json"))
         }
     };
-    if out.is_dir() {
-        return Err(CliError::Other(format!(
-            "{}: --out: is a folder; give the report's file name (e.g. {}/REPORT.json)",
-            out.display(),
-            out.display()
-        )));
-    }
-    if same_file(&out, &args.spec) {
-        return Err(CliError::Usage(format!(
-            "{}: the report would overwrite its own spec: give --out another file",
-            out.display()
-        )));
-    }
     let plots = (!args.no_plots).then(|| args.plots.clone().unwrap_or_else(|| out.with_extension("")));
-    if let Some(dir) = &plots {
-        if dir == &out {
-            return Err(CliError::Other(format!(
-                "{}: the plot folder would be the report itself: give --plots DIR or an --out ending in .json",
-                dir.display()
-            )));
-        }
-        if same_file(dir, &args.spec) {
-            return Err(CliError::Usage(format!(
-                "{}: the plot folder is the spec itself: give --plots DIR",
-                dir.display()
-            )));
-        }
-        if dir.exists() && !dir.is_dir() {
-            return Err(CliError::Other(format!(
-                "{}: --plots: exists and is not a folder",
-                dir.display()
-            )));
-        }
-        check_output_folder(dir)?;
+    if plots.as_ref() == Some(&out) {
+        return Err(CliError::Usage(format!(
+            "{}: the plot folder would be the report itself: give --plots DIR or an --out ending in .json",
+            out.display()
+        )));
     }
-    // Ctrl-C / SIGTERM: the first stops the search (the best design so far is
-    // still written), a second one exits at once
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        let _ = ctrlc::set_handler(move || {
-            if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(EXIT_INTERRUPTED);
-            }
-            eprintln!("\ninterrupted: stopping and writing the best design so far (again to quit at once)");
+    if args.out.is_none() {
+        // the default folder
+        std::fs::create_dir_all("reports")
+            .map_err(|e| CliError::Other(format!("reports: cannot create folder: {e}")))?;
+    }
+    // every output is checked before the search
+    let mut outs = vec![file("--out", &out)];
+    if let Some(dir) = &plots {
+        outs.push(crate::io::Output {
+            flag: "--plots",
+            path: dir,
+            target: crate::io::Target::Folder(&crate::figures::optimise::OPTIMISE_FILES),
         });
     }
+    let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
+    let text = crate::spec::read_text(&args.spec)?;
+    let spec = job::parse_spec(&text, &origin, args.seed)?;
+    // Ctrl-C / SIGTERM: the first stops the search (the best design so far is
+    // still written), a second one exits at once
+    signals.graceful.store(true, Ordering::SeqCst);
+    let interrupt = &signals.interrupt;
     let bar = spinner();
     let progress = {
         let bar = bar.clone();
@@ -600,7 +695,7 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
             }
         }
     };
-    let job = job::run(&spec, &text, &origin, &interrupt, progress).map_err(|e| match e {
+    let job = job::run(&spec, &text, &origin, interrupt, progress).map_err(|e| match e {
         JobError::Spec(s) => CliError::Spec(s),
         JobError::Failed(m) => CliError::Other(m),
     })?;
@@ -609,11 +704,9 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
     }
     let mut report = job.report.clone();
     if let Some(dir) = &plots {
-        let drawn = std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Other(format!("{}: cannot create folder: {e}", dir.display())))
-            .and_then(|_| Ok(crate::figures::optimise::optimise_plots(dir, &job)?));
-        match drawn {
-            Ok(files) => {
+        match crate::figures::optimise::optimise_plots(dir, &job) {
+            Ok((files, rendered)) => {
+                outputs.put_files(&rendered)?;
                 let folder = dir
                     .strip_prefix(out.parent().unwrap_or(Path::new("")))
                     .unwrap_or(dir)
@@ -636,7 +729,9 @@ fn optimise(args: OptimiseArgs) -> Result<i32, CliError> {
             "internal error: the report has a non-finite value at {path}; nothing written"
         )));
     }
-    crate::io::write_atomic(&out, to_json(&report).as_bytes())?;
+    // the report and its plots appear together; a second Ctrl-C now would
+    // find no temporary file left behind
+    outputs.finish(&to_json(&report), Some(&out))?;
     let o = &report.objective;
     let initial = if report.initial_constraints.all_hold() {
         format!("{:.6}", o.initial.objective)
@@ -700,16 +795,20 @@ fn spinner() -> Option<indicatif::ProgressBar> {
 }
 
 fn schemas(args: SchemasArgs) -> Result<(), CliError> {
-    if !args.out_dir.is_dir() {
-        return Err(CliError::Other(format!(
-            "{}: --out-dir: not a folder (create it first)",
-            args.out_dir.display()
-        )));
+    let all = crate::schemas::all();
+    let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
+    let target = crate::io::Output {
+        flag: "--out-dir",
+        path: &args.out_dir,
+        target: crate::io::Target::Folder(&names),
+    };
+    let mut outputs = Outputs::plan(&[], &[target])?;
+    for (name, text) in &all {
+        outputs
+            .staging
+            .put_in_new_folder(&args.out_dir.join(name), text.as_bytes())?;
     }
-    for (name, text) in crate::schemas::all() {
-        crate::io::write_atomic(&args.out_dir.join(name), text.as_bytes())?;
-    }
-    Ok(())
+    outputs.finish("", None)
 }
 
 fn bench(args: BenchArgs) -> Result<(), CliError> {
@@ -722,47 +821,5 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
         .into());
     }
     let report = crate::bench::run(args.poses);
-    emit(&to_json(&report), None)
-}
-
-/// True when both paths name the same existing file or folder (through
-/// symlinks and other spellings).
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
-
-/// Fail early, before a long computation, when an output's folder does not
-/// exist.
-fn check_output_folder(path: &Path) -> Result<(), CliError> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if dir.is_dir() {
-        Ok(())
-    } else {
-        Err(CliError::Other(format!(
-            "{}: cannot write output: folder {} does not exist",
-            path.display(),
-            dir.display()
-        )))
-    }
-}
-
-/// Print to stdout, or write the file atomically.
-fn emit(text: &str, out: Option<&Path>) -> Result<(), CliError> {
-    match out {
-        Some(path) => Ok(crate::io::write_atomic(path, text.as_bytes())?),
-        None => {
-            use std::io::Write;
-            let mut stdout = std::io::stdout().lock();
-            stdout
-                .write_all(text.as_bytes())
-                .and_then(|_| stdout.flush())
-                .map_err(|e| CliError::Other(format!("stdout: {e}")))
-        }
-    }
+    Outputs::plan(&[], &[])?.finish(&to_json(&report), None)
 }

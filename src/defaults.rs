@@ -70,6 +70,15 @@ pub const SIGMA_CAP: f64 = 1e4;
 /// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
 pub const MAX_BENCH_POSES: usize = 20_000_000;
 
+/// Largest input file (spec, points file) read, bytes: 64 MiB. Real specs
+/// are a few kB; this keeps a wrong path (a log, /dev/zero) from filling the
+/// memory.
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Most positions `cspr analyse` evaluates in one run (its full per-pose
+/// report is ~3 kB each: ~3 GB at this cap).
+pub const MAX_ANALYSE_POINTS: usize = 1_000_000;
+
 /// Most grid points `--grid-out` writes (a CSV of about 2 GB).
 pub const MAX_GRID_OUT_POINTS: usize = 20_000_000;
 

@@ -3,10 +3,10 @@
 //!
 //! Text is rendered with the DejaVu Sans font embedded in the binary
 //! (`assets/DejaVuSans.ttf`, registered at run time with plotters' ab_glyph
-//! backend), so no system font is needed. Every file is written atomically:
-//! PNGs are rendered to a temporary file in the target's folder and renamed,
-//! SVGs are rendered to a string and written with [`crate::io::write_atomic`],
-//! so a failed run never leaves a partial file.
+//! backend), so no system font is needed. Plots are rendered to bytes (PNG
+//! encoded in memory, SVG as a string); the caller writes them with the rest
+//! of a run's outputs ([`crate::io::Staging`]), so a failed run leaves no
+//! partial file. `path` arguments name the target in error messages only.
 //!
 //! Everything that is drawn inside a plot area (cells, contours, series,
 //! markers) is drawn by this module in pixel space and clipped to the plot
@@ -197,8 +197,9 @@ pub enum PlotError {
 // public entry points
 // ---------------------------------------------------------------------------
 
-/// Render `map` as a PNG of `size` (width, height) pixels to `path`.
-pub fn heatmap_png(path: &Path, map: &Heatmap, size: (u32, u32)) -> Result<(), PlotError> {
+/// Render `map` as the bytes of a PNG of `size` (width, height) pixels
+/// (`path` names it in errors).
+pub fn heatmap_png(path: &Path, map: &Heatmap, size: (u32, u32)) -> Result<Vec<u8>, PlotError> {
     let invalid = |reason: String| PlotError::Invalid {
         path: path.display().to_string(),
         reason,
@@ -206,24 +207,25 @@ pub fn heatmap_png(path: &Path, map: &Heatmap, size: (u32, u32)) -> Result<(), P
     check_size(size).map_err(invalid)?;
     validate_heatmap(map).map_err(invalid)?;
     ensure_font(path)?;
-    write_png_atomic(path, size, |root| draw_heatmap(root, map))
+    render_png(path, size, |root| draw_heatmap(root, map))
 }
 
-/// Render `plot` as an SVG of `size` (width, height) pixels to `path`.
-pub fn line_svg(path: &Path, plot: &LinePlot, size: (u32, u32)) -> Result<(), PlotError> {
+/// Render `plot` as an SVG of `size` (width, height) pixels (`path` names
+/// it in errors).
+pub fn line_svg(path: &Path, plot: &LinePlot, size: (u32, u32)) -> Result<String, PlotError> {
     line_svgs_stacked(path, std::slice::from_ref(plot), size)
 }
 
 /// Render `plots` as panels one above the other (each gets an equal share of
 /// the height of `size`) into one SVG at `path`, like the paper's Fig. 3
 /// (rotational sensitivity on top, translational below).
-pub fn line_svgs_stacked(path: &Path, plots: &[LinePlot], size: (u32, u32)) -> Result<(), PlotError> {
+pub fn line_svgs_stacked(path: &Path, plots: &[LinePlot], size: (u32, u32)) -> Result<String, PlotError> {
     line_svgs_grid(path, plots, 1, size)
 }
 
 /// Render `plots` as panels in rows of `columns` (left to right, then top
 /// to bottom; each panel gets an equal share of `size`) into one SVG.
-pub fn line_svgs_grid(path: &Path, plots: &[LinePlot], columns: usize, size: (u32, u32)) -> Result<(), PlotError> {
+pub fn line_svgs_grid(path: &Path, plots: &[LinePlot], columns: usize, size: (u32, u32)) -> Result<String, PlotError> {
     let invalid = |reason: String| PlotError::Invalid {
         path: path.display().to_string(),
         reason,
@@ -253,7 +255,7 @@ pub fn line_svgs_grid(path: &Path, plots: &[LinePlot], columns: usize, size: (u3
     // drawn at SVG_OVERSAMPLE times the size (plotters' coordinates are whole
     // pixels: this halves the rounding kinks of the curves), shown at `size`
     let k = SVG_OVERSAMPLE;
-    write_svg_atomic(path, (size.0 * k, size.1 * k), size, |root| {
+    render_svg(path, (size.0 * k, size.1 * k), size, |root| {
         for (i, p) in plots.iter().enumerate() {
             let (col, row) = ((i % columns) as u32, (i / columns) as u32);
             let rect = IRect {
@@ -461,39 +463,33 @@ fn path_str(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// Render with `draw` into a temporary PNG next to `path`, flush it to disk,
-/// rename it over `path`; on any failure the temporary file is removed.
-fn write_png_atomic<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
+/// Render with `draw` into an RGB buffer of `size` pixels and encode it as
+/// PNG in memory.
+fn render_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<Vec<u8>, PlotError>
 where
     F: FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
 {
-    let write_err = |source| PlotError::Write {
+    use image::ImageEncoder;
+    let draw_err = |message: String| PlotError::Draw {
         path: path_str(path),
-        source,
+        message,
     };
-    // the extension must stay .png: the encoder picks the format from it
-    let (dir, tmp) = crate::io::temp_beside(path, ".png").map_err(write_err)?;
-    let result = (|| {
-        {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            draw(&root).map_err(|message| PlotError::Draw {
-                path: path_str(path),
-                message,
-            })?;
-            root.present()
-                .map_err(|e| write_err(std::io::Error::other(e.to_string())))?;
-        }
-        crate::io::commit_temp(&tmp, path, &dir).map_err(write_err)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.to_string()))?;
     }
-    result
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(|e| draw_err(format!("PNG encoding failed: {e}")))?;
+    Ok(png)
 }
 
 /// Render with `draw` into an SVG string of `size` user units, shown as
-/// `shown` pixels (the viewBox keeps `size`), and write it atomically.
-fn write_svg_atomic<F>(path: &Path, size: (u32, u32), shown: (u32, u32), draw: F) -> Result<(), PlotError>
+/// `shown` pixels (the viewBox keeps `size`).
+fn render_svg<F>(path: &Path, size: (u32, u32), shown: (u32, u32), draw: F) -> Result<String, PlotError>
 where
     F: FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 {
@@ -509,15 +505,11 @@ where
             message: e.to_string(),
         })?;
     }
-    let svg = svg.replacen(
+    Ok(svg.replacen(
         &format!("width=\"{}\" height=\"{}\"", size.0, size.1),
         &format!("width=\"{}\" height=\"{}\"", shown.0, shown.1),
         1,
-    );
-    crate::io::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError::Write {
-        path: path_str(path),
-        source: e.source,
-    })
+    ))
 }
 
 // ---------------------------------------------------------------------------
@@ -2048,7 +2040,7 @@ mod tests {
         let (v, m, c, l) = synthetic(120, 80);
         assert!(v.iter().any(|x| x.is_nan()));
         let map = heatmap_of(&v, &m, c, l, 120, 80);
-        heatmap_png(&p, &map, (1000, 700)).unwrap();
+        std::fs::write(&p, heatmap_png(&p, &map, (1000, 700)).unwrap()).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         assert!(bytes.starts_with(PNG_SIGNATURE));
         assert!(bytes.len() > 20_000, "{} bytes", bytes.len());
@@ -2066,7 +2058,7 @@ mod tests {
         map.scale = ColourScale::Linear;
         map.mask = None;
         let p = dir.path().join("heatmap-linear.png");
-        heatmap_png(&p, &map, (640, 420)).unwrap();
+        std::fs::write(&p, heatmap_png(&p, &map, (640, 420)).unwrap()).unwrap();
         assert!(std::fs::read(&p).unwrap().starts_with(PNG_SIGNATURE));
         keep(&p);
     }
@@ -2096,7 +2088,7 @@ mod tests {
             markers: vec![(f64::NAN, 0.5, "nowhere".into())],
         };
         let p = dir.path().join("empty.png");
-        heatmap_png(&p, &map, (500, 400)).unwrap();
+        std::fs::write(&p, heatmap_png(&p, &map, (500, 400)).unwrap()).unwrap();
         assert!(std::fs::read(&p).unwrap().starts_with(PNG_SIGNATURE));
         keep(&p);
     }
@@ -2131,9 +2123,6 @@ mod tests {
         map.x = (0.0, 1.0);
         let e = heatmap_png(&p, &map, (10, 10)).unwrap_err().to_string();
         assert!(e.contains("image size"), "{e}");
-        let missing = dir.path().join("no/such/dir/out.png");
-        let e = heatmap_png(&missing, &map, (600, 400)).unwrap_err().to_string();
-        assert!(e.contains("out.png") && e.contains("cannot write output"), "{e}");
         // a legend too tall for the image: a drawing error, and no partial file
         map.markers = (0..80).map(|i| (0.5, 0.5, format!("marker number {i}"))).collect();
         let e = heatmap_png(&p, &map, (300, 200)).unwrap_err().to_string();
@@ -2221,7 +2210,7 @@ mod tests {
     fn stacked_line_svg_with_gaps() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("fig3.svg");
-        line_svgs_stacked(&p, &fig3_like(), (900, 1000)).unwrap();
+        std::fs::write(&p, line_svgs_stacked(&p, &fig3_like(), (900, 1000)).unwrap()).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.contains("<svg"));
         assert!(text.len() > 10_000, "{} bytes", text.len());
@@ -2229,7 +2218,7 @@ mod tests {
         keep(&p);
         // single panel, and an empty one
         let q = dir.path().join("single.svg");
-        line_svg(&q, &fig3_like()[1], (800, 500)).unwrap();
+        std::fs::write(&q, line_svg(&q, &fig3_like()[1], (800, 500)).unwrap()).unwrap();
         assert!(std::fs::read_to_string(&q).unwrap().contains("<svg"));
         keep(&q);
         let empty = LinePlot {
@@ -2249,7 +2238,7 @@ mod tests {
             markers: vec![],
         };
         let r = dir.path().join("empty.svg");
-        line_svg(&r, &empty, (600, 400)).unwrap();
+        std::fs::write(&r, line_svg(&r, &empty, (600, 400)).unwrap()).unwrap();
         assert!(std::fs::read_to_string(&r).unwrap().contains("no finite values"));
         keep(&r);
     }
@@ -2280,12 +2269,12 @@ mod tests {
             markers: vec![(1.0e6, 0.0, "centre".into()), (9.0e9, 0.0, "far away".into())],
         };
         let p = dir.path().join("strip.png");
-        heatmap_png(&p, &map, (900, 400)).unwrap();
+        std::fs::write(&p, heatmap_png(&p, &map, (900, 400)).unwrap()).unwrap();
         keep(&p);
         let mut lin = map.clone();
         lin.scale = ColourScale::Linear;
         let p = dir.path().join("strip-linear.png");
-        heatmap_png(&p, &lin, (900, 400)).unwrap();
+        std::fs::write(&p, heatmap_png(&p, &lin, (900, 400)).unwrap()).unwrap();
         keep(&p);
         // isolated points, a constant series, negatives on a log axis, one point
         let plot = LinePlot {
@@ -2321,7 +2310,7 @@ mod tests {
             markers: vec![(f64::NAN, 1.0, "nan".into()), (2.0, 2.0, "two".into())],
         };
         let p = dir.path().join("odd.svg");
-        line_svg(&p, &plot, (700, 450)).unwrap();
+        std::fs::write(&p, line_svg(&p, &plot, (700, 450)).unwrap()).unwrap();
         keep(&p);
         let single = LinePlot {
             series: vec![Series {
@@ -2333,7 +2322,8 @@ mod tests {
             }],
             ..LinePlot::default()
         };
-        line_svg(&dir.path().join("one.svg"), &single, (400, 300)).unwrap();
+        let one = dir.path().join("one.svg");
+        std::fs::write(&one, line_svg(&one, &single, (400, 300)).unwrap()).unwrap();
     }
 
     #[test]

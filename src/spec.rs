@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::defaults::{MAX_COORDINATE, MAX_GRID_POINTS};
+use crate::defaults::{MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS, MAX_INPUT_BYTES};
 
 pub mod optimise;
 
@@ -404,10 +404,41 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
 }
 
 /// Read a file as UTF-8 text.
+///
+/// At most [`MAX_INPUT_BYTES`] are read (a larger file, or an endless one
+/// such as /dev/zero, is refused without reading the rest).
 pub fn read_text(path: &Path) -> Result<String, SpecError> {
-    std::fs::read_to_string(path).map_err(|source| SpecError::Io {
+    use std::io::Read;
+    let io = |source| SpecError::Io {
         path: path.display().to_string(),
         source,
+    };
+    if path.is_dir() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is a folder, not a file",
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(SpecError::Json {
+            path: path.display().to_string(),
+            message: format!(
+                "larger than {} MiB: not a spec or points file cspr reads (the limit keeps a wrong file from \
+                 filling the memory)",
+                MAX_INPUT_BYTES >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| SpecError::Json {
+        path: path.display().to_string(),
+        message: format!(
+            "not UTF-8 text (byte {}): expected a JSON file",
+            e.utf8_error().valid_up_to()
+        ),
     })
 }
 
@@ -486,13 +517,25 @@ impl PointsSpec {
         parse_json(&text, &path.display().to_string())
     }
 
-    /// Check every point has three finite, in-range coordinates.
+    /// Check every point has three finite, in-range coordinates, and that
+    /// there are 1 to [`MAX_ANALYSE_POINTS`] of them.
     pub fn validate(&self, origin: &str) -> Result<Vec<Vector3<f64>>, SpecError> {
         if self.points.is_empty() {
             return Err(SpecError::invalid(
                 origin,
                 "points",
                 "is empty: give at least one [x, y, z]",
+            ));
+        }
+        if self.points.len() > MAX_ANALYSE_POINTS {
+            return Err(SpecError::invalid(
+                origin,
+                "points",
+                format!(
+                    "{} points: cspr analyse reports at most {MAX_ANALYSE_POINTS} (its full report is ~3 kB per \
+                     point); for grids use cspr workspace --grid-out",
+                    self.points.len()
+                ),
             ));
         }
         self.points

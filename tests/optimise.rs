@@ -1022,7 +1022,7 @@ fn bad_specs_are_rejected_with_the_field_named() {
         ]);
         assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
         assert!(
-            text(&o.stderr).contains("overwrite its own spec"),
+            text(&o.stderr).contains("is an input of this run"),
             "{}",
             text(&o.stderr)
         );

@@ -1,7 +1,9 @@
 //! The figures cspr draws: profiles (like the paper's Fig. 3) and slice maps
-//! (Figs. 2 and 4), built from reports and drawn with [`crate::plot`].
+//! (Figs. 2 and 4), built from reports and drawn with [`crate::plot`]. They
+//! return the files' bytes; the caller writes them with the run's other
+//! outputs.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::design::Design;
 use crate::plot::{
@@ -15,9 +17,15 @@ const BLUE: (u8, u8, u8) = (31, 119, 180);
 const ORANGE: (u8, u8, u8) = (255, 127, 14);
 const GREEN: (u8, u8, u8) = (44, 160, 44);
 
+/// Files rendered for writing: (target path, bytes).
+pub type Rendered = Vec<(PathBuf, Vec<u8>)>;
+
+/// The names of the files [`map_plots`] renders into its folder.
+pub const MAP_FILES: [&str; 2] = ["sigma_r.png", "sigma_p.png"];
+
 /// Two stacked panels along z: sigma_r and its splits on top, sigma_p and its
-/// splits below, the located minima marked.
-pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<(), PlotError> {
+/// splits below, the located minima marked (SVG; `path` names it in errors).
+pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String, PlotError> {
     let p = &r.profile;
     let zs: Vec<f64> = p.points.iter().map(|q| q.z).collect();
     let col = |f: fn(&crate::workspace::profile::ProfilePoint) -> Option<f64>| -> Vec<f64> {
@@ -72,10 +80,11 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<(), Pl
     line_svgs_stacked(path, &[rot, pos], (900, 1000))
 }
 
-/// `sigma_r.png` and `sigma_p.png` in `dir`: log-scale maps, grey outside the
-/// static equilibrium workspace, with its boundary (and the wrench-feasible
-/// one when a requirement is given), plane Pi and quadric Sigma drawn.
-pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> Result<(), PlotError> {
+/// `sigma_r.png` and `sigma_p.png` in `dir` ([`MAP_FILES`]): log-scale maps,
+/// grey outside the static equilibrium workspace, with its boundary (and the
+/// wrench-feasible one when a requirement is given), plane Pi and quadric
+/// Sigma drawn.
+pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> Result<Rendered, PlotError> {
     map_plots_with(dir, design, m, explicit, &[])
 }
 
@@ -86,7 +95,7 @@ pub fn map_plots_with(
     m: &SliceMap,
     explicit: bool,
     extra: &[Overlay],
-) -> Result<(), PlotError> {
+) -> Result<Rendered, PlotError> {
     let unit = design.unit;
     let mask = m.in_sew();
     let mut overlays = vec![
@@ -125,6 +134,7 @@ pub fn map_plots_with(
         .filter(|(_, a)| a.x >= m.x.0 && a.x <= m.x.1 && a.y >= m.y.0 && a.y <= m.y.1)
         .map(|(i, a)| (a.x, a.y, format!("A{}", i + 1)))
         .collect();
+    let mut files = Rendered::new();
     for (name, values, label) in [
         ("sigma_r", &m.sigma_r, format!("sigma_r [rad/{unit}]")),
         ("sigma_p", &m.sigma_p, "sigma_p [-]".to_string()),
@@ -144,9 +154,11 @@ pub fn map_plots_with(
             overlays: overlays.clone(),
             markers: markers.clone(),
         };
-        heatmap_png(&dir.join(format!("{name}.png")), &map, (1000, 850))?;
+        let path = dir.join(format!("{name}.png"));
+        let png = heatmap_png(&path, &map, (1000, 850))?;
+        files.push((path, png));
     }
-    Ok(())
+    Ok(files)
 }
 
 pub mod optimise;

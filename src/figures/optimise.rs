@@ -27,9 +27,18 @@ const PALETTE: [(u8, u8, u8); 8] = [
     (127, 127, 127),
 ];
 
-/// Write every figure of a job into `dir` (which must exist) and return
-/// their file names.
-pub fn optimise_plots(dir: &Path, job: &Job) -> Result<PlotFiles, PlotError> {
+/// The names of the files [`optimise_plots`] renders into its folder.
+pub const OPTIMISE_FILES: [&str; 5] = [
+    "convergence.svg",
+    "layout.svg",
+    "sigma_r.png",
+    "sigma_p.png",
+    "profile.svg",
+];
+
+/// Render every figure of a job for the folder `dir`: the files' names (for
+/// the report) and bytes.
+pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Rendered), PlotError> {
     let files = PlotFiles {
         convergence: "convergence.svg".into(),
         layout: "layout.svg".into(),
@@ -37,8 +46,16 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<PlotFiles, PlotError> {
         sigma_p_map: "sigma_p.png".into(),
         profile: "profile.svg".into(),
     };
-    convergence_plot(&dir.join(&files.convergence), job)?;
-    layout_plot(&dir.join(&files.layout), job)?;
+    let mut out = super::Rendered::new();
+    for (name, svg) in [
+        (
+            &files.convergence,
+            convergence_plot(&dir.join(&files.convergence), job)?,
+        ),
+        (&files.layout, layout_plot(&dir.join(&files.layout), job)?),
+    ] {
+        out.push((dir.join(name), svg.into_bytes()));
+    }
     let g = &job.grid;
     let centre = |k: usize| 0.5 * (g.min[k] + g.max[k]);
     // the maps cover the task box and a quarter of its size around it
@@ -68,25 +85,29 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<PlotFiles, PlotError> {
         field: task_box,
         style: OverlayStyle::Dashed,
     }];
-    super::map_plots_with(dir, &job.design, &m, job.requirement.explicit, &extra)?;
+    out.extend(super::map_plots_with(
+        dir,
+        &job.design,
+        &m,
+        job.requirement.explicit,
+        &extra,
+    )?);
     let (z0, z1) = if g.max[2] > g.min[2] {
         (g.min[2], g.max[2])
     } else {
         (g.min[2] - 0.5 * job.design.scale, g.min[2] + 0.5 * job.design.scale)
     };
     let p = crate::workspace::profile::profile(&job.design, centre(0), centre(1), z0, z1, PROFILE_SAMPLES);
-    super::profile_plot(
-        &dir.join(&files.profile),
-        &ProfileReport::new(&job.design, p),
-        job.design.unit,
-    )?;
-    Ok(files)
+    let path = dir.join(&files.profile);
+    let svg = super::profile_plot(&path, &ProfileReport::new(&job.design, p), job.design.unit)?;
+    out.push((path, svg.into_bytes()));
+    Ok((files, out))
 }
 
 /// The best cost after each iteration of every start (log scale) and, below,
 /// its distance to the best cost of the whole search (where the starts
 /// converge and how far).
-pub fn convergence_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
+pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     let r = &job.report;
     let best = r.trace.iter().map(|s| s.cost).fold(f64::INFINITY, f64::min);
     let series = |gap: bool| -> Vec<Series> {
@@ -139,7 +160,7 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
 /// Top (x-y) and side (x-z) views: the frame triangle of the A*_k, the exit
 /// points, the cables to the platform at the task box centre, the platform,
 /// the task box and the installation space; the initial design dashed.
-pub fn layout_plot(path: &Path, job: &Job) -> Result<(), PlotError> {
+pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     let g = &job.grid;
     let centre = Vec3::new(
         0.5 * (g.min[0] + g.max[0]),
