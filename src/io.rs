@@ -140,8 +140,8 @@ fn probe_folder(dir: &Path) -> std::io::Result<()> {
 /// Check the outputs of a run before any work: each is neither an input nor
 /// another output (also through symlinks or other spellings), a file target
 /// is not a folder or a read-only file, a folder target is not a file, and
-/// the folder every file will be written in exists (or, for a folder
-/// target, its parent does) and accepts new files.
+/// the folder every file will be written in exists and accepts new files (a
+/// folder target is made when missing: its nearest existing folder must).
 pub fn plan(inputs: &[&Path], outputs: &[Output<'_>]) -> Result<(), OutputError> {
     let inputs: Vec<(PathBuf, &Path)> = inputs.iter().map(|p| (identity(p), *p)).collect();
     let mut files: Vec<(PathBuf, String)> = Vec::new();
@@ -203,13 +203,14 @@ pub fn plan(inputs: &[&Path], outputs: &[Output<'_>]) -> Result<(), OutputError>
                 if o.path.exists() && !o.path.is_dir() {
                     return unwritable("it exists and is not a folder; give a folder".into());
                 }
-                let dir = if o.path.is_dir() {
-                    o.path.to_path_buf()
-                } else {
-                    folder_of(o.path)
-                };
+                // made at commit, with any missing folder above it: the
+                // nearest existing one must take new files
+                let mut dir = o.path.to_path_buf();
+                while !dir.exists() {
+                    dir = folder_of(&dir);
+                }
                 if !dir.is_dir() {
-                    return unwritable(format!("folder {} does not exist", dir.display()));
+                    return unwritable(format!("{} is not a folder", dir.display()));
                 }
                 if let Err(e) = probe_folder(&dir) {
                     return unwritable(format!("folder {}: {e}", dir.display()));
