@@ -323,10 +323,20 @@ fn file<'a>(flag: &'a str, path: &'a Path) -> crate::io::Output<'a> {
     }
 }
 
-/// Load and validate a design spec file.
+/// Load and validate a design spec file (warning on stderr when its size is
+/// implausible for its unit).
 pub fn load_design(path: &Path) -> Result<Design, CliError> {
     let spec = DesignSpec::from_file(path)?;
-    Ok(Design::from_spec(&spec, &path.display().to_string())?)
+    design_of(&spec, path)
+}
+
+/// The design of a parsed spec, with the unit warning.
+fn design_of(spec: &DesignSpec, path: &Path) -> Result<Design, CliError> {
+    let design = Design::from_spec(spec, &path.display().to_string())?;
+    if let Some(w) = design.unit_warning() {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(design)
 }
 
 fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
@@ -338,7 +348,21 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let design = load_design(&args.design)?;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
-        points.extend(PointsSpec::from_file(p)?.validate(&p.display().to_string())?);
+        let file = PointsSpec::from_file(p)?;
+        let origin = p.display().to_string();
+        if let Some(u) = file.unit.filter(|&u| u != design.unit) {
+            return Err(SpecError::invalid(
+                &origin,
+                "unit",
+                format!(
+                    "\"{u}\": the points are in {u}, the design {} is in {}; write both in one unit",
+                    args.design.display(),
+                    design.unit
+                ),
+            )
+            .into());
+        }
+        points.extend(file.validate(&origin)?);
     }
     for text in &args.point {
         points.push(parse_point_arg(text, "--point")?);
@@ -412,7 +436,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
 
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
-    let design = Design::from_spec(&spec, &origin)?;
+    let design = design_of(&spec, &args.design)?;
     let req = task::Requirement::from_spec(&spec, &design, &origin)?;
     let from_spec = task::grid_from_spec(&spec, &origin)?;
     let (min, max) = match (&args.bounds, &from_spec) {
@@ -570,7 +594,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     use crate::workspace::{kernel::WorkspaceKernel, task};
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
-    let design = Design::from_spec(&spec, &origin)?;
+    let design = design_of(&spec, &args.design)?;
     let req = task::Requirement::from_spec(&spec, &design, &origin)?;
     let z = finite(args.z, "--z")?;
     if let Some(p) = &args.plot {
@@ -610,6 +634,14 @@ fn map(args: MapArgs) -> Result<(), CliError> {
         (None, None) => {
             let lo = design.a.iter().fold(Vec3::repeat(f64::INFINITY), |m, a| m.inf(a));
             let hi = design.a.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
+            for (axis, l, h) in [("x", lo.x, hi.x), ("y", lo.y, hi.y)] {
+                if h <= l {
+                    return Err(CliError::Usage(format!(
+                        "{origin}: no --box2d and no workspace section, and the exit points span no width in \
+                         {axis} (all at {axis} = {l}): give --box2d=xmin,ymin,xmax,ymax"
+                    )));
+                }
+            }
             ((lo.x, hi.x), (lo.y, hi.y))
         }
     };

@@ -6,6 +6,27 @@
 /// Standard gravity in m/s^2, used when a design spec omits `gravity`.
 pub const GRAVITY: f64 = 9.81;
 
+/// Accepted platform mass, kg: 1 mg to 1000 t. With the other physical
+/// bounds below every force cspr derives (weights, wrench-set vertices,
+/// tensions of a non-singular pose) stays a normal, finite f64.
+pub const MASS: (f64, f64) = (1e-6, 1e6);
+
+/// Accepted gravity, m/s^2 (the Moon is 1.6, the Sun's surface 274).
+pub const GRAVITY_RANGE: (f64, f64) = (1e-3, 1e3);
+
+/// Largest payload of a wrench set, kg.
+pub const PAYLOAD_MAX: f64 = 1e6;
+
+/// Largest acceleration bound of a wrench set, m/s^2.
+pub const ACCELERATION_MAX: f64 = 1e4;
+
+/// Accepted tension limits, N (min from 0, max up to 1e9 N).
+pub const TENSION: (f64, f64) = (0.0, 1e9);
+
+/// Sizes across (twice the design size) a cable robot plausibly has, in
+/// metres: outside, cspr warns of a likely unit mistake.
+pub const PLAUSIBLE_EXTENT_M: (f64, f64) = (0.01, 1000.0);
+
 /// Largest accepted magnitude of any coordinate, in the design's own unit
 /// (1e6 m or 1e6 mm). Larger values are almost certainly unit mistakes and
 /// would overflow squared lengths far sooner than f64 does.

@@ -12,7 +12,10 @@ use std::path::Path;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::defaults::{MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS, MAX_INPUT_BYTES};
+use crate::defaults::{
+    ACCELERATION_MAX, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS, MAX_INPUT_BYTES,
+    PAYLOAD_MAX, TENSION,
+};
 
 pub mod optimise;
 
@@ -208,20 +211,25 @@ pub fn grid_counts(n: &[usize], field: &str, origin: &str) -> Result<[usize; 3],
 impl TensionLimitsSpec {
     /// Check 0 <= min < max.
     pub fn validate(&self, origin: &str) -> Result<(f64, f64), SpecError> {
-        if !self.min.is_finite() || self.min < 0.0 {
+        let (lo, hi) = TENSION;
+        if !(self.min.is_finite() && self.min >= lo && self.min < hi) {
             return Err(SpecError::invalid(
                 origin,
                 "tension_limits.min",
-                format!("{} N: expected a finite number >= 0", self.min),
+                format!("{} N: expected {lo} to {hi:e} N", fmt_num(self.min)),
             ));
         }
         let max = self.max.unwrap_or(f64::INFINITY);
         if let Some(m) = self.max {
-            if !m.is_finite() || m <= self.min {
+            if !(m.is_finite() && m > self.min && m <= hi) {
                 return Err(SpecError::invalid(
                     origin,
                     "tension_limits.max",
-                    format!("{m} N: expected a finite number above min = {} N", self.min),
+                    format!(
+                        "{} N: expected a number above min = {} N, at most {hi:e} N",
+                        fmt_num(m),
+                        fmt_num(self.min)
+                    ),
                 ));
             }
         }
@@ -240,11 +248,15 @@ impl WrenchSetSpec {
             ));
         }
         let (lo, hi) = (self.payload[0], self.payload[1]);
-        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi && hi <= PAYLOAD_MAX) {
             return Err(SpecError::invalid(
                 origin,
                 "wrench_set.payload",
-                format!("[{lo}, {hi}] kg: expected finite 0 <= lowest <= highest"),
+                format!(
+                    "[{}, {}] kg: expected 0 <= lowest <= highest <= {PAYLOAD_MAX:e} kg",
+                    fmt_num(lo),
+                    fmt_num(hi)
+                ),
             ));
         }
         if self.acceleration.len() != 3 {
@@ -259,11 +271,14 @@ impl WrenchSetSpec {
         }
         let mut a = [0.0; 3];
         for (k, &v) in self.acceleration.iter().enumerate() {
-            if !v.is_finite() || v < 0.0 {
+            if !(v.is_finite() && (0.0..=ACCELERATION_MAX).contains(&v)) {
                 return Err(SpecError::invalid(
                     origin,
                     format!("wrench_set.acceleration[{k}]"),
-                    format!("{v} m/s^2: expected a finite bound >= 0"),
+                    format!(
+                        "{} m/s^2: expected a bound from 0 to {ACCELERATION_MAX:e} m/s^2",
+                        fmt_num(v)
+                    ),
                 ));
             }
             a[k] = v;
@@ -276,6 +291,9 @@ impl WrenchSetSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointsSpec {
+    /// The unit of the points (optional; when given it must be the design's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<Unit>,
     /// Positions of P, frame coordinates.
     pub points: Vec<Vec<f64>>,
 }
@@ -493,9 +511,9 @@ impl DesignSpec {
         }
         let a = six_points(&self.exit_points, "exit_points", origin)?;
         let b = six_points(&self.attachment_points, "attachment_points", origin)?;
-        positive_finite(self.mass, "mass", "kg", origin)?;
+        in_range(self.mass, "mass", "kg", MASS, origin)?;
         if let Some(g) = self.gravity {
-            positive_finite(g, "gravity", "m/s^2", origin)?;
+            in_range(g, "gravity", "m/s^2", GRAVITY_RANGE, origin)?;
         }
         if let Some(w) = &self.workspace {
             w.validate(origin)?;
@@ -546,15 +564,27 @@ impl PointsSpec {
     }
 }
 
-fn positive_finite(v: f64, field: &str, unit: &str, origin: &str) -> Result<(), SpecError> {
-    if !v.is_finite() || v <= 0.0 {
+/// Check lo <= v <= hi (a physical range: see [`crate::defaults::MASS`]).
+fn in_range(v: f64, field: &str, unit: &str, (lo, hi): (f64, f64), origin: &str) -> Result<(), SpecError> {
+    if !(v.is_finite() && v >= lo && v <= hi) {
         return Err(SpecError::invalid(
             origin,
             field,
-            format!("{v} {unit} is not allowed: expected a finite number > 0"),
+            format!("{} {unit} is not allowed: expected {lo:e} to {hi:e} {unit}", fmt_num(v)),
         ));
     }
     Ok(())
+}
+
+/// A number as the shortest decimal that reads back as the same f64, in
+/// exponent form when very large or small (`1e-320`, not 320 zeros).
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 fn six_points(list: &[Vec<f64>], field: &str, origin: &str) -> Result<[Vector3<f64>; 6], SpecError> {

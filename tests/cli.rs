@@ -570,15 +570,15 @@ fn rejects_out_of_range_and_nonpositive_values() {
         ),
         (
             design_variant(dir.path(), case, "mass0.json", |d| d["mass"] = json!(0.0)),
-            vec!["mass", "0 kg", "> 0"],
+            vec!["mass", "0 kg", "1e-6 to 1e6 kg"],
         ),
         (
             design_variant(dir.path(), case, "mass-1.json", |d| d["mass"] = json!(-1.0)),
-            vec!["mass", "-1 kg", "> 0"],
+            vec!["mass", "-1 kg", "1e-6 to 1e6 kg"],
         ),
         (
             design_variant(dir.path(), case, "g0.json", |d| d["gravity"] = json!(0.0)),
-            vec!["gravity", "0 m/s^2", "> 0"],
+            vec!["gravity", "0 m/s^2", "1e-3 to 1e3 m/s^2"],
         ),
         (
             // the reference design shrunk to 1e-31 m
@@ -651,7 +651,7 @@ fn rejects_broken_and_degenerate_parallelograms() {
 fn rejects_bad_points_files() {
     let dir = TempDir::new().unwrap();
     let d = design_path("reference-m");
-    let cases: [(&str, &str, &[&str]); 8] = [
+    let cases: [(&str, &str, &[&str]); 9] = [
         (
             "two.json",
             r#"{"points": [[0, 0, -1], [1, 2]]}"#,
@@ -673,8 +673,13 @@ fn rejects_bad_points_files() {
         ),
         (
             "unknown.json",
-            r#"{"points": [[0, 0, -1]], "unit": "m"}"#,
-            &["unknown field `unit`"],
+            r#"{"points": [[0, 0, -1]], "units": "m"}"#,
+            &["unknown field `units`"],
+        ),
+        (
+            "other-unit.json",
+            r#"{"points": [[0, 0, -1]], "unit": "mm"}"#,
+            &["unit", "the points are in mm", "is in m"],
         ),
         ("empty.json", r#"{"points": []}"#, &["points", "empty"]),
     ];

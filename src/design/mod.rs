@@ -65,10 +65,86 @@ impl Design {
     }
 
     /// Build a design from a spec with the given tolerances.
+    ///
+    /// A design that is singular at every pose is refused here (with the
+    /// reason, see [`Design::singular_everywhere`]): no spec means that. The
+    /// optimiser's families build designs with [`Design::new`], which takes
+    /// them, so that a search can grade and leave them.
     pub fn from_spec_with(spec: &DesignSpec, origin: &str, tol: Tolerances) -> Result<Self, SpecError> {
         let (a, b) = spec.validate(origin)?;
-        Self::new(&spec.name, spec.unit, a, b, spec.mass, spec.gravity_or_default(), tol)
-            .map_err(|(field, message)| SpecError::invalid(origin, field, message))
+        let d = Self::new(&spec.name, spec.unit, a, b, spec.mass, spec.gravity_or_default(), tol)
+            .map_err(|(field, message)| SpecError::invalid(origin, field, message))?;
+        match d.singular_everywhere() {
+            Some((field, message)) => Err(SpecError::invalid(origin, field, message)),
+            None => Ok(d),
+        }
+    }
+
+    /// Why the design is singular at every pose, if it is: the three pair
+    /// exit points A*_k collinear or coincident (P is always on plane Pi with
+    /// them: actuation-singular, eq. 7a), or the three segment lines
+    /// A*_k + t d_k concurrent or all parallel (every parallelogram plane
+    /// contains P and the common point, so the normals n_k are coplanar:
+    /// constraint-singular, eq. 7b; radial segments of a symmetric design
+    /// are the usual case). Tolerance: the pose classifier's, relative to the
+    /// design size.
+    pub fn singular_everywhere(&self) -> Option<(String, String)> {
+        let s = self.scale;
+        let [p0, p1, p2] = self.a_star;
+        let area = (p1 - p0).cross(&(p2 - p0)).norm();
+        if area <= self.tol.actuation * s * s {
+            return Some((
+                "exit_points".into(),
+                format!(
+                    "the pair exit points A*_k = a_i - b_i ({}, {}, {}) are collinear or coincide, so P is on \
+                     their plane Pi at every pose: the design is actuation-singular everywhere (det M_sup = 0); \
+                     expected a triangle",
+                    fmt_vec(&p0),
+                    fmt_vec(&p1),
+                    fmt_vec(&p2)
+                ),
+            ));
+        }
+        let u = self.d.map(|d| d.normalize());
+        let tol = self.tol.constraint.max(1e-12);
+        let parallel = |i: usize, j: usize| u[i].cross(&u[j]).norm() <= tol;
+        let all_parallel = parallel(0, 1) && parallel(0, 2) && parallel(1, 2);
+        // the common point of two non-parallel lines, if they meet
+        let meet = || {
+            let (i, j) = [(0, 1), (0, 2), (1, 2)].into_iter().find(|&(i, j)| !parallel(i, j))?;
+            let (a, b) = (self.a_star[i], self.a_star[j]);
+            let (ui, uj) = (u[i], u[j]);
+            let w = a - b;
+            let (c, d, e) = (ui.dot(&uj), ui.dot(&w), uj.dot(&w));
+            let den = 1.0 - c * c;
+            let (ti, tj) = ((c * e - d) / den, (e - c * d) / den);
+            let (xi, xj) = (a + ti * ui, b + tj * uj);
+            ((xi - xj).norm() <= tol * s).then_some(0.5 * (xi + xj))
+        };
+        let concurrent = !all_parallel
+            && meet().is_some_and(|x| {
+                (0..3).all(|k| {
+                    let r = x - self.a_star[k];
+                    (r - r.dot(&u[k]) * u[k]).norm() <= tol * s
+                })
+            });
+        if all_parallel || concurrent {
+            let how = if all_parallel {
+                "are all parallel"
+            } else {
+                "meet in one point (radial segments, say)"
+            };
+            return Some((
+                "attachment_points".into(),
+                format!(
+                    "the lines of the three segments B_iB_j (through A*_k along b_i - b_j) {how}, so every \
+                     parallelogram plane contains P and that point (or direction): the design is \
+                     constraint-singular everywhere (pi_A = 0) and the platform can rotate; turn the segments \
+                     (tangential to the triangle of the A*_k is best)"
+                ),
+            ));
+        }
+        None
     }
 
     /// Build a design from points, checking the parallelogram condition and
@@ -82,13 +158,21 @@ impl Design {
         gravity: f64,
         tol: Tolerances,
     ) -> Result<Self, (String, String)> {
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(("mass".into(), format!("{mass} kg: expected a finite number > 0")));
+        let (m0, m1) = crate::defaults::MASS;
+        if !(mass.is_finite() && (m0..=m1).contains(&mass)) {
+            return Err((
+                "mass".into(),
+                format!("{} kg: expected {m0:e} to {m1:e} kg", crate::spec::fmt_num(mass)),
+            ));
         }
-        if !(gravity.is_finite() && gravity > 0.0) {
+        let (g0, g1) = crate::defaults::GRAVITY_RANGE;
+        if !(gravity.is_finite() && (g0..=g1).contains(&gravity)) {
             return Err((
                 "gravity".into(),
-                format!("{gravity} m/s^2: expected a finite number > 0"),
+                format!(
+                    "{} m/s^2: expected {g0:e} to {g1:e} m/s^2",
+                    crate::spec::fmt_num(gravity)
+                ),
             ));
         }
         let centroid = a.iter().sum::<Vec3>() / 6.0;
@@ -163,6 +247,25 @@ impl Design {
         })
     }
 
+    /// A warning when the design's size is implausible for its unit (outside
+    /// [`crate::defaults::PLAUSIBLE_EXTENT_M`] across): most likely a unit
+    /// mistake, e.g. a robot measured in metres written with `"unit": "mm"`.
+    pub fn unit_warning(&self) -> Option<String> {
+        let (lo, hi) = crate::defaults::PLAUSIBLE_EXTENT_M;
+        let across = 2.0 * self.scale * self.unit.metres();
+        (!(lo..=hi).contains(&across)).then(|| {
+            format!(
+                "design {}: it is {} {} across ({} m): implausible for a cable robot (expected {lo} m to {hi} m); \
+                 is \"unit\": \"{}\" right?",
+                self.name,
+                crate::spec::fmt_num(2.0 * self.scale),
+                self.unit,
+                crate::spec::fmt_num(across),
+                self.unit
+            )
+        })
+    }
+
     /// Cables shorter than this (design unit) count as zero-length: their
     /// direction is rounding noise, so the pose is reported singular.
     pub fn zero_length(&self) -> f64 {
@@ -226,6 +329,66 @@ mod tests {
         assert!(
             msg.contains("pair (3,4)") && msg.contains("mismatch 1.000e-3 m"),
             "{msg}"
+        );
+    }
+
+    /// Designs singular at every pose are refused by the spec path (and
+    /// really are singular at random poses), not by `Design::new`.
+    #[test]
+    fn singular_everywhere_designs_are_named() {
+        let (a, b) = midpoint_points();
+        let d = Design::new("t", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).unwrap();
+        assert!(d.singular_everywhere().is_none());
+        // radial segments: the three segment lines meet at the centre
+        let mut ar = [Vec3::zeros(); 6];
+        let mut br = [Vec3::zeros(); 6];
+        for k in 0..3 {
+            let th = 2.0 * std::f64::consts::PI * k as f64 / 3.0;
+            let c = Vec3::new(th.cos(), th.sin(), 0.0);
+            br[2 * k] = 0.1 * c;
+            br[2 * k + 1] = -0.1 * c;
+            ar[2 * k] = c + br[2 * k];
+            ar[2 * k + 1] = c + br[2 * k + 1];
+        }
+        let radial = Design::new("t", Unit::M, ar, br, 1.0, 9.81, Tolerances::default()).unwrap();
+        let (field, msg) = radial.singular_everywhere().unwrap();
+        assert_eq!(field, "attachment_points");
+        assert!(msg.contains("meet in one point"), "{msg}");
+        for p in [Vec3::new(0.1, -0.2, -0.7), Vec3::new(-0.3, 0.05, -1.4)] {
+            assert!(crate::pose::evaluate(&radial, &p).singular.constraint);
+        }
+        // all segments parallel
+        let mut ap = a;
+        let mut bp = b;
+        for k in 0..3 {
+            let t = Vec3::new(0.0, 0.1, 0.0);
+            let centre = 0.5 * (a[2 * k] + a[2 * k + 1]);
+            bp[2 * k] = t;
+            bp[2 * k + 1] = -t;
+            ap[2 * k] = centre + t;
+            ap[2 * k + 1] = centre - t;
+        }
+        let par = Design::new("t", Unit::M, ap, bp, 1.0, 9.81, Tolerances::default()).unwrap();
+        assert!(par.singular_everywhere().unwrap().1.contains("all parallel"));
+        assert!(
+            crate::pose::evaluate(&par, &Vec3::new(0.2, 0.1, -0.8))
+                .singular
+                .constraint
+        );
+        // collinear pair exit points
+        let mut ac = a;
+        for k in 0..3 {
+            let shift = Vec3::new(0.0, 0.0, 0.0) - 0.5 * (a[2 * k] + a[2 * k + 1]) + Vec3::new(k as f64, 0.0, 0.0);
+            ac[2 * k] = a[2 * k] + shift;
+            ac[2 * k + 1] = a[2 * k + 1] + shift;
+        }
+        let col = Design::new("t", Unit::M, ac, b, 1.0, 9.81, Tolerances::default()).unwrap();
+        let (field, msg) = col.singular_everywhere().unwrap();
+        assert!(field == "exit_points" && msg.contains("collinear"), "{msg}");
+        assert!(
+            crate::pose::evaluate(&col, &Vec3::new(0.7, 0.3, -0.8))
+                .singular
+                .actuation
         );
     }
 
