@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::design::{Design, Vec3};
 use crate::report::{to_json, AnalyseReport};
-use crate::spec::{parse_point_arg, DesignSpec, PointsSpec, SpecError};
+use crate::spec::{parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
 /// Design and check purely-translational cable-suspended parallel robots.
 #[derive(Debug, Parser)]
@@ -228,10 +228,12 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            if matches!(
-                e,
-                CliError::Usage(_) | CliError::Output(crate::io::OutputError::Usage(_))
-            ) {
+            let usage = match &e {
+                CliError::Usage(_) | CliError::Output(crate::io::OutputError::Usage(_)) => true,
+                CliError::Spec(SpecError::Invalid { origin, .. }) => origin == COMMAND_LINE,
+                _ => false,
+            };
+            if usage {
                 2
             } else {
                 1
@@ -368,7 +370,7 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
         points.push(parse_point_arg(text, "--point")?);
     }
     if points.is_empty() {
-        return Err(CliError::Other(
+        return Err(CliError::Usage(
             "no positions given: use --points POINTS.json and/or --point x,y,z".into(),
         ));
     }
@@ -385,7 +387,7 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
 
 /// Parse `k` comma-separated numbers from a flag.
 fn numbers<const K: usize>(text: &str, flag: &str, what: &str) -> Result<[f64; K], SpecError> {
-    let bad = |m: String| SpecError::invalid("command line", flag, format!("'{text}': {m}"));
+    let bad = |m: String| SpecError::invalid(COMMAND_LINE, flag, format!("'{text}': {m}"));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != K {
         return Err(bad(format!("expected {K} numbers {what}, found {}", parts.len())));
@@ -407,7 +409,7 @@ fn counts(text: &str, flag: &str) -> Result<Vec<usize>, SpecError> {
         .map(|p| {
             p.trim().parse::<usize>().map_err(|_| {
                 SpecError::invalid(
-                    "command line",
+                    COMMAND_LINE,
                     flag,
                     format!("'{text}': '{}' is not a whole number >= 1", p.trim()),
                 )
@@ -443,21 +445,21 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         (Some(b), _) => {
             let v = numbers::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
             let (min, max) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
-            crate::spec::check_box(&min, &max, "--box", "command line")?;
+            crate::spec::check_box(&min, &max, "--box", COMMAND_LINE)?;
             (min, max)
         }
         (None, Some(g)) => (Vec3::from(g.min), Vec3::from(g.max)),
         (None, None) => {
-            return Err(CliError::Other(format!(
+            return Err(CliError::Usage(format!(
                 "{origin}: no workspace box: give --box=xmin,ymin,zmin,xmax,ymax,zmax or a \"workspace\" section"
             )))
         }
     };
     let n = match (&args.n, &from_spec) {
-        (Some(t), _) => crate::spec::grid_counts(&counts(t, "--n")?, "--n", "command line")?,
+        (Some(t), _) => crate::spec::grid_counts(&counts(t, "--n")?, "--n", COMMAND_LINE)?,
         (None, Some(g)) => g.n,
         (None, None) => {
-            return Err(CliError::Other(format!(
+            return Err(CliError::Usage(format!(
                 "{origin}: no grid size: give --n nx,ny,nz or workspace.points_per_axis"
             )))
         }
@@ -474,7 +476,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     if args.grid_out.is_some() && grid.len() > MAX_GRID_OUT_POINTS {
         return Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             "--grid-out",
             format!(
                 "the grid has {} points; --grid-out writes at most {MAX_GRID_OUT_POINTS} (use a coarser --n)",
@@ -541,7 +543,7 @@ fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
         Ok(v)
     } else {
         Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             flag,
             format!("{v}: expected a finite number of magnitude <= 1e6"),
         ))
@@ -567,7 +569,7 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     let (z0, z1) = (finite(args.z_min, "--z-min")?, finite(args.z_max, "--z-max")?);
     if z0 >= z1 {
         return Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             "--z-min",
             format!("{z0} is not below --z-max {z1}: expected z-min < z-max"),
         )
@@ -575,7 +577,7 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     }
     if !(2..=1_000_000).contains(&args.n) {
         return Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             "--n",
             format!("{}: expected 2 to 1000000 samples", args.n),
         )
@@ -622,7 +624,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
             let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
             if v[0] >= v[2] || v[1] >= v[3] {
                 return Err(SpecError::invalid(
-                    "command line",
+                    COMMAND_LINE,
                     "--box2d",
                     format!("'{b}': expected xmin < xmax and ymin < ymax"),
                 )
@@ -648,7 +650,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     let n = counts(&args.n, "--n")?;
     if n.len() != 2 || n.iter().any(|&k| !(2..=4000).contains(&k)) {
         return Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             "--n",
             format!("'{}': expected nx,ny, each 2 to 4000", args.n),
         )
@@ -846,7 +848,7 @@ fn schemas(args: SchemasArgs) -> Result<(), CliError> {
 fn bench(args: BenchArgs) -> Result<(), CliError> {
     if !(1..=MAX_BENCH_POSES).contains(&args.poses) {
         return Err(SpecError::invalid(
-            "command line",
+            COMMAND_LINE,
             "--poses",
             format!("{}: expected 1 to {MAX_BENCH_POSES} poses", args.poses),
         )

@@ -55,6 +55,10 @@ impl fmt::Display for Unit {
     }
 }
 
+/// The origin of values given as command-line flags, in errors (an error
+/// with this origin is a usage error: exit code 2).
+pub const COMMAND_LINE: &str = "command line";
+
 /// Six points, one per cable.
 pub type Points6 = [Vector3<f64>; 6];
 
@@ -628,7 +632,7 @@ pub fn point3(c: &[f64], field: &str, origin: &str) -> Result<Vector3<f64>, Spec
 
 /// Parse a command-line point `x,y,z` (negative numbers allowed).
 pub fn parse_point_arg(text: &str, flag: &str) -> Result<Vector3<f64>, SpecError> {
-    let bad = |message: String| SpecError::invalid("command line", flag, format!("'{text}': {message}"));
+    let bad = |message: String| SpecError::invalid(COMMAND_LINE, flag, format!("'{text}': {message}"));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(bad(format!("expected 3 coordinates x,y,z, found {}", parts.len())));

@@ -699,25 +699,25 @@ fn rejects_bad_point_flags_and_no_points() {
     let d = design_path("reference-m");
     expect_rejected(
         &args!["analyse", d, "--point", "0,0"],
-        1,
+        2,
         &["--point", "0,0", "expected 3 coordinates", "found 2"],
     );
     expect_rejected(
         &args!["analyse", d, "--point", "0,a,-1"],
-        1,
+        2,
         &["--point", "0,a,-1", "'a' is not a number"],
     );
     expect_rejected(
         &args!["analyse", d, "--point", "0,0,-1", "--point=-1,0,x"],
-        1,
+        2,
         &["--point", "-1,0,x", "'x' is not a number"],
     );
     expect_rejected(
         &args!["analyse", d, "--point", "0,0,1e7"],
-        1,
+        2,
         &["--point", "0,0,1e7", "out of range"],
     );
-    expect_rejected(&args!["analyse", d], 1, &["no positions given"]);
+    expect_rejected(&args!["analyse", d], 2, &["no positions given"]);
 }
 
 #[test]
@@ -942,7 +942,7 @@ fn bench_reports_positive_rates() {
 #[test]
 fn bench_rejects_zero_and_bad_poses() {
     let out = run(&args!["bench", "--poses", "0"]);
-    check_rejection(&out, 1, &["--poses"], "bench --poses 0");
+    check_rejection(&out, 2, &["--poses"], "bench --poses 0");
     let out = run(&args!["bench", "--poses", "-5"]);
     check_rejection(&out, 2, &["-5"], "bench --poses -5");
 }

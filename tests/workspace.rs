@@ -993,10 +993,21 @@ fn sew_volume_of_a_box_inside_the_sew_is_the_box_volume() {
 
 // ---------------------------------------------- 5. rejection paths
 
-/// Run a command that must be rejected: exit code 1, nothing on stdout, one
-/// message on stderr starting with "error:" and containing every needle (the
-/// field and the value), and no output file (nor a temporary one) left behind.
+/// Run a command that must be rejected: exit code 1 (bad input data), nothing
+/// on stdout, one message on stderr starting with "error:" and containing
+/// every needle (the field and the value), and no output file (nor a
+/// temporary one) left behind.
 fn assert_rejected<S: AsRef<OsStr>>(args: &[S], out_dir: &Path, needles: &[&str]) {
+    assert_rejected_with(args, out_dir, needles, 1)
+}
+
+/// [`assert_rejected`] for a usage error (a bad flag value, a missing
+/// flag): exit code 2.
+fn assert_usage_error<S: AsRef<OsStr>>(args: &[S], out_dir: &Path, needles: &[&str]) {
+    assert_rejected_with(args, out_dir, needles, 2)
+}
+
+fn assert_rejected_with<S: AsRef<OsStr>>(args: &[S], out_dir: &Path, needles: &[&str], code: i32) {
     let before: Vec<_> = std::fs::read_dir(out_dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
@@ -1009,7 +1020,7 @@ fn assert_rejected<S: AsRef<OsStr>>(args: &[S], out_dir: &Path, needles: &[&str]
     let err = text(&o.stderr);
     assert_eq!(
         o.status.code(),
-        Some(1),
+        Some(code),
         "cspr {}: exit code\nstderr: {err}",
         show(&full)
     );
@@ -1191,13 +1202,13 @@ fn bad_workspace_sections_are_rejected_by_every_command() {
     d.as_object_mut().unwrap().remove("workspace");
     let path = write_json(dir.path(), "nobox.json", &d);
     let name = path.display().to_string();
-    assert_rejected(
+    assert_usage_error(
         &[OsStr::new("workspace"), path.as_os_str()],
         &out_dir,
         &["no workspace box", &name],
     );
     // a box from the command line but no grid size anywhere
-    assert_rejected(
+    assert_usage_error(
         &[
             OsStr::new("workspace"),
             path.as_os_str(),
@@ -1214,7 +1225,7 @@ fn bad_command_line_values_are_rejected() {
     let proto = manifest("designs/prototype-mm.json");
     let p = proto.as_os_str();
     let ws = |flag: &str, needles: &[&str]| {
-        assert_rejected(&[OsStr::new("workspace"), p, flag.as_ref()], dir.path(), needles);
+        assert_usage_error(&[OsStr::new("workspace"), p, flag.as_ref()], dir.path(), needles);
     };
     ws("--box=1,2,3,4,5", &["--box", "1,2,3,4,5", "found 5"]);
     ws("--box=1,2,3,4,5,6,7", &["--box", "found 7"]);
@@ -1232,13 +1243,13 @@ fn bad_command_line_values_are_rejected() {
     let prof = |extra: &[&str], needles: &[&str]| {
         let mut a: Vec<&OsStr> = vec!["profile".as_ref(), p, "--x=0".as_ref(), "--y=0".as_ref()];
         a.extend(extra.iter().map(|s| OsStr::new(*s)));
-        assert_rejected(&a, dir.path(), needles);
+        assert_usage_error(&a, dir.path(), needles);
     };
     prof(&["--z-min=-500", "--z-max=-500"], &["--z-min", "-500"]);
     prof(&["--z-min=-400", "--z-max=-500"], &["--z-min", "-400", "-500"]);
     prof(&["--z-min=-600", "--z-max=-500", "--n=1"], &["--n", "1"]);
     let map = |box2d: &str, needles: &[&str]| {
-        assert_rejected(
+        assert_usage_error(
             &[
                 OsStr::new("map"),
                 p,
