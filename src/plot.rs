@@ -771,11 +771,19 @@ fn fmt_tick(v: f64, step: f64, sci: bool) -> String {
     if v == 0.0 || v.abs() < step * 1e-9 {
         return "0".into();
     }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
     if sci {
+        // the exponent form of the formatter, not v / 10^exp (which overflows
+        // for subnormal v and printed "infe-324")
         let exp = v.abs().log10().floor();
-        let mant = v / 10f64.powf(exp);
         let digits = (exp - step.log10().floor()).clamp(0.0, 4.0) as usize;
-        format!("{}e{}", trim_zeros(format!("{mant:.digits$}")), exp as i64)
+        let s = format!("{v:.digits$e}");
+        match s.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim_zeros(m.to_string())),
+            None => s,
+        }
     } else {
         let decimals = (-(step.log10() + 1e-9).floor()).clamp(0.0, 10.0) as usize;
         format!("{v:.decimals$}")
@@ -2389,6 +2397,14 @@ mod tests {
         let dashes = dash_polyline(&[(0.0, 0.0), (100.0, 0.0)], 9.0, 6.0);
         assert_eq!(dashes.len(), 7);
         assert!((dashes[0][1].0 - 9.0).abs() < 1e-9 && (dashes[1][0].0 - 15.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn tick_labels_of_extreme_values() {
+        assert_eq!(fmt_tick(5e-324, 5e-324, true), "5e-324");
+        assert_eq!(fmt_tick(1.5e300, 1e299, true), "1.5e300");
+        assert_eq!(fmt_tick(-2.5e-7, 1e-8, true), "-2.5e-7");
+        assert_eq!(fmt_tick(f64::INFINITY, 1.0, true), "inf");
     }
 
     #[test]

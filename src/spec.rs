@@ -623,7 +623,10 @@ pub fn point3(c: &[f64], field: &str, origin: &str) -> Result<Vector3<f64>, Spec
             return Err(SpecError::invalid(
                 origin,
                 format!("{field}[{k}]"),
-                format!("{v} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}"),
+                format!(
+                    "{} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}",
+                    fmt_num(v)
+                ),
             ));
         }
     }

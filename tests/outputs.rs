@@ -300,3 +300,29 @@ fn plot_paths_of_the_wrong_kind_and_huge_inputs_are_refused() {
     let o = run(&["analyse", &s(&d), "--points", &s(&big)]);
     assert!(stderr(&o).contains("larger than 64 MiB"), "{}", stderr(&o));
 }
+
+/// Item 14: numbers print as the shortest decimal that reads back, in
+/// exponent form when extreme: in CSV rows and in error messages.
+#[test]
+fn extreme_numbers_print_short() {
+    let dir = TempDir::new().unwrap();
+    let d = design_in(dir.path());
+    let s = |p: &Path| p.display().to_string();
+    let csv = dir.path().join("g.csv");
+    let o = run(&[
+        "workspace",
+        &s(&d),
+        "--box=-1e-320,0,-900,1,1,-800",
+        "--n",
+        "2,2,2",
+        "--grid-out",
+        &s(&csv),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.contains("\n-1e-320,0,-900,"), "{text}");
+    assert!(text.lines().all(|l| l.len() < 200), "{text}");
+    let o = run(&["analyse", &s(&d), "--point", "1e300,0,0"]);
+    let e = stderr(&o);
+    assert!(e.contains("1e300") && e.len() < 300, "{e}");
+}

@@ -388,14 +388,15 @@ pub fn grid_csv(
     s.push('\n');
     let num = |s: &mut String, v: f64| {
         if v.is_finite() {
-            let _ = write!(s, ",{v}");
+            let _ = write!(s, ",{}", crate::spec::fmt_num(v));
         } else {
             s.push(',');
         }
     };
     for (i, r) in points.iter().enumerate() {
         let p = grid.point(i);
-        let _ = write!(s, "{},{},{}", p.x, p.y, p.z);
+        let f = crate::spec::fmt_num;
+        let _ = write!(s, "{},{},{}", f(p.x), f(p.y), f(p.z));
         num(&mut s, r.sigma_p);
         num(&mut s, r.sigma_r);
         let kind = match r.singular.kind() {
