@@ -347,7 +347,10 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
         .collect();
     let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
     let outputs = Outputs::plan(&inputs, &outs)?;
-    let design = load_design(&args.design)?;
+    let origin = args.design.display().to_string();
+    let spec = DesignSpec::from_file(&args.design)?;
+    let design = design_of(&spec, &args.design)?;
+    let req = crate::workspace::task::Requirement::from_spec(&spec, &design, &origin)?;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
         let file = PointsSpec::from_file(p)?;
@@ -375,7 +378,7 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
         ));
     }
     let results: Vec<_> = points.par_iter().map(|p| crate::pose::evaluate(&design, p)).collect();
-    let report = AnalyseReport::new(&design, &results);
+    let report = AnalyseReport::new(&design, &results, &req);
     if let Some((i, _)) = report.poses.iter().enumerate().find(|(_, p)| !p.is_finite()) {
         return Err(CliError::Other(format!(
             "internal error: a non-finite value at pose {i} ({:?}); nothing written",

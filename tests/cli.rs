@@ -946,3 +946,54 @@ fn bench_rejects_zero_and_bad_poses() {
     let out = run(&args!["bench", "--poses", "-5"]);
     check_rejection(&out, 2, &["-5"], "bench --poses -5");
 }
+
+/// `analyse` honours the spec's tension limits and wrench set (issue 9,
+/// item 15): every pose has the workspace engine's `tension_margin` and
+/// `wrench_feasible`; a pose in the static workspace whose tensions break
+/// the limits is not wrench-feasible; without limits the margin is the
+/// smallest tension and `wrench_feasible` is null.
+#[test]
+fn analyse_reports_tension_margins() {
+    let dir = TempDir::new().unwrap();
+    let proto = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/prototype-mm.json");
+    let points = ["0,0,-900", "690,690,-250", "-500,300,-1500"];
+    let mut argv: Vec<OsString> = args!["analyse", proto].to_vec();
+    for p in points {
+        argv.push("--point".into());
+        argv.push(p.into());
+    }
+    let report = parse_report(&run_ok(&argv));
+    let mut saw = (false, false);
+    for (i, p) in points.iter().enumerate() {
+        let pose = &report["poses"][i];
+        let t = pose["tension_margin"].as_f64().expect("a margin");
+        assert_eq!(pose["wrench_feasible"].as_bool(), Some(t >= 0.0));
+        if pose["in_sew"] == true && t < 0.0 {
+            saw.0 = true;
+        }
+        if t >= 0.0 {
+            saw.1 = true;
+        }
+        // the same margin as cspr workspace on a one-point grid at the pose
+        let c: Vec<f64> = p.split(',').map(|x| x.parse().unwrap()).collect();
+        let csv = dir.path().join(format!("g{i}.csv"));
+        let bx = format!("--box={},{},{},{},{},{}", c[0], c[1], c[2], c[0] + 1.0, c[1] + 1.0, c[2] + 1.0);
+        run_ok(&args!["workspace", proto, bx, "--n", "1,1,1", "--grid-out", csv]);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        let want: f64 = row[8].parse().unwrap();
+        assert!((t - want).abs() <= 1e-9 * (1.0 + want.abs()), "{p}: {t} vs {want}");
+    }
+    assert!(saw.0 && saw.1, "the points cover a taut-but-infeasible pose and a feasible one");
+    // without limits or a wrench set: the smallest tension, no feasibility
+    let reference = parse_report(&run_ok(&args!["analyse", design_path("reference-m"), "--point", "0,0,-0.9"]));
+    let pose = &reference["poses"][0];
+    let smallest = pose["tensions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!((pose["tension_margin"].as_f64().unwrap() - smallest).abs() < 1e-12);
+    assert!(pose["wrench_feasible"].is_null());
+}

@@ -109,6 +109,13 @@ pub struct PoseReport {
     pub tensions: Option<[f64; 6]>,
     /// in the static equilibrium workspace
     pub in_sew: bool,
+    /// the workspace engine's tension margin, N: with tension limits or a
+    /// wrench set, the largest t with min + t <= tau <= max - t at every
+    /// vertex; without, the smallest tension (null at a singular pose)
+    pub tension_margin: Option<f64>,
+    /// tension_margin >= 0 (null without tension limits or a wrench set, or
+    /// at a singular pose)
+    pub wrench_feasible: Option<bool>,
     /// null, "actuation" or "constraint"
     pub singularity: Option<Singularity>,
     /// worst actuator-error patterns
@@ -120,8 +127,15 @@ fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
 }
 
 impl PoseReport {
-    /// The report entry of an evaluated pose.
-    pub fn from_result(r: &PoseResult) -> Self {
+    /// The report entry of an evaluated pose, with its tension margin under
+    /// `req` (see [`crate::workspace::feasibility::closed_form_margin_from_jp`]).
+    pub fn from_result(r: &PoseResult, req: &crate::workspace::task::Requirement) -> Self {
+        let margin = r
+            .jacobian
+            .j_p
+            .as_ref()
+            .filter(|_| !r.singular.any())
+            .map(|jp| crate::workspace::feasibility::closed_form_margin_from_jp(jp, &req.wrench, &req.limits));
         let [p0, p1, p2] = rows(&r.jacobian.j_p);
         let [r0, r1, r2] = rows(&r.jacobian.j_r);
         let p = r.position_indices.as_ref();
@@ -145,6 +159,8 @@ impl PoseReport {
             pair_tensions: r.pair_tensions,
             tensions: r.tensions,
             in_sew: r.in_sew,
+            tension_margin: margin,
+            wrench_feasible: margin.filter(|_| req.explicit).map(|t| t >= 0.0),
             singularity: r.singularity(),
             worst_errors: WorstErrors {
                 position: p.map(|x| x.worst),
@@ -155,14 +171,15 @@ impl PoseReport {
 }
 
 impl AnalyseReport {
-    /// The report of a design at evaluated poses.
-    pub fn new(design: &Design, results: &[PoseResult]) -> Self {
+    /// The report of a design at evaluated poses, with their margins under
+    /// `req`.
+    pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::task::Requirement) -> Self {
         AnalyseReport {
             design: design.name.clone(),
             unit: design.unit,
             format_version: FORMAT_VERSION,
             units: Units::for_unit(design.unit),
-            poses: results.iter().map(PoseReport::from_result).collect(),
+            poses: results.iter().map(|r| PoseReport::from_result(r, req)).collect(),
         }
     }
 }
@@ -198,6 +215,7 @@ impl PoseReport {
             .chain([self.det_m_sup, self.pi_a])
             .chain(self.pair_tensions.into_iter().flatten())
             .chain(self.tensions.into_iter().flatten())
+            .chain(self.tension_margin)
     }
 
     /// True when every number is finite (nulls stand for infinite values).
