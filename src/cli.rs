@@ -548,7 +548,10 @@ fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
         Err(SpecError::invalid(
             COMMAND_LINE,
             flag,
-            format!("{}: expected a finite number of magnitude <= 1e6", crate::spec::fmt_num(v)),
+            format!(
+                "{}: expected a finite number of magnitude <= 1e6",
+                crate::spec::fmt_num(v)
+            ),
         ))
     }
 }

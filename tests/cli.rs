@@ -977,16 +977,32 @@ fn analyse_reports_tension_margins() {
         // the same margin as cspr workspace on a one-point grid at the pose
         let c: Vec<f64> = p.split(',').map(|x| x.parse().unwrap()).collect();
         let csv = dir.path().join(format!("g{i}.csv"));
-        let bx = format!("--box={},{},{},{},{},{}", c[0], c[1], c[2], c[0] + 1.0, c[1] + 1.0, c[2] + 1.0);
+        let bx = format!(
+            "--box={},{},{},{},{},{}",
+            c[0],
+            c[1],
+            c[2],
+            c[0] + 1.0,
+            c[1] + 1.0,
+            c[2] + 1.0
+        );
         run_ok(&args!["workspace", proto, bx, "--n", "1,1,1", "--grid-out", csv]);
         let text = std::fs::read_to_string(&csv).unwrap();
         let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
         let want: f64 = row[8].parse().unwrap();
         assert!((t - want).abs() <= 1e-9 * (1.0 + want.abs()), "{p}: {t} vs {want}");
     }
-    assert!(saw.0 && saw.1, "the points cover a taut-but-infeasible pose and a feasible one");
+    assert!(
+        saw.0 && saw.1,
+        "the points cover a taut-but-infeasible pose and a feasible one"
+    );
     // without limits or a wrench set: the smallest tension, no feasibility
-    let reference = parse_report(&run_ok(&args!["analyse", design_path("reference-m"), "--point", "0,0,-0.9"]));
+    let reference = parse_report(&run_ok(&args![
+        "analyse",
+        design_path("reference-m"),
+        "--point",
+        "0,0,-0.9"
+    ]));
     let pose = &reference["poses"][0];
     let smallest = pose["tensions"]
         .as_array()
