@@ -126,12 +126,13 @@ pub const PROFILE_MINIMUM_TOL: f64 = 1e-9;
 /// up to 100 %, and below ~1e-9 it was mostly unusable, while the closed form
 /// stays accurate to ~eps / pivot. A pivot of 1e-6 means tensions of order
 /// 1e6 times the load (within ~1e-6 of the design size from the singular
-/// surface), physically meaningless, so both solvers call such poses
-/// singular and agree on that set. The pose classifier's det(M_sup) and pi_A
-/// tolerances ([`Tolerances`], 1e-9) are tighter: poses
-/// with 1e-9 < |det M_sup| < ~1e-6 have finite J_p in
-/// [`crate::pose::evaluate`] (and in [`crate::workspace::feasibility::closed_form_margin_from_jp`]) but are
-/// `Singular` here. The test grids' smallest pivot is ~4e-4.
+/// surface), physically meaningless. The pose classifier uses the same
+/// threshold ([`Tolerances`]: |det M_sup| and the pi_A ratio at or below
+/// 1e-6 are singular), so one threshold decides: a pose is either reported
+/// singular, or its indices and tensions are numbers to trust (at most ~1e6
+/// times their typical values) and both solvers compute its margin; this
+/// pivot test only guards the LU in the rare pose whose pivot sits just below
+/// its det. The test grids' smallest pivot is ~4e-4.
 pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
 
 /// Termination tolerance of the tension LP (Clarabel's `tol_gap_abs`,
@@ -163,10 +164,11 @@ pub struct Tolerances {
     /// general path is exact anyway, the midpoint path is only faster.
     pub midpoint: f64,
     /// A pose is actuation-singular when |det M_sup| (dimensionless, eq. 7a)
-    /// is below this.
+    /// is at or below this (1e-6: the LP's pivot threshold,
+    /// [`SINGULAR_PIVOT_TOL`], so that one threshold decides).
     pub actuation: f64,
     /// A pose is constraint-singular when |pi_A| / (|d_12| |d_34| |d_56|)
-    /// (dimensionless, in [0, 1], eq. 7b) is below this.
+    /// (dimensionless, in [0, 1], eq. 7b) is at or below this (1e-6).
     pub constraint: f64,
     /// A cable shorter than this, relative to the design size, is
     /// zero-length: its direction is undefined and the pose singular.
@@ -179,8 +181,8 @@ impl Default for Tolerances {
             parallelogram: 1e-6,
             degenerate_pair: 1e-6,
             midpoint: 1e-12,
-            actuation: 1e-9,
-            constraint: 1e-9,
+            actuation: SINGULAR_PIVOT_TOL,
+            constraint: SINGULAR_PIVOT_TOL,
             zero_length: 1e-9,
         }
     }

@@ -1013,3 +1013,44 @@ fn analyse_reports_tension_margins() {
     assert!((pose["tension_margin"].as_f64().unwrap() - smallest).abs() < 1e-12);
     assert!(pose["wrench_feasible"].is_null());
 }
+
+/// One singularity threshold (issue 9, item 11): a pose 1e-6 mm from plane
+/// Pi is reported actuation-singular (no huge sigma_p, no 1e9 N tensions),
+/// the margin there is null, and every pose reports its clearance.
+#[test]
+fn near_singular_poses_are_singular_not_huge() {
+    let d = design_path("asymmetric-mm");
+    let spec: Value = read_json(&d);
+    let pt = |i: usize, key: &str| -> [f64; 3] {
+        let v = &spec[key][i];
+        [v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap()]
+    };
+    let star: Vec<[f64; 3]> = [0, 2, 4]
+        .iter()
+        .map(|&i| {
+            let (a, b) = (pt(i, "exit_points"), pt(i, "attachment_points"));
+            [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+        })
+        .collect();
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let (u, v) = (sub(star[1], star[0]), sub(star[2], star[0]));
+    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let c: Vec<f64> = (0..3).map(|k| (star[0][k] + star[1][k] + star[2][k]) / 3.0).collect();
+    let at = |h: f64| {
+        let p: Vec<String> = (0..3).map(|k| format!("{}", c[k] - h * n[k] / len)).collect();
+        p.join(",")
+    };
+    let report = parse_report(&run_ok(&args!["analyse", d, "--point", at(1e-6), "--point", at(400.0)]));
+    let near = &report["poses"][0];
+    assert_eq!(near["singularity"], "actuation", "{near:#}");
+    assert!(near["sigma_p"].is_null() && near["tensions"].is_null() && near["tension_margin"].is_null());
+    assert!(near["clearance"].as_f64().unwrap() <= 1e-6);
+    let far = &report["poses"][1];
+    assert!(far["singularity"].is_null(), "{far:#}");
+    let clearance = far["clearance"].as_f64().unwrap();
+    let det = far["det_m_sup"].as_f64().unwrap().abs();
+    let ratio = far["pi_a_ratio"].as_f64().unwrap();
+    assert!(clearance > 1e-6 && clearance == det.min(ratio) && ratio <= 1.0, "{far:#}");
+    assert!(far["sigma_p"].as_f64().unwrap() < 1e6 && far["tension_margin"].is_number());
+}

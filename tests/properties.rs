@@ -1214,7 +1214,7 @@ fn p8_plane_pi_is_actuation_singular() {
         prop_assert_eq!(r.singularity(), Some(Singularity::Actuation));
         prop_assert!(r.jacobian.j_p.is_none() && r.position_indices.is_none());
         prop_assert!(r.pair_tensions.is_none() && r.tensions.is_none() && !r.in_sew);
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d)).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product).is_finite());
         let mut kernels = vec![SensitivityKernel::new(&d)];
         if d.midpoint {
             kernels.push(SensitivityKernel::with_form(&d, false));
@@ -1248,8 +1248,10 @@ fn p8_plane_pi_is_actuation_singular() {
 
 /// Off Pi by h (along its normal) sigma_p grows like 1/h and J_r is continuous
 /// (docs/paper-notes.md: the paper's "sigma_p -> 0" at Pi is a typo for infinity). With
-/// h = 1e-6 R, sigma_p(h) h = |K| + O(h / R) and J_r(h / 10) = J_r(0) + O(h / R)
-/// times the pose's conditioning; a bounded sigma_p would miss by a factor 10.
+/// h = 1e-4 R (closer, |det M_sup|, of order h / R, would fall below the
+/// singularity threshold 1e-6 at h / 10), sigma_p(h) h = |K| + O(h / R) (a
+/// bounded sigma_p would miss by a factor 10), and 1e-9 R off Pi, inside the
+/// singular band, J_r = J_r(0) + O(h / R) times the pose's conditioning.
 #[test]
 fn p8_sigma_p_grows_like_one_over_distance_to_pi() {
     proptest!(config(512), |(
@@ -1269,16 +1271,28 @@ fn p8_sigma_p_grows_like_one_over_distance_to_pi() {
             rho.iter().all(|&x| x >= 0.05 * g.r * f) && pi_a_normalised(&d, &r0) >= SCREEN
         ));
         let n = g.plane_normal() * if up { 1.0 } else { -1.0 };
-        let h = 1e-6 * g.r * f;
+        let h = 1e-4 * g.r * f;
         let (ra, rb) = (evaluate(&d, &(p0 + n * h)), evaluate(&d, &(p0 + n * (h / 10.0))));
-        prop_assert!(!ra.singular.any() && !rb.singular.any(), "det {:e} {:e}", ra.det_m_sup, rb.det_m_sup);
+        // where the cables meet Pi at a grazing angle |det M_sup| grows slowly
+        // with h and is still below the singularity threshold at h / 10
+        prop_assume!(screen("p8b regular at h / 10", !ra.singular.any() && !rb.singular.any()));
         let (sa, sb) = (ra.position_indices.unwrap().sigma, rb.position_indices.unwrap().sigma);
         let e = rel(sa * h, sb * h / 10.0);
         record("p8b sigma_p(h) h vs sigma_p(h/10) h/10", e);
-        prop_assert!(e <= 1e-5, "sigma_p(h) = {:e}, sigma_p(h/10) = {:e}: not 1/h", sa, sb);
+        // O(h / R): 1e-5 at h = 1e-6 R, scaled with h
+        prop_assert!(e <= 1e-3, "sigma_p(h) = {:e}, sigma_p(h/10) = {:e}: not 1/h", sa, sb);
+        // J_r is continuous across Pi: 1e-9 R away (inside the actuation
+        // singularity band, where J_r is still reported) it is J_r on Pi
         let jr0 = r0.jacobian.j_r.unwrap();
-        let ej = rel_diff(&rb.jacobian.j_r.unwrap(), &jr0);
-        record("p8b J_r(h/10) vs J_r on Pi", ej);
+        let rc = evaluate(&d, &(p0 + n * (1e-9 * g.r * f)));
+        prop_assert!(
+            rc.singular.actuation && !rc.singular.constraint,
+            "1e-9 R off Pi: det {:e}, pi_A ratio {:e}",
+            rc.det_m_sup,
+            pi_a_normalised(&d, &rc)
+        );
+        let ej = rel_diff(&rc.jacobian.j_r.unwrap(), &jr0);
+        record("p8b J_r 1e-9 R off Pi vs J_r on Pi", ej);
         prop_assert!(ej <= 1e-3, "J_r jumps across Pi: {:e}", ej);
     });
     summarise("p8b", 0.1);
@@ -1355,7 +1369,7 @@ fn p8_sigma_is_constraint_singular() {
         prop_assert!(r.jacobian.j_r.is_none() && r.rotation_indices.is_none());
         prop_assert!(r.tensions.is_none() && !r.in_sew);
         prop_assert!(r.pair_tensions.is_some_and(|t| t.iter().all(|x| x.is_finite())));
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d)).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product).is_finite());
         let ks = SensitivityKernel::new(&d).eval(&p);
         prop_assert!(ks.singular.constraint && !ks.singular.actuation);
         prop_assert!(ks.sigma_r == f64::INFINITY);
@@ -1460,7 +1474,7 @@ fn p8_reports_are_never_nan() {
         let pts: Vec<Vec3> = poses.iter().map(|n| g.near(n, &d, unit)).collect();
         for (n, p) in poses.iter().zip(&pts) {
             let r = evaluate(&d, p);
-            let report = PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d));
+            let report = PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product);
             prop_assert!(report.is_finite(), "NaN or infinity in the report at {:?} ({:?}): {:?}", p, n, report);
             if let Near::Exit { k: 17, .. } = n {
                 prop_assert!(r.singular.actuation && r.singular.constraint, "zero-length cables not singular");

@@ -558,11 +558,13 @@ mod tests {
                 let k = SensitivityKernel::new(&d);
                 let mut points: Vec<Vec3> = bench_points(200).iter().map(|p| p * f).collect();
                 // far away: 1e6 units (the spec's limit: singular for the small
-                // designs, whose cables are then parallel), 1e3 and 1e4 design sizes
+                // designs, whose cables are then parallel), ~40 and ~110 design
+                // sizes (farther, |det M_sup| falls below the singularity
+                // threshold: the cables are nearly parallel)
                 points.extend([
                     Vec3::new(3e5, -2e5, -1e6),
-                    Vec3::new(3e2 * f, -2e2 * f, -1e3 * f),
-                    Vec3::new(1e4 * f, 2e4 * f, -3e4 * f),
+                    Vec3::new(12.0 * f, -8.0 * f, -36.0 * f),
+                    Vec3::new(30.0 * f, 60.0 * f, -90.0 * f),
                 ]);
                 let mut far_regular = 0;
                 for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
@@ -571,11 +573,11 @@ mod tests {
                     for (p, s) in points.iter().zip(&out) {
                         let r = evaluate(&d, p);
                         let n = p.norm() / d.scale;
-                        far_regular += (n > 1e2 && n < 1e5 && !r.singular.any()) as usize;
+                        far_regular += (n > 30.0 && n < 1e5 && !r.singular.any()) as usize;
                         assert_eq!(s.singular, r.singular, "{f:e} {level:?} {p:?}");
                         let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
                         let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
-                        let far = p.norm() > 1e3 * d.scale;
+                        let far = p.norm() > 30.0 * d.scale;
                         let rel = if far { 1e-6 } else { 1e-11 };
                         let near = |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= rel * b;
                         assert!(
@@ -590,7 +592,7 @@ mod tests {
                         );
                     }
                 }
-                // the poses 1e3 and 1e4 sizes away are regular, and checked at every level
+                // the poses ~40 and ~110 sizes away are regular, and checked at every level
                 assert_eq!(far_regular, 2 * 3, "{f:e}");
             }
         }

@@ -103,6 +103,12 @@ pub struct PoseReport {
     pub det_m_sup: f64,
     /// pi_A
     pub pi_a: f64,
+    /// |pi_A| / (|d_12||d_34||d_56|): pi_A made dimensionless, 0 to 1
+    pub pi_a_ratio: f64,
+    /// min(|det M_sup|, pi_a_ratio): how far the pose is from either
+    /// singularity, 0 to 1 (singular at or below the threshold 1e-6, about
+    /// 1 / clearance the growth of the indices and tensions)
+    pub clearance: f64,
     /// tau_tot of pairs (1,2), (3,4), (5,6)
     pub pair_tensions: Option<[f64; 3]>,
     /// tau_1..tau_6
@@ -129,7 +135,8 @@ fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
 impl PoseReport {
     /// The report entry of an evaluated pose, with its tension margin under
     /// `req` (see [`crate::workspace::feasibility::closed_form_margin_from_jp`]).
-    pub fn from_result(r: &PoseResult, req: &crate::workspace::task::Requirement) -> Self {
+    pub fn from_result(r: &PoseResult, req: &crate::workspace::task::Requirement, d_norm_product: f64) -> Self {
+        let pi_a_ratio = (r.pi_a.abs() / d_norm_product).min(1.0);
         let margin = r
             .jacobian
             .j_p
@@ -156,6 +163,8 @@ impl PoseReport {
             inf_r: q.map(|x| x.inf),
             det_m_sup: r.det_m_sup,
             pi_a: r.pi_a,
+            pi_a_ratio,
+            clearance: r.det_m_sup.abs().min(pi_a_ratio),
             pair_tensions: r.pair_tensions,
             tensions: r.tensions,
             in_sew: r.in_sew,
@@ -179,7 +188,10 @@ impl AnalyseReport {
             unit: design.unit,
             format_version: FORMAT_VERSION,
             units: Units::for_unit(design.unit),
-            poses: results.iter().map(|r| PoseReport::from_result(r, req)).collect(),
+            poses: results
+                .iter()
+                .map(|r| PoseReport::from_result(r, req, design.d_norm_product))
+                .collect(),
         }
     }
 }
@@ -212,7 +224,7 @@ impl PoseReport {
             .chain(self.lengths)
             .chain(self.jacobian.iter().flatten().flatten().copied())
             .chain(opt.into_iter().flatten())
-            .chain([self.det_m_sup, self.pi_a])
+            .chain([self.det_m_sup, self.pi_a, self.pi_a_ratio, self.clearance])
             .chain(self.pair_tensions.into_iter().flatten())
             .chain(self.tensions.into_iter().flatten())
             .chain(self.tension_margin)
