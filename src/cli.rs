@@ -498,7 +498,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         }
     };
     let started = std::time::Instant::now();
-    let lp_margin = crate::workspace::feasibility::clarabel_margin_fn(&design, &req.wrench, req.limits);
+    let lp_margin = crate::workspace::feasibility::clarabel_margin_fn(&design, &req.wrench, req.limits, grid.n[0]);
     let margin_fn = clarabel.then_some(lp_margin);
     let margin_override = margin_fn.as_ref().map(|f| f as &summary::MarginFn);
     // with --grid-out the points are kept (evaluated once, then summarised);

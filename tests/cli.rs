@@ -1034,7 +1034,11 @@ fn near_singular_poses_are_singular_not_huge() {
         .collect();
     let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
     let (u, v) = (sub(star[1], star[0]), sub(star[2], star[0]));
-    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     let c: Vec<f64> = (0..3).map(|k| (star[0][k] + star[1][k] + star[2][k]) / 3.0).collect();
     let at = |h: f64| {
@@ -1051,6 +1055,9 @@ fn near_singular_poses_are_singular_not_huge() {
     let clearance = far["clearance"].as_f64().unwrap();
     let det = far["det_m_sup"].as_f64().unwrap().abs();
     let ratio = far["pi_a_ratio"].as_f64().unwrap();
-    assert!(clearance > 1e-6 && clearance == det.min(ratio) && ratio <= 1.0, "{far:#}");
+    assert!(
+        clearance > 1e-6 && clearance == det.min(ratio) && ratio <= 1.0,
+        "{far:#}"
+    );
     assert!(far["sigma_p"].as_f64().unwrap() < 1e6 && far["tension_margin"].is_number());
 }

@@ -95,7 +95,13 @@ fn physical_inputs_are_bounded() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(!out.contains("NaN") && !out.contains("Infinity"), "{out}");
-        assert!(serde_json::from_str::<Value>(&out).is_ok(), "{out}");
+        let v: Value = serde_json::from_str(&out).unwrap();
+        // item 13: `unsolved` counts only points a solver could not solve,
+        // and a margin always comes with its place
+        if args[0] == "workspace" {
+            assert_eq!(v["unsolved"], 0, "{out}");
+            assert_eq!(v["min_tension_margin"].is_null(), v["min_tension_margin_at"].is_null());
+        }
     }
     // the smallest mass gives the same static workspace as any other (the
     // static workspace does not depend on the mass)

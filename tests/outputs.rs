@@ -326,3 +326,33 @@ fn extreme_numbers_print_short() {
     let e = stderr(&o);
     assert!(e.contains("1e300") && e.len() < 300, "{e}");
 }
+
+/// Item 12: Clarabel margins are deterministic: the same CSV, byte for
+/// byte, on 1, 2 or 7 threads.
+#[test]
+fn clarabel_margins_do_not_depend_on_the_thread_count() {
+    let dir = TempDir::new().unwrap();
+    let d = design_in(dir.path());
+    let csv = |threads: &str| {
+        let out = dir.path().join(format!("c{threads}.csv"));
+        let o = Command::new(BIN)
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                OsStr::new("workspace"),
+                d.as_os_str(),
+                OsStr::new("--n"),
+                OsStr::new("12,12,12"),
+                OsStr::new("--tension-solver"),
+                OsStr::new("clarabel"),
+                OsStr::new("--grid-out"),
+                out.as_os_str(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        std::fs::read(&out).unwrap()
+    };
+    let one = csv("1");
+    assert!(one == csv("2"), "1 and 2 threads differ");
+    assert!(one == csv("7"), "1 and 7 threads differ");
+}

@@ -1271,16 +1271,31 @@ fn p8_sigma_p_grows_like_one_over_distance_to_pi() {
             rho.iter().all(|&x| x >= 0.05 * g.r * f) && pi_a_normalised(&d, &r0) >= SCREEN
         ));
         let n = g.plane_normal() * if up { 1.0 } else { -1.0 };
-        let h = 1e-4 * g.r * f;
-        let (ra, rb) = (evaluate(&d, &(p0 + n * h)), evaluate(&d, &(p0 + n * (h / 10.0))));
+        // sigma_p = c0 / h + O(1), so c(h) = sigma_p(h) h = c0 + k h + O(h^2).
+        // The O(1) part is the J_p of the platform's own size l = max |b_i|
+        // and can be ~R / l times that of the frame, so no fixed h / R makes
+        // k h negligible. Instead the law is checked as convergence of c(h)
+        // at first order or faster (k may vanish) to a limit c0 > 0:
+        // a 1 / h^q law with q != 1 fails the first check (d2 / d1 = 10^(q-1)),
+        // a bounded sigma_p (c -> 0) the second.
+        let l = d.b.iter().fold(0.0f64, |m, b| m.max(b.norm())).min(g.r * f);
+        let hs = [1e-3 * l, 1e-4 * l, 1e-5 * l];
+        let rs = hs.map(|h| evaluate(&d, &(p0 + n * h)));
         // where the cables meet Pi at a grazing angle |det M_sup| grows slowly
-        // with h and is still below the singularity threshold at h / 10
-        prop_assume!(screen("p8b regular at h / 10", !ra.singular.any() && !rb.singular.any()));
-        let (sa, sb) = (ra.position_indices.unwrap().sigma, rb.position_indices.unwrap().sigma);
-        let e = rel(sa * h, sb * h / 10.0);
-        record("p8b sigma_p(h) h vs sigma_p(h/10) h/10", e);
-        // O(h / R): 1e-5 at h = 1e-6 R, scaled with h
-        prop_assert!(e <= 1e-3, "sigma_p(h) = {:e}, sigma_p(h/10) = {:e}: not 1/h", sa, sb);
+        // with h and is still below the singularity threshold at h / 100
+        prop_assume!(screen("p8b regular at h / 100", rs.iter().all(|r| !r.singular.any())));
+        let c = [0, 1, 2].map(|k| rs[k].position_indices.unwrap().sigma * hs[k]);
+        let (d1, d2) = (c[0] - c[1], c[1] - c[2]);
+        // sigma_p to ~1e-10 at a condition number ~1e5
+        let floor = 1e-8 * c[2].abs();
+        record("p8b (c(h/10) - c(h/100)) / (c(h) - c(h/10))", d2.abs() / (d1.abs() + floor));
+        record("p8b sigma_p(h/10) h/10 vs sigma_p(h/100) h/100", rel(c[1], c[2]));
+        // Richardson's limit; 0 for a bounded sigma_p (c = s h)
+        let c0 = c[2] - d2 / 9.0;
+        prop_assert!(
+            d2.abs() <= 0.11 * d1.abs() + floor && c0 >= 0.5 * c[2] && c[2] > 0.0,
+            "sigma_p h = {:?} at h = {:?}: not c0 + O(h)", c, hs
+        );
         // J_r is continuous across Pi: 1e-9 R away (inside the actuation
         // singularity band, where J_r is still reported) it is J_r on Pi
         let jr0 = r0.jacobian.j_r.unwrap();

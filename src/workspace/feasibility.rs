@@ -92,18 +92,29 @@ impl WrenchSet {
     }
 }
 
-/// The requirement margin by the Clarabel LP at any position of P, one
-/// reusable solver per thread (for [`crate::workspace::summary::summarise`]'s
-/// override). None where the solver reports the pose singular or fails.
+/// The requirement margin by the Clarabel LP at any position of P (for
+/// [`crate::workspace::summary::summarise`]'s override), None where the
+/// solver reports the pose singular or fails. One solver per thread, rebuilt
+/// whenever the point index enters a new run of `run` points: Clarabel's
+/// scaling comes from the first pose a solver sees, so with `run` the grid's
+/// row length (each row is evaluated in order on one thread) every margin is
+/// the same on any number of threads.
 pub fn clarabel_margin_fn<'a>(
     design: &'a crate::design::Design,
     set: &'a WrenchSet,
     limits: TensionLimits,
+    run: usize,
 ) -> impl Fn(usize, &crate::design::Vec3) -> Option<f64> + Sync + 'a {
     let solvers = thread_local::ThreadLocal::new();
-    move |_: usize, p: &crate::design::Vec3| {
-        let cell = solvers.get_or(|| std::cell::RefCell::new(ClarabelSolver::new(set, limits)));
-        margin_at(&mut *cell.borrow_mut(), design, p).ok()
+    let run = run.max(1);
+    move |i: usize, p: &crate::design::Vec3| {
+        let cell = solvers.get_or(|| std::cell::RefCell::new((usize::MAX, ClarabelSolver::new(set, limits))));
+        let (current, solver) = &mut *cell.borrow_mut();
+        if *current != i / run {
+            *current = i / run;
+            *solver = ClarabelSolver::new(set, limits);
+        }
+        margin_at(solver, design, p).ok()
     }
 }
 
@@ -397,6 +408,10 @@ pub struct ClarabelSolver {
     per_column: usize,
     check_singular: bool,
     settings: DefaultSettings<f64>,
+    /// every force of the LP (wrenches, limits) is divided by this, N (the
+    /// largest of them): the LP is solved in units of its own forces, so its
+    /// tolerances mean the same for a 1 kg and a 1000 t platform
+    force_scale: f64,
 }
 
 impl ClarabelSolver {
@@ -445,6 +460,10 @@ impl ClarabelSolver {
         if upper {
             b.extend(std::iter::repeat_n(limits.max, n_tau));
         }
+        let force_scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(f64::MIN_POSITIVE);
+        for x in b.iter_mut() {
+            *x /= force_scale;
+        }
         let mut q = vec![0.0; n];
         q[n_tau] = -1.0;
         let mut cones = vec![SupportedConeT::ZeroConeT(n_tau)];
@@ -462,6 +481,7 @@ impl ClarabelSolver {
             per_column,
             check_singular: true,
             settings: lp_settings(),
+            force_scale,
         }
     }
 
@@ -534,7 +554,7 @@ impl TensionSolver for ClarabelSolver {
         let status = solver.solution.status;
         match status {
             SolverStatus::Solved => {
-                let t = solver.solution.x[6 * self.wrenches.len()];
+                let t = solver.solution.x[6 * self.wrenches.len()] * self.force_scale;
                 if t.is_finite() {
                     Ok(t)
                 } else {
