@@ -262,8 +262,10 @@ fn objective_rates(n: usize) -> (f64, f64) {
     (all, one)
 }
 
-/// Run all measurements on `n` poses.
-pub fn run(n: usize) -> BenchReport {
+/// Run all measurements on `n` poses; `stage` is told what is measured next
+/// (for a progress display).
+pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
+    stage("sensitivity kernels");
     let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
     let mid = reference_design(Vec3::zeros());
     let points = bench_points(n);
@@ -295,12 +297,14 @@ pub fn run(n: usize) -> BenchReport {
     };
     let sensitivity_hot = in_cache(&kg, &mut batch);
     let midpoint_hot = in_cache(&km, &mut batch);
+    stage("full per-pose path");
     let full_n = (n / 16).max(1);
     let mut full_out = Vec::with_capacity(full_n);
     let full = rate(full_n, || {
         full_out.clear();
         full_out.par_extend(points[..full_n].par_iter().map(|p| crate::pose::evaluate(&general, p)));
     });
+    stage("workspace summary, 100^3 grid");
     let req = bench_requirement(&general);
     let wk = WorkspaceKernel::new(&general, &req);
     let grid = bench_grid();
@@ -308,6 +312,7 @@ pub fn run(n: usize) -> BenchReport {
         / rate(1, || {
             std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
         });
+    stage("tension margins: Clarabel and closed form");
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
         rate(lp_points.len(), || {
@@ -320,7 +325,9 @@ pub fn run(n: usize) -> BenchReport {
     };
     let clarabel = margins(&|| Box::new(ClarabelSolver::new(&req.wrench, req.limits)));
     let lu = margins(&|| Box::new(ClosedForm::new(&req.wrench, req.limits)));
+    stage("optimiser objective");
     let (objective, objective_1) = objective_rates(n);
+    stage("FMA peak");
     let lanes = lanes_at(level);
     let fma = fma_peak(level);
     BenchReport {
@@ -350,5 +357,28 @@ pub fn run(n: usize) -> BenchReport {
                  LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid, \
                  objective on poses/50 (at least 64) designs of the default spec; \
                  FMA peak: 12 independent chains per thread on every thread at once, best of 3",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every measurement is announced before it runs (the progress shown
+    /// by `cspr bench` on a terminal), in order, once.
+    #[test]
+    fn every_stage_is_announced() {
+        let seen = std::sync::Mutex::new(Vec::<String>::new());
+        let report = super::run(2000, &|s| seen.lock().unwrap().push(s.to_string()));
+        assert_eq!(
+            seen.into_inner().unwrap(),
+            [
+                "sensitivity kernels",
+                "full per-pose path",
+                "workspace summary, 100^3 grid",
+                "tension margins: Clarabel and closed form",
+                "optimiser objective",
+                "FMA peak"
+            ]
+        );
+        assert!(report.objective_evaluations_per_second > 0.0);
     }
 }

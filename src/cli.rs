@@ -9,10 +9,9 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand};
-use rayon::prelude::*;
 
 use crate::design::{Design, Vec3};
-use crate::report::{to_json, AnalyseReport};
+use crate::report::to_json;
 use crate::spec::{parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
 /// Design and check purely-translational cable-suspended parallel robots.
@@ -21,6 +20,10 @@ use crate::spec::{parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LI
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Worker threads of the parallel parts (default: RAYON_NUM_THREADS,
+    /// else one per core); results do not depend on it.
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -172,6 +175,36 @@ struct AnalyseArgs {
     /// Write the report here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Output format; every format is written as the poses are computed, so
+    /// memory stays small for millions of points.
+    #[arg(long, value_enum, default_value_t = FormatChoice::Json)]
+    format: FormatChoice,
+}
+
+/// Output format of `cspr analyse`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FormatChoice {
+    /// one pretty-printed JSON document
+    Json,
+    /// the same document on one line
+    Compact,
+    /// JSON Lines: a header line, then one pose per line
+    Jsonl,
+    /// one row per pose, units in the column names (no Jacobian, no
+    /// worst-error patterns)
+    Csv,
+}
+
+impl From<FormatChoice> for crate::report::analyse::PoseFormat {
+    fn from(f: FormatChoice) -> Self {
+        use crate::report::analyse::PoseFormat;
+        match f {
+            FormatChoice::Json => PoseFormat::Json,
+            FormatChoice::Compact => PoseFormat::Compact,
+            FormatChoice::Jsonl => PoseFormat::Jsonl,
+            FormatChoice::Csv => PoseFormat::Csv,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -215,14 +248,17 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
         }
     };
     let signals = Signals::install();
-    let result = match cli.command {
-        Command::Analyse(a) => analyse(a).map(|_| 0),
-        Command::Workspace(w) => workspace(w).map(|_| 0),
-        Command::Profile(p) => profile(p).map(|_| 0),
-        Command::Map(m) => map(m).map(|_| 0),
-        Command::Optimise(o) => optimise(o, &signals),
-        Command::Schemas(a) => schemas(a).map(|_| 0),
-        Command::Bench(b) => bench(b).map(|_| 0),
+    let result = match threads(cli.threads) {
+        Err(e) => Err(e),
+        Ok(()) => match cli.command {
+            Command::Analyse(a) => analyse(a).map(|_| 0),
+            Command::Workspace(w) => workspace(w).map(|_| 0),
+            Command::Profile(p) => profile(p).map(|_| 0),
+            Command::Map(m) => map(m).map(|_| 0),
+            Command::Optimise(o) => optimise(o, &signals),
+            Command::Schemas(a) => schemas(a).map(|_| 0),
+            Command::Bench(b) => bench(b).map(|_| 0),
+        },
     };
     match result {
         Ok(code) => code,
@@ -240,6 +276,19 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             }
         }
     }
+}
+
+/// Start `--threads` worker threads (else rayon's default).
+fn threads(n: Option<usize>) -> Result<(), CliError> {
+    let Some(n) = n else { return Ok(()) };
+    let max = crate::defaults::MAX_THREADS;
+    if !(1..=max).contains(&n) {
+        return Err(SpecError::invalid(COMMAND_LINE, "--threads", format!("{n}: expected 1 to {max} threads")).into());
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .map_err(|e| CliError::Other(format!("--threads {n}: cannot start the threads: {e}")))
 }
 
 /// Ctrl-C and SIGTERM, for every command: the temporary files of outputs not
@@ -377,15 +426,34 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
             "no positions given: use --points POINTS.json and/or --point x,y,z".into(),
         ));
     }
-    let results: Vec<_> = points.par_iter().map(|p| crate::pose::evaluate(&design, p)).collect();
-    let report = AnalyseReport::new(&design, &results, &req);
-    if let Some((i, _)) = report.poses.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-        return Err(CliError::Other(format!(
-            "internal error: a non-finite value at pose {i} ({:?}); nothing written",
-            report.poses[i].position
-        )));
+    let job = crate::report::analyse::AnalyseJob {
+        design: &design,
+        req: &req,
+        points: &points,
+    };
+    let format = args.format.into();
+    let stopped = |e: crate::report::analyse::StreamError, shown: &Path| match e {
+        crate::report::analyse::StreamError::Io(e) => CliError::Write(crate::io::WriteError::new(shown, e)),
+        e => CliError::Other(format!("{e}; nothing written")),
+    };
+    let mut outputs = outputs;
+    match args.out.as_deref() {
+        Some(path) => {
+            outputs
+                .staging
+                .put_streamed(path, |w| job.write(w, format).map_err(|e| stopped(e, path)))?;
+            outputs.staging.commit()?;
+        }
+        None => {
+            // stdout cannot be staged: an internal error after the first
+            // chunk leaves a truncated document there (and exit code 1)
+            let mut stdout = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+            job.write(&mut stdout, format)
+                .and_then(|_| std::io::Write::flush(&mut stdout).map_err(Into::into))
+                .map_err(|e| stopped(e, Path::new("stdout")))?;
+        }
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    Ok(())
 }
 
 /// Parse `k` comma-separated numbers from a flag.
@@ -860,6 +928,14 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    let report = crate::bench::run(args.poses);
+    let bar = spinner();
+    let report = crate::bench::run(args.poses, &|what| {
+        if let Some(b) = &bar {
+            b.set_message(format!("measuring: {what}"));
+        }
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     Outputs::plan(&[], &[])?.finish(&to_json(&report), None)
 }

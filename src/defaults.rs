@@ -88,6 +88,10 @@ pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
 /// singular points stay finite and graded (their count raises the mean).
 pub const SIGMA_CAP: f64 = 1e4;
 
+/// Most worker threads `--threads` starts (a typo such as 10000 would
+/// otherwise reserve gigabytes of stacks).
+pub const MAX_THREADS: usize = 1024;
+
 /// Most poses `cspr bench` takes (its buffers stay under about 2 GB).
 pub const MAX_BENCH_POSES: usize = 20_000_000;
 

@@ -29,7 +29,8 @@ pub struct WriteError {
 }
 
 impl WriteError {
-    fn new(path: &Path, source: std::io::Error) -> Self {
+    /// The error `source` of writing `path`.
+    pub fn new(path: &Path, source: std::io::Error) -> Self {
         WriteError {
             path: path.display().to_string(),
             source,
@@ -260,6 +261,26 @@ impl Staging {
     /// target's folder, flushed to disk; or kept in memory for a special
     /// target. The folder must exist.
     pub fn put(&mut self, path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+        if is_special(path) {
+            self.staged.push(Staged::InPlace {
+                bytes: bytes.to_vec(),
+                target: path.to_path_buf(),
+            });
+            return Ok(());
+        }
+        self.put_streamed(path, |w| w.write_all(bytes).map_err(|e| WriteError::new(path, e)))
+    }
+
+    /// [`Staging::put`] with the bytes produced by `write`, straight into the
+    /// temporary file (buffered): for outputs too large to hold in memory. A
+    /// special target gets them at once, in place.
+    /// When `write` fails the temporary file is removed and its error
+    /// returned; write errors of the file map to `E` through [`WriteError`].
+    pub fn put_streamed<E: From<WriteError>>(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> Result<(), E>,
+    ) -> Result<(), E> {
         let dir = folder_of(&rename_target(path));
         if !is_special(path) && !dir.is_dir() {
             return Err(WriteError::new(
@@ -268,20 +289,27 @@ impl Staging {
                     std::io::ErrorKind::NotFound,
                     format!("folder {} does not exist", dir.display()),
                 ),
-            ));
+            )
+            .into());
         }
-        self.stage(path, bytes)
+        if is_special(path) {
+            // a device or FIFO cannot be replaced atomically anyway: the
+            // bytes go straight through rather than piling up in memory
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| WriteError::new(path, e))?;
+            let mut buffered = std::io::BufWriter::with_capacity(1 << 16, &mut f);
+            write(&mut buffered)?;
+            return buffered.flush().map_err(|e| WriteError::new(path, e).into());
+        }
+        self.stage_file(path, write)
     }
 
     /// [`Staging::put`] for a file of a folder output that may not exist
     /// yet: the temporary file goes to the nearest existing folder, and
     /// commit makes the missing ones.
     pub fn put_in_new_folder(&mut self, path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-        self.stage(path, bytes)
-    }
-
-    fn stage(&mut self, path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-        let err = |e| WriteError::new(path, e);
         if is_special(path) {
             self.staged.push(Staged::InPlace {
                 bytes: bytes.to_vec(),
@@ -289,6 +317,16 @@ impl Staging {
             });
             return Ok(());
         }
+        self.stage_file(path, |w| w.write_all(bytes).map_err(|e| WriteError::new(path, e)))
+    }
+
+    /// Stage into a temporary file (a regular target).
+    fn stage_file<E: From<WriteError>>(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let err = |e| WriteError::new(path, e);
         let target = rename_target(path);
         let mut dir = folder_of(&target);
         while !dir.is_dir() {
@@ -310,17 +348,24 @@ impl Staging {
             // the usual mode of a new file (the umask applies at creation)
             b.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        let mut file = b.tempfile_in(&dir).map_err(err)?;
-        register(file.path());
-        let written = file
-            .write_all(bytes)
-            .and_then(|_| file.flush())
-            .and_then(|_| file.as_file().sync_all());
-        let temp = file.into_temp_path();
-        if let Err(e) = written {
-            unregister(&temp);
-            return Err(err(e));
-        }
+        let file = b.tempfile_in(&dir).map_err(err)?;
+        let live = file.path().to_path_buf();
+        register(&live);
+        // on any error the temporary file is removed as it drops
+        let done = (|| {
+            let mut buffered = std::io::BufWriter::with_capacity(1 << 16, file);
+            write(&mut buffered)?;
+            let file = buffered.into_inner().map_err(|e| err(e.into_error()))?;
+            file.as_file().sync_all().map_err(err)?;
+            Ok(file.into_temp_path())
+        })();
+        let temp = match done {
+            Ok(temp) => temp,
+            Err(e) => {
+                unregister(&live);
+                return Err(e);
+            }
+        };
         self.staged.push(Staged::Temp {
             temp,
             target,

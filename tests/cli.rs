@@ -939,6 +939,46 @@ fn bench_reports_positive_rates() {
     );
 }
 
+/// `--threads N` (issue 9, item 17) sets the worker threads of every
+/// parallel command (bench reports how many it used) and changes no byte of
+/// a result; 0 or an absurd count is a usage error naming the flag.
+#[test]
+fn threads_flag_sets_the_workers_and_changes_no_result() {
+    let v = parse_report(&run_ok(&args!["bench", "--poses", "2000", "--threads", "3"]));
+    assert_eq!(v["threads"], 3);
+    let proto = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/prototype-mm.json");
+    let ws = |t: &str| run_ok(&args!["workspace", proto, "--n", "23,19,17", "--threads", t]);
+    let without_time = |s: String| {
+        let mut v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v.as_object_mut().unwrap().remove("elapsed_s");
+        v
+    };
+    assert_eq!(without_time(ws("1")), without_time(ws("2")));
+    let map = |t: &str| run_ok(&args!["map", proto, "--z", "-900", "--n", "31,29", "--threads", t]);
+    assert_eq!(map("1"), map("4"));
+    let profile = |t: &str| {
+        run_ok(&args![
+            "profile",
+            proto,
+            "--x",
+            "100",
+            "--y",
+            "50",
+            "--z-min",
+            "-2000",
+            "--z-max",
+            "-200",
+            "--threads",
+            t
+        ])
+    };
+    assert_eq!(profile("1"), profile("2"));
+    for bad in ["0", "100000", "two"] {
+        let out = run(&args!["analyse", proto, "--point", "0,0,-900", "--threads", bad]);
+        check_rejection(&out, 2, &["--threads"], "--threads");
+    }
+}
+
 #[test]
 fn bench_rejects_zero_and_bad_poses() {
     let out = run(&args!["bench", "--poses", "0"]);

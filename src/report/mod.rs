@@ -8,6 +8,7 @@ use crate::design::Design;
 use crate::pose::{PoseResult, Singularity};
 use crate::spec::Unit;
 
+pub mod analyse;
 pub mod finite;
 pub mod optimise;
 
