@@ -15,7 +15,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build run optimise analyse workspace plots examples schemas test lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build run optimise analyse workspace plots examples schemas test tools lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -83,7 +83,13 @@ examples: plots
 test: lint
 	$(CARGO) test --release --locked
 
-lint:
+# rustfmt and clippy are rustup components, not crates: add them when missing
+tools:
+	@$(CARGO) fmt --version >/dev/null 2>&1 && $(CARGO) clippy --version >/dev/null 2>&1 || \
+	{ command -v rustup >/dev/null 2>&1 || { echo "make test needs rustfmt and clippy: install them with your toolchain (rustup component add rustfmt clippy)"; exit 1; }; \
+	  echo "adding the rustfmt and clippy components (rustup component add rustfmt clippy)"; rustup component add rustfmt clippy; }
+
+lint: tools
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
