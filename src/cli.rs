@@ -404,14 +404,14 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     if let Some(p) = &args.points {
         let file = PointsSpec::from_file(p)?;
         let origin = p.display().to_string();
-        if let Some(u) = file.unit.filter(|&u| u != design.unit) {
+        if let Some(u) = file.unit.filter(|&u| u != design.unit()) {
             return Err(SpecError::invalid(
                 &origin,
                 "unit",
                 format!(
                     "\"{u}\": the points are in {u}, the design {} is in {}; write both in one unit",
                     args.design.display(),
-                    design.unit
+                    design.unit()
                 ),
             )
             .into());
@@ -583,10 +583,10 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         b.finish_and_clear();
     }
     let report = crate::report::WorkspaceReport {
-        design: design.name.clone(),
-        unit: design.unit,
+        design: design.name().to_string(),
+        unit: design.unit(),
         format_version: crate::report::FORMAT_VERSION,
-        units: crate::report::WorkspaceUnits::for_unit(design.unit),
+        units: crate::report::WorkspaceUnits::for_unit(design.unit()),
         grid,
         tension_solver: if clarabel { "clarabel" } else { "closed-form" },
         tension_limits: spec.tension_limits.as_ref().map(|_| crate::report::LimitsReport {
@@ -602,7 +602,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         elapsed_s,
     };
     // everything is computed before anything is written
-    let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit, req.explicit));
+    let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit(), req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
         outputs.staging.put(path, csv.as_bytes())?;
     }
@@ -660,7 +660,7 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     let p = crate::workspace::profile::profile(&design, x, y, z0, z1, args.n);
     let report = crate::report::ProfileReport::new(&design, p);
     if let Some(path) = &args.plot {
-        let svg = crate::figures::profile_plot(path, &report, design.unit)?;
+        let svg = crate::figures::profile_plot(path, &report, design.unit())?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
     outputs.finish(&to_json(&report), args.out.as_deref())
@@ -708,8 +708,8 @@ fn map(args: MapArgs) -> Result<(), CliError> {
         }
         (None, Some(g)) => ((g.min[0], g.max[0]), (g.min[1], g.max[1])),
         (None, None) => {
-            let lo = design.a.iter().fold(Vec3::repeat(f64::INFINITY), |m, a| m.inf(a));
-            let hi = design.a.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
+            let lo = design.a().iter().fold(Vec3::repeat(f64::INFINITY), |m, a| m.inf(a));
+            let hi = design.a().iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
             for (axis, l, h) in [("x", lo.x, hi.x), ("y", lo.y, hi.y)] {
                 if h <= l {
                     return Err(CliError::Usage(format!(

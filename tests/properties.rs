@@ -102,15 +102,15 @@ fn regular(d: &Design, r: &PoseResult) -> bool {
 }
 
 fn pi_a_normalised(d: &Design, r: &PoseResult) -> f64 {
-    r.pi_a.abs() / d.d_norm_product
+    r.pi_a.abs() / d.d_norm_product()
 }
 
 /// 2-norm condition number of the dimensionless M at `p` (each cable's own
 /// direction; moment rows divided by the design size).
 fn kappa(d: &Design, p: &Vec3) -> f64 {
-    let mut m = m_matrix(&d.b, &cable_directions(d, p));
+    let mut m = m_matrix(d.b(), &cable_directions(d, p));
     for r in 3..6 {
-        m.row_mut(r).scale_mut(1.0 / d.scale);
+        m.row_mut(r).scale_mut(1.0 / d.scale());
     }
     let sv = m.singular_values();
     sv.max() / sv.min()
@@ -423,7 +423,7 @@ fn build(unit: Unit, a_star_m: &[Vec3; 3], b_m: &[Vec3; 6], mass: f64) -> Design
     let b = b_m.map(|v| v * f);
     let a = std::array::from_fn(|i| a_star_m[i / 2] * f + b[i]);
     Design::new("proptest", unit, a, b, mass, 9.81, Tolerances::default())
-        .unwrap_or_else(|(field, msg)| panic!("generated design is invalid: {field}: {msg}"))
+        .unwrap_or_else(|e| panic!("generated design is invalid: {e}"))
 }
 
 fn blocks(r: &PoseResult) -> Result<(Matrix3x6<f64>, Matrix3x6<f64>), TestCaseError> {
@@ -444,7 +444,7 @@ fn indices(r: &PoseResult) -> Result<(BlockIndices, BlockIndices), TestCaseError
 }
 
 fn form(d: &Design) -> &'static str {
-    if d.midpoint {
+    if d.midpoint() {
         "midpoint"
     } else {
         "general"
@@ -458,11 +458,11 @@ fn form(d: &Design) -> &'static str {
 fn p1_analytic_jacobian_is_inverse_transpose_of_m() {
     proptest!(config(2048), |(g in geometry(any_kind()), s in spot(), unit in any_unit())| {
         let d = g.design(unit);
-        prop_assert_eq!(d.midpoint, g.kind == Kind::Midpoint);
+        prop_assert_eq!(d.midpoint(), g.kind == Kind::Midpoint);
         let p = g.position(&s, unit);
         let r = evaluate(&d, &p);
         prop_assume!(screen("p1 regular", regular(&d, &r)));
-        let m = m_matrix(&d.b, &cable_directions(&d, &p));
+        let m = m_matrix(d.b(), &cable_directions(&d, &p));
         let inv = m.lu().try_inverse();
         prop_assert!(inv.is_some(), "M singular at a regular pose");
         let j_num = inv.unwrap().transpose();
@@ -494,7 +494,7 @@ fn p1_analytic_jacobian_is_inverse_transpose_of_m() {
 fn p2_midpoint_closed_forms_equal_general_equations() {
     proptest!(config(1024), |(g in geometry(Just(Kind::Midpoint)), s in spot(), unit in any_unit())| {
         let d = g.design(unit);
-        prop_assert!(d.midpoint);
+        prop_assert!(d.midpoint());
         let p = g.position(&s, unit);
         let r = evaluate(&d, &p);
         prop_assume!(screen("p2 regular", regular(&d, &r)));
@@ -707,14 +707,14 @@ fn p5_midpoint_sigma_p_does_not_depend_on_b() {
         let mut g2 = g.clone();
         g2.segs = other;
         let (d1, d2) = (g.design(unit), g2.design(unit));
-        prop_assert!(d1.midpoint && d2.midpoint);
+        prop_assert!(d1.midpoint() && d2.midpoint());
         let p = g.position(&s, unit);
         let (r1, r2) = (evaluate(&d1, &p), evaluate(&d2, &p));
         prop_assume!(screen("p5a regular", regular(&d1, &r1) && regular(&d2, &r2)));
         // J_p = M_sup^-T S / 2 depends on e_k only: condition number of M_sup,
         // inputs perturbed by the rounding of A* = a_i - b_i (eps |A*| / rho)
         let rho_min = pose::pair_cables(&d1, &p).rho.iter().copied().fold(f64::INFINITY, f64::min);
-        let a_max = d1.a_star.iter().map(|a| a.norm()).fold(0.0, f64::max);
+        let a_max = d1.a_star().iter().map(|a| a.norm()).fold(0.0, f64::max);
         let k = kappa3(&m_sup(&d1, &p)) * (a_max / rho_min).max(1.0);
         let (jp1, jp2) = (blocks(&r1)?.0, blocks(&r2)?.0);
         let (i1, i2) = (indices(&r1)?.0, indices(&r2)?.0);
@@ -745,7 +745,7 @@ fn p5_sigma_r_scales_as_one_over_size() {
     proptest!(config(1024), |(g in geometry(any_kind()), c in 0.25f64..3.0, s in spot(), unit in any_unit())| {
         let d1 = g.design(unit);
         let d2 = build(unit, &g.a_star(), &g.attachments().map(|b| b * c), g.mass);
-        prop_assert_eq!(d1.midpoint, d2.midpoint);
+        prop_assert_eq!(d1.midpoint(), d2.midpoint());
         let p = g.position(&s, unit);
         let (r1, r2) = (evaluate(&d1, &p), evaluate(&d2, &p));
         prop_assume!(screen("p5b regular", regular(&d1, &r1) && regular(&d2, &r2)));
@@ -785,7 +785,7 @@ fn p5_j_r_does_not_depend_on_p_but_j_p_does() {
         let d2 = d1.with_reference_point_moved(o);
         prop_assert!(d2.is_ok(), "{:?}", d2.err());
         let d2 = d2.unwrap();
-        prop_assert!(!d2.midpoint);
+        prop_assert!(!d2.midpoint());
         let p1 = g.position(&s, unit);
         let p2 = p1 + o;
         let (r1, r2) = (evaluate(&d1, &p1), evaluate(&d2, &p2));
@@ -805,7 +805,7 @@ fn p5_j_r_does_not_depend_on_p_but_j_p_does() {
         let change = rel_diff(&jp2, &jp1);
         prop_assert!(change > 1e-6, "J_p did not change when P moved by {:?}: {:e}", o, change);
         let (s1, s2) = (r1.position_indices.unwrap().sigma, r2.position_indices.unwrap().sigma);
-        if d1.midpoint {
+        if d1.midpoint() {
             // see p5_reference_point_example_on_reference_design
             prop_assert!(
                 s2 >= s1 * (1.0 - tol(k)),
@@ -832,9 +832,9 @@ fn p5_reference_point_example_on_reference_design() {
     let mid = reference_design(Vec3::zeros());
     let moved = mid.with_reference_point_moved(o).unwrap();
     let general = reference_design(o);
-    assert!(mid.midpoint && !moved.midpoint && !general.midpoint);
-    assert_eq!(moved.b, general.b);
-    assert_eq!(moved.a, general.a);
+    assert!(mid.midpoint() && !moved.midpoint() && !general.midpoint());
+    assert_eq!(moved.b(), general.b());
+    assert_eq!(moved.a(), general.a());
     let (mut poses, mut changed) = (0, 0);
     let (mut max_er, mut min_ep) = (0.0f64, f64::INFINITY);
     for p in bench_points(512) {
@@ -878,8 +878,8 @@ fn p6_tensions_solve_m_tau_equals_weight() {
         let r = evaluate(&d, &p);
         prop_assume!(screen("p6 regular", regular(&d, &r)));
         let k = kappa(&d, &p);
-        let weight = d.mass * d.gravity;
-        let m = m_matrix(&d.b, &cable_directions(&d, &p));
+        let weight = d.mass() * d.gravity();
+        let m = m_matrix(d.b(), &cable_directions(&d, &p));
         let tau = m.lu().solve(&Vector6::new(0.0, 0.0, weight, 0.0, 0.0, 0.0));
         prop_assert!(tau.is_some());
         let tau: [f64; 6] = tau.unwrap().into();
@@ -911,7 +911,7 @@ fn p6_tensions_solve_m_tau_equals_weight() {
             tally("p6 SEW undecided (a tension within rounding of 0)");
         }
         // midpoint designs: equal tensions in each pair
-        if d.midpoint {
+        if d.midpoint() {
             for (i, j) in PAIRS {
                 let e = (t[i] - t[j]).abs() / scale;
                 record("p6 midpoint |tau_i - tau_j|", e);
@@ -1033,7 +1033,7 @@ fn check_kernel(k: &SensitivityKernel, d: &Design, pts: &[Vec3], key: &str) -> R
         // which indices are infinite: the reference by its own form, the kernel by its form
         prop_assert_eq!(
             r.position_indices.is_none(),
-            if d.midpoint {
+            if d.midpoint() {
                 r.singular.actuation
             } else {
                 r.singular.any()
@@ -1159,9 +1159,9 @@ fn p7_batch_kernels_equal_reference() {
             })
             .collect();
         let k = SensitivityKernel::new(&d);
-        prop_assert_eq!(k.is_midpoint(), d.midpoint);
+        prop_assert_eq!(k.is_midpoint(), d.midpoint());
         check_kernel(&k, &d, &pts, &format!("p7 kernel ({})", form(&d)))?;
-        if d.midpoint {
+        if d.midpoint() {
             let kg = SensitivityKernel::with_form(&d, false);
             prop_assert!(!kg.is_midpoint());
             check_kernel(&kg, &d, &pts, "p7 general form on midpoint design")?;
@@ -1214,9 +1214,9 @@ fn p8_plane_pi_is_actuation_singular() {
         prop_assert_eq!(r.singularity(), Some(Singularity::Actuation));
         prop_assert!(r.jacobian.j_p.is_none() && r.position_indices.is_none());
         prop_assert!(r.pair_tensions.is_none() && r.tensions.is_none() && !r.in_sew);
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product()).is_finite());
         let mut kernels = vec![SensitivityKernel::new(&d)];
-        if d.midpoint {
+        if d.midpoint() {
             kernels.push(SensitivityKernel::with_form(&d, false));
         }
         for k in &kernels {
@@ -1278,7 +1278,7 @@ fn p8_sigma_p_grows_like_one_over_distance_to_pi() {
         // at first order or faster (k may vanish) to a limit c0 > 0:
         // a 1 / h^q law with q != 1 fails the first check (d2 / d1 = 10^(q-1)),
         // a bounded sigma_p (c -> 0) the second.
-        let l = d.b.iter().fold(0.0f64, |m, b| m.max(b.norm())).min(g.r * f);
+        let l = d.b().iter().fold(0.0f64, |m, b| m.max(b.norm())).min(g.r * f);
         let hs = [1e-3 * l, 1e-4 * l, 1e-5 * l];
         let rs = hs.map(|h| evaluate(&d, &(p0 + n * h)));
         // where the cables meet Pi at a grazing angle |det M_sup| grows slowly
@@ -1384,11 +1384,11 @@ fn p8_sigma_is_constraint_singular() {
         prop_assert!(r.jacobian.j_r.is_none() && r.rotation_indices.is_none());
         prop_assert!(r.tensions.is_none() && !r.in_sew);
         prop_assert!(r.pair_tensions.is_some_and(|t| t.iter().all(|x| x.is_finite())));
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product()).is_finite());
         let ks = SensitivityKernel::new(&d).eval(&p);
         prop_assert!(ks.singular.constraint && !ks.singular.actuation);
         prop_assert!(ks.sigma_r == f64::INFINITY);
-        if d.midpoint {
+        if d.midpoint() {
             tally("p8c midpoint");
             let jp = r.jacobian.j_p;
             prop_assert!(jp.is_some_and(|j| finite(&j)), "midpoint J_p not finite on Sigma");
@@ -1468,7 +1468,7 @@ impl Geometry {
             }
             Near::Exit { pair, k, az, el } => {
                 let h = if k == 17 { 0.0 } else { 10f64.powi(-k) * rf };
-                d.a_star[pair] + unit_vector(az, el) * h
+                d.a_star()[pair] + unit_vector(az, el) * h
             }
             Near::Far { az, el } => {
                 let a = self.a_star();
@@ -1489,7 +1489,7 @@ fn p8_reports_are_never_nan() {
         let pts: Vec<Vec3> = poses.iter().map(|n| g.near(n, &d, unit)).collect();
         for (n, p) in poses.iter().zip(&pts) {
             let r = evaluate(&d, p);
-            let report = PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product);
+            let report = PoseReport::from_result(&r, &cspr::workspace::task::Requirement::static_equilibrium(&d), d.d_norm_product());
             prop_assert!(report.is_finite(), "NaN or infinity in the report at {:?} ({:?}): {:?}", p, n, report);
             if let Near::Exit { k: 17, .. } = n {
                 prop_assert!(r.singular.actuation && r.singular.constraint, "zero-length cables not singular");
@@ -1501,7 +1501,7 @@ fn p8_reports_are_never_nan() {
         }
         // the kernels on the same poses: no NaN, same flags, bit-identical batches
         check_kernel(&SensitivityKernel::new(&d), &d, &pts, "p8d kernel")?;
-        if d.midpoint {
+        if d.midpoint() {
             check_kernel(&SensitivityKernel::with_form(&d, false), &d, &pts, "p8d general form on midpoint design")?;
         }
     });
@@ -1518,7 +1518,7 @@ fn p9_millimetres_give_the_same_robot() {
         let (pm, pmm) = (g.position(&s, Unit::M), g.position(&s, Unit::Mm));
         let (rm, rmm) = (evaluate(&dm, &pm), evaluate(&dmm, &pmm));
         prop_assume!(screen("p9 regular", regular(&dm, &rm)));
-        prop_assert_eq!(dm.midpoint, dmm.midpoint);
+        prop_assert_eq!(dm.midpoint(), dmm.midpoint());
         prop_assert_eq!(rm.singular, rmm.singular);
         let k = kappa(&dm, &pm).max(kappa(&dmm, &pmm));
         let t = tol(k);

@@ -282,7 +282,7 @@ fn general_design_json() -> Value {
 /// The centroid of the pair exit points A*_k (it lies on plane Pi, so P there
 /// is actuation-singular).
 fn a_star_centroid(design: &Design) -> Vec3 {
-    design.a_star.iter().sum::<Vec3>() / 3.0
+    design.a_star().iter().sum::<Vec3>() / 3.0
 }
 
 /// Box around the general design: x, y centred on the A* centroid c with an
@@ -302,7 +302,7 @@ fn general_box(design: &Design) -> BoxGrid {
 fn write_general_design(dir: &Path) -> (PathBuf, Design, BoxGrid) {
     let plain = write_json(dir, "general-plain.json", &general_design_json());
     let design = load(&plain);
-    assert!(!design.midpoint, "the shifted design must be general");
+    assert!(!design.midpoint(), "the shifted design must be general");
     let grid = general_box(&design);
     let mut d = general_design_json();
     d["workspace"] = grid.spec();
@@ -476,8 +476,8 @@ fn margin_by_vertices(
         for sx in [-1.0, 1.0] {
             for sy in [-1.0, 1.0] {
                 for sz in [-1.0, 1.0] {
-                    let f = nalgebra::Vector3::new(sx * acc[0], sy * acc[1], design.gravity + sz * acc[2])
-                        * (design.mass + dm);
+                    let f = nalgebra::Vector3::new(sx * acc[0], sy * acc[1], design.gravity() + sz * acc[2])
+                        * (design.mass() + dm);
                     let tau = jp.transpose() * f;
                     for &x in tau.iter() {
                         t = t.min(x - limits.0).min(limits.1 - x);
@@ -705,22 +705,22 @@ fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 /// midpoint pairs, horizontal tangential segments of equal length, all
 /// oriented the same way round).
 fn reference_radii(design: &Design) -> (f64, f64) {
-    assert!(design.midpoint);
-    let big_r = design.a_star.iter().map(|a| a.norm()).sum::<f64>() / 3.0;
-    let r = design.b.iter().map(|b| b.norm()).sum::<f64>() / 6.0;
+    assert!(design.midpoint());
+    let big_r = design.a_star().iter().map(|a| a.norm()).sum::<f64>() / 3.0;
+    let r = design.b().iter().map(|b| b.norm()).sum::<f64>() / 6.0;
     let centroid = a_star_centroid(design);
     assert!(
         centroid.norm() <= 1e-14 * big_r,
         "A* centroid {centroid:?} off the axis"
     );
     for k in 0..3 {
-        let a = design.a_star[k];
+        let a = design.a_star()[k];
         assert!((a.norm() - big_r).abs() <= 1e-14 * big_r && a.z.abs() <= 1e-15);
         let tangent = Vec3::z().cross(&a) / a.norm();
-        let b = design.b[2 * k];
+        let b = design.b()[2 * k];
         assert!((b - r * tangent).norm() <= 1e-14 * r, "pair {k}: b = {b:?}");
-        assert!((design.b[2 * k + 1] + b).norm() <= 1e-15);
-        let next = design.a_star[(k + 1) % 3];
+        assert!((design.b()[2 * k + 1] + b).norm() <= 1e-15);
+        let next = design.a_star()[(k + 1) % 3];
         let angle = a.dot(&next) / (big_r * big_r);
         assert!((angle + 0.5).abs() <= 1e-14, "A* triangle not equilateral");
     }

@@ -121,7 +121,7 @@ impl Family {
 
     /// The design at `full`, named `name` (an empty name allocates nothing).
     /// Errors as [`Design::new`]'s; a validated family does not produce them.
-    pub fn design(&self, full: &[f64], name: &str) -> Result<Design, (String, String)> {
+    pub fn design(&self, full: &[f64], name: &str) -> Result<Design, crate::design::DesignError> {
         let (a, b) = self.points(full);
         Design::new(name, self.unit, a, b, self.mass, self.gravity, self.tol)
     }
@@ -180,7 +180,7 @@ fn free_points(v: &[f64]) -> ([Vec3; 6], [Vec3; 6]) {
 pub fn check_initial(family: &Family, origin: &str) -> Result<Design, SpecError> {
     family
         .design(&family.initial(), "")
-        .map_err(|(field, message)| SpecError::invalid(origin, format!("family (initial design): {field}"), message))
+        .map_err(|e| SpecError::invalid(origin, format!("family (initial design): {}", e.field), e.message))
 }
 
 #[cfg(test)]

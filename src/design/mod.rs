@@ -21,43 +21,147 @@ pub type Vec3 = Vector3<f64>;
 /// Cable index pairs (paper numbering minus one).
 pub const PAIRS: [(usize, usize); 3] = [(0, 1), (2, 3), (4, 5)];
 
-/// A validated, immutable cable-robot design.
+/// Why points do not make a design: the spec field at fault (e.g.
+/// `exit_points[3]`) and what is wrong, in words.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct DesignError {
+    /// the spec field at fault
+    pub field: String,
+    /// what is wrong with it and what is expected
+    pub message: String,
+}
+
+impl DesignError {
+    /// An error of `field`.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        DesignError {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// A validated, immutable cable-robot design. Its fields are private (read
+/// them through the methods of the same name), so that everything derived
+/// from the points (A*_k, d_k, the midpoint flag, the scale) stays true to
+/// them; a changed design is a new [`Design::new`]:
+///
+/// ```
+/// use cspr::design::{Design, Vec3};
+/// let d = cspr::bench::reference_design(Vec3::zeros());
+/// let mut b = *d.b();
+/// b[1] += Vec3::new(0.0, 0.0, 0.01); // breaks the parallelogram of pair (1,2)
+/// let err = Design::new("moved", d.unit(), *d.a(), b, d.mass(), d.gravity(), d.tol()).unwrap_err();
+/// assert_eq!(err.field, "exit_points[1]");
+/// ```
+///
+/// ```compile_fail
+/// let mut d = cspr::bench::reference_design(cspr::design::Vec3::zeros());
+/// d.b[1].z += 0.01; // private: A*_k, d_k and the scale would go stale
+/// ```
 #[derive(Debug, Clone)]
 pub struct Design {
     /// Name from the spec.
-    pub name: String,
+    name: String,
     /// Length unit of every length.
-    pub unit: Unit,
+    unit: Unit,
     /// Platform mass, kg.
-    pub mass: f64,
+    mass: f64,
     /// Gravity, m/s^2 along -z.
-    pub gravity: f64,
+    gravity: f64,
     /// Exit points a_i, as given.
-    pub a: [Vec3; 6],
+    a: [Vec3; 6],
     /// Attachment points b_i relative to P, as given.
-    pub b: [Vec3; 6],
+    b: [Vec3; 6],
     /// A*_k: the pair's common a_i - b_i (mean of the pair's two values, which
     /// agree within the parallelogram tolerance). Section II.
-    pub a_star: [Vec3; 3],
+    a_star: [Vec3; 3],
     /// d_k = b_i - b_j for pair k (eq. 5).
-    pub d: [Vec3; 3],
+    d: [Vec3; 3],
     /// |d_0| |d_1| |d_2|: the bound of |pi_A| (|pi_ij| <= |d_ij|), used to make
     /// pi_A dimensionless.
-    pub d_norm_product: f64,
+    d_norm_product: f64,
     /// True when P is the midpoint of every segment B_iB_j (b_j = -b_i), so
     /// the closed forms (15), (17), (18) apply.
-    pub midpoint: bool,
+    midpoint: bool,
     /// Design size: the largest distance from the exit points' centroid to
     /// an exit point or from P to an attachment point, in the design unit.
-    pub scale: f64,
+    scale: f64,
     /// Largest parallelogram mismatch |(a_j - a_i) - (b_j - b_i)| found, in the
     /// design unit (zero for an exact design).
-    pub parallelogram_mismatch: f64,
+    parallelogram_mismatch: f64,
     /// Tolerances this design was built and is classified with.
-    pub tol: Tolerances,
+    tol: Tolerances,
 }
 
 impl Design {
+    /// Name from the spec.
+    #[inline]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Length unit of every length.
+    #[inline]
+    pub fn unit(&self) -> Unit {
+        self.unit
+    }
+    /// Platform mass, kg.
+    #[inline]
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    /// Gravity, m/s^2 along -z.
+    #[inline]
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+    /// Exit points a_i, as given.
+    #[inline]
+    pub fn a(&self) -> &[Vec3; 6] {
+        &self.a
+    }
+    /// Attachment points b_i relative to P, as given.
+    #[inline]
+    pub fn b(&self) -> &[Vec3; 6] {
+        &self.b
+    }
+    /// A*_k = a_i - b_i of pair k (Section II).
+    #[inline]
+    pub fn a_star(&self) -> &[Vec3; 3] {
+        &self.a_star
+    }
+    /// d_k = b_i - b_j of pair k (eq. 5).
+    #[inline]
+    pub fn d(&self) -> &[Vec3; 3] {
+        &self.d
+    }
+    /// |d_0| |d_1| |d_2|: the bound of |pi_A| that makes it dimensionless.
+    #[inline]
+    pub fn d_norm_product(&self) -> f64 {
+        self.d_norm_product
+    }
+    /// P is the midpoint of every segment B_iB_j: closed forms (15), (17), (18).
+    #[inline]
+    pub fn midpoint(&self) -> bool {
+        self.midpoint
+    }
+    /// Design size in the design unit (see the field).
+    #[inline]
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+    /// Largest parallelogram mismatch found, design unit.
+    #[inline]
+    pub fn parallelogram_mismatch(&self) -> f64 {
+        self.parallelogram_mismatch
+    }
+    /// Tolerances this design was built and is classified with.
+    #[inline]
+    pub fn tol(&self) -> Tolerances {
+        self.tol
+    }
+
     /// Build a design from a spec with the default tolerances. `origin` names
     /// the spec (a file path) in error messages.
     pub fn from_spec(spec: &DesignSpec, origin: &str) -> Result<Self, SpecError> {
@@ -73,9 +177,9 @@ impl Design {
     pub fn from_spec_with(spec: &DesignSpec, origin: &str, tol: Tolerances) -> Result<Self, SpecError> {
         let (a, b) = spec.validate(origin)?;
         let d = Self::new(&spec.name, spec.unit, a, b, spec.mass, spec.gravity_or_default(), tol)
-            .map_err(|(field, message)| SpecError::invalid(origin, field, message))?;
+            .map_err(|e| SpecError::invalid(origin, e.field, e.message))?;
         match d.singular_everywhere() {
-            Some((field, message)) => Err(SpecError::invalid(origin, field, message)),
+            Some(e) => Err(SpecError::invalid(origin, e.field, e.message)),
             None => Ok(d),
         }
     }
@@ -88,13 +192,13 @@ impl Design {
     /// constraint-singular, eq. 7b; radial segments of a symmetric design
     /// are the usual case). Tolerance: the pose classifier's, relative to the
     /// design size.
-    pub fn singular_everywhere(&self) -> Option<(String, String)> {
+    pub fn singular_everywhere(&self) -> Option<DesignError> {
         let s = self.scale;
         let [p0, p1, p2] = self.a_star;
         let area = (p1 - p0).cross(&(p2 - p0)).norm();
         if area <= self.tol.actuation * s * s {
-            return Some((
-                "exit_points".into(),
+            return Some(DesignError::new(
+                "exit_points",
                 format!(
                     "the pair exit points A*_k = a_i - b_i ({}, {}, {}) are collinear or coincide, so P is on \
                      their plane Pi at every pose: the design is actuation-singular everywhere (det M_sup = 0); \
@@ -134,8 +238,8 @@ impl Design {
             } else {
                 "meet in one point (radial segments, say)"
             };
-            return Some((
-                "attachment_points".into(),
+            return Some(DesignError::new(
+                "attachment_points",
                 format!(
                     "the lines of the three segments B_iB_j (through A*_k along b_i - b_j) {how}, so every \
                      parallelogram plane contains P and that point (or direction): the design is \
@@ -148,7 +252,7 @@ impl Design {
     }
 
     /// Build a design from points, checking the parallelogram condition and
-    /// that no pair is degenerate. Errors are `(field, message)`.
+    /// that no pair is degenerate.
     pub fn new(
         name: &str,
         unit: Unit,
@@ -157,18 +261,18 @@ impl Design {
         mass: f64,
         gravity: f64,
         tol: Tolerances,
-    ) -> Result<Self, (String, String)> {
+    ) -> Result<Self, DesignError> {
         let (m0, m1) = crate::defaults::MASS;
         if !(mass.is_finite() && (m0..=m1).contains(&mass)) {
-            return Err((
-                "mass".into(),
+            return Err(DesignError::new(
+                "mass",
                 format!("{} kg: expected {m0:e} to {m1:e} kg", crate::spec::fmt_num(mass)),
             ));
         }
         let (g0, g1) = crate::defaults::GRAVITY_RANGE;
         if !(gravity.is_finite() && (g0..=g1).contains(&gravity)) {
-            return Err((
-                "gravity".into(),
+            return Err(DesignError::new(
+                "gravity",
                 format!(
                     "{} m/s^2: expected {g0:e} to {g1:e} m/s^2",
                     crate::spec::fmt_num(gravity)
@@ -180,11 +284,14 @@ impl Design {
         let platform = b.iter().map(|bi| bi.norm()).fold(0.0, f64::max);
         let scale = frame.max(platform);
         if scale == 0.0 {
-            return Err(("exit_points".into(), "all exit and attachment points coincide".into()));
+            return Err(DesignError::new(
+                "exit_points",
+                "all exit and attachment points coincide",
+            ));
         }
         if scale < MIN_DESIGN_SIZE {
-            return Err((
-                "exit_points".into(),
+            return Err(DesignError::new(
+                "exit_points",
                 format!(
                     "the design is {scale:.3e} {} across (exit points around their centroid, attachment points \
                      around P); expected at least {MIN_DESIGN_SIZE:e} {}: check the unit",
@@ -203,7 +310,7 @@ impl Design {
             let db = b[j] - b[i];
             let err = (da - db).norm();
             if err > tol.parallelogram * scale {
-                return Err((
+                return Err(DesignError::new(
                     format!("exit_points[{j}]"),
                     format!(
                         "pair ({pi},{pj}) is not a parallelogram: a_{pj} - a_{pi} = {} but b_{pj} - b_{pi} = {} \
@@ -215,7 +322,7 @@ impl Design {
                 ));
             }
             if db.norm() <= tol.degenerate_pair * scale {
-                return Err((
+                return Err(DesignError::new(
                     format!("attachment_points[{j}]"),
                     format!(
                         "pair ({pi},{pj}) is degenerate: b_{pi} = {} and b_{pj} = {} coincide, so its two cables \
@@ -280,7 +387,7 @@ impl Design {
     /// The same design with P moved by `offset` in the platform frame
     /// (b_i -> b_i - offset, a_i unchanged). Used to check that J_r does not
     /// depend on the choice of P.
-    pub fn with_reference_point_moved(&self, offset: Vec3) -> Result<Self, (String, String)> {
+    pub fn with_reference_point_moved(&self, offset: Vec3) -> Result<Self, DesignError> {
         let b = self.b.map(|bi| bi - offset);
         Design::new(&self.name, self.unit, self.a, b, self.mass, self.gravity, self.tol)
     }
@@ -324,7 +431,8 @@ mod tests {
     fn rejects_broken_parallelogram_naming_the_pair() {
         let (mut a, b) = midpoint_points();
         a[3].x += 1e-3;
-        let (field, msg) = Design::new("t", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).unwrap_err();
+        let DesignError { field, message: msg } =
+            Design::new("t", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).unwrap_err();
         assert_eq!(field, "exit_points[3]");
         assert!(
             msg.contains("pair (3,4)") && msg.contains("mismatch 1.000e-3 m"),
@@ -351,7 +459,7 @@ mod tests {
             ar[2 * k + 1] = c + br[2 * k + 1];
         }
         let radial = Design::new("t", Unit::M, ar, br, 1.0, 9.81, Tolerances::default()).unwrap();
-        let (field, msg) = radial.singular_everywhere().unwrap();
+        let DesignError { field, message: msg } = radial.singular_everywhere().unwrap();
         assert_eq!(field, "attachment_points");
         assert!(msg.contains("meet in one point"), "{msg}");
         for p in [Vec3::new(0.1, -0.2, -0.7), Vec3::new(-0.3, 0.05, -1.4)] {
@@ -369,7 +477,7 @@ mod tests {
             ap[2 * k + 1] = centre - t;
         }
         let par = Design::new("t", Unit::M, ap, bp, 1.0, 9.81, Tolerances::default()).unwrap();
-        assert!(par.singular_everywhere().unwrap().1.contains("all parallel"));
+        assert!(par.singular_everywhere().unwrap().message.contains("all parallel"));
         assert!(
             crate::pose::evaluate(&par, &Vec3::new(0.2, 0.1, -0.8))
                 .singular
@@ -383,7 +491,7 @@ mod tests {
             ac[2 * k + 1] = a[2 * k + 1] + shift;
         }
         let col = Design::new("t", Unit::M, ac, b, 1.0, 9.81, Tolerances::default()).unwrap();
-        let (field, msg) = col.singular_everywhere().unwrap();
+        let DesignError { field, message: msg } = col.singular_everywhere().unwrap();
         assert!(field == "exit_points" && msg.contains("collinear"), "{msg}");
         assert!(
             crate::pose::evaluate(&col, &Vec3::new(0.7, 0.3, -0.8))
@@ -397,7 +505,8 @@ mod tests {
         let (mut a, mut b) = midpoint_points();
         b[5] = b[4];
         a[5] = a[4];
-        let (field, msg) = Design::new("t", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).unwrap_err();
+        let DesignError { field, message: msg } =
+            Design::new("t", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).unwrap_err();
         assert_eq!(field, "attachment_points[5]");
         assert!(msg.contains("pair (5,6) is degenerate"), "{msg}");
     }

@@ -96,7 +96,7 @@ pub fn map_plots_with(
     explicit: bool,
     extra: &[Overlay],
 ) -> Result<Rendered, PlotError> {
-    let unit = design.unit;
+    let unit = design.unit();
     let mask = m.in_sew();
     let mut overlays = vec![
         Overlay {
@@ -128,7 +128,7 @@ pub fn map_plots_with(
     }
     overlays.extend(extra.iter().cloned());
     let markers: Vec<(f64, f64, String)> = design
-        .a
+        .a()
         .iter()
         .enumerate()
         .filter(|(_, a)| a.x >= m.x.0 && a.x <= m.x.1 && a.y >= m.y.0 && a.y <= m.y.1)
@@ -140,7 +140,7 @@ pub fn map_plots_with(
         ("sigma_p", &m.sigma_p, "sigma_p [-]".to_string()),
     ] {
         let map = Heatmap {
-            title: format!("{}: {name} at z = {} {unit}", design.name, m.z),
+            title: format!("{}: {name} at z = {} {unit}", design.name(), m.z),
             x_label: format!("x [{unit}]"),
             y_label: format!("y [{unit}]"),
             colour_label: label,

@@ -60,7 +60,7 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
     let centre = |k: usize| 0.5 * (g.min[k] + g.max[k]);
     // the maps cover the task box and a quarter of its size around it
     let widen = |k: usize| {
-        let h = 0.75 * (g.max[k] - g.min[k]).max(1e-9 * job.design.scale);
+        let h = 0.75 * (g.max[k] - g.min[k]).max(1e-9 * job.design.scale());
         (centre(k) - h, centre(k) + h)
     };
     let kernel = WorkspaceKernel::new(&job.design, &job.requirement);
@@ -95,11 +95,11 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
     let (z0, z1) = if g.max[2] > g.min[2] {
         (g.min[2], g.max[2])
     } else {
-        (g.min[2] - 0.5 * job.design.scale, g.min[2] + 0.5 * job.design.scale)
+        (g.min[2] - 0.5 * job.design.scale(), g.min[2] + 0.5 * job.design.scale())
     };
     let p = crate::workspace::profile::profile(&job.design, centre(0), centre(1), z0, z1, PROFILE_SAMPLES);
     let path = dir.join(&files.profile);
-    let svg = super::profile_plot(&path, &ProfileReport::new(&job.design, p), job.design.unit)?;
+    let svg = super::profile_plot(&path, &ProfileReport::new(&job.design, p), job.design.unit())?;
     out.push((path, svg.into_bytes()));
     Ok((files, out))
 }
@@ -167,7 +167,7 @@ pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
         0.5 * (g.min[1] + g.max[1]),
         0.5 * (g.min[2] + g.max[2]),
     );
-    let unit = job.design.unit;
+    let unit = job.design.unit();
     let view = |axes: (usize, usize), title: &str| {
         let mut series = Vec::new();
         for (d, initial) in [(&job.initial, true), (&job.design, false)] {
@@ -188,7 +188,7 @@ pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
             full_range: false,
             markers: job
                 .design
-                .a
+                .a()
                 .iter()
                 .enumerate()
                 .map(|(i, a)| (a[axes.0], a[axes.1], format!("A{}", i + 1)))
@@ -218,22 +218,22 @@ fn design_series(d: &Design, centre: &Vec3, (i, j): (usize, usize), initial: boo
         ((60, 60, 60), (31, 119, 180), (255, 127, 14))
     };
     let tag = if initial { " (initial)" } else { "" };
-    let mut frame: Vec<(f64, f64)> = (0..4).map(|k| pt(&d.a_star[k % 3])).collect();
+    let mut frame: Vec<(f64, f64)> = (0..4).map(|k| pt(&d.a_star()[k % 3])).collect();
     frame.push(gap);
     let mut cables = Vec::new();
     for k in 0..6 {
-        cables.push(pt(&d.a[k]));
-        cables.push(pt(&(centre + d.b[k])));
+        cables.push(pt(&d.a()[k]));
+        cables.push(pt(&(centre + d.b()[k])));
         cables.push(gap);
     }
     // the attachment points around their centroid, as a closed polygon
-    let mid = d.b.iter().sum::<Vec3>() / 6.0;
+    let mid = d.b().iter().sum::<Vec3>() / 6.0;
     let mut order: Vec<usize> = (0..6).collect();
     order.sort_by(|&p, &q| {
-        let ang = |k: usize| (d.b[k][j] - mid[j]).atan2(d.b[k][i] - mid[i]);
+        let ang = |k: usize| (d.b()[k][j] - mid[j]).atan2(d.b()[k][i] - mid[i]);
         ang(p).total_cmp(&ang(q))
     });
-    let mut platform: Vec<(f64, f64)> = order.iter().map(|&k| pt(&(centre + d.b[k]))).collect();
+    let mut platform: Vec<(f64, f64)> = order.iter().map(|&k| pt(&(centre + d.b()[k]))).collect();
     platform.push(platform[0]);
     let series = |label: &str, colour, pts: Vec<(f64, f64)>| Series {
         label: format!("{label}{tag}"),

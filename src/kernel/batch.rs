@@ -223,7 +223,7 @@ impl SensitivityKernel {
     /// Precompute a design's constants. Midpoint designs get the 3 x 3
     /// closed forms of eq. (15).
     pub fn new(design: &Design) -> Self {
-        Self::with_form(design, design.midpoint)
+        Self::with_form(design, design.midpoint())
     }
 
     /// Precompute, choosing the form: `midpoint = false` forces the general
@@ -231,25 +231,25 @@ impl SensitivityKernel {
     /// Panics if `midpoint` is requested for a design that is not midpoint.
     pub fn with_form(design: &Design, midpoint: bool) -> Self {
         assert!(
-            !midpoint || design.midpoint,
+            !midpoint || design.midpoint(),
             "midpoint form requested for a non-midpoint design"
         );
         // in units of the design size (see KernelDesign), rounded to a power
         // of two so that every scaling is exact
-        let size = power_of_two_near(design.scale);
+        let size = power_of_two_near(design.scale());
         let v = |x: &Vec3| [x.x / size, x.y / size, x.z / size];
         // |d_12||d_34||d_56| from the scaled d (the unscaled product can
         // underflow for a tiny design)
-        let d_norm_product: f64 = design.d.iter().map(|d| (d / size).norm()).product();
+        let d_norm_product: f64 = design.d().iter().map(|d| (d / size).norm()).product();
         SensitivityKernel {
             consts: KernelDesign {
                 inv_size: 1.0 / size,
-                a_star: design.a_star.each_ref().map(v),
-                d: design.d.each_ref().map(v),
-                segment_mid: PAIRS.map(|(i, j)| v(&(0.5 * (design.b[i] + design.b[j])))),
-                b_first: PAIRS.map(|(i, _)| v(&design.b[i])),
-                tol_actuation: design.tol.actuation,
-                tol_constraint_pi_a: design.tol.constraint * d_norm_product,
+                a_star: design.a_star().each_ref().map(v),
+                d: design.d().each_ref().map(v),
+                segment_mid: PAIRS.map(|(i, j)| v(&(0.5 * (design.b()[i] + design.b()[j])))),
+                b_first: PAIRS.map(|(i, _)| v(&design.b()[i])),
+                tol_actuation: design.tol().actuation,
+                tol_constraint_pi_a: design.tol().constraint * d_norm_product,
                 zero_length: design.zero_length() / size,
                 inv_d_norm_product: 1.0 / d_norm_product,
             },
@@ -507,7 +507,7 @@ mod tests {
     fn check(design: &Design, kernel: &SensitivityKernel) {
         let mut points = bench_points(1000);
         // singular poses too: on plane Pi (through the three A*_k) and at one
-        let s = &design.a_star;
+        let s = &design.a_star();
         points.extend([(s[0] + s[1] + s[2]) / 3.0, 0.3 * s[0] + 0.7 * s[2], s[1]]);
         let mut singular = 0;
         for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
@@ -532,12 +532,12 @@ mod tests {
     fn scaled(d: &Design, f: f64) -> Design {
         Design::new(
             "scaled",
-            d.unit,
-            d.a.map(|x| x * f),
-            d.b.map(|x| x * f),
-            d.mass,
-            d.gravity,
-            d.tol,
+            d.unit(),
+            d.a().map(|x| x * f),
+            d.b().map(|x| x * f),
+            d.mass(),
+            d.gravity(),
+            d.tol(),
         )
         .unwrap()
     }
@@ -572,12 +572,12 @@ mod tests {
                     k.eval_batch_serial_at(level, &points, &mut out);
                     for (p, s) in points.iter().zip(&out) {
                         let r = evaluate(&d, p);
-                        let n = p.norm() / d.scale;
+                        let n = p.norm() / d.scale();
                         far_regular += (n > 30.0 && n < 1e5 && !r.singular.any()) as usize;
                         assert_eq!(s.singular, r.singular, "{f:e} {level:?} {p:?}");
                         let sp = r.position_indices.map_or(f64::INFINITY, |x| x.sigma);
                         let sr = r.rotation_indices.map_or(f64::INFINITY, |x| x.sigma);
-                        let far = p.norm() > 30.0 * d.scale;
+                        let far = p.norm() > 30.0 * d.scale();
                         let rel = if far { 1e-6 } else { 1e-11 };
                         let near = |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= rel * b;
                         assert!(

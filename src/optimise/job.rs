@@ -109,7 +109,7 @@ pub fn run(
     let named = |v: &[f64]| {
         objective
             .design(v, &spec.name)
-            .map_err(|(f, m)| JobError::Failed(format!("internal error: the optimum is not a valid design: {f}: {m}")))
+            .map_err(|e| JobError::Failed(format!("internal error: the optimum is not a valid design: {e}")))
     };
     let design = named(&outcome.best)?;
     let initial = named(&outcome.initial)?;
@@ -138,7 +138,7 @@ pub fn run(
 
 /// The plain design spec of a design, with the spec's other sections.
 pub fn design_spec(spec: &OptimiseSpec, d: &Design) -> DesignSpec {
-    spec.design_spec(&d.a.map(|v| v.into()), &d.b.map(|v| v.into()))
+    spec.design_spec(&d.a().map(|v| v.into()), &d.b().map(|v| v.into()))
 }
 
 /// The `cspr workspace` summary of a design over the task grid.

@@ -141,7 +141,7 @@ impl Objective {
         let statistic = spec.objective.statistic;
         let kernel = WorkspaceKernel::new(&initial, &requirement);
         let (sp, sr) = task.index_statistics(&kernel, statistic);
-        let platform = initial.b.iter().map(|b| b.norm()).fold(0.0, f64::max);
+        let platform = initial.b().iter().map(|b| b.norm()).fold(0.0, f64::max);
         let source = |s: &Option<FiniteStatistic>, fallback| match s {
             Some(s) if s.all_points => "initial design, all points",
             Some(_) => "initial design, finite points",
@@ -238,7 +238,7 @@ impl Objective {
     }
 
     /// The design at a full parameter vector (named `name`).
-    pub fn design(&self, full: &[f64], name: &str) -> Result<Design, (String, String)> {
+    pub fn design(&self, full: &[f64], name: &str) -> Result<Design, crate::design::DesignError> {
         self.family.design(full, name)
     }
 
@@ -270,7 +270,7 @@ impl Objective {
             }
         };
         let excess = self.installation_excess(&design);
-        self.assemble(task, excess, design.scale)
+        self.assemble(task, excess, design.scale())
     }
 
     /// The cost at the free parameters (in `family().free()` order).
@@ -286,7 +286,7 @@ impl Objective {
     fn installation_excess(&self, design: &Design) -> Option<f64> {
         let (lo, hi) = self.installation?;
         let mut worst = f64::NEG_INFINITY;
-        for a in &design.a {
+        for a in design.a() {
             for k in 0..3 {
                 worst = worst.max(lo[k] - a[k]).max(a[k] - hi[k]);
             }

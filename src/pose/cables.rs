@@ -17,7 +17,7 @@ pub struct PairCables {
 
 /// Cable vectors, lengths and directions of the three pairs at position `p`.
 pub fn pair_cables(design: &Design, p: &Vec3) -> PairCables {
-    let l = design.a_star.map(|a| a - p);
+    let l = design.a_star().map(|a| a - p);
     let rho = l.map(|v| v.norm());
     let mut e = [Vec3::zeros(); 3];
     for k in 0..3 {
@@ -31,14 +31,14 @@ pub fn pair_cables(design: &Design, p: &Vec3) -> PairCables {
 /// Cable lengths rho_i = |a_i - p - b_i| of all six cables, each from its own
 /// exit and attachment point.
 pub fn cable_lengths(design: &Design, p: &Vec3) -> [f64; 6] {
-    std::array::from_fn(|i| (design.a[i] - p - design.b[i]).norm())
+    std::array::from_fn(|i| (design.a()[i] - p - design.b()[i]).norm())
 }
 
 /// Each cable's own unit direction e_i = (a_i - p - b_i) / rho_i (zero for a
 /// zero-length cable).
 pub fn cable_directions(design: &Design, p: &Vec3) -> [Vec3; 6] {
     std::array::from_fn(|i| {
-        let l = design.a[i] - p - design.b[i];
+        let l = design.a()[i] - p - design.b()[i];
         let n = l.norm();
         if n > 0.0 {
             l / n
@@ -52,8 +52,8 @@ pub fn cable_directions(design: &Design, p: &Vec3) -> [Vec3; 6] {
 pub fn pi_vectors(design: &Design, cables: &PairCables) -> [Vec3; 6] {
     let mut pi = [Vec3::zeros(); 6];
     for (k, &(i, j)) in PAIRS.iter().enumerate() {
-        pi[i] = cables.e[k].cross(&design.b[i]);
-        pi[j] = cables.e[k].cross(&design.b[j]);
+        pi[i] = cables.e[k].cross(&design.b()[i]);
+        pi[j] = cables.e[k].cross(&design.b()[j]);
     }
     pi
 }

@@ -47,7 +47,7 @@ pub fn m_matrix_pairs(design: &Design, cables: &PairCables) -> Matrix6<f64> {
         e[i] = cables.e[k];
         e[j] = cables.e[k];
     }
-    m_matrix(&design.b, &e)
+    m_matrix(design.b(), &e)
 }
 
 /// J_p and J_r of a general design by eqs. (8a)-(8f), (9a)-(9c), (10a),

@@ -64,7 +64,7 @@ impl PoseResult {
 pub fn evaluate(design: &Design, p: &Vec3) -> PoseResult {
     let g = PoseGeometry::at(design, p);
     let (cables, det, pa, singular) = (g.cables, g.det_m_sup, g.pi_a, g.singular);
-    let jacobian = if design.midpoint {
+    let jacobian = if design.midpoint() {
         g.jacobian_midpoint()
     } else {
         g.jacobian_general()

@@ -43,8 +43,8 @@ impl SingularFlags {
     pub fn classify(design: &Design, det_m_sup: f64, pi_a: f64, rho: &[f64; 3]) -> Self {
         let zero_length = rho.iter().any(|&r| r <= design.zero_length());
         SingularFlags {
-            actuation: zero_length || det_m_sup.abs() <= design.tol.actuation,
-            constraint: zero_length || pi_a.abs() <= design.tol.constraint * design.d_norm_product,
+            actuation: zero_length || det_m_sup.abs() <= design.tol().actuation,
+            constraint: zero_length || pi_a.abs() <= design.tol().constraint * design.d_norm_product(),
         }
     }
 

@@ -78,7 +78,7 @@ impl AnalyseJob<'_> {
                 PoseReport::from_result(
                     &crate::pose::evaluate(self.design, p),
                     self.req,
-                    self.design.d_norm_product,
+                    self.design.d_norm_product(),
                 )
             }));
             if let Some(i) = buf.iter().position(|p| !p.is_finite()) {
@@ -105,10 +105,10 @@ impl AnalyseJob<'_> {
 
     fn header(&self) -> Header<'_> {
         Header {
-            design: &self.design.name,
-            unit: self.design.unit,
+            design: self.design.name(),
+            unit: self.design.unit(),
             format_version: FORMAT_VERSION,
-            units: Units::for_unit(self.design.unit),
+            units: Units::for_unit(self.design.unit()),
         }
     }
 
@@ -150,7 +150,7 @@ impl AnalyseJob<'_> {
     }
 
     fn write_csv(&self, w: &mut dyn Write) -> Result<(), StreamError> {
-        w.write_all(csv_header(self.design.unit).as_bytes())?;
+        w.write_all(csv_header(self.design.unit()).as_bytes())?;
         let mut line = String::with_capacity(512);
         self.for_each_chunk(|_, poses| -> Result<(), StreamError> {
             for p in poses {

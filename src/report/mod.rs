@@ -185,13 +185,13 @@ impl AnalyseReport {
     /// `req`.
     pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::task::Requirement) -> Self {
         AnalyseReport {
-            design: design.name.clone(),
-            unit: design.unit,
+            design: design.name().to_string(),
+            unit: design.unit(),
             format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit),
+            units: Units::for_unit(design.unit()),
             poses: results
                 .iter()
-                .map(|r| PoseReport::from_result(r, req, design.d_norm_product))
+                .map(|r| PoseReport::from_result(r, req, design.d_norm_product()))
                 .collect(),
         }
     }
@@ -467,10 +467,10 @@ impl ProfileReport {
     /// Wrap a profile.
     pub fn new(design: &Design, profile: crate::workspace::profile::Profile) -> Self {
         ProfileReport {
-            design: design.name.clone(),
-            unit: design.unit,
+            design: design.name().to_string(),
+            unit: design.unit(),
             format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit),
+            units: Units::for_unit(design.unit()),
             profile,
         }
     }
@@ -516,10 +516,10 @@ impl MapReport {
             v.chunks(m.nx).map(|r| r.iter().map(|&x| pass(x)).collect()).collect()
         };
         MapReport {
-            design: design.name.clone(),
-            unit: design.unit,
+            design: design.name().to_string(),
+            unit: design.unit(),
             format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit),
+            units: Units::for_unit(design.unit()),
             z: m.z,
             x: (0..m.nx).map(|i| m.coord(0, i)).collect(),
             y: (0..m.ny).map(|i| m.coord(1, i)).collect(),

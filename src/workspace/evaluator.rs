@@ -334,7 +334,7 @@ mod tests {
         let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
         let req = bench_requirement(&design);
         let kernel = WorkspaceKernel::new(&design, &req);
-        let z_pi = design.a_star[0].z;
+        let z_pi = design.a_star()[0].z;
         let grid = Grid {
             min: [-0.7, -0.6, z_pi - 1.4],
             max: [0.6, 0.7, z_pi],
@@ -353,7 +353,7 @@ mod tests {
                 let p = grid.point(i);
                 let r = evaluate(&design, &p);
                 let det = r.det_m_sup.abs();
-                let pi = r.pi_a.abs() / design.d_norm_product;
+                let pi = r.pi_a.abs() / design.d_norm_product();
                 min_det = min_det.min(det);
                 min_pi = min_pi.min(pi);
                 det_s += (1.0 - det / c.min_det_m_sup).max(0.0);

@@ -603,7 +603,7 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let per_metre = 1.0 / design.unit.metres();
+        let per_metre = 1.0 / design.unit().metres();
         let (nx, nz) = (13, 16);
         let (dx, dz) = (1.2 / (nx - 1) as f64, 1.5 / (nz - 1) as f64);
         let mut out = Vec::with_capacity(nx * nx * nz);
@@ -628,8 +628,8 @@ mod tests {
 
     fn wrench_set(design: &Design) -> WrenchSet {
         WrenchSet {
-            mass: design.mass,
-            gravity: design.gravity,
+            mass: design.mass(),
+            gravity: design.gravity(),
             payload: [0.0, 2.0],
             acceleration: [2.0, 2.0, 3.0],
         }
@@ -665,7 +665,7 @@ mod tests {
                 assert!((a - b).norm() > 1e-9, "duplicate vertex {a:?}");
             }
         }
-        let g = WrenchSet::gravity_only(design.mass, design.gravity);
+        let g = WrenchSet::gravity_only(design.mass(), design.gravity());
         let forces = g.vertex_forces();
         assert_eq!(forces.len(), 1);
         assert_eq!(forces[0], Vector3::new(0.0, 0.0, design.weight()));
@@ -794,7 +794,7 @@ mod tests {
     #[test]
     fn gravity_only_margin_is_smallest_tension() {
         for (name, design) in designs() {
-            let set = WrenchSet::gravity_only(design.mass, design.gravity);
+            let set = WrenchSet::gravity_only(design.mass(), design.gravity());
             let limits = TensionLimits::default();
             let mut cf = ClosedForm::new(&set, limits);
             let mut lp = ClarabelSolver::new(&set, limits);
@@ -841,7 +841,7 @@ mod tests {
         for (name, design) in designs() {
             let set = wrench_set(&design);
             // the centroid of A*_12, A*_34, A*_56 lies on the plane Pi
-            let on_plane = design.a_star.iter().sum::<Vec3>() / 3.0;
+            let on_plane = design.a_star().iter().sum::<Vec3>() / 3.0;
             let m = m_at(&design, &on_plane);
             for limits in LIMITS.into_iter().chain([TensionLimits::default()]) {
                 assert_eq!(
@@ -852,7 +852,7 @@ mod tests {
                 let mut lp = ClarabelSolver::new(&set, limits);
                 assert_eq!(lp.margin(&m), Err(FeasibilityError::Singular), "{name}");
                 // the solver still works at a regular pose afterwards
-                let regular = m_at(&design, &(Vec3::new(0.0, 0.0, -0.8) / design.unit.metres()));
+                let regular = m_at(&design, &(Vec3::new(0.0, 0.0, -0.8) / design.unit().metres()));
                 let t = lp.margin(&regular).expect("regular pose");
                 let t_cf = ClosedForm::new(&set, limits).margin(&regular).unwrap();
                 assert!(
@@ -862,7 +862,7 @@ mod tests {
             }
             assert!(is_numerically_singular(&m), "{name}");
             assert!(is_numerically_singular(&Matrix6::zeros()));
-            let mut nan = m_at(&design, &(Vec3::new(0.0, 0.0, -0.8) / design.unit.metres()));
+            let mut nan = m_at(&design, &(Vec3::new(0.0, 0.0, -0.8) / design.unit().metres()));
             nan[(2, 3)] = f64::NAN;
             assert!(is_numerically_singular(&nan));
             assert_eq!(
@@ -896,8 +896,8 @@ mod tests {
         let (mut ok, mut singular, mut worst) = (0, 0, 0.0_f64);
         for (name, design) in designs() {
             let set = wrench_set(&design);
-            let s = 1.0 / design.unit.metres();
-            let centre = design.a_star.iter().sum::<Vec3>() / 3.0;
+            let s = 1.0 / design.unit().metres();
+            let centre = design.a_star().iter().sum::<Vec3>() / 3.0;
             for limits in LIMITS.into_iter().chain([TensionLimits::default()]) {
                 let mut cf = ClosedForm::new(&set, limits);
                 let mut lp = ClarabelSolver::new(&set, limits);

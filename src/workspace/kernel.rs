@@ -448,7 +448,7 @@ mod tests {
                         assert_eq!(buf.point(i), listed.point(i));
                         let got = buf.point(i);
                         // clearances against the reference path's det(M_sup) and pi_A
-                        let pi_ratio = r.pi_a.abs() / d.d_norm_product;
+                        let pi_ratio = r.pi_a.abs() / d.d_norm_product();
                         assert!((got.det_m_sup - r.det_m_sup.abs()).abs() <= 1e-12, "{got:?} {r:?}");
                         assert!((got.pi_a_ratio - pi_ratio).abs() <= 1e-12, "{got:?} {pi_ratio}");
                         clearance_range.0 = clearance_range.0.min(got.det_m_sup);

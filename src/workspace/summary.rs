@@ -347,7 +347,7 @@ mod tests {
         let kernel = WorkspaceKernel::new(&design, &bench_requirement(&design));
         // the top face lies on plane Pi (through the A*_k), so singular
         // points are included
-        let z_pi = design.a_star[0].z;
+        let z_pi = design.a_star()[0].z;
         let grid = Grid {
             min: [-0.6, -0.5, z_pi - 1.5],
             max: [0.5, 0.6, z_pi],

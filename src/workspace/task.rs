@@ -25,7 +25,7 @@ impl Requirement {
     pub fn static_equilibrium(design: &Design) -> Self {
         Requirement {
             limits: TensionLimits::default(),
-            wrench: WrenchSet::gravity_only(design.mass, design.gravity),
+            wrench: WrenchSet::gravity_only(design.mass(), design.gravity()),
             explicit: false,
         }
     }
