@@ -1,12 +1,19 @@
 //! Plots: heatmaps of an index over a planar slice of the workspace (PNG) and
 //! line plots along a path (SVG), drawn with plotters.
 //!
-//! Text is rendered with the DejaVu Sans font embedded in the binary
+//! Text is laid out with the DejaVu Sans font embedded in the binary
 //! (`assets/DejaVuSans.ttf`, registered at run time with plotters' ab_glyph
-//! backend), so no system font is needed. Plots are rendered to bytes (PNG
-//! encoded in memory, SVG as a string); the caller writes them with the rest
-//! of a run's outputs ([`crate::io::Staging`]), so a failed run leaves no
-//! partial file. `path` arguments name the target in error messages only.
+//! backend), so no system font is needed to draw. A PNG's text is
+//! rasterised from that font. An SVG's text stays text: `<text>` elements
+//! with `font-family="DejaVu Sans, sans-serif"` (the font is not embedded),
+//! which the viewer renders with its own DejaVu Sans, or with its default
+//! sans-serif font when it has none (labels may then come out a little
+//! wider or narrower than the space laid out for them).
+//!
+//! Plots are rendered to bytes (PNG encoded in memory, SVG as a string); the
+//! caller writes them with the rest of a run's outputs
+//! ([`crate::io::Staging`]), so a failed run leaves no partial file. `path`
+//! arguments name the target in error messages only.
 //!
 //! Everything that is drawn inside a plot area (cells, contours, series,
 //! markers) is drawn by this module in pixel space and clipped to the plot
@@ -26,8 +33,11 @@ use plotters::style::FontTransform;
 
 /// The embedded font (DejaVu Sans, free licence: assets/DejaVuSans.LICENSE).
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-/// The family name the font is registered under.
-const FONT: &str = "sans-serif";
+/// The family name the font is registered under, which the SVG backend
+/// writes verbatim as each `<text>`'s `font-family`: a CSS font list, so a
+/// viewer uses DejaVu Sans (whose metrics the layout used) when it has it
+/// and its generic sans-serif otherwise.
+const FONT: &str = "DejaVu Sans, sans-serif";
 
 /// Smallest and largest accepted image side, pixels.
 const MIN_SIZE: (u32, u32) = (200, 150);
@@ -132,6 +142,33 @@ pub struct Series {
     pub style: OverlayStyle,
 }
 
+/// Shaded intervals of the x axis of a line plot, across the whole height
+/// and under the curves (e.g. the samples outside the static equilibrium
+/// workspace), with one legend entry.
+#[derive(Debug, Clone, Default)]
+pub struct Shading {
+    /// Legend text.
+    pub label: String,
+    /// Fill colour (RGB).
+    pub colour: (u8, u8, u8),
+    /// (from, to) intervals of x; non-finite ones are skipped. The x range
+    /// of the plot covers them.
+    pub intervals: Vec<(f64, f64)>,
+}
+
+/// A vertical line across a line plot at `x` (e.g. a singularity).
+#[derive(Debug, Clone)]
+pub struct XMark {
+    /// Abscissa (skipped when non-finite; the x range covers it).
+    pub x: f64,
+    /// Legend text; marks with the same label share one entry.
+    pub label: String,
+    /// Line colour (RGB).
+    pub colour: (u8, u8, u8),
+    /// Solid or dashed.
+    pub style: OverlayStyle,
+}
+
 /// A line plot (one panel).
 #[derive(Debug, Clone, Default)]
 pub struct LinePlot {
@@ -156,6 +193,12 @@ pub struct LinePlot {
     /// Labelled points (x, y, label), e.g. the located minima; labelled
     /// like [`Heatmap::markers`].
     pub markers: Vec<(f64, f64, String)>,
+    /// Shaded x intervals, if any.
+    pub shading: Option<Shading>,
+    /// Vertical lines.
+    pub x_marks: Vec<XMark>,
+    /// Lines of text under the title (e.g. why something is not drawn).
+    pub notes: Vec<String>,
 }
 
 /// Why a plot could not be made. Every message names the output file.
@@ -791,7 +834,7 @@ fn fmt_tick(v: f64, step: f64, sci: bool) -> String {
 }
 
 /// `v` with about `sig` significant digits, scientific when very large/small.
-fn fmt_sig(v: f64, sig: usize) -> String {
+pub(crate) fn fmt_sig(v: f64, sig: usize) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
@@ -1770,6 +1813,19 @@ fn draw_line_panel<DB: DrawingBackend>(
             xs.push(mx);
         }
     }
+    let intervals: Vec<(f64, f64)> = plot
+        .shading
+        .iter()
+        .flat_map(|sh| sh.intervals.iter().copied())
+        .collect();
+    let marks = plot.x_marks.iter().map(|m| m.x);
+    xs.extend(
+        intervals
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .chain(marks)
+            .filter(|v| v.is_finite()),
+    );
     let equal = plot.equal_aspect && !plot.log_y;
     let xr = robust_range(&mut xs, 0.0, f64::INFINITY, 0.0);
     let (mut xlo, mut xhi) = xr.map_or((0.0, 1.0), |r| (r.lo, r.hi));
@@ -1826,6 +1882,24 @@ fn draw_line_panel<DB: DrawingBackend>(
             text: s.label.clone(),
         })
         .collect();
+    if let Some(sh) = &plot.shading {
+        if sh.intervals.iter().any(|(a, b)| a.is_finite() && b.is_finite()) {
+            entries.push(LegendEntry {
+                swatch: Swatch::Patch(rgb(sh.colour), false),
+                text: sh.label.clone(),
+            });
+        }
+    }
+    let mut mark_labels: Vec<&str> = Vec::new();
+    for m in plot.x_marks.iter().filter(|m| m.x.is_finite()) {
+        if !mark_labels.contains(&m.label.as_str()) {
+            mark_labels.push(&m.label);
+            entries.push(LegendEntry {
+                swatch: Swatch::Line(rgb(m.colour), m.style),
+                text: m.label.clone(),
+            });
+        }
+    }
     let shown: Vec<bool> = plot
         .markers
         .iter()
@@ -1835,7 +1909,8 @@ fn draw_line_panel<DB: DrawingBackend>(
 
     // layout
     let pad = z.px(10.0);
-    let title_h = (z.title * 1.7).ceil() as i32 + if clip_note.is_some() { (z.tick * 1.5) as i32 } else { 0 };
+    let notes: Vec<&String> = clip_note.iter().chain(&plot.notes).collect();
+    let title_h = (z.title * 1.7).ceil() as i32 + notes.len() as i32 * (z.tick * 1.5) as i32;
     let legend_h = legend_height(root, &entries, area.w - 2 * pad as u32, &z) as i32;
     let xl = (z.tick * 1.3 + z.label * 1.6 + 10.0 * z.s).ceil() as i32;
     let top = z.px(8.0);
@@ -1883,6 +1958,24 @@ fn draw_line_panel<DB: DrawingBackend>(
         .y_label_area_size(yl as u32)
         .build_cartesian_2d(xaxis.clone(), yaxis.clone())
         .map_err(de)?;
+    let frame = Frame::from_chart(&chart, &xaxis, &yaxis);
+    let clip = frame.rect();
+
+    // shaded intervals, under the grid and the curves
+    if let Some(sh) = &plot.shading {
+        for &(a, b) in sh.intervals.iter().filter(|(a, b)| a.is_finite() && b.is_finite()) {
+            let (pa, pb) = (frame.px_of(a, frame.y.0).0, frame.px_of(b, frame.y.0).0);
+            let x0 = pa.min(pb).max(clip.x0).round() as i32;
+            let x1 = pa.max(pb).min(clip.x1).round() as i32;
+            if x1 >= x0 {
+                root.draw(&Rectangle::new(
+                    [(x0, clip.y0.round() as i32), (x1.max(x0 + 1), clip.y1.round() as i32)],
+                    rgb(sh.colour).filled(),
+                ))
+                .map_err(de)?;
+            }
+        }
+    }
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -1896,8 +1989,6 @@ fn draw_line_panel<DB: DrawingBackend>(
         .axis_desc_style(font(z.label))
         .draw()
         .map_err(de)?;
-    let frame = Frame::from_chart(&chart, &xaxis, &yaxis);
-    let clip = frame.rect();
 
     // series: runs of finite points, split at gaps
     for s in &plot.series {
@@ -1925,6 +2016,12 @@ fn draw_line_panel<DB: DrawingBackend>(
         }
         flush(&mut run)?;
     }
+    // vertical lines over the curves
+    for m in plot.x_marks.iter().filter(|m| m.x.is_finite()) {
+        let px = frame.px_of(m.x, frame.y.0).0;
+        let pts = [(px, clip.y0), (px, clip.y1)];
+        stroke(root, &pts, &clip, rgb(m.colour), z.line(), m.style, false, &z)?;
+    }
     root.draw(&Rectangle::new(
         [ipt((clip.x0, clip.y0)), ipt((clip.x1, clip.y1))],
         BLACK.stroke_width(z.thin()),
@@ -1950,10 +2047,10 @@ fn draw_line_panel<DB: DrawingBackend>(
     draw_legend(root, &entries, legend_area, &z)?;
     let cx = area.x + area.w as i32 / 2;
     draw_title(root, &plot.title, cx, area.y + z.px(8.0), z.title)?;
-    if let Some(note) = clip_note {
-        let style = font(z.tick).color(&DARK_GREY).pos(Pos::new(HPos::Center, VPos::Top));
-        root.draw_text(&note, &style, (cx, area.y + z.px(8.0) + (z.title * 1.35) as i32))
-            .map_err(de)?;
+    let style = font(z.tick).color(&DARK_GREY).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, note) in notes.iter().enumerate() {
+        let y = area.y + z.px(8.0) + (z.title * 1.35) as i32 + i as i32 * (z.tick * 1.5) as i32;
+        root.draw_text(note.as_str(), &style, (cx, y)).map_err(de)?;
     }
     Ok(())
 }
@@ -2194,6 +2291,9 @@ mod tests {
                 equal_aspect: false,
                 full_range: false,
                 markers: vec![(0.3, 4e-3, "min design B: 4.0e-3 at s = 0.30".into())],
+                shading: None,
+                x_marks: Vec::new(),
+                notes: Vec::new(),
             },
             LinePlot {
                 title: "Translational sensitivity along the path".into(),
@@ -2210,6 +2310,9 @@ mod tests {
                 equal_aspect: false,
                 full_range: false,
                 markers: vec![(min_p.0, min_p.1, format!("min {:.3} at s = {:.2}", min_p.1, min_p.0))],
+                shading: None,
+                x_marks: Vec::new(),
+                notes: Vec::new(),
             },
         ]
     }
@@ -2244,6 +2347,9 @@ mod tests {
             equal_aspect: false,
             full_range: false,
             markers: vec![],
+            shading: None,
+            x_marks: Vec::new(),
+            notes: Vec::new(),
         };
         let r = dir.path().join("empty.svg");
         std::fs::write(&r, line_svg(&r, &empty, (600, 400)).unwrap()).unwrap();
@@ -2316,6 +2422,9 @@ mod tests {
             equal_aspect: false,
             full_range: false,
             markers: vec![(f64::NAN, 1.0, "nan".into()), (2.0, 2.0, "two".into())],
+            shading: None,
+            x_marks: Vec::new(),
+            notes: Vec::new(),
         };
         let p = dir.path().join("odd.svg");
         std::fs::write(&p, line_svg(&p, &plot, (700, 450)).unwrap()).unwrap();
@@ -2332,6 +2441,33 @@ mod tests {
         };
         let one = dir.path().join("one.svg");
         std::fs::write(&one, line_svg(&one, &single, (400, 300)).unwrap()).unwrap();
+    }
+
+    #[test]
+    fn shading_marks_and_notes() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut plot = fig3_like().remove(1);
+        // an interval beyond the data widens the x range; non-finite ones are skipped
+        plot.shading = Some(Shading {
+            label: "shaded".into(),
+            colour: (210, 210, 210),
+            intervals: vec![(0.8, 1.2), (f64::NAN, 0.5)],
+        });
+        let mark = |x: f64| XMark {
+            x,
+            label: "mark".into(),
+            colour: (220, 20, 20),
+            style: OverlayStyle::Dashed,
+        };
+        plot.x_marks = vec![mark(0.62), mark(0.7), mark(f64::INFINITY)];
+        plot.notes = vec!["first note".into(), "second note".into()];
+        let p = dir.path().join("shaded.svg");
+        let svg = line_svg(&p, &plot, (800, 500)).unwrap();
+        assert_eq!(svg.matches("fill=\"#D2D2D2\"").count(), 2, "one band and its swatch");
+        assert_eq!(svg.matches(">\nmark\n<").count(), 1, "one legend entry per label");
+        assert!(svg.contains("first note") && svg.contains("second note"));
+        std::fs::write(&p, svg).unwrap();
+        keep(&p);
     }
 
     #[test]

@@ -1530,3 +1530,287 @@ fn profile_plot_is_an_svg() {
     assert!(s.len() > 2_000, "SVG of only {} bytes", s.len());
     assert!(s.contains("<path") || s.contains("<polyline"), "SVG has no lines");
 }
+
+// ------------------------------- 7. what the profile plot says (item 18)
+
+/// `cspr profile DESIGN --x X --y Y --z-min Z0 --z-max Z1 --n N --plot F.svg`:
+/// the JSON report and the SVG's text.
+fn profile_with_plot(design: &Path, x: f64, y: f64, z: (f64, f64), n: usize) -> (Value, String) {
+    let dir = TempDir::new().unwrap();
+    let svg = dir.path().join("profile.svg");
+    let r = run_json(&[
+        OsStr::new("profile"),
+        design.as_os_str(),
+        format!("--x={x}").as_ref(),
+        format!("--y={y}").as_ref(),
+        format!("--z-min={}", z.0).as_ref(),
+        format!("--z-max={}", z.1).as_ref(),
+        format!("--n={n}").as_ref(),
+        OsStr::new("--plot"),
+        svg.as_os_str(),
+    ]);
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert!(s.contains("<svg") && s.trim_end().ends_with("</svg>"), "not an SVG");
+    (r, s)
+}
+
+/// The contents of every `<text>` element, unescaped.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .map(|t| {
+            let body = &t[t.find('>').expect("<text> tag closed") + 1..];
+            let body = &body[..body.find("</text>").expect("</text>")];
+            body.trim()
+                .replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&quot;", "\"")
+                .replace("&apos;", "'")
+                .replace("&amp;", "&")
+        })
+        .collect()
+}
+
+/// The value of attribute `name` of every `<tag ...>` element.
+fn svg_attrs<'a>(svg: &'a str, tag: &str, name: &str) -> Vec<&'a str> {
+    let open = format!("<{tag} ");
+    let key = format!(" {name}=\"");
+    svg.split(open.as_str())
+        .skip(1)
+        .filter_map(|t| {
+            let head = &t[..t.find('>').unwrap_or(t.len())];
+            let at = head.find(key.as_str())? + key.len();
+            Some(&head[at..at + head[at..].find('"')?])
+        })
+        .collect()
+}
+
+fn points_of(r: &Value) -> &Vec<Value> {
+    r["points"].as_array().expect("points")
+}
+
+/// Runs of consecutive samples outside the static equilibrium workspace.
+fn runs_outside_sew(r: &Value) -> usize {
+    let out: Vec<bool> = points_of(r).iter().map(|p| p["in_sew"] == false).collect();
+    (0..out.len()).filter(|&i| out[i] && (i == 0 || !out[i - 1])).count()
+}
+
+/// The fill the profile plot shades points outside the SEW with (RGB 210, 210, 210).
+const SEW_SHADE: &str = "#D2D2D2";
+const SEW_SHADE_LABEL: &str = "outside the static equilibrium workspace (SEW)";
+
+/// Item 18: samples outside the SEW are shaded, one band per run of such
+/// samples in each of the two panels (plus the legend's swatch), and the
+/// legend says what the shading means; a profile inside the SEW has none.
+#[test]
+fn profile_plot_shades_points_outside_the_static_workspace() {
+    let proto = manifest("designs/prototype-mm.json");
+    // the exit points lie in z = 0: below it the line is in the SEW, above not
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-1000.0, 1000.0), 400);
+    let pts = points_of(&r);
+    let inside = pts.iter().filter(|p| p["in_sew"] == true).count();
+    assert!(inside > 0 && inside < pts.len(), "{inside} of {} in the SEW", pts.len());
+    let runs = runs_outside_sew(&r);
+    assert!(runs >= 1);
+    let shaded = svg_attrs(&svg, "rect", "fill")
+        .into_iter()
+        .filter(|&f| f == SEW_SHADE)
+        .count();
+    assert_eq!(
+        shaded,
+        2 * (runs + 1),
+        "{runs} runs outside the SEW, 2 panels, + legend swatches"
+    );
+    let texts = svg_texts(&svg);
+    assert_eq!(texts.iter().filter(|t| *t == SEW_SHADE_LABEL).count(), 2, "{texts:?}");
+
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-3000.0, -50.0), 100);
+    assert_eq!(runs_outside_sew(&r), 0);
+    assert!(!svg.contains(SEW_SHADE), "shading without a point outside the SEW");
+    assert!(!svg_texts(&svg).iter().any(|t| t == SEW_SHADE_LABEL));
+}
+
+const ACTUATION_LABEL: &str = "actuation singularity (det M_sup = 0)";
+const CONSTRAINT_LABEL: &str = "constraint singularity (pi_A = 0)";
+
+/// Whether the samples show a singularity of each kind: a sample classified
+/// so, or a sign change of det M_sup (actuation) / pi_A (constraint) between
+/// consecutive non-singular samples (the surface crossed between them).
+fn singular_kinds(r: &Value) -> (bool, bool) {
+    let pts = points_of(r);
+    let kind = |k: &str| pts.iter().any(|p| p["singularity"] == k);
+    let crosses = |key: &str| {
+        let v: Vec<f64> = pts
+            .iter()
+            .filter(|p| p["singularity"].is_null())
+            .map(|p| num(&p[key], key))
+            .collect();
+        v.windows(2)
+            .any(|w| (w[0] < 0.0 && w[1] > 0.0) || (w[0] > 0.0 && w[1] < 0.0))
+    };
+    (
+        kind("actuation") || crosses("det_m_sup"),
+        kind("constraint") || crosses("pi_a"),
+    )
+}
+
+/// The legend labels of the singularity marks, each once per panel when the
+/// samples show that kind and never otherwise.
+fn assert_singular_marks(svg: &str, (actuation, constraint): (bool, bool), what: &str) {
+    let texts = svg_texts(svg);
+    for (label, expected) in [(ACTUATION_LABEL, actuation), (CONSTRAINT_LABEL, constraint)] {
+        let n = texts.iter().filter(|t| *t == label).count();
+        assert_eq!(
+            n,
+            if expected { 2 } else { 0 },
+            "{what}: '{label}' {n} times: {texts:?}"
+        );
+    }
+}
+
+/// Item 18: singular points are marked on both panels, with their kind in
+/// the legend: a sample on plane Pi (z = 0 of the prototype: classified
+/// actuation; Sigma degenerates to the same plane but pi_A only touches zero
+/// there), crossings of Pi between samples, of quadric Sigma alone and of
+/// both (asymmetric design), and none on a line clear of both.
+#[test]
+fn profile_plot_marks_singular_points_by_kind() {
+    let proto = manifest("designs/prototype-mm.json");
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-1000.0, 1000.0), 401);
+    let at0 = &points_of(&r)[200];
+    assert_eq!(num(&at0["z"], "z"), 0.0);
+    assert_eq!(at0["singularity"], "actuation", "{at0}");
+    assert_eq!(singular_kinds(&r), (true, false));
+    assert_singular_marks(&svg, (true, false), "a sample on Pi");
+    // no sample at z = 0: det M_sup changes sign between two samples
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-1000.0, 1000.0), 400);
+    assert!(points_of(&r).iter().all(|p| p["singularity"].is_null()));
+    assert_eq!(singular_kinds(&r), (true, false));
+    assert_singular_marks(&svg, (true, false), "Pi between samples");
+
+    let asym = manifest("tests/cases/asymmetric-mm/design.json");
+    let (r, svg) = profile_with_plot(&asym, 0.0, 0.0, (-500.0, -20.0), 200);
+    assert!(points_of(&r).iter().all(|p| p["singularity"].is_null()));
+    assert_eq!(singular_kinds(&r), (false, true), "the line crosses Sigma only");
+    assert_singular_marks(&svg, (false, true), "Sigma between samples");
+    let (r, svg) = profile_with_plot(&asym, 0.0, 0.0, (-500.0, 500.0), 200);
+    assert_eq!(singular_kinds(&r), (true, true), "the line crosses both");
+    assert_singular_marks(&svg, (true, true), "both between samples");
+
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-3000.0, -50.0), 100);
+    assert_eq!(singular_kinds(&r), (false, false));
+    assert_singular_marks(&svg, (false, false), "clear of both");
+}
+
+/// The legend text of the located minimum of `index` ("sigma_p" or
+/// "sigma_r"): "N: min sigma_r = V rad/mm at z = Z mm[, flags]".
+fn minimum_label<'a>(texts: &'a [String], index: &str) -> Option<&'a str> {
+    let key = format!("min {index} = ");
+    let found: Vec<&str> = texts
+        .iter()
+        .filter_map(|t| t.find(key.as_str()).map(|_| t.as_str()))
+        .collect();
+    assert!(found.len() <= 1, "{found:?}");
+    found.first().copied()
+}
+
+/// (value, z) parsed from a minimum label, after checking its units.
+fn minimum_in_label(label: &str, index: &str, value_unit: &str, unit: &str) -> (f64, f64) {
+    let rest = &label[label.find(&format!("min {index} = ")).unwrap() + index.len() + 7..];
+    let (value, rest) = rest
+        .split_once(&format!(" {value_unit} at z = "))
+        .unwrap_or_else(|| panic!("{label}: no '{value_unit} at z = '"));
+    let z = rest
+        .split_once(&format!(" {unit}"))
+        .unwrap_or_else(|| panic!("{label}: z without ' {unit}'"))
+        .0;
+    let parse = |s: &str| s.parse::<f64>().unwrap_or_else(|e| panic!("{label}: {s}: {e}"));
+    (parse(value), parse(z))
+}
+
+/// Item 18: the minima in the legend carry units (sigma_p in unit/unit,
+/// sigma_r in rad/unit, z in the design unit; README's table) and the
+/// report's values to the printed five digits, in mm and in m.
+#[test]
+fn profile_plot_legend_values_carry_units() {
+    for (design, z, unit) in [
+        ("designs/prototype-mm.json", (-3000.0, -50.0), "mm"),
+        ("tests/cases/reference-m/design.json", (-3.0, -0.05), "m"),
+    ] {
+        let (r, svg) = profile_with_plot(&manifest(design), 0.0, 0.0, z, 200);
+        let texts = svg_texts(&svg);
+        for (index, value_unit) in [
+            ("sigma_p", format!("{unit}/{unit}")),
+            ("sigma_r", format!("rad/{unit}")),
+        ] {
+            let label =
+                minimum_label(&texts, index).unwrap_or_else(|| panic!("{design}: no {index} minimum: {texts:?}"));
+            let (v, z) = minimum_in_label(label, index, &value_unit, unit);
+            let m = &r[format!("minimum_{index}")];
+            assert_close(v, num(&m["value"], "value"), 1e-4, &format!("{design}: {label}"));
+            assert_close(z, num(&m["z"], "z"), 1e-4, &format!("{design}: {label}"));
+            assert!(!label.contains("end of the sampled interval"), "{label}");
+        }
+    }
+}
+
+/// Item 18: a minimum at an end of the sampled interval is flagged (in the
+/// report and the legend); with no sample in the SEW the plot says so
+/// instead of drawing a minimum; a minimum outside the SEW says so.
+#[test]
+fn profile_plot_flags_minima_at_the_interval_end_and_outside_the_workspace() {
+    let proto = manifest("designs/prototype-mm.json");
+    // sigma_p is smallest near z = -845 mm, sigma_r near -1699 mm (README)
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-1200.0, -50.0), 200);
+    let (mp, mr) = (&r["minimum_sigma_p"], &r["minimum_sigma_r"]);
+    assert_eq!(mp["at_interval_end"], false, "{mp}");
+    assert_eq!(mr["at_interval_end"], true, "{mr}");
+    assert_eq!(num(&mr["z"], "z"), -1200.0);
+    assert_eq!((mp["in_sew"].clone(), mr["in_sew"].clone()), (json!(true), json!(true)));
+    let texts = svg_texts(&svg);
+    let lp = minimum_label(&texts, "sigma_p").expect("sigma_p minimum");
+    let lr = minimum_label(&texts, "sigma_r").expect("sigma_r minimum");
+    assert!(!lp.contains("end of the sampled interval"), "{lp}");
+    assert!(lr.contains("at the end of the sampled interval"), "{lr}");
+    assert!(!lp.contains("outside") && !lr.contains("outside"), "{lp} / {lr}");
+
+    // far outside the frame: no sample in the SEW, both "minima" at z-min
+    let (r, svg) = profile_with_plot(&proto, 5000.0, 0.0, (-2000.0, -50.0), 400);
+    assert!(points_of(&r).iter().all(|p| p["in_sew"] == false));
+    for key in ["minimum_sigma_p", "minimum_sigma_r"] {
+        assert_eq!(r[key]["at_interval_end"], true, "{key}: {}", r[key]);
+        assert_eq!(r[key]["in_sew"], false, "{key}: {}", r[key]);
+    }
+    let texts = svg_texts(&svg);
+    assert!(
+        !texts.iter().any(|t| t.contains("min ")),
+        "a minimum is drawn: {texts:?}"
+    );
+    let note = "no sampled point is in the static equilibrium workspace";
+    assert_eq!(texts.iter().filter(|t| t.contains(note)).count(), 2, "{texts:?}");
+
+    // the line mirrors about z = 0 (the exit points' plane): sigma_p is
+    // smallest near z = +845 mm, outside the SEW, which holds below z = 0
+    let (r, svg) = profile_with_plot(&proto, 0.0, 0.0, (-200.0, 1000.0), 300);
+    let mp = &r["minimum_sigma_p"];
+    assert!(num(&mp["z"], "z") > 0.0 && mp["in_sew"] == false, "{mp}");
+    assert_eq!(mp["at_interval_end"], false);
+    let texts = svg_texts(&svg);
+    let lp = minimum_label(&texts, "sigma_p").expect("sigma_p minimum");
+    assert!(lp.contains("(outside the SEW)"), "{lp}");
+}
+
+/// README, "Outputs": SVG text is `<text>` naming DejaVu Sans (the font the
+/// labels were measured with) and the generic sans-serif; the font itself
+/// is not embedded.
+#[test]
+fn profile_svg_text_names_dejavu_sans_with_a_generic_fallback() {
+    let (_, svg) = profile_with_plot(&manifest("designs/prototype-mm.json"), 0.0, 0.0, (-3000.0, -50.0), 50);
+    let families = svg_attrs(&svg, "text", "font-family");
+    assert!(!families.is_empty() && families.len() == svg_texts(&svg).len());
+    assert!(families.iter().all(|&f| f == "DejaVu Sans, sans-serif"), "{families:?}");
+    assert!(
+        !svg.contains("@font-face") && !svg.contains("<font"),
+        "a font is embedded"
+    );
+}

@@ -7,11 +7,14 @@ use std::path::{Path, PathBuf};
 
 use crate::design::Design;
 use crate::plot::{
-    heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Overlay, OverlayStyle, PlotError, Series,
+    fmt_sig, heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Overlay, OverlayStyle, PlotError, Series,
+    Shading, XMark,
 };
+use crate::pose::Singularity;
 use crate::report::ProfileReport;
 use crate::spec::Unit;
 use crate::workspace::map::SliceMap;
+use crate::workspace::profile::{Minimum, ProfilePoint};
 
 const BLUE: (u8, u8, u8) = (31, 119, 180);
 const ORANGE: (u8, u8, u8) = (255, 127, 14);
@@ -24,11 +27,16 @@ pub type Rendered = Vec<(PathBuf, Vec<u8>)>;
 pub const MAP_FILES: [&str; 2] = ["sigma_r.png", "sigma_p.png"];
 
 /// Two stacked panels along z: sigma_r and its splits on top, sigma_p and its
-/// splits below, the located minima marked (SVG; `path` names it in errors).
+/// splits below (SVG; `path` names it in errors). Both panels shade the
+/// samples outside the static equilibrium workspace, mark the singular
+/// points by kind ([`singular_marks`]) and mark the located minima, with
+/// their values and units in the legend, flagged when a minimum lies at an
+/// end of the sampled interval or outside the workspace; when no sample is
+/// in the workspace they say so instead of marking a minimum.
 pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String, PlotError> {
     let p = &r.profile;
     let zs: Vec<f64> = p.points.iter().map(|q| q.z).collect();
-    let col = |f: fn(&crate::workspace::profile::ProfilePoint) -> Option<f64>| -> Vec<f64> {
+    let col = |f: fn(&ProfilePoint) -> Option<f64>| -> Vec<f64> {
         p.points.iter().map(|q| f(q).unwrap_or(f64::NAN)).collect()
     };
     let series = |label: &str, colour, ys, style| Series {
@@ -37,6 +45,24 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
         xs: zs.clone(),
         ys,
         style,
+    };
+    let any_in_sew = p.points.iter().any(|q| q.in_sew);
+    let shading = Some(Shading {
+        label: "outside the static equilibrium workspace (SEW)".into(),
+        colour: SEW_SHADE,
+        intervals: outside_sew(&p.points),
+    });
+    let x_marks = singular_marks(&p.points);
+    let notes = if any_in_sew {
+        Vec::new()
+    } else {
+        vec!["no sampled point is in the static equilibrium workspace: no minimum shown".to_string()]
+    };
+    let minimum = |index: &str, m: &Option<Minimum>, value_unit: &str| -> Vec<(f64, f64, String)> {
+        m.iter()
+            .filter(|_| any_in_sew)
+            .map(|m| (m.z, m.value, minimum_label(index, m, value_unit, unit)))
+            .collect()
     };
     let rot = LinePlot {
         title: format!(
@@ -53,16 +79,15 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
         log_y: true,
         equal_aspect: false,
         full_range: false,
-        markers: p
-            .minimum_sigma_r
-            .iter()
-            .map(|m| (m.z, m.value, format!("min at z = {:.4}", m.z)))
-            .collect(),
+        markers: minimum("sigma_r", &p.minimum_sigma_r, &format!("rad/{unit}")),
+        shading: shading.clone(),
+        x_marks: x_marks.clone(),
+        notes: notes.clone(),
     };
     let pos = LinePlot {
         title: format!("{}: translational sensitivity", r.design),
         x_label: format!("z [{unit}]"),
-        y_label: "sigma_p [-]".into(),
+        y_label: format!("sigma_p [{unit}/{unit}]"),
         series: vec![
             series("sigma_p", BLUE, col(|q| q.sigma_p), OverlayStyle::Solid),
             series("sigma_p,xy", ORANGE, col(|q| q.sigma_p_xy), OverlayStyle::Dashed),
@@ -71,13 +96,119 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
         log_y: true,
         equal_aspect: false,
         full_range: false,
-        markers: p
-            .minimum_sigma_p
-            .iter()
-            .map(|m| (m.z, m.value, format!("min at z = {:.4}", m.z)))
-            .collect(),
+        markers: minimum("sigma_p", &p.minimum_sigma_p, &format!("{unit}/{unit}")),
+        shading,
+        x_marks,
+        notes,
     };
     line_svgs_stacked(path, &[rot, pos], (900, 1000))
+}
+
+/// Shade of the samples outside the static equilibrium workspace.
+const SEW_SHADE: (u8, u8, u8) = (210, 210, 210);
+/// Plane Pi (actuation singularity), as on the maps.
+const ACTUATION_RED: (u8, u8, u8) = (220, 20, 20);
+/// Quadric Sigma (constraint singularity).
+const CONSTRAINT_VIOLET: (u8, u8, u8) = (120, 40, 160);
+
+/// "min sigma_r = 0.017349 rad/mm at z = -1698.8 mm", flagged "(at the end
+/// of the sampled interval)" (the index may fall further beyond it) and
+/// "(outside the SEW)" when so.
+fn minimum_label(index: &str, m: &Minimum, value_unit: &str, unit: Unit) -> String {
+    let label = format!(
+        "min {index} = {} {value_unit} at z = {} {unit}",
+        fmt_sig(m.value, 5),
+        fmt_sig(m.z, 5)
+    );
+    let flags: Vec<&str> = [
+        m.at_interval_end.then_some("at the end of the sampled interval"),
+        (!m.in_sew).then_some("outside the SEW"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if flags.is_empty() {
+        label
+    } else {
+        format!("{label} ({})", flags.join(", "))
+    }
+}
+
+/// The z intervals of the runs of samples outside the static equilibrium
+/// workspace: each sample stands for the interval to the midpoints with its
+/// neighbours (to the end of the sampled interval at either end).
+fn outside_sew(points: &[ProfilePoint]) -> Vec<(f64, f64)> {
+    let n = points.len();
+    let mid = |i: usize| 0.5 * (points[i].z + points[i + 1].z);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if points[i].in_sew {
+            i += 1;
+            continue;
+        }
+        let first = i;
+        while i < n && !points[i].in_sew {
+            i += 1;
+        }
+        let from = if first == 0 { points[0].z } else { mid(first - 1) };
+        let to = if i == n { points[n - 1].z } else { mid(i - 1) };
+        out.push((from, to));
+    }
+    out
+}
+
+/// Vertical lines where the profile meets a singularity, by kind: at every
+/// sample classified singular (actuation when it is both, as reported), and
+/// where det M_sup (actuation: plane Pi) or pi_A (constraint: quadric Sigma)
+/// changes sign between consecutive non-singular samples, at the linearly
+/// interpolated zero, or across singular samples, at their middle. A surface
+/// the line touches without crossing it between two samples is not seen.
+pub fn singular_marks(points: &[ProfilePoint]) -> Vec<XMark> {
+    let mark = |x: f64, kind: Singularity| match kind {
+        Singularity::Actuation => XMark {
+            x,
+            label: "actuation singularity (det M_sup = 0)".into(),
+            colour: ACTUATION_RED,
+            style: OverlayStyle::Solid,
+        },
+        Singularity::Constraint => XMark {
+            x,
+            label: "constraint singularity (pi_A = 0)".into(),
+            colour: CONSTRAINT_VIOLET,
+            style: OverlayStyle::Dashed,
+        },
+    };
+    let mut marks: Vec<XMark> = points
+        .iter()
+        .filter_map(|q| q.singularity.map(|k| mark(q.z, k)))
+        .collect();
+    let regular: Vec<usize> = (0..points.len()).filter(|&i| points[i].singularity.is_none()).collect();
+    for (kind, f) in [
+        (
+            Singularity::Actuation,
+            (|q: &ProfilePoint| q.det_m_sup) as fn(&ProfilePoint) -> f64,
+        ),
+        (Singularity::Constraint, |q: &ProfilePoint| q.pi_a),
+    ] {
+        for w in regular.windows(2) {
+            let (i, j) = (w[0], w[1]);
+            let (a, b) = (f(&points[i]), f(&points[j]));
+            if !((a < 0.0 && b > 0.0) || (a > 0.0 && b < 0.0)) {
+                continue;
+            }
+            let z = if j == i + 1 {
+                points[i].z + a / (a - b) * (points[j].z - points[i].z)
+            } else {
+                0.5 * (points[i + 1].z + points[j - 1].z)
+            };
+            // a singular sample of this kind already marks the crossing
+            if !points[i + 1..j].iter().any(|q| q.singularity == Some(kind)) {
+                marks.push(mark(z, kind));
+            }
+        }
+    }
+    marks
 }
 
 /// `sigma_r.png` and `sigma_p.png` in `dir` ([`MAP_FILES`]): log-scale maps,

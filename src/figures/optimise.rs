@@ -143,6 +143,9 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
         equal_aspect: false,
         full_range: true,
         markers: Vec::new(),
+        shading: None,
+        x_marks: Vec::new(),
+        notes: Vec::new(),
     };
     let gap = LinePlot {
         title: format!("distance to the best cost found, {best:.9}"),
@@ -153,6 +156,9 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
         equal_aspect: false,
         full_range: true,
         markers: Vec::new(),
+        shading: None,
+        x_marks: Vec::new(),
+        notes: Vec::new(),
     };
     line_svgs_stacked(path, &[cost, gap], (900, 900))
 }
@@ -193,6 +199,9 @@ pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
                 .enumerate()
                 .map(|(i, a)| (a[axes.0], a[axes.1], format!("A{}", i + 1)))
                 .collect(),
+            shading: None,
+            x_marks: Vec::new(),
+            notes: Vec::new(),
         }
     };
     let top = view(

@@ -34,6 +34,12 @@ pub struct ProfilePoint {
     pub in_sew: bool,
     /// null, "actuation" or "constraint"
     pub singularity: Option<Singularity>,
+    /// det(M_sup) (eq. 7a), dimensionless and signed: it changes sign where
+    /// the line crosses plane Pi between two samples
+    pub det_m_sup: f64,
+    /// pi_A (eq. 7b), unit^3, signed: it changes sign where the line
+    /// crosses quadric Sigma
+    pub pi_a: f64,
 }
 
 /// Where an index is smallest along the line.
@@ -43,6 +49,12 @@ pub struct Minimum {
     pub z: f64,
     /// the index there
     pub value: f64,
+    /// the smallest sample is the first or the last one and the search did
+    /// not move off it: the index may keep falling beyond the sampled
+    /// interval, so this is the interval's minimum, not the line's
+    pub at_interval_end: bool,
+    /// P at `z` is in the static equilibrium workspace
+    pub in_sew: bool,
 }
 
 /// A sampled profile and its located minima.
@@ -73,6 +85,8 @@ fn sample(r: &PoseResult) -> ProfilePoint {
         sigma_r_z: q.map(|x| x.sigma_z),
         in_sew: r.in_sew,
         singularity: r.singularity(),
+        det_m_sup: r.det_m_sup,
+        pi_a: r.pi_a,
     }
 }
 
@@ -95,21 +109,29 @@ pub fn profile(design: &Design, x: f64, y: f64, z0: f64, z1: f64, n: usize) -> P
     let at = |z: f64| evaluate(design, &Vec3::new(x, y, z));
     let sp = |z: f64| at(z).position_indices.map_or(f64::INFINITY, |i| i.sigma);
     let sr = |z: f64| at(z).rotation_indices.map_or(f64::INFINITY, |i| i.sigma);
+    let in_sew = |z: f64| at(z).in_sew;
     let scale = z0.abs().max(z1.abs()).max((z1 - z0).abs());
     let vals_p: Vec<f64> = points.iter().map(|p| p.sigma_p.unwrap_or(f64::INFINITY)).collect();
     let vals_r: Vec<f64> = points.iter().map(|p| p.sigma_r.unwrap_or(f64::INFINITY)).collect();
     Profile {
         x,
         y,
-        minimum_sigma_p: locate_minimum(&sp, &zs, &vals_p, scale),
-        minimum_sigma_r: locate_minimum(&sr, &zs, &vals_r, scale),
+        minimum_sigma_p: locate_minimum(&sp, &zs, &vals_p, scale, &in_sew),
+        minimum_sigma_r: locate_minimum(&sr, &zs, &vals_r, scale, &in_sew),
         points,
     }
 }
 
 /// Bracket the smallest finite sample and narrow it by golden-section search
 /// until the bracket is below [`PROFILE_MINIMUM_TOL`] of max(|z|, 1e-3 scale).
-pub fn locate_minimum(f: &dyn Fn(f64) -> f64, zs: &[f64], values: &[f64], scale: f64) -> Option<Minimum> {
+/// `in_sew` tells whether a height is in the static equilibrium workspace.
+pub fn locate_minimum(
+    f: &dyn Fn(f64) -> f64,
+    zs: &[f64],
+    values: &[f64],
+    scale: f64,
+    in_sew: &dyn Fn(f64) -> bool,
+) -> Option<Minimum> {
     let (i, &v) = values
         .iter()
         .enumerate()
@@ -146,7 +168,14 @@ pub fn locate_minimum(f: &dyn Fn(f64) -> f64, zs: &[f64], values: &[f64], scale:
             }
         }
     }
-    Some(Minimum { z: best_z, value: best })
+    let end = i == 0 || i + 1 == zs.len();
+    let tol = PROFILE_MINIMUM_TOL * best_z.abs().max(1e-3 * scale);
+    Some(Minimum {
+        z: best_z,
+        value: best,
+        at_interval_end: end && (best_z - zs[i]).abs() <= tol,
+        in_sew: in_sew(best_z),
+    })
 }
 
 #[cfg(test)]
@@ -159,8 +188,29 @@ mod tests {
         let f = |z: f64| (2.0 * (z + 0.7123456789)).max(-3.0 * (z + 0.7123456789)) + 1.0;
         let zs: Vec<f64> = (0..21).map(|i| -2.0 + 0.1 * i as f64).collect();
         let vals: Vec<f64> = zs.iter().map(|&z| f(z)).collect();
-        let m = locate_minimum(&f, &zs, &vals, 2.0).unwrap();
+        let m = locate_minimum(&f, &zs, &vals, 2.0, &|_| true).unwrap();
         assert!((m.z + 0.7123456789).abs() <= 1e-9 * 0.72, "{}", m.z);
         assert!((m.value - 1.0).abs() < 1e-8);
+        assert!(!m.at_interval_end && m.in_sew);
+    }
+
+    #[test]
+    fn a_minimum_at_an_end_of_the_samples_is_flagged() {
+        let zs: Vec<f64> = (0..21).map(|i| -2.0 + 0.1 * i as f64).collect();
+        // falling towards either end, and a kink inside the first cell
+        let kink = |z: f64| (2.0 * (z + 1.98)).max(-3.0 * (z + 1.98));
+        for (f, end) in [
+            (&(|z: f64| z) as &dyn Fn(f64) -> f64, Some(-2.0)),
+            (&|z: f64| -z, Some(0.0)),
+            (&kink, None),
+        ] {
+            let vals: Vec<f64> = zs.iter().map(|&z| f(z)).collect();
+            let m = locate_minimum(f, &zs, &vals, 2.0, &|z| z > -1.0).unwrap();
+            assert_eq!(m.at_interval_end, end.is_some(), "{m:?}");
+            if let Some(z) = end {
+                assert_eq!(m.z, z);
+            }
+            assert_eq!(m.in_sew, m.z > -1.0);
+        }
     }
 }
