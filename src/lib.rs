@@ -5,10 +5,12 @@
 //! `spec` (JSON) -> `design` (immutable geometry; `design::family`:
 //! parametric layouts) -> `pose` (one pose: cables, Jacobian, singularities,
 //! indices, statics; `kernel` for batches of poses) -> `workspace` (grids,
-//! statistics, tension feasibility; `workspace::evaluator` for the
-//! optimiser) -> `optimise` (objective, constraints, solvers, the job) ->
-//! `report` / `figures` / `schemas` (JSON, plots, JSON Schemas out) -> `cli`
-//! (thin: parse, call, print).
+//! statistics, tension feasibility, profiles, slice maps;
+//! `workspace::evaluator` for the optimiser) -> `optimise` (objective,
+//! constraints, solvers, the job) -> `report` / `figures` / `schemas` (JSON,
+//! plots, JSON Schemas out; `figures` draws with `plot`, which knows no
+//! robotics) -> `cli` (thin: parse, call, print). Beside the stages: `norms`,
+//! `defaults` (every tolerance), `io` (atomic outputs), `bench`.
 //!
 //! Equation numbers refer to Mottola, Gosselin, Carricato, "Effect of
 //! Actuation Errors on a Purely-Translational Spatial Cable-Driven Parallel
