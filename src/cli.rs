@@ -583,10 +583,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         b.finish_and_clear();
     }
     let report = crate::report::WorkspaceReport {
-        design: design.name().to_string(),
-        unit: design.unit(),
-        format_version: crate::report::FORMAT_VERSION,
-        units: crate::report::WorkspaceUnits::for_unit(design.unit()),
+        header: crate::report::Header::of_workspace(&design),
         grid,
         tension_solver: if clarabel { "clarabel" } else { "closed-form" },
         tension_limits: spec.tension_limits.as_ref().map(|_| crate::report::LimitsReport {

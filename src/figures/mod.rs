@@ -67,7 +67,7 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
     let rot = LinePlot {
         title: format!(
             "{}: rotational sensitivity at x = {}, y = {} {unit}",
-            r.design, p.x, p.y
+            r.header.design, p.x, p.y
         ),
         x_label: format!("z [{unit}]"),
         y_label: format!("sigma_r [rad/{unit}]"),
@@ -85,7 +85,7 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
         notes: notes.clone(),
     };
     let pos = LinePlot {
-        title: format!("{}: translational sensitivity", r.design),
+        title: format!("{}: translational sensitivity", r.header.design),
         x_label: format!("z [{unit}]"),
         y_label: format!("sigma_p [{unit}/{unit}]"),
         series: vec![

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::ser::{Error as _, SerializeSeq};
 use serde::{Serialize, Serializer};
 
-use super::{PoseReport, Units, FORMAT_VERSION};
+use super::{Header, PoseReport, Units};
 use crate::design::{Design, Vec3};
 use crate::pose::Singularity;
 use crate::spec::Unit;
@@ -103,13 +103,8 @@ impl AnalyseJob<'_> {
         }
     }
 
-    fn header(&self) -> Header<'_> {
-        Header {
-            design: self.design.name(),
-            unit: self.design.unit(),
-            format_version: FORMAT_VERSION,
-            units: Units::for_unit(self.design.unit()),
-        }
+    fn header(&self) -> Header<Units> {
+        Header::of(self.design)
     }
 
     fn write_json(&self, w: &mut dyn Write, pretty: bool) -> Result<(), StreamError> {
@@ -163,27 +158,19 @@ impl AnalyseJob<'_> {
     }
 }
 
-#[derive(Serialize)]
-struct Header<'a> {
-    design: &'a str,
-    unit: Unit,
-    format_version: u32,
-    units: Units,
-}
-
 /// The fields of [`super::AnalyseReport`], in its order, with the poses
 /// computed while they are serialised.
 #[derive(Serialize)]
 struct Document<'a> {
     #[serde(flatten)]
-    header: Header<'a>,
+    header: Header<Units>,
     poses: Poses<'a>,
 }
 
 #[derive(Serialize)]
-struct JsonlHeader<'a> {
+struct JsonlHeader {
     #[serde(flatten)]
-    header: Header<'a>,
+    header: Header<Units>,
     pose_count: usize,
 }
 

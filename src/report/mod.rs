@@ -15,17 +15,52 @@ pub mod optimise;
 /// Report format version, bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
 
-/// The output of `cspr analyse`.
-#[derive(Debug, Clone, Serialize)]
-pub struct AnalyseReport {
+/// What every report of a design begins with: the design's name, the unit
+/// of its lengths, the format version and the unit of each quantity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Header<U> {
     /// Design name.
     pub design: String,
     /// Length unit of every length in the report.
     pub unit: Unit,
-    /// Report format version.
+    /// Report format version ([`FORMAT_VERSION`]).
     pub format_version: u32,
     /// The unit of each quantity, spelled out.
-    pub units: Units,
+    pub units: U,
+}
+
+impl<U> Header<U> {
+    /// The header of a report on `design` with units `units`.
+    pub fn with_units(design: &Design, units: U) -> Self {
+        Header {
+            design: design.name().to_string(),
+            unit: design.unit(),
+            format_version: FORMAT_VERSION,
+            units,
+        }
+    }
+}
+
+impl Header<Units> {
+    /// The header of a per-pose report (analyse, profile, map).
+    pub fn of(design: &Design) -> Self {
+        Header::with_units(design, Units::for_unit(design.unit()))
+    }
+}
+
+impl Header<WorkspaceUnits> {
+    /// The header of a workspace report.
+    pub fn of_workspace(design: &Design) -> Self {
+        Header::with_units(design, WorkspaceUnits::for_unit(design.unit()))
+    }
+}
+
+/// The output of `cspr analyse`.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalyseReport {
+    /// Design, unit, format version and units.
+    #[serde(flatten)]
+    pub header: Header<Units>,
     /// One entry per requested position, in order.
     pub poses: Vec<PoseReport>,
 }
@@ -185,10 +220,7 @@ impl AnalyseReport {
     /// `req`.
     pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::task::Requirement) -> Self {
         AnalyseReport {
-            design: design.name().to_string(),
-            unit: design.unit(),
-            format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit()),
+            header: Header::of(design),
             poses: results
                 .iter()
                 .map(|r| PoseReport::from_result(r, req, design.d_norm_product()))
@@ -240,14 +272,9 @@ impl PoseReport {
 /// The output of `cspr workspace`.
 #[derive(Debug, Clone, Serialize)]
 pub struct WorkspaceReport {
-    /// Design name.
-    pub design: String,
-    /// Length unit.
-    pub unit: Unit,
-    /// Report format version.
-    pub format_version: u32,
-    /// Units of the quantities.
-    pub units: WorkspaceUnits,
+    /// Design, unit, format version and units.
+    #[serde(flatten)]
+    pub header: Header<WorkspaceUnits>,
     /// The grid evaluated.
     pub grid: crate::workspace::grid::Grid,
     /// "closed-form" or "clarabel"
@@ -436,11 +463,11 @@ pub fn grid_csv(
             None => "",
         };
         let regular = !r.singular.any();
-        let _ = write!(s, ",{kind},{}", regular && r.min_tension > 0.0);
+        let _ = write!(s, ",{kind},{}", r.in_sew());
         num(&mut s, if regular { r.min_tension } else { f64::NAN });
         if with_margin {
             num(&mut s, if regular { r.margin } else { f64::NAN });
-            let _ = write!(s, ",{}", regular && r.margin >= 0.0);
+            let _ = write!(s, ",{}", r.wrench_feasible());
         }
         s.push('\n');
     }
@@ -450,14 +477,9 @@ pub fn grid_csv(
 /// The output of `cspr profile`.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProfileReport {
-    /// Design name.
-    pub design: String,
-    /// Length unit.
-    pub unit: Unit,
-    /// Report format version.
-    pub format_version: u32,
-    /// Units.
-    pub units: Units,
+    /// Design, unit, format version and units.
+    #[serde(flatten)]
+    pub header: Header<Units>,
     /// The profile: samples and minima.
     #[serde(flatten)]
     pub profile: crate::workspace::profile::Profile,
@@ -467,10 +489,7 @@ impl ProfileReport {
     /// Wrap a profile.
     pub fn new(design: &Design, profile: crate::workspace::profile::Profile) -> Self {
         ProfileReport {
-            design: design.name().to_string(),
-            unit: design.unit(),
-            format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit()),
+            header: Header::of(design),
             profile,
         }
     }
@@ -480,14 +499,9 @@ impl ProfileReport {
 /// row), null where infinite or undefined.
 #[derive(Debug, Clone, Serialize)]
 pub struct MapReport {
-    /// Design name.
-    pub design: String,
-    /// Length unit.
-    pub unit: Unit,
-    /// Report format version.
-    pub format_version: u32,
-    /// Units.
-    pub units: Units,
+    /// Design, unit, format version and units.
+    #[serde(flatten)]
+    pub header: Header<Units>,
     /// Height of the slice.
     pub z: f64,
     /// x samples.
@@ -512,21 +526,16 @@ impl MapReport {
                 .map(|r| r.iter().map(|&x| x.is_finite().then_some(x)).collect())
                 .collect()
         };
-        let flags = |v: &[f64], pass: fn(f64) -> bool| -> Vec<Vec<bool>> {
-            v.chunks(m.nx).map(|r| r.iter().map(|&x| pass(x)).collect()).collect()
-        };
+        let flags = |v: Vec<bool>| -> Vec<Vec<bool>> { v.chunks(m.nx).map(<[bool]>::to_vec).collect() };
         MapReport {
-            design: design.name().to_string(),
-            unit: design.unit(),
-            format_version: FORMAT_VERSION,
-            units: Units::for_unit(design.unit()),
+            header: Header::of(design),
             z: m.z,
             x: (0..m.nx).map(|i| m.coord(0, i)).collect(),
             y: (0..m.ny).map(|i| m.coord(1, i)).collect(),
             sigma_p: rows(&m.sigma_p),
             sigma_r: rows(&m.sigma_r),
-            in_sew: flags(&m.min_tension, |x| x > 0.0),
-            wrench_feasible: explicit.then(|| flags(&m.margin, |x| x >= 0.0)),
+            in_sew: flags(m.in_sew()),
+            wrench_feasible: explicit.then(|| flags(m.wrench_feasible())),
         }
     }
 }

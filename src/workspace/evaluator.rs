@@ -249,7 +249,7 @@ impl TaskGrid {
                         m.margin_shortfall += 1.0;
                     }
                 }
-                if r.min_tension > 0.0 {
+                if r.in_sew() {
                     m.in_sew += 1;
                 }
             }

@@ -38,16 +38,9 @@ impl Grid {
         self.len() == 0
     }
 
-    /// Value `i` of axis `k`: min + (max - min) i / (n - 1), endpoints exact.
+    /// Value `i` of axis `k` ([`linspace`]).
     pub fn value(&self, k: usize, i: usize) -> f64 {
-        let n = self.n[k];
-        if n == 1 {
-            return self.min[k];
-        }
-        if i + 1 == n {
-            return self.max[k];
-        }
-        self.min[k] + (self.max[k] - self.min[k]) * (i as f64 / (n - 1) as f64)
+        linspace(self.min[k], self.max[k], self.n[k], i)
     }
 
     /// All values of axis `k`.
@@ -83,6 +76,20 @@ impl Grid {
         (0..3)
             .map(|k| (self.n[k] > 1).then(|| (self.max[k] - self.min[k]) / (self.n[k] - 1) as f64))
             .product()
+    }
+}
+
+/// Sample `i` of the inclusive linspace of `n` values from `lo` to `hi`:
+/// lo + (hi - lo) (i / (n - 1)), with both ends exact (`lo` when n = 1). The
+/// one linspace of every grid, map and profile.
+#[inline]
+pub fn linspace(lo: f64, hi: f64, n: usize, i: usize) -> f64 {
+    if n <= 1 {
+        lo
+    } else if i + 1 == n {
+        hi
+    } else {
+        lo + (hi - lo) * (i as f64 / (n - 1) as f64)
     }
 }
 

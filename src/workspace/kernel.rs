@@ -53,6 +53,22 @@ pub struct PointResult {
     pub pi_a_ratio: f64,
 }
 
+impl PointResult {
+    /// In the static equilibrium workspace: not singular, and every tension
+    /// under gravity alone > 0.
+    #[inline]
+    pub fn in_sew(&self) -> bool {
+        !self.singular.any() && self.min_tension > 0.0
+    }
+
+    /// Wrench-feasible: not singular, and the requirement's margin >= 0 (an
+    /// unsolved, NaN, margin is not).
+    #[inline]
+    pub fn wrench_feasible(&self) -> bool {
+        !self.singular.any() && self.margin >= 0.0
+    }
+}
+
 /// Output columns of a batch of points (a grid row or a list of positions),
 /// one slice per quantity, all as long as the batch.
 pub struct Columns<'a> {

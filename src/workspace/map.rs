@@ -44,18 +44,19 @@ impl SliceMap {
         } else {
             (self.y, self.ny)
         };
-        if n == 1 {
-            lo
-        } else if i + 1 == n {
-            hi
-        } else {
-            lo + (hi - lo) * i as f64 / (n - 1) as f64
-        }
+        crate::workspace::grid::linspace(lo, hi, n, i)
     }
 
-    /// Points in the static equilibrium workspace.
+    /// Points in the static equilibrium workspace (the rule of
+    /// [`PointResult::in_sew`](crate::workspace::kernel::PointResult::in_sew) on the stored minimum tensions).
     pub fn in_sew(&self) -> Vec<bool> {
         self.min_tension.iter().map(|&m| m > 0.0).collect()
+    }
+
+    /// Wrench-feasible points (the rule of [`PointResult::wrench_feasible`](crate::workspace::kernel::PointResult::wrench_feasible)
+    /// on the stored margins).
+    pub fn wrench_feasible(&self) -> Vec<bool> {
+        self.margin.iter().map(|&m| m >= 0.0).collect()
     }
 }
 

@@ -93,15 +93,7 @@ fn sample(r: &PoseResult) -> ProfilePoint {
 /// Sample `n >= 2` heights from `z0` to `z1` at (x, y) and locate the minima.
 pub fn profile(design: &Design, x: f64, y: f64, z0: f64, z1: f64, n: usize) -> Profile {
     let n = n.max(2);
-    let zs: Vec<f64> = (0..n)
-        .map(|i| {
-            if i + 1 == n {
-                z1
-            } else {
-                z0 + (z1 - z0) * i as f64 / (n - 1) as f64
-            }
-        })
-        .collect();
+    let zs: Vec<f64> = (0..n).map(|i| crate::workspace::grid::linspace(z0, z1, n, i)).collect();
     let points: Vec<ProfilePoint> = zs
         .par_iter()
         .map(|&z| sample(&evaluate(design, &Vec3::new(x, y, z))))

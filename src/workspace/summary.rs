@@ -133,11 +133,11 @@ impl Acc {
             self.unsolved += 1;
         } else {
             self.min_margin = better(self.min_margin, r.margin, i, false);
-            if r.margin >= 0.0 {
+            if r.wrench_feasible() {
                 self.feasible += 1;
             }
         }
-        if r.min_tension > 0.0 {
+        if r.in_sew() {
             self.in_sew += 1;
             self.sew_weight += weight;
             self.sigma_p.push(r.sigma_p);
