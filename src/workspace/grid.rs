@@ -115,4 +115,28 @@ mod tests {
         let g3 = Grid { n: [3, 4, 5], ..g };
         assert!((g3.cell_volume().unwrap() - 1.0 * 1.0 * 0.5).abs() < 1e-15);
     }
+
+    /// Grids, maps and profiles sample one linspace: a profile's heights
+    /// and a map's x / y are the grid's values on the same range, bit for bit.
+    #[test]
+    fn maps_and_profiles_sample_the_grids_linspace() {
+        let d = crate::bench::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let (lo, hi, n) = (-1.37, -0.11, 37);
+        let g = Grid {
+            min: [0.2, -0.3, lo],
+            max: [0.7, 0.4, hi],
+            n: [29, 31, n],
+        };
+        let p = crate::workspace::profile::profile(&d, 0.1, 0.0, lo, hi, n);
+        let zs: Vec<f64> = p.points.iter().map(|q| q.z).collect();
+        assert_eq!(zs, g.axis(2));
+        let req = crate::workspace::task::Requirement::static_equilibrium(&d);
+        let k = crate::workspace::kernel::WorkspaceKernel::new(&d, &req);
+        let m = crate::workspace::map::slice_map(&d, &k, -0.9, (0.2, 0.7), (-0.3, 0.4), (29, 31));
+        assert_eq!((0..29).map(|i| m.coord(0, i)).collect::<Vec<_>>(), g.axis(0));
+        assert_eq!((0..31).map(|i| m.coord(1, i)).collect::<Vec<_>>(), g.axis(1));
+        assert!((1..n).all(|i| linspace(lo, hi, n, i) > linspace(lo, hi, n, i - 1)));
+        assert_eq!((linspace(lo, hi, n, 0), linspace(lo, hi, n, n - 1)), (lo, hi));
+        assert_eq!(linspace(lo, hi, 1, 0), lo);
+    }
 }
