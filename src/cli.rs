@@ -12,7 +12,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::design::{Design, Vec3};
 use crate::report::to_json;
-use crate::spec::{parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
+use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
 /// Design and check purely-translational cable-suspended parallel robots.
 #[derive(Debug, Parser)]
@@ -456,24 +456,6 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Parse `k` comma-separated numbers from a flag.
-fn numbers<const K: usize>(text: &str, flag: &str, what: &str) -> Result<[f64; K], SpecError> {
-    let bad = |m: String| SpecError::invalid(COMMAND_LINE, flag, format!("'{text}': {m}"));
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != K {
-        return Err(bad(format!("expected {K} numbers {what}, found {}", parts.len())));
-    }
-    let mut out = [0.0; K];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite() && v.abs() <= crate::defaults::MAX_COORDINATE)
-            .ok_or_else(|| bad(format!("'{p}' is not a finite number of magnitude <= 1e6")))?;
-    }
-    Ok(out)
-}
-
 /// Parse `k` comma-separated counts from a flag.
 fn counts(text: &str, flag: &str) -> Result<Vec<usize>, SpecError> {
     text.split(',')
@@ -504,17 +486,17 @@ fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
     Some(bar)
 }
 
-fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary, task};
-
-    let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
-    let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
-    let from_spec = task::grid_from_spec(&spec, &origin)?;
-    let (min, max) = match (&args.bounds, &from_spec) {
+/// The grid of `cspr workspace`: the spec's workspace section with `--box`
+/// and `--n` (each optional) put over it, in one step.
+fn resolve_grid(
+    from_spec: Option<crate::workspace::grid::Grid>,
+    bounds: Option<&str>,
+    n: Option<&str>,
+    origin: &str,
+) -> Result<crate::workspace::grid::Grid, CliError> {
+    let (min, max) = match (bounds, &from_spec) {
         (Some(b), _) => {
-            let v = numbers::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
+            let v = crate::spec::parse_coordinates::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
             let (min, max) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
             crate::spec::check_box(&min, &max, "--box", COMMAND_LINE)?;
             (min, max)
@@ -526,7 +508,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
             )))
         }
     };
-    let n = match (&args.n, &from_spec) {
+    let n = match (n, &from_spec) {
         (Some(t), _) => crate::spec::grid_counts(&counts(t, "--n")?, "--n", COMMAND_LINE)?,
         (None, Some(g)) => g.n,
         (None, None) => {
@@ -535,11 +517,26 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
             )))
         }
     };
-    let grid = Grid {
+    Ok(crate::workspace::grid::Grid {
         min: min.into(),
         max: max.into(),
         n,
-    };
+    })
+}
+
+fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
+    use crate::workspace::{kernel::WorkspaceKernel, summary, task};
+
+    let origin = args.design.display().to_string();
+    let spec = DesignSpec::from_file(&args.design)?;
+    let design = design_of(&spec, &args.design)?;
+    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let grid = resolve_grid(
+        task::grid_from_spec(&spec, &origin)?,
+        args.bounds.as_deref(),
+        args.n.as_deref(),
+        &origin,
+    )?;
     let outs: Vec<_> = [("--out", &args.out), ("--grid-out", &args.grid_out)]
         .into_iter()
         .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
@@ -559,7 +556,8 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let kernel = WorkspaceKernel::new(&design, &req);
     let level = crate::kernel::detected_level();
     let clarabel = args.tension_solver == SolverChoice::Clarabel;
-    let bar = progress_bar(grid.len() as u64, if clarabel { 20_000 } else { 5_000_000 });
+    let (fast, lp) = crate::defaults::PROGRESS_MIN_POINTS;
+    let bar = progress_bar(grid.len() as u64, if clarabel { lp } else { fast } as u64);
     let progress = |done: u64| {
         if let Some(b) = &bar {
             b.set_position(done);
@@ -582,43 +580,15 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let report = crate::report::WorkspaceReport {
-        header: crate::report::Header::of_workspace(&design),
-        grid,
-        tension_solver: if clarabel { "clarabel" } else { "closed-form" },
-        tension_limits: spec.tension_limits.as_ref().map(|_| crate::report::LimitsReport {
-            min: req.limits.min,
-            max: req.limits.max.is_finite().then_some(req.limits.max),
-        }),
-        wrench_set: spec.wrench_set.as_ref().map(|_| crate::report::WrenchReport {
-            payload: req.wrench.payload,
-            acceleration: req.wrench.acceleration,
-            vertices: req.wrench.vertex_forces().len(),
-        }),
-        metrics: crate::report::WorkspaceMetrics::new(&grid, &summary, req.explicit),
-        elapsed_s,
-    };
+    let solver = if clarabel { "clarabel" } else { "closed-form" };
+    let given = (spec.tension_limits.is_some(), spec.wrench_set.is_some());
+    let report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
     // everything is computed before anything is written
     let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit(), req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
         outputs.staging.put(path, csv.as_bytes())?;
     }
     outputs.finish(&to_json(&report), args.out.as_deref())
-}
-
-fn finite(v: f64, flag: &str) -> Result<f64, SpecError> {
-    if v.is_finite() && v.abs() <= crate::defaults::MAX_COORDINATE {
-        Ok(v)
-    } else {
-        Err(SpecError::invalid(
-            COMMAND_LINE,
-            flag,
-            format!(
-                "{}: expected a finite number of magnitude <= 1e6",
-                crate::spec::fmt_num(v)
-            ),
-        ))
-    }
 }
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
@@ -636,8 +606,11 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
         .collect();
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
-    let (x, y) = (finite(args.x, "--x")?, finite(args.y, "--y")?);
-    let (z0, z1) = (finite(args.z_min, "--z-min")?, finite(args.z_max, "--z-max")?);
+    let (x, y) = (coordinate_flag(args.x, "--x")?, coordinate_flag(args.y, "--y")?);
+    let (z0, z1) = (
+        coordinate_flag(args.z_min, "--z-min")?,
+        coordinate_flag(args.z_max, "--z-max")?,
+    );
     if z0 >= z1 {
         return Err(SpecError::invalid(
             COMMAND_LINE,
@@ -646,13 +619,9 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    if !(2..=1_000_000).contains(&args.n) {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--n",
-            format!("{}: expected 2 to 1000000 samples", args.n),
-        )
-        .into());
+    let max = crate::defaults::MAX_PROFILE_SAMPLES;
+    if !(2..=max).contains(&args.n) {
+        return Err(SpecError::invalid(COMMAND_LINE, "--n", format!("{}: expected 2 to {max} samples", args.n)).into());
     }
     let p = crate::workspace::profile::profile(&design, x, y, z0, z1, args.n);
     let report = crate::report::ProfileReport::new(&design, p);
@@ -663,36 +632,19 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
-fn map(args: MapArgs) -> Result<(), CliError> {
-    use crate::workspace::{kernel::WorkspaceKernel, task};
-    let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
-    let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
-    let z = finite(args.z, "--z")?;
-    if let Some(p) = &args.plot {
-        if p.extension()
-            .is_some_and(|e| ["png", "svg"].iter().any(|x| e.eq_ignore_ascii_case(x)))
-        {
-            return Err(CliError::Usage(format!(
-                "--plot {}: map writes two images ({}) into a folder: give the folder",
-                p.display(),
-                crate::figures::MAP_FILES.join(", ")
-            )));
-        }
-    }
-    let mut outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
-    if let Some(p) = &args.plot {
-        outs.push(crate::io::Output {
-            flag: "--plot",
-            path: p,
-            target: crate::io::Target::Folder(&crate::figures::MAP_FILES),
-        });
-    }
-    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
-    let (x, y) = match (&args.box2d, task::grid_from_spec(&spec, &origin)?) {
+/// The slice of `cspr map`: `--box2d` over the spec's workspace box over the
+/// exit points' extent, and `--n`, in one step: x range, y range, samples.
+#[allow(clippy::type_complexity)]
+fn resolve_slice(
+    from_spec: Option<crate::workspace::grid::Grid>,
+    design: &Design,
+    box2d: Option<&str>,
+    n_text: &str,
+    origin: &str,
+) -> Result<((f64, f64), (f64, f64), (usize, usize)), CliError> {
+    let (x, y) = match (box2d, from_spec) {
         (Some(b), _) => {
-            let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
+            let v = crate::spec::parse_coordinates::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
             if v[0] >= v[2] || v[1] >= v[3] {
                 return Err(SpecError::invalid(
                     COMMAND_LINE,
@@ -718,17 +670,55 @@ fn map(args: MapArgs) -> Result<(), CliError> {
             ((lo.x, hi.x), (lo.y, hi.y))
         }
     };
-    let n = counts(&args.n, "--n")?;
-    if n.len() != 2 || n.iter().any(|&k| !(2..=4000).contains(&k)) {
+    let n = counts(n_text, "--n")?;
+    let max = crate::defaults::MAX_MAP_SAMPLES_PER_AXIS;
+    if n.len() != 2 || n.iter().any(|&k| !(2..=max).contains(&k)) {
         return Err(SpecError::invalid(
             COMMAND_LINE,
             "--n",
-            format!("'{}': expected nx,ny, each 2 to 4000", args.n),
+            format!("'{}': expected nx,ny, each 2 to {max}", n_text),
         )
         .into());
     }
+    Ok((x, y, (n[0], n[1])))
+}
+
+fn map(args: MapArgs) -> Result<(), CliError> {
+    use crate::workspace::{kernel::WorkspaceKernel, task};
+    let origin = args.design.display().to_string();
+    let spec = DesignSpec::from_file(&args.design)?;
+    let design = design_of(&spec, &args.design)?;
+    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let z = coordinate_flag(args.z, "--z")?;
+    if let Some(p) = &args.plot {
+        if p.extension()
+            .is_some_and(|e| ["png", "svg"].iter().any(|x| e.eq_ignore_ascii_case(x)))
+        {
+            return Err(CliError::Usage(format!(
+                "--plot {}: map writes two images ({}) into a folder: give the folder",
+                p.display(),
+                crate::figures::MAP_FILES.join(", ")
+            )));
+        }
+    }
+    let mut outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
+    if let Some(p) = &args.plot {
+        outs.push(crate::io::Output {
+            flag: "--plot",
+            path: p,
+            target: crate::io::Target::Folder(&crate::figures::MAP_FILES),
+        });
+    }
+    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
+    let (x, y, n) = resolve_slice(
+        task::grid_from_spec(&spec, &origin)?,
+        &design,
+        args.box2d.as_deref(),
+        &args.n,
+        &origin,
+    )?;
     let kernel = WorkspaceKernel::new(&design, &req);
-    let m = crate::workspace::map::slice_map(&design, &kernel, z, x, y, (n[0], n[1]));
+    let m = crate::workspace::map::slice_map(&design, &kernel, z, x, y, n);
     if let Some(dir) = &args.plot {
         outputs.put_files(&crate::figures::map_plots(dir, &design, &m, req.explicit)?)?;
     }

@@ -88,6 +88,16 @@ pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
 /// singular points stay finite and graded (their count raises the mean).
 pub const SIGMA_CAP: f64 = 1e4;
 
+/// Most samples of `cspr profile --n`.
+pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
+
+/// Most samples per axis of `cspr map --n` (a 4000 x 4000 image).
+pub const MAX_MAP_SAMPLES_PER_AXIS: usize = 4000;
+
+/// `cspr workspace` shows a progress bar (on a terminal) from this many grid
+/// points: about a second of work with the closed form, and with Clarabel.
+pub const PROGRESS_MIN_POINTS: (usize, usize) = (5_000_000, 20_000);
+
 /// Most worker threads `--threads` starts (a typo such as 10000 would
 /// otherwise reserve gigabytes of stacks).
 pub const MAX_THREADS: usize = 1024;

@@ -619,41 +619,55 @@ pub fn point3(c: &[f64], field: &str, origin: &str) -> Result<Vector3<f64>, Spec
         ));
     }
     for (k, &v) in c.iter().enumerate() {
-        if !v.is_finite() || v.abs() > MAX_COORDINATE {
-            return Err(SpecError::invalid(
-                origin,
-                format!("{field}[{k}]"),
-                format!(
-                    "{} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}",
-                    fmt_num(v)
-                ),
-            ));
-        }
+        check_coordinate(v).map_err(|m| SpecError::invalid(origin, format!("{field}[{k}]"), m))?;
     }
     Ok(Vector3::new(c[0], c[1], c[2]))
 }
 
-/// Parse a command-line point `x,y,z` (negative numbers allowed).
-pub fn parse_point_arg(text: &str, flag: &str) -> Result<Vector3<f64>, SpecError> {
+/// The one range check of a coordinate (or of any position-like number a
+/// spec or a flag gives): finite, magnitude <= [`MAX_COORDINATE`]. The error
+/// is the message.
+pub fn check_coordinate(v: f64) -> Result<f64, String> {
+    if v.is_finite() && v.abs() <= MAX_COORDINATE {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}",
+            fmt_num(v)
+        ))
+    }
+}
+
+/// The one parser of comma-separated command-line coordinates: `K` numbers
+/// named by `names` (e.g. `"x,y,z"` or `"xmin,ymin,xmax,ymax"`), negative
+/// values allowed, each range-checked by [`check_coordinate`]; errors name
+/// `flag` and the offending part.
+pub fn parse_coordinates<const K: usize>(text: &str, flag: &str, names: &str) -> Result<[f64; K], SpecError> {
     let bad = |message: String| SpecError::invalid(COMMAND_LINE, flag, format!("'{text}': {message}"));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(bad(format!("expected 3 coordinates x,y,z, found {}", parts.len())));
+    if parts.len() != K {
+        return Err(bad(format!("expected {K} coordinates {names}, found {}", parts.len())));
     }
-    let mut c = [0.0; 3];
+    let labels: Vec<&str> = names.split(',').collect();
+    let mut out = [0.0; K];
     for (k, p) in parts.iter().enumerate() {
-        let axis = ["x", "y", "z"][k];
+        let label = labels.get(k).copied().unwrap_or("value");
         let v: f64 = p
             .parse()
-            .map_err(|_| bad(format!("{axis} = '{p}' is not a number (expected x,y,z)")))?;
-        if !v.is_finite() || v.abs() > MAX_COORDINATE {
-            return Err(bad(format!(
-                "{axis} = {p} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}"
-            )));
-        }
-        c[k] = v;
+            .map_err(|_| bad(format!("{label} = '{p}' is not a number (expected {names})")))?;
+        out[k] = check_coordinate(v).map_err(|m| bad(format!("{label} = {m}")))?;
     }
-    Ok(Vector3::new(c[0], c[1], c[2]))
+    Ok(out)
+}
+
+/// One command-line coordinate (`--z`, `--x`, ...), range-checked.
+pub fn coordinate_flag(v: f64, flag: &str) -> Result<f64, SpecError> {
+    check_coordinate(v).map_err(|m| SpecError::invalid(COMMAND_LINE, flag, m))
+}
+
+/// Parse a command-line point `x,y,z` (negative numbers allowed).
+pub fn parse_point_arg(text: &str, flag: &str) -> Result<Vector3<f64>, SpecError> {
+    parse_coordinates::<3>(text, flag, "x,y,z").map(Vector3::from)
 }
 
 #[cfg(test)]

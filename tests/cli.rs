@@ -979,6 +979,43 @@ fn threads_flag_sets_the_workers_and_changes_no_result() {
     }
 }
 
+/// One parser and one range check for every coordinate (issue 9, item 22):
+/// a point, a box, a slice, a single height and a spec file's coordinate out
+/// of range all get the same words, naming the flag or field (exit 2 for a
+/// flag, 1 for a file).
+#[test]
+fn every_coordinate_has_one_range_check_and_one_wording() {
+    let proto = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/prototype-mm.json");
+    let words = "is out of range: coordinates must be finite with magnitude <= 1e6";
+    let cases: Vec<(Vec<OsString>, &str)> = vec![
+        (args!["analyse", proto, "--point", "0,0,1e7"].to_vec(), "--point"),
+        (args!["analyse", proto, "--point", "0,inf,-5"].to_vec(), "--point"),
+        (
+            args!["workspace", proto, "--box=-1,-1,-1,1,1,1e7", "--n", "2,2,2"].to_vec(),
+            "--box",
+        ),
+        (
+            args!["map", proto, "--z", "-900", "--box2d=-1e7,-1,1,1"].to_vec(),
+            "--box2d",
+        ),
+        (args!["map", proto, "--z", "NaN"].to_vec(), "--z"),
+        (
+            args!["profile", proto, "--x", "0", "--y", "0", "--z-min", "-1e9", "--z-max", "0"].to_vec(),
+            "--z-min",
+        ),
+    ];
+    for (argv, flag) in cases {
+        let out = run(&argv);
+        check_rejection(&out, 2, &[flag, words], &format!("{argv:?}"));
+    }
+    let dir = TempDir::new().unwrap();
+    let mut d = read_json(&proto);
+    d["exit_points"][4][0] = json!(1e7);
+    let bad = write_json(dir.path(), "far.json", &d);
+    let out = run(&args!["analyse", bad, "--point", "0,0,-900"]);
+    check_rejection(&out, 1, &["exit_points[4][0]", words], "spec coordinate");
+}
+
 #[test]
 fn bench_rejects_zero_and_bad_poses() {
     let out = run(&args!["bench", "--poses", "0"]);

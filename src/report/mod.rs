@@ -290,6 +290,37 @@ pub struct WorkspaceReport {
     pub elapsed_s: f64,
 }
 
+impl WorkspaceReport {
+    /// The report of `summary` over `grid`; `given`: whether the spec had a
+    /// `tension_limits` and a `wrench_set` section (echoed, null otherwise).
+    pub fn new(
+        design: &Design,
+        grid: crate::workspace::grid::Grid,
+        req: &crate::workspace::task::Requirement,
+        given: (bool, bool),
+        tension_solver: &'static str,
+        summary: &crate::workspace::summary::Summary,
+        elapsed_s: f64,
+    ) -> Self {
+        WorkspaceReport {
+            header: Header::of_workspace(design),
+            grid,
+            tension_solver,
+            tension_limits: given.0.then(|| LimitsReport {
+                min: req.limits.min,
+                max: req.limits.max.is_finite().then_some(req.limits.max),
+            }),
+            wrench_set: given.1.then(|| WrenchReport {
+                payload: req.wrench.payload,
+                acceleration: req.wrench.acceleration,
+                vertices: req.wrench.vertex_forces().len(),
+            }),
+            metrics: WorkspaceMetrics::new(&grid, summary, req.explicit),
+            elapsed_s,
+        }
+    }
+}
+
 /// The summary of a design over a workspace grid, as `cspr workspace`
 /// reports it (and the optimiser's `metrics`, with the same keys and meaning).
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
