@@ -130,23 +130,9 @@ pub const PROFILE_MINIMUM_TOL: f64 = 1e-9;
 /// partial pivoting of that scaled matrix has a pivot |U_ii| below this
 /// value (or M is not finite, or a block is zero).
 ///
-/// Why 1e-6. Near the actuation singularity the smallest pivot tracks
-/// |det M_sup| closely (and the constraint one tracks pi_A normalised), so the
-/// pivot is roughly the relative distance to the singular surface; the
-/// tensions grow like load / pivot. Measured on the three test designs while
-/// approaching plane Pi: with pivots >= 1e-6 the LP always solved and agreed
-/// with the closed form to <= 5e-7 relative; between 1e-8 and 1e-7 it failed
-/// (InsufficientProgress, MaxIterations, false infeasibility) or was off by
-/// up to 100 %, and below ~1e-9 it was mostly unusable, while the closed form
-/// stays accurate to ~eps / pivot. A pivot of 1e-6 means tensions of order
-/// 1e6 times the load (within ~1e-6 of the design size from the singular
-/// surface), physically meaningless. The pose classifier uses the same
-/// threshold ([`Tolerances`]: |det M_sup| and the pi_A ratio at or below
-/// 1e-6 are singular), so one threshold decides: a pose is either reported
-/// singular, or its indices and tensions are numbers to trust (at most ~1e6
-/// times their typical values) and both solvers compute its margin; this
-/// pivot test only guards the LU in the rare pose whose pivot sits just below
-/// its det. The test grids' smallest pivot is ~4e-4.
+/// Why 1e-6: with pivots >= 1e-6 the LP always solved and agreed with the
+/// closed form; below ~1e-7 it failed or was far off (measurements in
+/// docs/performance.md). The pose classifier uses the same threshold.
 pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
 
 /// Termination tolerance of the tension LP (Clarabel's `tol_gap_abs`,
@@ -154,11 +140,8 @@ pub const SINGULAR_PIVOT_TOL: f64 = 1e-6;
 /// value as Clarabel's defaults, set explicitly so they cannot drift). The
 /// solver stops when the duality gap is below this absolutely (N) or
 /// relative to |t|, and the residuals are below it relative to the data
-/// norms. Measured against the closed form: margins agree to ~2e-9 relative
-/// (to max(1, |t|)) on the test grids and to ~5e-7 within 1e-6 of the design
-/// size from a singular surface. 1e-9 gains one digit on the grids but made
-/// Clarabel stop at `AlmostSolved` near singular poses that 1e-8 solves;
-/// 1e-7 would save ~5 % of the iterations only.
+/// norms. Margins agree with the closed form to ~2e-9 relative; 1e-9 stalled
+/// near singular poses (docs/performance.md).
 pub const LP_TOLERANCE: f64 = 1e-8;
 
 /// Iteration cap of the tension LP (Clarabel's default is 200; these LPs

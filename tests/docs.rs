@@ -126,3 +126,20 @@ fn readme_states_the_codes_limits_and_links() {
     let make = file("Makefile");
     assert!(make.contains("lint: tools") && make.contains("rustup component add rustfmt clippy"));
 }
+
+/// The README's library snippet is `examples/library.rs` (which `cargo test`
+/// compiles) between its markers, line for line (issue 9, item 27).
+#[test]
+fn readme_library_snippet_is_the_compiled_example() {
+    let readme = file("README.md");
+    let at = readme
+        .find("## Library\n\n```rust\n")
+        .expect("README has a Library section with a rust block");
+    let rest = &readme[at + "## Library\n\n```rust\n".len()..];
+    let shown: Vec<&str> = rest[..rest.find("```").unwrap()].lines().collect();
+    let example = file("examples/library.rs");
+    let body = &example[example.find("// README begin\n").unwrap() + "// README begin\n".len()..];
+    let body = &body[..body.find("    // README end").unwrap()];
+    let code: Vec<&str> = body.lines().map(|l| l.strip_prefix("    ").unwrap_or(l)).collect();
+    assert_eq!(shown, code, "README's Library block differs from examples/library.rs");
+}

@@ -2,9 +2,7 @@
 //! a time (8 with AVX-512, 4 with AVX2), run-time dispatch on CPU features
 //! through `pulp`, rayon across chunks.
 //!
-//! (`multiversion` 0.9 was tried first: it adds Ice Lake extensions such as
-//! VBMI2 and VNNI to every AVX-512 target, so CPUs with plain AVX-512F/VL/DQ,
-//! like the Xeon this was measured on, fell back to AVX2.)
+//! (Why `pulp` and not `multiversion`: docs/performance.md.)
 
 use std::sync::OnceLock;
 

@@ -4,13 +4,11 @@
 //! column of J for pair k is the same expression in l_k scaled by rho_k
 //! (eqs. 8-10 are homogeneous in each e_k), so no vector is normalised.
 //!
-//! Square roots and divisions run on the divider, which is the scarce unit:
-//! on the Xeon this was tuned on, one AVX-512 square root occupies it for ~24
-//! cycles and a division ~16, while the two FMA ports retire two vector
-//! operations per cycle. So with AVX-512 all square roots go through
-//! [`Lane::rsqrt`], an estimate refined by one polynomial step on the FMA
-//! ports; the midpoint form then needs no division and the general form one.
-//! Other instruction sets (no f64 estimate) use correctly rounded roots.
+//! Square roots and divisions run on the divider, the scarce unit, so with
+//! AVX-512 all square roots go through [`Lane::rsqrt`] (an estimate refined
+//! on the FMA ports): the midpoint form needs no division and the general
+//! form one; other instruction sets use correctly rounded roots. The
+//! measurements behind this are in docs/performance.md.
 //!
 //! The 32 sign vectors collapse by the pair structure: for pair k the two
 //! columns enter J_p s as sigma_k (c_i + c_j) (equal signs) or
