@@ -88,6 +88,14 @@ pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
 /// singular points stay finite and graded (their count raises the mean).
 pub const SIGMA_CAP: f64 = 1e4;
 
+/// Direct kinematics: converged when every cable length matches to this
+/// times the design size (Newton then polishes to rounding).
+pub const DK_TOLERANCE: f64 = 1e-12;
+
+/// Direct kinematics: iteration cap (Newton needs ~5 from the translational
+/// guess; Levenberg-Marquardt damping far from a solution takes more).
+pub const DK_MAX_ITERATIONS: usize = 100;
+
 /// Most samples of `cspr profile --n`.
 pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
 

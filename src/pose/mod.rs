@@ -7,6 +7,7 @@
 //! poses at once and are tested against it.
 
 pub mod cables;
+pub mod direct;
 pub mod indices;
 pub mod jacobian;
 pub mod midpoint;
