@@ -265,7 +265,7 @@ mod tests {
             Vec3::new(1e-9, -2e-9, 3e-10),
             Vec3::new(0.3, -0.2, 0.1),
             Vec3::new(0.0, 0.0, 3.1),
-            Vec3::new(2.0, 1.0, -1.5).normalize() * 3.14159,
+            Vec3::new(2.0, 1.0, -1.5).normalize() * (std::f64::consts::PI - 1e-5),
         ] {
             let back = rotation_vector(&Rotation3::new(phi));
             assert!(
