@@ -80,6 +80,11 @@ pub struct BenchReport {
     pub objective_evaluations_per_second: f64,
     /// the same on one thread
     pub objective_evaluations_per_second_1_thread: f64,
+    /// direct-kinematics solves (six lengths -> position and rotation,
+    /// from the translational guess), all threads
+    pub dkp_solves_per_second: f64,
+    /// the same on one thread
+    pub dkp_solves_per_second_1_thread: f64,
     /// timing rule
     pub method: &'static str,
 }
@@ -262,6 +267,32 @@ fn objective_rates(n: usize) -> (f64, f64) {
     (all, one)
 }
 
+/// Direct-kinematics solves per second on `n / 20` (1000 to 200,000) length
+/// sets of rotated poses of `design` (all threads, then one on half of them).
+fn dkp_rates(design: &Design, n: usize) -> (f64, f64) {
+    use crate::pose::direct::{self, DkOptions};
+    let m = (n / 20).clamp(1000, 200_000);
+    let sets: Vec<[f64; 6]> = bench_points(m)
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let t = k as f64;
+            let phi = Vec3::new(0.05 * (1.3 * t).sin(), 0.05 * (0.7 * t).cos(), 0.1 * (0.3 * t).sin());
+            direct::lengths(design, p, &nalgebra::Rotation3::new(phi))
+        })
+        .collect();
+    let opts = DkOptions::default();
+    let mut out = vec![direct::solve(design, &sets[0], &Vec3::new(0.0, 0.0, -1.0), &opts); m];
+    let all = rate(m, || direct::solve_batch(design, &sets, None, &opts, &mut out));
+    let half = m / 2;
+    let one = rate(half, || {
+        for (o, l) in out[..half].iter_mut().zip(&sets[..half]) {
+            *o = direct::solve(design, l, &direct::translational_guess(design, l), &opts);
+        }
+    });
+    (all, one)
+}
+
 /// Run all measurements on `n` poses; `stage` is told what is measured next
 /// (for a progress display).
 pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
@@ -325,6 +356,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
     };
     let clarabel = margins(&|| Box::new(ClarabelSolver::new(&req.wrench, req.limits)));
     let lu = margins(&|| Box::new(ClosedForm::new(&req.wrench, req.limits)));
+    stage("direct kinematics");
+    let (dkp, dkp_1) = dkp_rates(&general, n);
     stage("optimiser objective");
     let (objective, objective_1) = objective_rates(n);
     stage("FMA peak");
@@ -340,6 +373,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         closed_form_lu_poses_per_second: lu,
         objective_evaluations_per_second: objective,
         objective_evaluations_per_second_1_thread: objective_1,
+        dkp_solves_per_second: dkp,
+        dkp_solves_per_second_1_thread: dkp_1,
         threads: rayon::current_num_threads(),
         simd_level: level,
         poses: n,
@@ -356,6 +391,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16, \
                  LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid, \
                  objective on poses/50 (at least 64) designs of the default spec; \
+                 direct kinematics on poses/20 (1000 to 200000) rotated poses; \
                  FMA peak: 12 independent chains per thread on every thread at once, best of 3",
     }
 }
@@ -375,6 +411,7 @@ mod tests {
                 "full per-pose path",
                 "workspace summary, 100^3 grid",
                 "tension margins: Clarabel and closed form",
+                "direct kinematics",
                 "optimiser objective",
                 "FMA peak"
             ]

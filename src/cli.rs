@@ -44,12 +44,31 @@ enum Command {
     /// sigma_r / sigma_p over the task workspace under its constraints, write
     /// the design report (JSON) and its plots.
     Optimise(OptimiseArgs),
+    /// Direct kinematics: the pose (position and rotation) that six cable
+    /// lengths give, by Newton / Levenberg-Marquardt (JSON).
+    Dkp(DkpArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the design report into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct DkpArgs {
+    /// Design spec (JSON).
+    design: PathBuf,
+    /// The six cable lengths l1,...,l6, design unit.
+    #[arg(long, value_name = "L1,L2,L3,L4,L5,L6", allow_hyphen_values = true)]
+    lengths: String,
+    /// Start of the search x,y,z (default: the position whose purely
+    /// translational lengths are closest to the given ones).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    guess: Option<String>,
+    /// Write the report here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -256,6 +275,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Profile(p) => profile(p).map(|_| 0),
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
+            Command::Dkp(a) => dkp(a),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },
@@ -724,6 +744,57 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     }
     let report = crate::report::MapReport::new(&design, &m, req.explicit);
     outputs.finish(&to_json(&report), args.out.as_deref())
+}
+
+/// Exit code of `cspr dkp` when no pose was found (the report is written,
+/// with `"converged": false`), as of `cspr optimise` for no feasible design.
+pub const EXIT_NO_POSE: i32 = 3;
+
+fn dkp(args: DkpArgs) -> Result<i32, CliError> {
+    use crate::pose::direct;
+    let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
+    let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
+    let design = load_design(&args.design)?;
+    let lengths = crate::spec::parse_coordinates::<6>(&args.lengths, "--lengths", "l1,l2,l3,l4,l5,l6")?;
+    if let Some(i) = lengths.iter().position(|&l| l <= 0.0) {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--lengths",
+            format!(
+                "'{}': l{} = {}: cable lengths must be > 0",
+                args.lengths,
+                i + 1,
+                crate::spec::fmt_num(lengths[i])
+            ),
+        )
+        .into());
+    }
+    let guess = match &args.guess {
+        Some(g) => parse_point_arg(g, "--guess")?,
+        None => direct::translational_guess(&design, &lengths),
+    };
+    let s = direct::solve(&design, &lengths, &guess, &direct::DkOptions::default());
+    let report = crate::report::direct::DkReport::new(&design, lengths, guess, &s);
+    if let Some(path) = crate::report::finite::first_non_finite(&report) {
+        return Err(CliError::Other(format!(
+            "internal error: a non-finite value at {path}; nothing written"
+        )));
+    }
+    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    if !s.converged() {
+        eprintln!(
+            "no pose found: {} after {} iterations, the lengths are matched only to {} {} (see status)",
+            match s.status {
+                direct::DkStatus::NoPose => "the search stalled at a least-squares minimum",
+                _ => "the iteration cap was reached",
+            },
+            s.iterations,
+            crate::spec::fmt_num(s.residual),
+            design.unit()
+        );
+        return Ok(EXIT_NO_POSE);
+    }
+    Ok(0)
 }
 
 /// Exit code of `cspr optimise` when the best design found violates a

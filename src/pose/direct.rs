@@ -124,9 +124,13 @@ pub fn translational_guess(design: &Design, l: &[f64; 6]) -> Vec3 {
     // plane, h = 0, a step below it, where the least squares has a side)
     let below = if ez.z > 0.0 { -ez } else { ez };
     let mut p = base + below * h.max(1e-3 * design.scale());
-    // Gauss-Newton on |A*_k - p| = L_i for all six cables
+    // Gauss-Newton on |A*_k - p| = L_i for all six cables, a step taken
+    // only as far as it lowers the squared residual (lengths no pose has
+    // must not send the guess away)
     let a_star: [Vec3; 6] = std::array::from_fn(|c| s[c / 2]);
-    for _ in 0..20 {
+    let cost = |p: &Vec3| (0..6).map(|c| ((a_star[c] - p).norm() - l[c]).powi(2)).sum::<f64>();
+    let mut current = cost(&p);
+    for _ in 0..30 {
         let mut jtj = nalgebra::Matrix3::zeros();
         let mut jtr = Vec3::zeros();
         for c in 0..6 {
@@ -139,12 +143,20 @@ pub fn translational_guess(design: &Design, l: &[f64; 6]) -> Vec3 {
             jtj += g * g.transpose();
             jtr += g * (n - l[c]);
         }
-        let Some(step) = jtj.lu().solve(&(-jtr)) else { break };
-        if !step.iter().all(|v| v.is_finite()) {
+        let Some(mut step) = jtj.lu().solve(&(-jtr)).filter(|s| s.iter().all(|v| v.is_finite())) else {
             break;
+        };
+        let mut moved = false;
+        for _ in 0..40 {
+            let trial = p + step;
+            let c = cost(&trial);
+            if c < current {
+                (p, current, moved) = (trial, c, true);
+                break;
+            }
+            step *= 0.5;
         }
-        p += step;
-        if step.norm() <= 1e-15 * design.scale() {
+        if !moved || step.norm() <= 1e-15 * design.scale() {
             break;
         }
     }
@@ -172,6 +184,7 @@ pub fn solve(design: &Design, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> D
     // still lower the residual (quadratic convergence: to rounding)
     const POLISH: usize = 2;
     let mut polished = 0;
+    let mut slow = 0;
     while iterations < opts.max_iterations {
         if r.amax() <= tol {
             if polished == POLISH {
@@ -206,6 +219,8 @@ pub fn solve(design: &Design, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> D
             let (nr, nv, nrb) = residual_of(&np, &nrot);
             let ncost = nr.norm_squared();
             if ncost < cost || (ncost == cost && nr.amax() <= tol) {
+                // a least-squares minimum is approached with ever smaller gains
+                slow = if ncost > (1.0 - 1e-9) * cost { slow + 1 } else { 0 };
                 (p, rot, r, v, rb, cost) = (np, nrot, nr, nv, nrb, ncost);
                 lambda = if lambda <= 1e-6 { 0.0 } else { lambda / 10.0 };
                 accepted = true;
@@ -215,6 +230,10 @@ pub fn solve(design: &Design, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> D
             if lambda > 1e12 {
                 break;
             }
+        }
+        if accepted && slow >= 5 && r.amax() > tol {
+            status = DkStatus::NoPose;
+            break;
         }
         if !accepted {
             // no step lowers the residual: a least-squares minimum (or

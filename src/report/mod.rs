@@ -9,6 +9,7 @@ use crate::pose::{PoseResult, Singularity};
 use crate::spec::Unit;
 
 pub mod analyse;
+pub mod direct;
 pub mod finite;
 pub mod optimise;
 

@@ -1,0 +1,126 @@
+//! Direct kinematics (issue 8), through the binary and the library: the
+//! lengths of a known pose (translational or rotated) give it back; lengths
+//! no pose has are reported as such (exit 3, `converged: false`), never as
+//! a wrong pose; bad arguments are usage errors naming the flag; the batch
+//! form is the single solve.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use cspr::design::Vec3;
+use cspr::pose::direct::{self, DkOptions};
+use nalgebra::Rotation3;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cspr");
+
+fn manifest(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("cspr runs")
+}
+
+fn design(rel: &str) -> cspr::design::Design {
+    cspr::cli::load_design(&manifest(rel)).unwrap()
+}
+
+fn csv(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",")
+}
+
+#[test]
+fn dkp_returns_the_pose_whose_lengths_it_is_given() {
+    let path = manifest("designs/prototype-mm.json");
+    let path = path.to_str().unwrap();
+    let d = design("designs/prototype-mm.json");
+    for (p, phi) in [
+        (Vec3::new(100.0, -50.0, -900.0), Vec3::zeros()),
+        (Vec3::new(-320.0, 210.0, -1400.0), Vec3::new(0.05, -0.02, 0.11)),
+        (Vec3::new(0.0, 0.0, -600.0), Vec3::new(-0.2, 0.1, 0.0)),
+    ] {
+        let l = direct::lengths(&d, &p, &Rotation3::new(phi));
+        let out = run(&["dkp", path, &format!("--lengths={}", csv(&l))]);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for key in ["position", "rotation_vector", "residual", "iterations", "converged"] {
+            assert!(!v[key].is_null(), "{key} missing: {v}");
+        }
+        assert_eq!(v["converged"], true);
+        assert_eq!(v["units"]["rotation"], "rad");
+        let got = |k: &str| Vec3::from_fn(|i, _| v[k][i].as_f64().unwrap());
+        assert!((got("position") - p).norm() <= 1e-12 * d.scale(), "{v}");
+        assert!((got("rotation_vector") - phi).norm() <= 1e-12, "{v}");
+        assert!(v["residual"].as_f64().unwrap() <= 1e-12 * d.scale());
+        // the same from a guess of the user's
+        let out = run(&["dkp", path, &format!("--lengths={}", csv(&l)), "--guess=0,0,-1000"]);
+        let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(w["guess"], serde_json::json!([0.0, 0.0, -1000.0]));
+        assert!((Vec3::from_fn(|i, _| w["position"][i].as_f64().unwrap()) - p).norm() <= 1e-12 * d.scale());
+    }
+}
+
+/// A pair whose two cables differ by far more than the pair's segment
+/// allows (|rho_i - rho_j| <= |a_i - a_j| + |b_i - b_j|): no pose has these
+/// lengths, and dkp says so instead of printing one.
+#[test]
+fn lengths_no_pose_has_are_reported_not_solved() {
+    let path = manifest("designs/prototype-mm.json");
+    let out = run(&["dkp", path.to_str().unwrap(), "--lengths=1500,1500,1488,1488,1508,5000"]);
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["converged"], false);
+    assert_ne!(v["status"], "converged");
+    assert!(v["residual"].as_f64().unwrap() > 100.0, "{v}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no pose found"));
+}
+
+#[test]
+fn dkp_rejects_bad_lengths_and_guesses() {
+    let path = manifest("designs/prototype-mm.json");
+    let path = path.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--lengths=1,2,3,4,5"], "expected 6"),
+        (vec!["--lengths=1,2,3,4,5,-6"], "must be > 0"),
+        (vec!["--lengths=1,2,3,4,5,0"], "must be > 0"),
+        (vec!["--lengths=1,2,3,abc,5,6"], "'abc' is not a number"),
+        (vec!["--lengths=1,2,3,4,5,1e9"], "out of range"),
+        (vec!["--lengths=1,2,3,4,5,6", "--guess=0,0"], "--guess"),
+        (vec![], "--lengths"),
+    ] {
+        let mut argv = vec!["dkp", path];
+        argv.extend(&args);
+        let out = run(&argv);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{argv:?}: {err}");
+        assert!(err.contains(needle), "{argv:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+/// The batch form solves every set as the single solve does, bit for bit,
+/// on any number of threads (rayon), with or without a common start.
+#[test]
+fn batch_is_the_single_solve() {
+    let d = design("designs/asymmetric-mm.json");
+    let sets: Vec<[f64; 6]> = (0..500)
+        .map(|k| {
+            let t = k as f64;
+            let p = Vec3::new(
+                200.0 * (0.7 * t).sin(),
+                150.0 * (1.1 * t).cos(),
+                -800.0 - 300.0 * (0.3 * t).sin(),
+            );
+            let phi = Vec3::new(0.05 * (1.9 * t).sin(), 0.04 * (0.5 * t).cos(), 0.08 * (0.8 * t).sin());
+            direct::lengths(&d, &p, &Rotation3::new(phi))
+        })
+        .collect();
+    let opts = DkOptions::default();
+    let mut out = vec![direct::solve(&d, &sets[0], &Vec3::zeros(), &opts); sets.len()];
+    direct::solve_batch(&d, &sets, None, &opts, &mut out);
+    for (l, s) in sets.iter().zip(&out) {
+        let one = direct::solve(&d, l, &direct::translational_guess(&d, l), &opts);
+        assert_eq!(&one, s);
+        assert!(s.converged(), "{s:?}");
+    }
+}
