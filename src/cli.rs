@@ -42,7 +42,8 @@ enum Command {
     /// the design report (JSON) and its plots.
     Optimise(OptimiseArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
-    /// optimisation spec and the design report into a folder.
+    /// optimisation spec and the reports (optimise, analyse, workspace,
+    /// profile, map) into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).

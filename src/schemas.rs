@@ -1,4 +1,6 @@
-//! JSON Schemas (draft 2020-12) of cspr's input and output formats,
+//! JSON Schemas (draft 2020-12) of cspr's input and output formats (the
+//! design spec, points file and optimisation spec; the reports of `cspr
+//! optimise`, `analyse`, `workspace`, `profile` and `map`),
 //! generated from the Rust types with schemars: what `cspr schemas` writes
 //! and what `schemas/` at the top of the repository holds (a test checks the
 //! committed files against these).
@@ -7,6 +9,7 @@ use schemars::generate::SchemaSettings;
 use schemars::JsonSchema;
 
 use crate::report::optimise::OptimiseReport;
+use crate::report::{AnalyseReport, MapReport, ProfileReport, WorkspaceReport};
 use crate::spec::optimise::OptimiseSpec;
 use crate::spec::{DesignSpec, PointsSpec};
 
@@ -38,5 +41,9 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("points.schema.json", pretty(input::<PointsSpec>())),
         ("optimise-spec.schema.json", pretty(input::<OptimiseSpec>())),
         ("optimise-report.schema.json", pretty(output::<OptimiseReport>())),
+        ("analyse-report.schema.json", pretty(output::<AnalyseReport>())),
+        ("workspace-report.schema.json", pretty(output::<WorkspaceReport>())),
+        ("profile-report.schema.json", pretty(output::<ProfileReport>())),
+        ("map-report.schema.json", pretty(output::<MapReport>())),
     ]
 }

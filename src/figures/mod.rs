@@ -26,6 +26,13 @@ pub const MAP_FILES: [&str; 2] = ["sigma_r.png", "sigma_p.png"];
 /// Two stacked panels along z: sigma_r and its splits on top, sigma_p and its
 /// splits below, the located minima marked (SVG; `path` names it in errors).
 pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String, PlotError> {
+    line_svgs_stacked(path, &profile_panels(r, unit), (900, 1000))
+}
+
+/// The two panels of [`profile_plot`]: sigma_r, sigma_r,xy, sigma_r,z, then
+/// sigma_p, sigma_p,xy, sigma_p,z, each series the report's column of that
+/// name (NaN where null), with the minima as markers.
+pub fn profile_panels(r: &ProfileReport, unit: Unit) -> [LinePlot; 2] {
     let p = &r.profile;
     let zs: Vec<f64> = p.points.iter().map(|q| q.z).collect();
     let col = |f: fn(&crate::workspace::profile::ProfilePoint) -> Option<f64>| -> Vec<f64> {
@@ -77,7 +84,7 @@ pub fn profile_plot(path: &Path, r: &ProfileReport, unit: Unit) -> Result<String
             .map(|m| (m.z, m.value, format!("min at z = {:.4}", m.z)))
             .collect(),
     };
-    line_svgs_stacked(path, &[rot, pos], (900, 1000))
+    [rot, pos]
 }
 
 /// `sigma_r.png` and `sigma_p.png` in `dir` ([`MAP_FILES`]): log-scale maps,
@@ -98,34 +105,7 @@ pub fn map_plots_with(
 ) -> Result<Rendered, PlotError> {
     let unit = design.unit;
     let mask = m.in_sew();
-    let mut overlays = vec![
-        Overlay {
-            label: "static workspace boundary".into(),
-            colour: (255, 255, 255),
-            field: m.min_tension.clone(),
-            style: OverlayStyle::Solid,
-        },
-        Overlay {
-            label: "plane Pi (det M_sup = 0)".into(),
-            colour: (220, 20, 20),
-            field: m.det_m_sup.clone(),
-            style: OverlayStyle::Solid,
-        },
-        Overlay {
-            label: "quadric Sigma (pi_A = 0)".into(),
-            colour: (0, 0, 0),
-            field: m.pi_a.clone(),
-            style: OverlayStyle::Solid,
-        },
-    ];
-    if explicit {
-        overlays.push(Overlay {
-            label: "wrench-feasible boundary".into(),
-            colour: (255, 0, 255),
-            field: m.margin.clone(),
-            style: OverlayStyle::Dashed,
-        });
-    }
+    let mut overlays = map_overlays(m, explicit);
     overlays.extend(extra.iter().cloned());
     let markers: Vec<(f64, f64, String)> = design
         .a
@@ -159,6 +139,42 @@ pub fn map_plots_with(
         files.push((path, png));
     }
     Ok(files)
+}
+
+/// The zero-contour overlays of a slice map, each drawn from its own field:
+/// the static-workspace boundary (min tension), plane Pi (det M_sup), quadric
+/// Sigma (pi_A) and, when `explicit` (a requirement is given), the
+/// wrench-feasible boundary (the margin).
+pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
+    let mut overlays = vec![
+        Overlay {
+            label: "static workspace boundary".into(),
+            colour: (255, 255, 255),
+            field: m.min_tension.clone(),
+            style: OverlayStyle::Solid,
+        },
+        Overlay {
+            label: "plane Pi (det M_sup = 0)".into(),
+            colour: (220, 20, 20),
+            field: m.det_m_sup.clone(),
+            style: OverlayStyle::Solid,
+        },
+        Overlay {
+            label: "quadric Sigma (pi_A = 0)".into(),
+            colour: (0, 0, 0),
+            field: m.pi_a.clone(),
+            style: OverlayStyle::Solid,
+        },
+    ];
+    if explicit {
+        overlays.push(Overlay {
+            label: "wrench-feasible boundary".into(),
+            colour: (255, 0, 255),
+            field: m.margin.clone(),
+            style: OverlayStyle::Dashed,
+        });
+    }
+    overlays
 }
 
 pub mod optimise;

@@ -15,7 +15,7 @@ pub mod optimise;
 pub const FORMAT_VERSION: u32 = 1;
 
 /// The output of `cspr analyse`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct AnalyseReport {
     /// Design name.
     pub design: String,
@@ -30,7 +30,7 @@ pub struct AnalyseReport {
 }
 
 /// Units of the reported quantities.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Units {
     /// positions and lengths
     pub length: String,
@@ -61,7 +61,7 @@ impl Units {
 }
 
 /// The worst actuator-error patterns (sign vectors, s_1 = +1).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WorstErrors {
     /// maximises |J_p s|_2 (null when J_p is infinite)
     pub position: Option<[f64; 6]>,
@@ -70,7 +70,7 @@ pub struct WorstErrors {
 }
 
 /// One pose of `cspr analyse`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct PoseReport {
     /// position of P
     pub position: [f64; 3],
@@ -237,7 +237,7 @@ impl PoseReport {
 }
 
 /// The output of `cspr workspace`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WorkspaceReport {
     /// Design name.
     pub design: String,
@@ -370,7 +370,7 @@ impl WorkspaceUnits {
 }
 
 /// Tension limits as reported.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct LimitsReport {
     /// N
     pub min: f64,
@@ -379,7 +379,7 @@ pub struct LimitsReport {
 }
 
 /// Wrench set as reported.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WrenchReport {
     /// kg
     pub payload: [f64; 2],
@@ -447,7 +447,7 @@ pub fn grid_csv(
 }
 
 /// The output of `cspr profile`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ProfileReport {
     /// Design name.
     pub design: String,
@@ -477,7 +477,7 @@ impl ProfileReport {
 
 /// The output of `cspr map`: rows of values (y varying over rows, x within a
 /// row), null where infinite or undefined.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct MapReport {
     /// Design name.
     pub design: String,

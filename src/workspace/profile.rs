@@ -14,7 +14,7 @@ use crate::design::{Design, Vec3};
 use crate::pose::{evaluate, PoseResult, Singularity};
 
 /// One sample of a profile. Indices are null where infinite.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ProfilePoint {
     /// height of P, design unit
     pub z: f64,
@@ -37,7 +37,7 @@ pub struct ProfilePoint {
 }
 
 /// Where an index is smallest along the line.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Minimum {
     /// height, design unit
     pub z: f64,
@@ -46,7 +46,7 @@ pub struct Minimum {
 }
 
 /// A sampled profile and its located minima.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Profile {
     /// x of the line, design unit
     pub x: f64,
