@@ -1,0 +1,1101 @@
+//! The output layer (issue 9, item 28): what the reports say, not only what
+//! the numerics compute.
+//!
+//! - Every report of `analyse`, `workspace`, `profile`, `map` and `optimise`,
+//!   made by the binary, has exactly the keys of its published schema in
+//!   `schemas/` (checked strictly: no key missing, none extra, at every
+//!   level), and each schema's keys are the ones the README documents (the
+//!   lists below are written from the README, not from the code).
+//! - Every report's `units` is the documented one for its design unit, and
+//!   the unit strings agree with the numbers (the same robot written in m and
+//!   in mm reports values whose ratios are what the unit strings say).
+//! - Every cell of a `map` and every sample of a `profile` equals what
+//!   `cspr analyse` (the reference per-pose path) reports at that point.
+//! - Each overlay of a map is drawn from its own field (plane Pi from det
+//!   M_sup, quadric Sigma from pi_A, the static boundary from the smallest
+//!   tension, the wrench-feasible boundary from the margin), checked against
+//!   `pose::evaluate` at every cell; each profile series is its column.
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use cspr::design::{Design, Vec3};
+use cspr::pose::evaluate;
+use cspr::report::PoseReport;
+use cspr::spec::DesignSpec;
+use cspr::workspace::task::Requirement;
+use serde_json::{json, Value};
+use tempfile::TempDir;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cspr");
+
+/// Workspace kernel vs reference path (different formulas, ~1e-12 apart).
+const REL: f64 = 1e-9;
+
+// ------------------------------------------------------------------ helpers
+
+fn manifest(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
+}
+
+fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
+    args.iter()
+        .map(|a| a.as_ref().to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Run, require exit code 0 (or `code`) and return stdout.
+fn run_code<S: AsRef<OsStr>>(args: &[S], code: i32) -> String {
+    let out = run(args);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "cspr {} failed\nstderr: {}",
+        show(args),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("stdout is UTF-8")
+}
+
+/// Strict parse of a report: no NaN / Infinity tokens, one JSON object.
+fn parse_report(text: &str) -> Value {
+    for bad in ["NaN", "Infinity"] {
+        assert!(!text.contains(bad), "report contains {bad}");
+    }
+    let v: Value = serde_json::from_str(text).unwrap_or_else(|e| panic!("not one JSON value: {e}\n{text}"));
+    assert!(v.is_object(), "report is not an object");
+    v
+}
+
+fn run_json<S: AsRef<OsStr>>(args: &[S]) -> Value {
+    parse_report(&run_code(args, 0))
+}
+
+fn read_json(path: &Path) -> Value {
+    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
+    p
+}
+
+fn num(v: &Value, at: &str) -> f64 {
+    v.as_f64()
+        .unwrap_or_else(|| panic!("{at}: expected a number, found {v}"))
+}
+
+fn load(path: &Path) -> (DesignSpec, Design) {
+    let spec = DesignSpec::from_file(path).unwrap_or_else(|e| panic!("{e}"));
+    let design = Design::from_spec(&spec, &path.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
+    (spec, design)
+}
+
+/// |got - want| <= rel * scale.
+fn close(got: f64, want: f64, rel: f64, scale: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= rel * scale,
+        "{what}: got {got:e}, want {want:e} (tolerance {:e})",
+        rel * scale
+    );
+}
+
+/// An optional number: null exactly where the reference is null, else close.
+fn same_optional(got: &Value, want: &Value, what: &str) {
+    match want.as_f64() {
+        None => assert!(want.is_null() && got.is_null(), "{what}: got {got}, want {want}"),
+        Some(w) => close(num(got, what), w, REL, w.abs(), what),
+    }
+}
+
+const PROTOTYPE: &str = "designs/prototype-mm.json";
+const REFERENCE: &str = "tests/cases/reference-m/design.json";
+const GENERAL: &str = "tests/cases/general-m/design.json";
+
+// ------------------------------------------------- the reports to check
+
+/// One report made by the binary: which command, the design unit, the JSON.
+struct Made {
+    kind: &'static str,
+    what: String,
+    unit: &'static str,
+    report: Value,
+}
+
+/// Every kind of report, in m and mm, with and without a requirement, with
+/// singular poses, through the binary.
+fn make_reports(dir: &Path) -> Vec<Made> {
+    let mut out = Vec::new();
+    let mut push = |kind, what: &str, unit, report| {
+        out.push(Made {
+            kind,
+            what: what.to_string(),
+            unit,
+            report,
+        })
+    };
+    let proto = manifest(PROTOTYPE);
+    let reference = manifest(REFERENCE);
+    let general = manifest(GENERAL);
+    for (design, unit, points) in [
+        (&proto, "mm", ["0,0,-900", "0,0,0", "690,690,-250"]),
+        (&reference, "m", ["0,0,-0.9", "0,0,0", "0.9,0,-0.5"]),
+        (&general, "m", ["0,0,-1.2", "1.2,0.8,-0.5", "0.3,0.9,-1.6"]),
+    ] {
+        let name = design.display().to_string();
+        let mut a: Vec<&OsStr> = vec!["analyse".as_ref(), design.as_os_str()];
+        for p in &points {
+            a.push("--point".as_ref());
+            a.push(p.as_ref());
+        }
+        push("analyse", &name, unit, run_json(&a));
+        let (zmin, zmax) = if unit == "mm" {
+            ("-1500", "100")
+        } else {
+            ("-1.5", "0.1")
+        };
+        push(
+            "profile",
+            &name,
+            unit,
+            run_json(&[
+                "profile".as_ref(),
+                design.as_os_str(),
+                "--x=0".as_ref(),
+                "--y=0".as_ref(),
+                format!("--z-min={zmin}").as_ref(),
+                format!("--z-max={zmax}").as_ref(),
+                "--n=17".as_ref(),
+            ]),
+        );
+        let (z, b) = if unit == "mm" {
+            ("-900", "-800,-800,800,800")
+        } else {
+            ("-0.9", "-0.8,-0.8,0.8,0.8")
+        };
+        push(
+            "map",
+            &name,
+            unit,
+            run_json(&[
+                "map".as_ref(),
+                design.as_os_str(),
+                format!("--z={z}").as_ref(),
+                format!("--box2d={b}").as_ref(),
+                "--n=5,4".as_ref(),
+            ]),
+        );
+        let bx = if unit == "mm" {
+            "-700,-700,-1600,700,700,-200"
+        } else {
+            "-0.7,-0.7,-1.6,0.7,0.7,0"
+        };
+        push(
+            "workspace",
+            &name,
+            unit,
+            run_json(&[
+                "workspace".as_ref(),
+                design.as_os_str(),
+                format!("--box={bx}").as_ref(),
+                "--n=5,5,4".as_ref(),
+            ]),
+        );
+    }
+    // both feasible (exit 0), with their plots
+    for (spec, unit) in [
+        ("designs/prototype-mm-opt.json", "mm"),
+        ("designs/hall-m-opt.json", "m"),
+    ] {
+        let stem = Path::new(spec).file_stem().unwrap().to_string_lossy().into_owned();
+        let report = dir.join(format!("{stem}.json"));
+        run_code(
+            &[
+                "optimise".as_ref(),
+                manifest(spec).as_os_str(),
+                "--out".as_ref(),
+                report.as_os_str(),
+                "--plots".as_ref(),
+                dir.join(&stem).as_os_str(),
+            ],
+            0,
+        );
+        push("optimise", spec, unit, read_json(&report));
+    }
+    out
+}
+
+// ------------------------------------------------ 1. keys against schemas
+
+fn schema_file(kind: &str) -> PathBuf {
+    manifest("schemas").join(format!("{kind}-report.schema.json"))
+}
+
+/// The schema with `"additionalProperties": false` on every object schema
+/// that lists properties and says nothing about others: a key the schema
+/// does not publish fails validation, as does a published required key
+/// that is missing.
+fn strict(schema: &Value) -> Value {
+    match schema {
+        Value::Object(m) => {
+            let mut out: serde_json::Map<String, Value> = m.iter().map(|(k, v)| (k.clone(), strict(v))).collect();
+            if m.contains_key("properties") && !m.contains_key("additionalProperties") {
+                out.insert("additionalProperties".into(), json!(false));
+            }
+            Value::Object(out)
+        }
+        Value::Array(a) => Value::Array(a.iter().map(strict).collect()),
+        other => other.clone(),
+    }
+}
+
+/// The keys of a schema object (resolving a `$ref` into `$defs`).
+fn schema_keys(root: &Value, node: &Value) -> Vec<String> {
+    let node = resolve(root, node);
+    let mut k: Vec<String> = node["properties"]
+        .as_object()
+        .unwrap_or_else(|| panic!("no properties in {node}"))
+        .keys()
+        .cloned()
+        .collect();
+    k.sort();
+    k
+}
+
+fn resolve<'a>(root: &'a Value, node: &'a Value) -> &'a Value {
+    if let Some(r) = node.get("$ref").and_then(Value::as_str) {
+        let name = r.strip_prefix("#/$defs/").unwrap_or_else(|| panic!("ref {r}"));
+        return resolve(root, &root["$defs"][name]);
+    }
+    // an optional object: anyOf [object, null]
+    if let Some(alts) = node.get("anyOf").and_then(Value::as_array) {
+        if let Some(obj) = alts
+            .iter()
+            .find(|a| a.get("$ref").is_some() || a.get("properties").is_some())
+        {
+            return resolve(root, obj);
+        }
+    }
+    if let Some(items) = node.get("items") {
+        return resolve(root, items);
+    }
+    node
+}
+
+fn sorted(list: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = list.iter().map(|s| s.to_string()).collect();
+    v.sort();
+    v
+}
+
+// The documented key sets (README: "cspr analyse", "The workspace", "The
+// design report"; profile and map under "The workspace").
+const HEAD: [&str; 4] = ["design", "unit", "format_version", "units"];
+const ANALYSE_POSE: [&str; 24] = [
+    "position",
+    "lengths",
+    "jacobian",
+    "sigma_p",
+    "sigma_r",
+    "sigma_p_xy",
+    "sigma_p_z",
+    "sigma_r_xy",
+    "sigma_r_z",
+    "spectral_p",
+    "spectral_r",
+    "inf_p",
+    "inf_r",
+    "det_m_sup",
+    "pi_a",
+    "pi_a_ratio",
+    "clearance",
+    "pair_tensions",
+    "tensions",
+    "in_sew",
+    "tension_margin",
+    "wrench_feasible",
+    "singularity",
+    "worst_errors",
+];
+const UNITS: [&str; 6] = [
+    "length",
+    "position_sensitivity",
+    "rotation_sensitivity",
+    "det_m_sup",
+    "pi_a",
+    "tension",
+];
+const WORKSPACE_UNITS: [&str; 7] = [
+    "length",
+    "volume",
+    "sigma_p",
+    "sigma_r",
+    "tension",
+    "payload",
+    "acceleration",
+];
+const WORKSPACE_METRICS: [&str; 17] = [
+    "points",
+    "singular",
+    "in_sew",
+    "sew_fraction",
+    "sew_volume",
+    "wrench_feasible",
+    "unsolved",
+    "sigma_p",
+    "sigma_r",
+    "worst_sigma_p",
+    "worst_sigma_r",
+    "min_tension_margin",
+    "min_tension_margin_at",
+    "min_det_m_sup",
+    "min_det_m_sup_at",
+    "min_pi_a_ratio",
+    "min_pi_a_ratio_at",
+];
+const PROFILE_POINT: [&str; 9] = [
+    "z",
+    "sigma_p",
+    "sigma_p_xy",
+    "sigma_p_z",
+    "sigma_r",
+    "sigma_r_xy",
+    "sigma_r_z",
+    "in_sew",
+    "singularity",
+];
+const OPTIMISE: [&str; 31] = [
+    "schema_version",
+    "tool",
+    "name",
+    "unit",
+    "spec",
+    "seed",
+    "solver",
+    "tension_solver",
+    "family",
+    "interrupted",
+    "feasible",
+    "converged",
+    "evaluations",
+    "elapsed_s",
+    "search_s",
+    "objective_evaluations_per_second",
+    "design",
+    "initial_design",
+    "parameters",
+    "initial_parameters",
+    "free_parameters",
+    "objective",
+    "metrics",
+    "initial_metrics",
+    "constraints",
+    "initial_constraints",
+    "clarabel_check",
+    "best_start",
+    "trace",
+    "units",
+    "plots",
+];
+
+fn metrics_keys() -> Vec<&'static str> {
+    WORKSPACE_METRICS.to_vec()
+}
+
+/// Each published schema lists the documented keys: top level, per pose,
+/// per profile sample, units, and the nested summary objects.
+#[test]
+fn published_schemas_have_the_documented_keys() {
+    let schema = |kind: &str| read_json(&schema_file(kind));
+    let with = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<&str> = HEAD.to_vec();
+        v.extend_from_slice(extra);
+        sorted(&v)
+    };
+
+    let s = schema("analyse");
+    assert_eq!(schema_keys(&s, &s), with(&["poses"]), "analyse: top level");
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["poses"]),
+        sorted(&ANALYSE_POSE),
+        "analyse: pose"
+    );
+    let pose = resolve(&s, &s["properties"]["poses"]);
+    assert_eq!(
+        schema_keys(&s, &pose["properties"]["worst_errors"]),
+        sorted(&["position", "rotation"])
+    );
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["units"]),
+        sorted(&UNITS),
+        "analyse: units"
+    );
+
+    let s = schema("workspace");
+    let mut top: Vec<&str> = metrics_keys();
+    top.extend(["grid", "tension_solver", "tension_limits", "wrench_set", "elapsed_s"]);
+    assert_eq!(schema_keys(&s, &s), with(&top), "workspace: top level");
+    assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
+    assert_eq!(schema_keys(&s, &s["properties"]["grid"]), sorted(&["min", "max", "n"]));
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["tension_limits"]),
+        sorted(&["min", "max"])
+    );
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["wrench_set"]),
+        sorted(&["payload", "acceleration", "vertices"])
+    );
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["singular"]),
+        sorted(&["actuation", "constraint"])
+    );
+    for k in ["sigma_p", "sigma_r"] {
+        assert_eq!(
+            schema_keys(&s, &s["properties"][k]),
+            sorted(&["mean", "p95", "max"]),
+            "{k}"
+        );
+        let w = format!("worst_{k}");
+        assert_eq!(
+            schema_keys(&s, &s["properties"][w.as_str()]),
+            sorted(&["value", "position"]),
+            "{w}"
+        );
+    }
+
+    let s = schema("profile");
+    assert_eq!(
+        schema_keys(&s, &s),
+        with(&["x", "y", "points", "minimum_sigma_p", "minimum_sigma_r"]),
+        "profile: top level"
+    );
+    assert_eq!(schema_keys(&s, &s["properties"]["points"]), sorted(&PROFILE_POINT));
+    for k in ["minimum_sigma_p", "minimum_sigma_r"] {
+        assert_eq!(schema_keys(&s, &s["properties"][k]), sorted(&["z", "value"]), "{k}");
+    }
+    assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&UNITS));
+
+    let s = schema("map");
+    assert_eq!(
+        schema_keys(&s, &s),
+        with(&["z", "x", "y", "sigma_p", "sigma_r", "in_sew", "wrench_feasible"]),
+        "map: top level"
+    );
+    assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&UNITS));
+
+    let s = read_json(&manifest("schemas/optimise-report.schema.json"));
+    assert_eq!(schema_keys(&s, &s), sorted(&OPTIMISE), "optimise: top level");
+    assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
+    for k in ["metrics", "initial_metrics"] {
+        assert_eq!(
+            schema_keys(&s, &s["properties"][k]),
+            sorted(&metrics_keys()),
+            "optimise: {k}"
+        );
+    }
+}
+
+/// Every report the binary writes validates against its published schema
+/// made strict: no documented key missing, no undocumented key, at every
+/// level.
+#[test]
+fn every_report_has_exactly_the_keys_of_its_published_schema() {
+    let dir = TempDir::new().unwrap();
+    let reports = make_reports(dir.path());
+    for kind in ["analyse", "workspace", "profile", "map", "optimise"] {
+        assert!(reports.iter().any(|m| m.kind == kind), "no {kind} report made");
+        let published = read_json(&schema_file(kind));
+        let validator = jsonschema::validator_for(&strict(&published)).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        let plain = jsonschema::validator_for(&published).unwrap();
+        for m in reports.iter().filter(|m| m.kind == kind) {
+            let errors: Vec<String> = validator
+                .iter_errors(&m.report)
+                .map(|e| format!("{e} at {}", e.instance_path()))
+                .collect();
+            assert!(errors.is_empty(), "{kind} report of {}: {errors:#?}", m.what);
+            assert!(plain.is_valid(&m.report));
+            // the strict schema can fail: a renamed key does not validate
+            let mut renamed = m.report.clone();
+            let obj = renamed.as_object_mut().unwrap();
+            let v = obj.remove("units").unwrap();
+            obj.insert("unit_names".into(), v);
+            assert!(!validator.is_valid(&renamed), "{kind}: a renamed key passes");
+        }
+    }
+}
+
+// ------------------------------------------------------------- 2. units
+
+/// The units every report must state for design unit `u`, from the README's
+/// tables (analyse's "unit" column; the workspace summary's quantities).
+fn documented_units(kind: &str, u: &str) -> Value {
+    match kind {
+        "analyse" | "profile" | "map" => json!({
+            "length": u,
+            "position_sensitivity": "1 (unit/unit, dimensionless)",
+            "rotation_sensitivity": format!("rad/{u}"),
+            "det_m_sup": "1 (dimensionless)",
+            "pi_a": format!("{u}^3"),
+            "tension": "N",
+        }),
+        "workspace" | "optimise" => json!({
+            "length": u,
+            "volume": format!("{u}^3"),
+            "sigma_p": "1 (dimensionless)",
+            "sigma_r": format!("rad/{u}"),
+            "tension": "N",
+            "payload": "kg",
+            "acceleration": "m/s^2",
+        }),
+        _ => panic!("{kind}"),
+    }
+}
+
+#[test]
+fn every_report_states_the_documented_units() {
+    let dir = TempDir::new().unwrap();
+    let reports = make_reports(dir.path());
+    let mut seen = std::collections::BTreeSet::new();
+    for m in &reports {
+        assert_eq!(m.report["unit"], m.unit, "{} report of {}: unit", m.kind, m.what);
+        assert_eq!(
+            m.report["units"],
+            documented_units(m.kind, m.unit),
+            "{} report of {}: units",
+            m.kind,
+            m.what
+        );
+        seen.insert((m.kind, m.unit));
+    }
+    for kind in ["analyse", "workspace", "profile", "map", "optimise"] {
+        for unit in ["m", "mm"] {
+            assert!(seen.contains(&(kind, unit)), "no {kind} report in {unit}");
+        }
+    }
+}
+
+/// The power of the design's length unit in a unit string: "mm" 1, "rad/mm"
+/// -1, "mm^3" 3, "N" and "1 (dimensionless)" 0.
+fn length_power(unit_string: &str, u: &str) -> i32 {
+    let s = unit_string.split(" (").next().unwrap();
+    let (num, den) = s.split_once('/').unwrap_or((s, ""));
+    let power = |part: &str| -> i32 {
+        part.split('*')
+            .map(|t| match t.split_once('^') {
+                Some((b, e)) if b == u => e.parse::<i32>().unwrap(),
+                None if t == u => 1,
+                _ => 0,
+            })
+            .sum()
+    };
+    power(num) - power(den)
+}
+
+/// The same robot in m and in mm (every length times 1000): each reported
+/// number differs by 1000^k, k the power of the length unit in its unit
+/// string. So the unit strings say what the numbers are.
+#[test]
+fn unit_strings_agree_with_the_numbers() {
+    let dir = TempDir::new().unwrap();
+    let m_spec = read_json(&manifest(GENERAL));
+    let mut mm_spec = m_spec.clone();
+    mm_spec["unit"] = json!("mm");
+    for key in ["exit_points", "attachment_points"] {
+        for p in mm_spec[key].as_array_mut().unwrap() {
+            for x in p.as_array_mut().unwrap() {
+                *x = json!(x.as_f64().unwrap() * 1000.0);
+            }
+        }
+    }
+    let m_path = write_json(dir.path(), "m.json", &m_spec);
+    let mm_path = write_json(dir.path(), "mm.json", &mm_spec);
+    let points = [[0.0, 0.0, -1.2], [0.4, -0.3, -0.8], [1.2, 0.8, -0.5]];
+    let arg = |p: &[f64; 3], f: f64| format!("--point={},{},{}", p[0] * f, p[1] * f, p[2] * f);
+    let analyse = |path: &Path, f: f64| {
+        let mut a: Vec<String> = vec!["analyse".into(), path.display().to_string()];
+        a.extend(points.iter().map(|p| arg(p, f)));
+        run_json(&a)
+    };
+    let (rm, rmm) = (analyse(&m_path, 1.0), analyse(&mm_path, 1000.0));
+    let ratio_check = |unit_key: &str, vm: &Value, vmm: &Value, what: &str, units_m: &Value, units_mm: &Value| {
+        let km = length_power(units_m[unit_key].as_str().unwrap(), "m");
+        let kmm = length_power(units_mm[unit_key].as_str().unwrap(), "mm");
+        assert_eq!(km, kmm, "{what}: units {} vs {}", units_m[unit_key], units_mm[unit_key]);
+        let factor = 1000f64.powi(km);
+        let flat = |v: &Value| -> Vec<f64> {
+            match v {
+                Value::Array(a) => a
+                    .iter()
+                    .flat_map(|x| x.as_array().cloned().unwrap_or(vec![x.clone()]))
+                    .map(|x| num(&x, what))
+                    .collect(),
+                x => vec![num(x, what)],
+            }
+        };
+        let (a, b) = (flat(vm), flat(vmm));
+        assert_eq!(a.len(), b.len(), "{what}");
+        let mag = a.iter().fold(0.0_f64, |s, x| s.max(x.abs())) * factor;
+        assert!(mag > 0.0, "{what}: all zero");
+        for (x, y) in a.iter().zip(&b) {
+            close(*y, x * factor, REL, mag, &format!("{what} ({unit_key}: x 1000^{km})"));
+        }
+    };
+    let (um, umm) = (&rm["units"], &rmm["units"]);
+    for (i, (pm, pmm)) in rm["poses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(rmm["poses"].as_array().unwrap())
+        .enumerate()
+    {
+        for (key, unit_key) in [
+            ("position", "length"),
+            ("lengths", "length"),
+            ("sigma_p", "position_sensitivity"),
+            ("sigma_p_xy", "position_sensitivity"),
+            ("sigma_p_z", "position_sensitivity"),
+            ("spectral_p", "position_sensitivity"),
+            ("inf_p", "position_sensitivity"),
+            ("sigma_r", "rotation_sensitivity"),
+            ("sigma_r_xy", "rotation_sensitivity"),
+            ("sigma_r_z", "rotation_sensitivity"),
+            ("spectral_r", "rotation_sensitivity"),
+            ("inf_r", "rotation_sensitivity"),
+            ("det_m_sup", "det_m_sup"),
+            ("pi_a", "pi_a"),
+            ("tensions", "tension"),
+            ("pair_tensions", "tension"),
+            ("tension_margin", "tension"),
+        ] {
+            ratio_check(unit_key, &pm[key], &pmm[key], &format!("poses[{i}].{key}"), um, umm);
+        }
+        let rows = |p: &Value, r: std::ops::Range<usize>| json!(p["jacobian"].as_array().unwrap()[r].to_vec());
+        ratio_check(
+            "position_sensitivity",
+            &rows(pm, 0..3),
+            &rows(pmm, 0..3),
+            &format!("poses[{i}].jacobian[0..3]"),
+            um,
+            umm,
+        );
+        ratio_check(
+            "rotation_sensitivity",
+            &rows(pm, 3..6),
+            &rows(pmm, 3..6),
+            &format!("poses[{i}].jacobian[3..6]"),
+            um,
+            umm,
+        );
+    }
+    // the workspace summary of the same box
+    let ws = |path: &Path, f: f64| {
+        let b: Vec<String> = [-0.6, -0.6, -1.6, 0.6, 0.6, -0.4]
+            .iter()
+            .map(|v| format!("{}", v * f))
+            .collect();
+        run_json(&[
+            "workspace".to_string(),
+            path.display().to_string(),
+            format!("--box={}", b.join(",")),
+            "--n=6,6,5".into(),
+        ])
+    };
+    let (wm, wmm) = (ws(&m_path, 1.0), ws(&mm_path, 1000.0));
+    assert_eq!(wm["points"], wmm["points"]);
+    assert_eq!(wm["in_sew"], wmm["in_sew"]);
+    for (key, unit_key) in [
+        ("sew_volume", "volume"),
+        ("min_tension_margin", "tension"),
+        ("min_tension_margin_at", "length"),
+    ] {
+        ratio_check(unit_key, &wm[key], &wmm[key], key, &wm["units"], &wmm["units"]);
+    }
+    for (key, unit_key) in [("sigma_p", "sigma_p"), ("sigma_r", "sigma_r")] {
+        for stat in ["mean", "p95", "max"] {
+            ratio_check(
+                unit_key,
+                &wm[key][stat],
+                &wmm[key][stat],
+                &format!("{key}.{stat}"),
+                &wm["units"],
+                &wmm["units"],
+            );
+        }
+    }
+}
+
+// ------------------------------------- 3. map and profile vs cspr analyse
+
+/// `cspr analyse` at the given points (one run, a points file).
+fn analyse_at(dir: &Path, design: &Path, points: &[[f64; 3]]) -> Vec<Value> {
+    let pf = write_json(dir, "cells.json", &json!({ "points": points }));
+    let r = run_json(&[
+        OsStr::new("analyse"),
+        design.as_os_str(),
+        OsStr::new("--points"),
+        pf.as_os_str(),
+    ]);
+    let poses = r["poses"].as_array().unwrap().clone();
+    assert_eq!(poses.len(), points.len());
+    poses
+}
+
+/// Every cell of `cspr map` against `cspr analyse` at the cell: sigma_p,
+/// sigma_r, in_sew and wrench_feasible (with the spec's requirement: the
+/// analyse pose's own `wrench_feasible`, i.e. its margin >= 0). Returns the
+/// counts (cells, taut but infeasible, feasible, singular).
+fn check_map_against_analyse(dir: &Path, design: &Path, z: f64, b: [f64; 4], n: (usize, usize)) -> [usize; 4] {
+    let r = run_json(&[
+        OsStr::new("map"),
+        design.as_os_str(),
+        format!("--z={z}").as_ref(),
+        format!("--box2d={},{},{},{}", b[0], b[1], b[2], b[3]).as_ref(),
+        format!("--n={},{}", n.0, n.1).as_ref(),
+    ]);
+    let xs: Vec<f64> = r["x"].as_array().unwrap().iter().map(|v| num(v, "x")).collect();
+    let ys: Vec<f64> = r["y"].as_array().unwrap().iter().map(|v| num(v, "y")).collect();
+    assert_eq!((xs.len(), ys.len()), n);
+    let zz = num(&r["z"], "z");
+    let cells: Vec<[f64; 3]> = ys.iter().flat_map(|&y| xs.iter().map(move |&x| [x, y, zz])).collect();
+    let poses = analyse_at(dir, design, &cells);
+    let spec = read_json(design);
+    let explicit = spec.get("tension_limits").is_some() || spec.get("wrench_set").is_some();
+    assert_eq!(
+        r["wrench_feasible"].is_null(),
+        !explicit,
+        "wrench_feasible null exactly without a requirement"
+    );
+    let weight = num(&spec["mass"], "mass") * 9.81;
+    let mut counts = [0; 4];
+    for (c, pose) in poses.iter().enumerate() {
+        let (ix, iy) = (c % n.0, c / n.0);
+        let at = format!(
+            "{} map at ({}, {}, {zz}) [{iy}][{ix}]",
+            design.display(),
+            xs[ix],
+            ys[iy]
+        );
+        counts[0] += 1;
+        same_optional(&r["sigma_p"][iy][ix], &pose["sigma_p"], &format!("{at} sigma_p"));
+        same_optional(&r["sigma_r"][iy][ix], &pose["sigma_r"], &format!("{at} sigma_r"));
+        if let Some(t) = pose["tensions"].as_array() {
+            let least = t.iter().map(|x| num(x, "tension")).fold(f64::INFINITY, f64::min);
+            assert!(
+                least.abs() > 1e-9 * weight,
+                "{at}: a tension within rounding of 0, pick another grid"
+            );
+        } else {
+            counts[3] += 1;
+        }
+        assert_eq!(r["in_sew"][iy][ix], pose["in_sew"], "{at}: in_sew");
+        if explicit {
+            let want = &pose["wrench_feasible"];
+            match pose["tension_margin"].as_f64() {
+                Some(t) => {
+                    assert!(
+                        t.abs() > 1e-9 * weight,
+                        "{at}: margin within rounding of 0, pick another grid"
+                    );
+                    assert_eq!(
+                        &r["wrench_feasible"][iy][ix], want,
+                        "{at}: wrench_feasible (margin {t} N)"
+                    );
+                    if pose["in_sew"] == true && t < 0.0 {
+                        counts[1] += 1;
+                    }
+                    counts[2] += (t >= 0.0) as usize;
+                }
+                // singular: not feasible
+                None => assert_eq!(r["wrench_feasible"][iy][ix], false, "{at}: singular cell"),
+            }
+        }
+    }
+    counts
+}
+
+#[test]
+fn map_cells_match_analyse_at_the_same_points() {
+    let dir = TempDir::new().unwrap();
+    // the prototype (midpoint, mm, limits and a wrench set) at the paper's
+    // height, out to where the tensions break the limits and the cables slacken
+    let c = check_map_against_analyse(
+        dir.path(),
+        &manifest(PROTOTYPE),
+        -900.0,
+        [-1100.0, -1000.0, 1300.0, 1250.0],
+        (23, 21),
+    );
+    eprintln!("prototype map: {c:?} (cells, taut but infeasible, feasible, singular)");
+    assert!(
+        c[1] > 0 && c[2] > 0,
+        "prototype: need taut-but-infeasible and feasible cells: {c:?}"
+    );
+    // the general case (non-midpoint, m) below its frame ...
+    let general = manifest(GENERAL);
+    let c = check_map_against_analyse(dir.path(), &general, -1.2, [-1.6, -1.2, 1.4, 1.7], (19, 17));
+    eprintln!("general map: {c:?}");
+    assert!(c[1] > 0 && c[2] > 0, "general: {c:?}");
+    // ... and through the centroid of its pair exit points, which is on
+    // plane Pi (actuation-singular: nulls)
+    let (_, d) = load(&general);
+    let ctr = d.a_star.iter().sum::<Vec3>() / 3.0;
+    let c = check_map_against_analyse(
+        dir.path(),
+        &general,
+        ctr.z,
+        [ctr.x - 1.3, ctr.y - 1.3, ctr.x + 1.3, ctr.y + 1.3],
+        (13, 13),
+    );
+    eprintln!("general map through the A* centroid: {c:?}");
+    assert!(c[3] >= 1, "the slice through the centroid has a singular cell: {c:?}");
+    // the reference design has no requirement: wrench_feasible is null
+    check_map_against_analyse(dir.path(), &manifest(REFERENCE), -0.9, [-0.9, -0.9, 0.9, 0.9], (9, 9));
+}
+
+/// Every sample of `cspr profile` against `cspr analyse` at its point: the
+/// six indices, in_sew and singularity; the minima are analyse's values at
+/// their heights and no sample is below them.
+fn check_profile_against_analyse(dir: &Path, design: &Path, x: f64, y: f64, z: (f64, f64), n: usize) -> usize {
+    let r = run_json(&[
+        OsStr::new("profile"),
+        design.as_os_str(),
+        format!("--x={x}").as_ref(),
+        format!("--y={y}").as_ref(),
+        format!("--z-min={}", z.0).as_ref(),
+        format!("--z-max={}", z.1).as_ref(),
+        format!("--n={n}").as_ref(),
+    ]);
+    assert_eq!((num(&r["x"], "x"), num(&r["y"], "y")), (x, y));
+    let samples = r["points"].as_array().unwrap();
+    assert_eq!(samples.len(), n);
+    let mut points: Vec<[f64; 3]> = samples.iter().map(|s| [x, y, num(&s["z"], "z")]).collect();
+    let minima = ["minimum_sigma_p", "minimum_sigma_r"];
+    for m in minima {
+        points.push([x, y, num(&r[m]["z"], m)]);
+    }
+    let poses = analyse_at(dir, design, &points);
+    let keys = [
+        "sigma_p",
+        "sigma_p_xy",
+        "sigma_p_z",
+        "sigma_r",
+        "sigma_r_xy",
+        "sigma_r_z",
+    ];
+    let mut singular = 0;
+    for (i, (s, pose)) in samples.iter().zip(&poses).enumerate() {
+        let at = format!("{} profile sample {i} (z = {})", design.display(), s["z"]);
+        for k in keys {
+            // the same reference path: equal, not merely close
+            assert_eq!(s[k], pose[k], "{at}: {k}");
+        }
+        assert_eq!(s["in_sew"], pose["in_sew"], "{at}: in_sew");
+        assert_eq!(s["singularity"], pose["singularity"], "{at}: singularity");
+        singular += !s["singularity"].is_null() as usize;
+    }
+    // the columns can be told apart: a swapped or copied column would fail
+    for (a, b) in [
+        ("sigma_p_xy", "sigma_p_z"),
+        ("sigma_r_xy", "sigma_r_z"),
+        ("sigma_p", "sigma_p_xy"),
+        ("sigma_r", "sigma_r_xy"),
+        ("sigma_p", "sigma_p_z"),
+        ("sigma_r", "sigma_r_z"),
+    ] {
+        assert!(
+            poses.iter().any(|p| p[a]
+                .as_f64()
+                .zip(p[b].as_f64())
+                .is_some_and(|(u, v)| (u - v).abs() > 1e-6 * u.abs())),
+            "{}: {a} and {b} never differ on this line",
+            design.display()
+        );
+    }
+    for (m, key, pose) in [(minima[0], "sigma_p", &poses[n]), (minima[1], "sigma_r", &poses[n + 1])] {
+        let v = num(&r[m]["value"], m);
+        assert_eq!(
+            v,
+            num(&pose[key], key),
+            "{}: {m}.value is {key} at its z",
+            design.display()
+        );
+        for s in samples {
+            if let Some(x) = s[key].as_f64() {
+                assert!(v <= x, "{}: {m} = {v} above a sample's {key} = {x}", design.display());
+            }
+        }
+    }
+    singular
+}
+
+#[test]
+fn profile_samples_match_analyse_at_the_same_points() {
+    let dir = TempDir::new().unwrap();
+    // through the prototype's exit-point plane z = 0 (a sample exactly there:
+    // -1500 + 1600 * 150 / 160 = 0), off the axis
+    let s = check_profile_against_analyse(dir.path(), &manifest(PROTOTYPE), 30.0, -20.0, (-1500.0, 100.0), 161);
+    assert!(s >= 1, "the prototype's line has a singular sample at z = 0");
+    check_profile_against_analyse(dir.path(), &manifest(GENERAL), 0.1, -0.2, (-3.5, -0.2), 120);
+    check_profile_against_analyse(dir.path(), &manifest(REFERENCE), 0.05, 0.02, (-2.5, -0.05), 90);
+}
+
+// -------------------------------------------- 4. overlays and series
+
+/// The documented overlays of a map (README, `cspr map`): label words,
+/// colour, style.
+fn overlay_named<'a>(overlays: &'a [cspr::plot::Overlay], words: &str) -> &'a cspr::plot::Overlay {
+    let found: Vec<_> = overlays.iter().filter(|o| o.label.contains(words)).collect();
+    assert_eq!(
+        found.len(),
+        1,
+        "one overlay labelled '{words}' in {:?}",
+        overlays.iter().map(|o| &o.label).collect::<Vec<_>>()
+    );
+    found[0]
+}
+
+/// Each overlay of a map is drawn from its own field, checked against the
+/// reference path at every cell: the static boundary (white) from the
+/// smallest tension, plane Pi (red) from det M_sup, quadric Sigma (black)
+/// from pi_A, the wrench-feasible boundary (magenta, dashed, only with a
+/// requirement) from the margin that `cspr analyse` reports.
+#[test]
+fn map_overlays_are_drawn_from_their_own_fields() {
+    use cspr::plot::OverlayStyle;
+    let path = manifest(GENERAL);
+    let (spec, design) = load(&path);
+    let req = Requirement::from_spec(&spec, &design, "general").unwrap();
+    assert!(req.explicit);
+    let kernel = cspr::workspace::kernel::WorkspaceKernel::new(&design, &req);
+    let ctr = design.a_star.iter().sum::<Vec3>() / 3.0;
+    // two slices: below the frame (taut and slack, feasible and not) and
+    // through the A* centroid (plane Pi crosses it: det M_sup changes sign)
+    for (z, half) in [(-1.2, 1.5), (ctr.z, 1.3)] {
+        let (nx, ny) = (17, 15);
+        let m = cspr::workspace::map::slice_map(
+            &design,
+            &kernel,
+            z,
+            (ctr.x - half, ctr.x + half),
+            (ctr.y - half, ctr.y + half),
+            (nx, ny),
+        );
+        assert_eq!(
+            cspr::figures::map_overlays(&m, false).len(),
+            3,
+            "no wrench-feasible boundary without a requirement"
+        );
+        let overlays = cspr::figures::map_overlays(&m, true);
+        assert_eq!(overlays.len(), 4);
+        let sew = overlay_named(&overlays, "static workspace");
+        let pi = overlay_named(&overlays, "plane Pi");
+        let sigma = overlay_named(&overlays, "quadric Sigma");
+        let wrench = overlay_named(&overlays, "wrench-feasible");
+        assert_eq!((sew.colour, sew.style), ((255, 255, 255), OverlayStyle::Solid));
+        assert_eq!((pi.colour, pi.style), ((220, 20, 20), OverlayStyle::Solid));
+        assert_eq!((sigma.colour, sigma.style), ((0, 0, 0), OverlayStyle::Solid));
+        assert_eq!((wrench.colour, wrench.style), ((255, 0, 255), OverlayStyle::Dashed));
+        let mut want = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+        for i in 0..nx * ny {
+            let p = Vec3::new(m.coord(0, i % nx), m.coord(1, i / nx), z);
+            let e = evaluate(&design, &p);
+            let report = PoseReport::from_result(&e, &req, design.d_norm_product);
+            want[0].push(
+                e.tensions
+                    .map_or(f64::NAN, |t| t.iter().copied().fold(f64::INFINITY, f64::min)),
+            );
+            want[1].push(e.det_m_sup);
+            want[2].push(e.pi_a);
+            want[3].push(report.tension_margin.unwrap_or(f64::NAN));
+        }
+        for (o, w, what) in [
+            (sew, &want[0], "smallest tension"),
+            (pi, &want[1], "det M_sup"),
+            (sigma, &want[2], "pi_A"),
+            (wrench, &want[3], "tension margin"),
+        ] {
+            assert_eq!(o.field.len(), nx * ny, "{}", o.label);
+            let mag = w.iter().filter(|v| v.is_finite()).fold(0.0_f64, |s, v| s.max(v.abs()));
+            for (i, (g, x)) in o.field.iter().zip(w).enumerate() {
+                if x.is_nan() {
+                    assert!(
+                        g.is_nan(),
+                        "{} at cell {i} (z = {z}): {g}, want undefined ({what})",
+                        o.label
+                    );
+                } else {
+                    close(
+                        *g,
+                        *x,
+                        REL,
+                        mag,
+                        &format!("{} at cell {i} (z = {z}) against {what}", o.label),
+                    );
+                }
+            }
+        }
+        if z == ctr.z {
+            let signs = |f: &[f64]| (f.iter().any(|v| *v > 0.0), f.iter().any(|v| *v < 0.0));
+            assert_eq!(
+                signs(&pi.field),
+                (true, true),
+                "plane Pi crosses the slice through the centroid"
+            );
+        }
+    }
+}
+
+/// Each series of the profile plot is the report's column of its name.
+#[test]
+fn profile_plot_series_are_the_report_columns() {
+    let (_, design) = load(&manifest(GENERAL));
+    let p = cspr::workspace::profile::profile(&design, 0.1, -0.2, -3.0, -0.2, 40);
+    let report = cspr::report::ProfileReport::new(&design, p);
+    let json = serde_json::to_value(&report).unwrap();
+    let panels = cspr::figures::profile_panels(&report, design.unit);
+    let zs: Vec<f64> = json["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| num(&s["z"], "z"))
+        .collect();
+    for (panel, base) in panels.iter().zip(["sigma_r", "sigma_p"]) {
+        let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, [base.to_string(), format!("{base},xy"), format!("{base},z")]);
+        for s in &panel.series {
+            let key = s.label.replace(',', "_");
+            assert_eq!(s.xs, zs, "{}: abscissae", s.label);
+            let column: Vec<f64> = json["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|q| q[key.as_str()].as_f64().unwrap_or(f64::NAN))
+                .collect();
+            assert_eq!(s.ys.len(), column.len());
+            for (i, (a, b)) in s.ys.iter().zip(&column).enumerate() {
+                assert!(
+                    a == b || (a.is_nan() && b.is_nan()),
+                    "{} sample {i}: plotted {a}, column {key} = {b}",
+                    s.label
+                );
+            }
+        }
+        let m = &json[format!("minimum_{base}")];
+        assert_eq!(panel.markers.len(), 1);
+        assert_eq!(
+            (panel.markers[0].0, panel.markers[0].1),
+            (num(&m["z"], "z"), num(&m["value"], "value"))
+        );
+    }
+}
