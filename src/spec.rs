@@ -177,7 +177,8 @@ pub fn check_box(min: &Vector3<f64>, max: &Vector3<f64>, field: &str, origin: &s
                 field,
                 format!(
                     "min {axis} = {} is not below max {axis} = {}: expected min < max",
-                    min[k], max[k]
+                    fmt_num(min[k]),
+                    fmt_num(max[k])
                 ),
             ));
         }
@@ -404,11 +405,13 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
         for key in path.split('.') {
             v = v.and_then(|x| x.get(key));
         }
-        if let Some(v) = v.filter(|v| !v.is_object()) {
+        // null is left to the typed parse: an optional section's null means
+        // "none", as the schema says; a required one's is an error there
+        if let Some(v) = v.filter(|v| !v.is_object() && !v.is_null()) {
             return Err(SpecError::invalid(
                 origin,
                 *path,
-                format!("expected a JSON object {{...}}, found {v}"),
+                format!("expected a JSON object {{...}}, found {}", brief(v)),
             ));
         }
     }
@@ -423,6 +426,21 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
             format!("{path}: {inner}")
         })
     })
+}
+
+/// A JSON value for an error message: as written when short, else what it
+/// is (a huge array is not repeated back).
+pub fn brief(v: &serde_json::Value) -> String {
+    let text = v.to_string();
+    if text.chars().count() <= 60 {
+        return text;
+    }
+    match v {
+        serde_json::Value::Array(a) => format!("an array of {} values", a.len()),
+        serde_json::Value::Object(o) => format!("an object with {} keys", o.len()),
+        serde_json::Value::String(t) => format!("a string of {} characters", t.chars().count()),
+        other => text.chars().take(60).collect::<String>() + if other.is_number() { "" } else { "..." },
+    }
 }
 
 /// Read a file as UTF-8 text.

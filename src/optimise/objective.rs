@@ -180,7 +180,12 @@ impl Objective {
             requirement,
             criteria,
             aim,
-            weights: [w.sigma_r, w.sigma_p],
+            // only their ratio matters: scaled to at most 1, so that no finite
+            // weight can overflow the objective
+            weights: {
+                let most = w.sigma_r.max(w.sigma_p);
+                [w.sigma_r / most, w.sigma_p / most]
+            },
             scales,
             installation,
             tension_solver: c.tension_solver,

@@ -12,8 +12,8 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::{
-    check_box, parse_json_with_sections, point3, read_text, BoxSpec, DesignSpec, SpecError, TensionLimitsSpec, Unit,
-    WorkspaceSpec, WrenchSetSpec,
+    brief, check_box, fmt_num, parse_json_with_sections, point3, read_text, BoxSpec, DesignSpec, SpecError,
+    TensionLimitsSpec, Unit, WorkspaceSpec, WrenchSetSpec,
 };
 use crate::defaults::{
     MAX_OPTIMISER_ITERATIONS, MAX_OPTIMISER_PARTICLES, MAX_OPTIMISER_STARTS, MAX_TASK_GRID_POINTS, MIN_PAIR_RATIO,
@@ -294,8 +294,8 @@ pub enum TensionSolverSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ConstraintsSpec {
-    /// smallest tension margin, N (>= 0; default 0): with tension limits or a
-    /// wrench set the wrench-feasibility margin, else the smallest tension
+    /// smallest tension margin, N (0 to 1e9; default 0): with tension limits
+    /// or a wrench set the wrench-feasibility margin, else the smallest tension
     #[serde(default)]
     pub min_tension_margin: f64,
     /// smallest |det M_sup| (clearance from plane Pi, 0 to 1; default 1e-3)
@@ -540,7 +540,7 @@ impl OptimiseSpec {
                 return Err(SpecError::invalid(
                     origin,
                     format!("objective.weights.{name}"),
-                    format!("{v}: expected a finite weight >= 0"),
+                    format!("{}: expected a finite weight >= 0", fmt_num(v)),
                 ));
             }
         }
@@ -552,11 +552,17 @@ impl OptimiseSpec {
             ));
         }
         let c = &self.constraints;
-        if !(c.min_tension_margin.is_finite() && c.min_tension_margin >= 0.0) {
+        // a margin above the largest tension limit a spec may give is no
+        // constraint a cable can meet (and would overflow the penalty)
+        let most = crate::defaults::TENSION.1;
+        if !(c.min_tension_margin.is_finite() && (0.0..=most).contains(&c.min_tension_margin)) {
             return Err(SpecError::invalid(
                 origin,
                 "constraints.min_tension_margin",
-                format!("{} N: expected a finite margin >= 0", c.min_tension_margin),
+                format!(
+                    "{} N: expected a margin from 0 to {most:e} N",
+                    fmt_num(c.min_tension_margin)
+                ),
             ));
         }
         for (name, v) in [("min_det_m_sup", c.min_det_m_sup), ("min_pi_a_ratio", c.min_pi_a_ratio)] {
@@ -564,7 +570,10 @@ impl OptimiseSpec {
                 return Err(SpecError::invalid(
                     origin,
                     format!("constraints.{name}"),
-                    format!("{v}: expected a clearance from 0 (none) to below 1 (dimensionless)"),
+                    format!(
+                        "{}: expected a clearance from 0 (none) to below 1 (dimensionless)",
+                        fmt_num(v)
+                    ),
                 ));
             }
         }
@@ -636,9 +645,10 @@ impl OptimiseSpec {
                     origin,
                     format!("family.{name}"),
                     format!(
-                        "{} {u}: a segment below {MIN_PAIR_RATIO:e} of the frame's size ({frame} {u}) makes its \
+                        "{} {u}: a segment below {MIN_PAIR_RATIO:e} of the frame's size ({} {u}) makes its \
                          pair degenerate; expected a larger lowest value",
-                        p.lowest(),
+                        fmt_num(p.lowest()),
+                        fmt_num(frame),
                         u = self.unit
                     ),
                 ));
@@ -695,18 +705,29 @@ impl OptimiseSpec {
 /// inside it names its full path (serde's tagged enums buffer the section
 /// and lose it): `family.pairs[2].half_length: unknown field `inti``.
 fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
-    let Ok(serde_json::Value::Object(top)) = serde_json::from_str::<serde_json::Value>(text) else {
+    // Only the family is built as a JSON tree; the rest is skipped (without
+    // serde_json's nesting limit), so that a value nested too deep elsewhere
+    // does not hide the family's field paths.
+    #[derive(Deserialize)]
+    struct FamilyOnly {
+        family: Option<serde_json::Value>,
+    }
+    if !text.trim_start().starts_with('{') {
         return Ok(()); // not an object: parse_json says why
-    };
-    let Some(family) = top.get("family").and_then(|f| f.as_object()) else {
+    }
+    let Ok(FamilyOnly {
+        family: Some(serde_json::Value::Object(family)),
+    }) = serde_json::from_str::<FamilyOnly>(text)
+    else {
         return Ok(()); // missing or not an object: reported by the full parse
     };
+    let family = &family;
     let fail = |field: String, message: String| Err(SpecError::invalid(origin, field, message));
     let kinds = "expected \"symmetric\" or \"free\"";
     let kind = match family.get("kind") {
         None => return fail("family.kind".into(), format!("missing: {kinds}")),
         Some(serde_json::Value::String(k)) => k.as_str(),
-        Some(other) => return fail("family.kind".into(), format!("{other}: {kinds}")),
+        Some(other) => return fail("family.kind".into(), format!("{}: {kinds}", brief(other))),
     };
     let mut body = family.clone();
     body.remove("kind");
@@ -714,7 +735,10 @@ fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
     let result = match kind {
         "symmetric" => serde_path_to_error::deserialize::<_, SymmetricFamilySpec>(&inner).map(|_| ()),
         "free" => serde_path_to_error::deserialize::<_, FreeFamilySpec>(&inner).map(|_| ()),
-        other => return fail("family.kind".into(), format!("unknown kind \"{other}\": {kinds}")),
+        other => {
+            let other = brief(&serde_json::Value::String(other.to_string()));
+            return fail("family.kind".into(), format!("unknown kind {other}: {kinds}"));
+        }
     };
     result.or_else(|e| {
         let path = e.path().to_string();
@@ -802,20 +826,30 @@ fn check_param(p: &ParamSpec, field: &str, range: ParamRange, origin: &str) -> R
         ParamSpec::Free { min, max, init } => {
             let all = [("min", min), ("max", max), ("init", init)];
             if let Some((k, v)) = all.iter().find(|(_, v)| !v.is_finite()) {
-                return bad(format!("{field}.{k}"), format!("{v}: expected a finite number"));
+                return bad(
+                    format!("{field}.{k}"),
+                    format!("{}: expected a finite number", fmt_num(*v)),
+                );
             }
             if min >= max {
                 return bad(
                     field.to_string(),
                     format!(
-                        "min = {min} is not below max = {max}: expected min < max (a fixed value is a plain number)"
+                        "min = {} is not below max = {}: expected min < max (a fixed value is a plain number)",
+                        fmt_num(min),
+                        fmt_num(max)
                     ),
                 );
             }
             if !(min..=max).contains(&init) {
                 return bad(
                     format!("{field}.init"),
-                    format!("{init} is outside [min, max] = [{min}, {max}]"),
+                    format!(
+                        "{} is outside [min, max] = [{}, {}]",
+                        fmt_num(init),
+                        fmt_num(min),
+                        fmt_num(max)
+                    ),
                 );
             }
             all.iter().map(|(k, v)| (format!("{field}.{k}"), *v)).collect()
@@ -826,17 +860,18 @@ fn check_param(p: &ParamSpec, field: &str, range: ParamRange, origin: &str) -> R
             return bad(
                 f,
                 format!(
-                    "{v}: expected a finite number of magnitude <= {:e}",
+                    "{}: expected a finite number of magnitude <= {:e}",
+                    fmt_num(v),
                     crate::defaults::MAX_COORDINATE
                 ),
             );
         }
         if range.positive && v <= 0.0 {
-            return bad(f, format!("{v}: expected a length > 0"));
+            return bad(f, format!("{}: expected a length > 0", fmt_num(v)));
         }
         if let Some(a) = range.angle {
             if v.abs() > a {
-                return bad(f, format!("{v} deg: expected an angle from -{a} to {a} deg"));
+                return bad(f, format!("{} deg: expected an angle from -{a} to {a} deg", fmt_num(v)));
             }
         }
     }
