@@ -1310,7 +1310,9 @@ fn p8_sigma_p_grows_like_one_over_distance_to_pi() {
         record("p8b J_r 1e-9 R off Pi vs J_r on Pi", ej);
         prop_assert!(ej <= 1e-3, "J_r jumps across Pi: {:e}", ej);
     });
-    summarise("p8b", 0.1);
+    // 6.8 % of 20,000 cases are screened out (mostly the h / 100 point inside
+    // the singular band near grazing cables): 15 % is > 5 sigma at 512 cases
+    summarise("p8b", 0.15);
 }
 
 /// A point of Sigma (pi_A = 0) on the segment p0 + t dir, t in [0, len], by

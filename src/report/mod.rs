@@ -18,7 +18,7 @@ pub const FORMAT_VERSION: u32 = 1;
 
 /// What every report of a design begins with: the design's name, the unit
 /// of its lengths, the format version and the unit of each quantity.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Header<U> {
     /// Design name.
     pub design: String,
@@ -57,7 +57,7 @@ impl Header<WorkspaceUnits> {
 }
 
 /// The output of `cspr analyse`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct AnalyseReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -67,7 +67,7 @@ pub struct AnalyseReport {
 }
 
 /// Units of the reported quantities.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Units {
     /// positions and lengths
     pub length: String,
@@ -98,7 +98,7 @@ impl Units {
 }
 
 /// The worst actuator-error patterns (sign vectors, s_1 = +1).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WorstErrors {
     /// maximises |J_p s|_2 (null when J_p is infinite)
     pub position: Option<[f64; 6]>,
@@ -107,7 +107,7 @@ pub struct WorstErrors {
 }
 
 /// One pose of `cspr analyse`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct PoseReport {
     /// position of P
     pub position: [f64; 3],
@@ -271,7 +271,7 @@ impl PoseReport {
 }
 
 /// The output of `cspr workspace`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WorkspaceReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -430,7 +430,7 @@ impl WorkspaceUnits {
 }
 
 /// Tension limits as reported.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct LimitsReport {
     /// N
     pub min: f64,
@@ -439,7 +439,7 @@ pub struct LimitsReport {
 }
 
 /// Wrench set as reported.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct WrenchReport {
     /// kg
     pub payload: [f64; 2],
@@ -507,7 +507,7 @@ pub fn grid_csv(
 }
 
 /// The output of `cspr profile`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ProfileReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -529,7 +529,7 @@ impl ProfileReport {
 
 /// The output of `cspr map`: rows of values (y varying over rows, x within a
 /// row), null where infinite or undefined.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct MapReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]

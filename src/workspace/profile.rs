@@ -14,7 +14,7 @@ use crate::design::{Design, Vec3};
 use crate::pose::{evaluate, PoseResult, Singularity};
 
 /// One sample of a profile. Indices are null where infinite.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ProfilePoint {
     /// height of P, design unit
     pub z: f64,
@@ -43,7 +43,7 @@ pub struct ProfilePoint {
 }
 
 /// Where an index is smallest along the line.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Minimum {
     /// height, design unit
     pub z: f64,
@@ -58,7 +58,7 @@ pub struct Minimum {
 }
 
 /// A sampled profile and its located minima.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Profile {
     /// x of the line, design unit
     pub x: f64,
