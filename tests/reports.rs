@@ -364,7 +364,7 @@ const WORKSPACE_METRICS: [&str; 17] = [
     "min_pi_a_ratio",
     "min_pi_a_ratio_at",
 ];
-const PROFILE_POINT: [&str; 9] = [
+const PROFILE_POINT: [&str; 11] = [
     "z",
     "sigma_p",
     "sigma_p_xy",
@@ -374,6 +374,8 @@ const PROFILE_POINT: [&str; 9] = [
     "sigma_r_z",
     "in_sew",
     "singularity",
+    "det_m_sup",
+    "pi_a",
 ];
 const OPTIMISE: [&str; 31] = [
     "schema_version",
@@ -482,7 +484,11 @@ fn published_schemas_have_the_documented_keys() {
     );
     assert_eq!(schema_keys(&s, &s["properties"]["points"]), sorted(&PROFILE_POINT));
     for k in ["minimum_sigma_p", "minimum_sigma_r"] {
-        assert_eq!(schema_keys(&s, &s["properties"][k]), sorted(&["z", "value"]), "{k}");
+        assert_eq!(
+            schema_keys(&s, &s["properties"][k]),
+            sorted(&["z", "value", "at_interval_end", "in_sew"]),
+            "{k}"
+        );
     }
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&UNITS));
 
