@@ -6,14 +6,16 @@
 //! check is derived from the output itself (e.g. |J_p s|_2 = sigma_p) or from
 //! the inputs. Bad inputs are generated from the shipped good designs.
 
+mod common;
+use common::{read_json, run, text, write_json};
+
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::{json, Value};
 use tempfile::TempDir;
 
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
 const CASES: [&str; 2] = ["reference-m", "asymmetric-mm"];
 const REL: f64 = 1e-9;
 
@@ -31,25 +33,9 @@ fn points_path(case: &str) -> PathBuf {
     case_dir(case).join("points.json")
 }
 
-fn read_json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
 /// An array of `OsString` arguments (paths and strings mixed freely).
 macro_rules! args {
     ($($a:expr),* $(,)?) => { [$(OsString::from(AsRef::<OsStr>::as_ref(&$a))),*] };
-}
-
-fn run(args: &[OsString]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// Run, require success with an empty stderr, and return stdout.
@@ -226,12 +212,6 @@ fn check_never_null(pose: &Value, at: &str) {
             assert_eq!(numbers(row, &format!("{at}.jacobian[{r}]")).len(), 6);
         }
     }
-}
-
-fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
 }
 
 fn write_text(dir: &Path, name: &str, t: &str) -> PathBuf {

@@ -4,22 +4,12 @@
 //! a wrong pose; bad arguments are usage errors naming the flag; the batch
 //! form is the single solve.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{manifest, run};
 
 use cspr::design::Vec3;
 use cspr::pose::direct::{self, DkOptions};
 use nalgebra::Rotation3;
-
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("cspr runs")
-}
 
 fn design(rel: &str) -> cspr::design::Design {
     cspr::cli::load_design(&manifest(rel)).unwrap()

@@ -4,10 +4,11 @@
 //! file it links or names is in the repository; `make test` adds the
 //! components it needs.
 
+mod common;
+use common::BIN;
+
 use std::path::Path;
 use std::process::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
 
 fn file(rel: &str) -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).unwrap()

@@ -28,12 +28,14 @@
 // the eliminations below read as the textbook's index loops
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+use common::{read_json, BIN};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::{json, Map, Value};
 
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
 const REL: f64 = 1e-9;
 
 type V3 = [f64; 3];
@@ -43,11 +45,6 @@ fn case(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/cases/general-m")
         .join(file)
-}
-
-fn read_json(path: &Path) -> Value {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 fn v3(v: &Value) -> V3 {

@@ -5,21 +5,14 @@
 //! reason; `map` without any extent refused; implausible sizes for the unit
 //! warned about.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{manifest, run};
+
+use std::path::Path;
+use std::process::Output;
 
 use serde_json::{json, Value};
 use tempfile::TempDir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("cspr runs")
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -7,20 +7,8 @@
 //! getrusage(RUSAGE_CHILDREN), the largest of every child this process has
 //! waited for, so no other test may start children here.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run(args: &[&str]) -> Output {
-    let o = Command::new(BIN).args(args).output().expect("cspr runs");
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
-    o
-}
+mod common;
+use common::{manifest, run};
 
 /// Largest resident set of the waited-for children so far, bytes.
 #[cfg(target_os = "linux")]

@@ -27,8 +27,11 @@
 //!   (no run of more than 20 digits);
 //! - a file that may be accepted is accepted.
 
+mod common;
+use common::{manifest, read_json};
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use cspr::defaults::{
@@ -60,15 +63,6 @@ struct Shipped {
     kind: Kind,
     doc: Value,
     schema: jsonschema::Validator,
-}
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn read_json(path: &Path) -> Value {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 fn shipped() -> Vec<Shipped> {

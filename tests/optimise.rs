@@ -4,8 +4,11 @@
 //! determinism, interrupt, an infeasible task, the report and its plots,
 //! every spec rejection path, and the JSON Schemas.
 
+mod common;
+use common::{manifest, read_json, run, text, write_json, BIN};
+
 use std::ffi::OsStr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use cspr::defaults::Tolerances;
@@ -16,38 +19,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 use tempfile::TempDir;
 
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
 // ---------------------------------------------------------------- helpers
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
-}
-
-fn read_json(path: &Path) -> Value {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    for bad in ["NaN", "Infinity"] {
-        assert!(!t.contains(bad), "{} contains {bad}", path.display());
-    }
-    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
 
 fn num(v: &Value, path: &str) -> f64 {
     let mut x = v;

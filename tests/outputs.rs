@@ -5,21 +5,14 @@
 //! Ctrl-C leaves no temporary file; plot paths of the wrong kind are
 //! refused; oversized inputs are refused before they are read.
 
+mod common;
+use common::{manifest, run, BIN};
+
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use tempfile::TempDir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(BIN).args(args).output().expect("cspr runs")
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -16,9 +16,11 @@
 //!   tension, the wrench-feasible boundary from the margin), checked against
 //!   `pose::evaluate` at every cell; each profile series is its column.
 
+mod common;
+use common::{manifest, read_json, run, write_json};
+
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use cspr::design::{Design, Vec3};
 use cspr::pose::evaluate;
@@ -28,23 +30,10 @@ use cspr::workspace::task::Requirement;
 use serde_json::{json, Value};
 use tempfile::TempDir;
 
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
 /// Workspace kernel vs reference path (different formulas, ~1e-12 apart).
 const REL: f64 = 1e-9;
 
 // ------------------------------------------------------------------ helpers
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
-}
 
 fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
     args.iter()
@@ -78,17 +67,6 @@ fn parse_report(text: &str) -> Value {
 
 fn run_json<S: AsRef<OsStr>>(args: &[S]) -> Value {
     parse_report(&run_code(args, 0))
-}
-
-fn read_json(path: &Path) -> Value {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
 }
 
 fn num(v: &Value, at: &str) -> f64 {

@@ -7,9 +7,11 @@
 //! fixed-seed Monte-Carlo estimate. No expected number is hard-coded except
 //! those closed forms.
 
+mod common;
+use common::{manifest, read_json, run, text, write_json};
+
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use cspr::design::{Design, Vec3};
 use cspr::pose::{evaluate, PoseResult};
@@ -17,34 +19,17 @@ use cspr::spec::DesignSpec;
 use serde_json::{json, Value};
 use tempfile::TempDir;
 
-const BIN: &str = env!("CARGO_BIN_EXE_cspr");
-
 /// Relative tolerance of kernel-vs-reference comparisons (the workspace kernel
 /// is a different formula from `evaluate`; they agree to ~1e-12).
 const REL: f64 = 1e-9;
 
 // ------------------------------------------------------------------ helpers
 
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"))
-}
-
 fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
     args.iter()
         .map(|a| a.as_ref().to_string_lossy().into_owned())
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// Run, require exit code 0 and an empty stderr, return stdout.
@@ -111,17 +96,6 @@ fn assert_close(got: f64, want: f64, rel: f64, what: &str) -> f64 {
     } else {
         err / got.abs().max(want.abs())
     }
-}
-
-fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    path
-}
-
-fn read_json(path: &Path) -> Value {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&t).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// The library's view of a design file (validated exactly as the CLI does).
