@@ -17,11 +17,11 @@ use crate::kernel::{
     SimdLevel,
 };
 use crate::spec::Unit;
-use crate::workspace::feasibility::{ClarabelSolver, ClosedForm, TensionLimits, TensionSolver};
+use crate::workspace::feasibility::{ClarabelSolver, ClosedForm, TensionSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
+use crate::workspace::requirement::{Requirement, TensionLimits};
 use crate::workspace::summary::summarise;
-use crate::workspace::task::Requirement;
 
 /// What `cspr bench` prints.
 #[derive(Debug, Clone, Serialize)]

@@ -399,7 +399,7 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
     let design = design_of(&spec, &args.design)?;
-    let req = crate::workspace::task::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = crate::workspace::requirement::Requirement::from_spec(&spec, &design, &origin)?;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
         let file = PointsSpec::from_file(p)?;
@@ -505,13 +505,13 @@ fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
 }
 
 fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary, task};
+    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, requirement, summary};
 
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
     let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
-    let from_spec = task::grid_from_spec(&spec, &origin)?;
+    let req = requirement::Requirement::from_spec(&spec, &design, &origin)?;
+    let from_spec = requirement::grid_from_spec(&spec, &origin)?;
     let (min, max) = match (&args.bounds, &from_spec) {
         (Some(b), _) => {
             let v = numbers::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
@@ -667,11 +667,11 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
 }
 
 fn map(args: MapArgs) -> Result<(), CliError> {
-    use crate::workspace::{kernel::WorkspaceKernel, task};
+    use crate::workspace::{kernel::WorkspaceKernel, requirement};
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
     let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = requirement::Requirement::from_spec(&spec, &design, &origin)?;
     let z = finite(args.z, "--z")?;
     if let Some(p) = &args.plot {
         if p.extension()
@@ -693,7 +693,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
         });
     }
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
-    let (x, y) = match (&args.box2d, task::grid_from_spec(&spec, &origin)?) {
+    let (x, y) = match (&args.box2d, requirement::grid_from_spec(&spec, &origin)?) {
         (Some(b), _) => {
             let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
             if v[0] >= v[2] || v[1] >= v[3] {

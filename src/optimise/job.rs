@@ -27,8 +27,8 @@ use crate::spec::{DesignSpec, SpecError};
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
+use crate::workspace::requirement::Requirement;
 use crate::workspace::summary::summarise;
-use crate::workspace::task::Requirement;
 
 /// Grid points per Clarabel solver in the recheck: a fixed split (not one
 /// per thread), so the LP's results do not depend on the thread count.

@@ -28,7 +28,7 @@ use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, Task
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::kernel::WorkspaceKernel;
-use crate::workspace::task::Requirement;
+use crate::workspace::requirement::Requirement;
 
 /// The scales that make the two terms of J dimensionless.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]

@@ -15,7 +15,7 @@ use super::{PoseReport, Units, FORMAT_VERSION};
 use crate::design::{Design, Vec3};
 use crate::pose::Singularity;
 use crate::spec::Unit;
-use crate::workspace::task::Requirement;
+use crate::workspace::requirement::Requirement;
 
 /// Poses evaluated (in parallel) and held at a time.
 pub const CHUNK: usize = 4096;

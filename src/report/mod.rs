@@ -136,7 +136,7 @@ fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
 impl PoseReport {
     /// The report entry of an evaluated pose, with its tension margin under
     /// `req` (see [`crate::workspace::feasibility::closed_form_margin_from_jp`]).
-    pub fn from_result(r: &PoseResult, req: &crate::workspace::task::Requirement, d_norm_product: f64) -> Self {
+    pub fn from_result(r: &PoseResult, req: &crate::workspace::requirement::Requirement, d_norm_product: f64) -> Self {
         let pi_a_ratio = (r.pi_a.abs() / d_norm_product).min(1.0);
         let margin = r
             .jacobian
@@ -183,7 +183,7 @@ impl PoseReport {
 impl AnalyseReport {
     /// The report of a design at evaluated poses, with their margins under
     /// `req`.
-    pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::task::Requirement) -> Self {
+    pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::requirement::Requirement) -> Self {
         AnalyseReport {
             design: design.name().to_string(),
             unit: design.unit(),

@@ -16,7 +16,7 @@ use crate::kernel::lanes::{Lane, Lanes, V3};
 use crate::kernel::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::kernel::{detected_level, Positions, SensitivityKernel, SimdLevel};
 use crate::pose::SingularFlags;
-use crate::workspace::task::Requirement;
+use crate::workspace::requirement::Requirement;
 
 /// Per-design, per-requirement constants of the workspace kernel.
 #[derive(Debug, Clone, Copy)]
@@ -406,7 +406,7 @@ mod tests {
     use crate::bench::reference_design;
     use crate::design::Vec3;
     use crate::pose::evaluate;
-    use crate::workspace::feasibility::TensionLimits;
+    use crate::workspace::requirement::TensionLimits;
 
     /// Margin by brute force: tau_k = J_p^T f_k at every vertex.
     fn brute_margin(jp: &nalgebra::Matrix3x6<f64>, req: &Requirement) -> f64 {

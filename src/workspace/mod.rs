@@ -6,5 +6,5 @@ pub mod grid;
 pub mod kernel;
 pub mod map;
 pub mod profile;
+pub mod requirement;
 pub mod summary;
-pub mod task;

@@ -1,0 +1,139 @@
+//! The requirement: what the robot must do at every pose of its workspace
+//! (Section III-B). The per-cable tension limits and the set of wrenches the
+//! cables must supply, from the spec's optional `tension_limits` and
+//! `wrench_set` sections (the static equilibrium workspace when neither is
+//! given), and the spec's workspace grid. The solvers that check a pose
+//! against it are in [`crate::workspace::feasibility`].
+
+use nalgebra::{Vector3, Vector6};
+
+use crate::design::Design;
+use crate::spec::{DesignSpec, SpecError};
+use crate::workspace::grid::Grid;
+
+/// Per-cable tension limits in N. Without limits: min 0, max +inf.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TensionLimits {
+    /// smallest allowed tension, N (>= 0)
+    pub min: f64,
+    /// largest allowed tension, N (> min; may be +inf)
+    pub max: f64,
+}
+
+impl Default for TensionLimits {
+    fn default() -> Self {
+        TensionLimits {
+            min: 0.0,
+            max: f64::INFINITY,
+        }
+    }
+}
+
+/// The set of wrenches the cables must be able to supply. The platform's
+/// centre of mass is at P, so every vertex has zero moment:
+/// W = [(m + payload)(a + g z_hat); 0, 0, 0].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrenchSet {
+    /// platform mass, kg
+    pub mass: f64,
+    /// gravity, m/s^2 along -z
+    pub gravity: f64,
+    /// extra mass carried, kg: [lowest, highest]
+    pub payload: [f64; 2],
+    /// bounds of the platform acceleration per axis, m/s^2: |a_k| <= bound
+    pub acceleration: [f64; 3],
+}
+
+impl WrenchSet {
+    /// Gravity alone (the static equilibrium workspace).
+    pub fn gravity_only(mass: f64, gravity: f64) -> Self {
+        WrenchSet {
+            mass,
+            gravity,
+            payload: [0.0, 0.0],
+            acceleration: [0.0; 3],
+        }
+    }
+
+    /// The vertex forces f_k = (m + payload)(a + g z_hat), N: every payload
+    /// endpoint times every sign pattern of the acceleration bounds
+    /// (duplicates removed where a bound or the payload range is zero).
+    pub fn vertex_forces(&self) -> Vec<Vector3<f64>> {
+        let mut out: Vec<Vector3<f64>> = Vec::with_capacity(16);
+        for &dm in &self.payload {
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        let a = Vector3::new(
+                            sx * self.acceleration[0],
+                            sy * self.acceleration[1],
+                            sz * self.acceleration[2] + self.gravity,
+                        );
+                        let f = a * (self.mass + dm);
+                        if !out.contains(&f) {
+                            out.push(f);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The vertex wrenches W_k = [f_k; 0], N and N·unit.
+    pub fn vertex_wrenches(&self) -> Vec<Vector6<f64>> {
+        self.vertex_forces()
+            .into_iter()
+            .map(|f| Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0))
+            .collect()
+    }
+}
+
+/// The feasibility requirement at every pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Requirement {
+    /// per-cable tension limits, N (default: min 0, no max)
+    pub limits: TensionLimits,
+    /// the wrenches to supply (default: gravity alone)
+    pub wrench: WrenchSet,
+    /// true when the spec gave tension limits or a wrench set, so the
+    /// wrench-feasible workspace differs from the static one
+    pub explicit: bool,
+}
+
+impl Requirement {
+    /// Gravity alone and no limits: feasibility is the static equilibrium
+    /// workspace (all tensions > 0).
+    pub fn static_equilibrium(design: &Design) -> Self {
+        Requirement {
+            limits: TensionLimits::default(),
+            wrench: WrenchSet::gravity_only(design.mass(), design.gravity()),
+            explicit: false,
+        }
+    }
+
+    /// From the spec's optional `tension_limits` and `wrench_set` sections.
+    pub fn from_spec(spec: &DesignSpec, design: &Design, origin: &str) -> Result<Self, SpecError> {
+        let mut r = Requirement::static_equilibrium(design);
+        if let Some(t) = &spec.tension_limits {
+            let (min, max) = t.validate(origin)?;
+            r.limits = TensionLimits { min, max };
+            r.explicit = true;
+        }
+        if let Some(w) = &spec.wrench_set {
+            let (payload, acceleration) = w.validate(origin)?;
+            r.wrench.payload = payload;
+            r.wrench.acceleration = acceleration;
+            r.explicit = true;
+        }
+        Ok(r)
+    }
+}
+
+/// The spec's workspace grid, if it has one.
+pub fn grid_from_spec(spec: &DesignSpec, origin: &str) -> Result<Option<Grid>, SpecError> {
+    spec.workspace
+        .as_ref()
+        .map(|w| w.validate(origin).map(Grid::from))
+        .transpose()
+}
