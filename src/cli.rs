@@ -377,13 +377,14 @@ fn file<'a>(flag: &'a str, path: &'a Path) -> crate::io::Output<'a> {
 /// Load and validate a design spec file (warning on stderr when its size is
 /// implausible for its unit).
 pub fn load_design(path: &Path) -> Result<Design, CliError> {
-    let spec = DesignSpec::from_file(path)?;
+    let spec = DesignSpec::from_file(path)?.validate(&path.display().to_string())?;
     design_of(&spec, path)
 }
 
-/// The design of a parsed spec, with the unit warning.
-fn design_of(spec: &DesignSpec, path: &Path) -> Result<Design, CliError> {
-    let design = Design::from_spec(spec, &path.display().to_string())?;
+/// The design of a checked spec, with the unit warning.
+fn design_of(spec: &crate::spec::CheckedSpec, path: &Path) -> Result<Design, CliError> {
+    let origin = path.display().to_string();
+    let design = Design::from_checked(spec, &origin, crate::defaults::Tolerances::default())?;
     if let Some(w) = design.unit_warning() {
         eprintln!("warning: {}: {w}", path.display());
     }
@@ -397,9 +398,9 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
     let outputs = Outputs::plan(&inputs, &outs)?;
     let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
+    let spec = DesignSpec::from_file(&args.design)?.validate(&origin)?;
     let design = design_of(&spec, &args.design)?;
-    let req = crate::workspace::requirement::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = spec.requirement;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
         let file = PointsSpec::from_file(p)?;
@@ -505,13 +506,14 @@ fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
 }
 
 fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, requirement, summary};
+    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary};
 
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
-    let design = design_of(&spec, &args.design)?;
-    let req = requirement::Requirement::from_spec(&spec, &design, &origin)?;
-    let from_spec = requirement::grid_from_spec(&spec, &origin)?;
+    let checked = spec.validate(&origin)?;
+    let design = design_of(&checked, &args.design)?;
+    let req = checked.requirement;
+    let from_spec = checked.workspace.map(Grid::from);
     let (min, max) = match (&args.bounds, &from_spec) {
         (Some(b), _) => {
             let v = numbers::<6>(b, "--box", "xmin,ymin,zmin,xmax,ymax,zmax")?;
@@ -667,11 +669,11 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
 }
 
 fn map(args: MapArgs) -> Result<(), CliError> {
-    use crate::workspace::{kernel::WorkspaceKernel, requirement};
+    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel};
     let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
+    let spec = DesignSpec::from_file(&args.design)?.validate(&origin)?;
     let design = design_of(&spec, &args.design)?;
-    let req = requirement::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = spec.requirement;
     let z = finite(args.z, "--z")?;
     if let Some(p) = &args.plot {
         if p.extension()
@@ -693,7 +695,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
         });
     }
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
-    let (x, y) = match (&args.box2d, requirement::grid_from_spec(&spec, &origin)?) {
+    let (x, y) = match (&args.box2d, spec.workspace.map(Grid::from)) {
         (Some(b), _) => {
             let v = numbers::<4>(b, "--box2d", "xmin,ymin,xmax,ymax")?;
             if v[0] >= v[2] || v[1] >= v[3] {

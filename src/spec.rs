@@ -3,8 +3,11 @@
 //! Parsing goes through `serde_path_to_error`, so a type error names the field
 //! it happened in (`mass: invalid type: string "heavy", expected f64`); the
 //! semantic checks after parsing name the field, the index and the value.
-//! Nothing here knows about kinematics: [`crate::design::Design::new`] does the
-//! geometric checks (parallelograms, degenerate pairs).
+//! Every section is checked once, by [`DesignSpec::validate`], which returns
+//! the typed values ([`CheckedSpec`]: points, mass, gravity, the grid, the
+//! [`Requirement`]) that the rest of cspr reads. Nothing here knows about
+//! kinematics: [`crate::design::Design::from_checked`] does the geometric
+//! checks (parallelograms, degenerate pairs).
 
 use std::fmt;
 use std::path::Path;
@@ -13,9 +16,10 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::defaults::{
-    ACCELERATION_MAX, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS, MAX_INPUT_BYTES,
-    PAYLOAD_MAX, TENSION,
+    ACCELERATION_MAX, GRAVITY, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS,
+    MAX_INPUT_BYTES, PAYLOAD_MAX, TENSION,
 };
+use crate::workspace::requirement::{Requirement, TensionLimits, WrenchSet};
 
 pub mod optimise;
 
@@ -213,8 +217,8 @@ pub fn grid_counts(n: &[usize], field: &str, origin: &str) -> Result<[usize; 3],
 }
 
 impl TensionLimitsSpec {
-    /// Check 0 <= min < max.
-    pub fn validate(&self, origin: &str) -> Result<(f64, f64), SpecError> {
+    /// Check 0 <= min < max; the limits (max +inf when omitted).
+    pub fn validate(&self, origin: &str) -> Result<TensionLimits, SpecError> {
         let (lo, hi) = TENSION;
         if !(self.min.is_finite() && self.min >= lo && self.min < hi) {
             return Err(SpecError::invalid(
@@ -237,13 +241,14 @@ impl TensionLimitsSpec {
                 ));
             }
         }
-        Ok((self.min, max))
+        Ok(TensionLimits { min: self.min, max })
     }
 }
 
 impl WrenchSetSpec {
-    /// Check the payload range and acceleration bounds.
-    pub fn validate(&self, origin: &str) -> Result<([f64; 2], [f64; 3]), SpecError> {
+    /// Check the payload range and acceleration bounds; the wrench set of a
+    /// platform of `mass` (kg) under `gravity` (m/s^2), both checked already.
+    pub fn validate(&self, origin: &str, mass: f64, gravity: f64) -> Result<WrenchSet, SpecError> {
         if self.payload.len() != 2 {
             return Err(SpecError::invalid(
                 origin,
@@ -287,7 +292,12 @@ impl WrenchSetSpec {
             }
             a[k] = v;
         }
-        Ok(([lo, hi], a))
+        Ok(WrenchSet {
+            mass,
+            gravity,
+            payload: [lo, hi],
+            acceleration: a,
+        })
     }
 }
 
@@ -504,32 +514,64 @@ impl DesignSpec {
 
     /// Gravity in m/s^2 (the default when omitted).
     pub fn gravity_or_default(&self) -> f64 {
-        self.gravity.unwrap_or(crate::defaults::GRAVITY)
+        self.gravity.unwrap_or(GRAVITY)
     }
 
-    /// Check counts, coordinate counts, finiteness and ranges; return the
-    /// exit and attachment points as vectors.
-    pub fn validate(&self, origin: &str) -> Result<(Points6, Points6), SpecError> {
+    /// Check every field once (counts, coordinate counts, finiteness and
+    /// ranges, in the order of the spec, the first error returned) and
+    /// return the values, typed.
+    pub fn validate(&self, origin: &str) -> Result<CheckedSpec, SpecError> {
         if self.name.trim().is_empty() {
             return Err(SpecError::invalid(origin, "name", "must not be empty"));
         }
-        let a = six_points(&self.exit_points, "exit_points", origin)?;
-        let b = six_points(&self.attachment_points, "attachment_points", origin)?;
-        in_range(self.mass, "mass", "kg", MASS, origin)?;
-        if let Some(g) = self.gravity {
-            in_range(g, "gravity", "m/s^2", GRAVITY_RANGE, origin)?;
-        }
-        if let Some(w) = &self.workspace {
-            w.validate(origin)?;
-        }
-        if let Some(t) = &self.tension_limits {
-            t.validate(origin)?;
-        }
-        if let Some(w) = &self.wrench_set {
-            w.validate(origin)?;
-        }
-        Ok((a, b))
+        let exit_points = six_points(&self.exit_points, "exit_points", origin)?;
+        let attachment_points = six_points(&self.attachment_points, "attachment_points", origin)?;
+        let mass = check_mass(self.mass).map_err(|m| SpecError::invalid(origin, "mass", m))?;
+        let gravity = match self.gravity {
+            Some(g) => check_gravity(g).map_err(|m| SpecError::invalid(origin, "gravity", m))?,
+            None => GRAVITY,
+        };
+        let workspace = self.workspace.as_ref().map(|w| w.validate(origin)).transpose()?;
+        let limits = self.tension_limits.as_ref().map(|t| t.validate(origin)).transpose()?;
+        let wrench = self
+            .wrench_set
+            .as_ref()
+            .map(|w| w.validate(origin, mass, gravity))
+            .transpose()?;
+        Ok(CheckedSpec {
+            name: self.name.clone(),
+            unit: self.unit,
+            exit_points,
+            attachment_points,
+            mass,
+            gravity,
+            workspace,
+            requirement: Requirement::from_sections(mass, gravity, limits, wrench),
+        })
     }
+}
+
+/// A design spec checked by [`DesignSpec::validate`]: its values, typed. The
+/// geometric checks follow in [`crate::design::Design::from_checked`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedSpec {
+    /// the design name (not blank)
+    pub name: String,
+    /// the length unit
+    pub unit: Unit,
+    /// a_1..a_6, design unit
+    pub exit_points: Points6,
+    /// b_1..b_6, design unit
+    pub attachment_points: Points6,
+    /// platform mass, kg (within [`MASS`])
+    pub mass: f64,
+    /// gravity, m/s^2 along -z (within [`GRAVITY_RANGE`]; [`GRAVITY`] when omitted)
+    pub gravity: f64,
+    /// the `workspace` grid, if the spec has one
+    pub workspace: Option<GridSpec>,
+    /// the `tension_limits` and `wrench_set` sections (no limits and
+    /// gravity alone where they are omitted)
+    pub requirement: Requirement,
 }
 
 impl PointsSpec {
@@ -568,16 +610,30 @@ impl PointsSpec {
     }
 }
 
-/// Check lo <= v <= hi (a physical range: see [`crate::defaults::MASS`]).
-fn in_range(v: f64, field: &str, unit: &str, (lo, hi): (f64, f64), origin: &str) -> Result<(), SpecError> {
-    if !(v.is_finite() && v >= lo && v <= hi) {
-        return Err(SpecError::invalid(
-            origin,
-            field,
-            format!("{} {unit} is not allowed: expected {lo:e} to {hi:e} {unit}", fmt_num(v)),
-        ));
+/// A platform mass in kg within [`MASS`], or what is wrong with it: the one
+/// check of a mass, for specs ([`DesignSpec::validate`]) and for
+/// [`crate::design::Design::new`].
+pub fn check_mass(kg: f64) -> Result<f64, String> {
+    in_range(kg, "kg", MASS)
+}
+
+/// Gravity in m/s^2 within [`GRAVITY_RANGE`], or what is wrong with it (as
+/// [`check_mass`]).
+pub fn check_gravity(g: f64) -> Result<f64, String> {
+    in_range(g, "m/s^2", GRAVITY_RANGE)
+}
+
+/// v if lo <= v <= hi (a physical range: see [`crate::defaults::MASS`]),
+/// else the message of the field's error.
+fn in_range(v: f64, unit: &str, (lo, hi): (f64, f64)) -> Result<f64, String> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{} {unit} is not allowed: expected {lo:e} to {hi:e} {unit}",
+            fmt_num(v)
+        ))
     }
-    Ok(())
 }
 
 /// A number as the shortest decimal that reads back as the same f64, in
@@ -672,6 +728,93 @@ mod tests {
         assert!(e.contains("y = 'x' is not a number"), "{e}");
         let e = parse_point_arg("1,inf,2", "--point").unwrap_err().to_string();
         assert!(e.contains("out of range"), "{e}");
+    }
+
+    /// One validation path: `validate` returns every section typed, as the
+    /// design, the workspace grid and the requirement read them (no second
+    /// check of a section anywhere), and a design spec's mass and gravity
+    /// are refused by the same check, word for word, as `Design::new` refuses
+    /// them.
+    #[test]
+    fn validate_returns_every_section_typed() {
+        use crate::design::Design;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/prototype-mm.json");
+        let spec = DesignSpec::from_file(&path).unwrap();
+        let c = spec.validate("p.json").unwrap();
+        let design = Design::from_checked(&c, "p.json", Default::default()).unwrap();
+        assert_eq!((design.mass(), design.gravity()), (c.mass, c.gravity));
+        assert_eq!((design.a(), design.b()), (&c.exit_points, &c.attachment_points));
+        assert_eq!((c.name.as_str(), c.unit), ("prototype_mm", Unit::Mm));
+        let grid = c.workspace.expect("the spec has a workspace");
+        assert_eq!(grid.n, [57, 57, 29]);
+        assert_eq!(
+            (grid.min, grid.max),
+            (
+                Vector3::new(-700.0, -700.0, -1600.0),
+                Vector3::new(700.0, 700.0, -200.0)
+            )
+        );
+        let r = c.requirement;
+        assert!(r.explicit);
+        assert_eq!(r.limits, TensionLimits { min: 1.0, max: 60.0 });
+        assert_eq!(
+            r.wrench,
+            WrenchSet {
+                mass: 1.2,
+                gravity: 9.81,
+                payload: [0.0, 1.0],
+                acceleration: [1.0, 1.0, 2.0]
+            }
+        );
+        // without the optional sections: the static equilibrium of the design
+        let bare = DesignSpec {
+            workspace: None,
+            tension_limits: None,
+            wrench_set: None,
+            gravity: None,
+            ..spec.clone()
+        };
+        let c = bare.validate("p.json").unwrap();
+        let design = Design::from_checked(&c, "p.json", Default::default()).unwrap();
+        assert_eq!(c.gravity, crate::defaults::GRAVITY);
+        assert_eq!(c.workspace, None);
+        assert_eq!(c.requirement, Requirement::static_equilibrium(&design));
+        // only a max: min 0; only a payload: no acceleration
+        let some = DesignSpec {
+            tension_limits: Some(TensionLimitsSpec {
+                min: 0.0,
+                max: Some(9.0),
+            }),
+            wrench_set: Some(WrenchSetSpec {
+                payload: vec![0.5, 0.5],
+                acceleration: zero_acceleration(),
+            }),
+            ..bare.clone()
+        };
+        let r = some.validate("p.json").unwrap().requirement;
+        assert!(r.explicit);
+        assert_eq!(r.limits, TensionLimits { min: 0.0, max: 9.0 });
+        assert_eq!((r.wrench.payload, r.wrench.acceleration), ([0.5, 0.5], [0.0; 3]));
+        // mass and gravity: one check, the same words from the spec and from Design::new
+        for (mass, gravity, field) in [(0.0, 9.81, "mass"), (2e6, 9.81, "mass"), (1.0, 1e4, "gravity")] {
+            let bad = DesignSpec {
+                mass,
+                gravity: Some(gravity),
+                ..bare.clone()
+            };
+            let from_spec = match bad.validate("p.json") {
+                Err(SpecError::Invalid { field: f, message, .. }) => (f, message),
+                other => panic!("{mass} {gravity}: {other:?}"),
+            };
+            let d = &design;
+            let from_design = Design::new("d", d.unit(), *d.a(), *d.b(), mass, gravity, d.tol()).unwrap_err();
+            assert_eq!(from_spec, (from_design.field.clone(), from_design.message.clone()));
+            assert_eq!(from_design.field, field);
+            assert!(
+                from_design.message.contains("is not allowed: expected"),
+                "{from_design}"
+            );
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 pub mod family;
 
 use crate::defaults::{Tolerances, MIN_DESIGN_SIZE};
-use crate::spec::{DesignSpec, SpecError, Unit};
+use crate::spec::{CheckedSpec, DesignSpec, SpecError, Unit};
 
 /// A 3-vector of f64: positions, directions, cross products.
 pub type Vec3 = Vector3<f64>;
@@ -175,9 +175,22 @@ impl Design {
     /// optimiser's families build designs with [`Design::new`], which takes
     /// them, so that a search can grade and leave them.
     pub fn from_spec_with(spec: &DesignSpec, origin: &str, tol: Tolerances) -> Result<Self, SpecError> {
-        let (a, b) = spec.validate(origin)?;
-        let d = Self::new(&spec.name, spec.unit, a, b, spec.mass, spec.gravity_or_default(), tol)
-            .map_err(|e| SpecError::invalid(origin, e.field, e.message))?;
+        Self::from_checked(&spec.validate(origin)?, origin, tol)
+    }
+
+    /// Build a design from a spec checked by [`DesignSpec::validate`] (as
+    /// [`Design::from_spec_with`], without checking the spec again).
+    pub fn from_checked(spec: &CheckedSpec, origin: &str, tol: Tolerances) -> Result<Self, SpecError> {
+        let d = Self::new(
+            &spec.name,
+            spec.unit,
+            spec.exit_points,
+            spec.attachment_points,
+            spec.mass,
+            spec.gravity,
+            tol,
+        )
+        .map_err(|e| SpecError::invalid(origin, e.field, e.message))?;
         match d.singular_everywhere() {
             Some(e) => Err(SpecError::invalid(origin, e.field, e.message)),
             None => Ok(d),
@@ -262,23 +275,9 @@ impl Design {
         gravity: f64,
         tol: Tolerances,
     ) -> Result<Self, DesignError> {
-        let (m0, m1) = crate::defaults::MASS;
-        if !(mass.is_finite() && (m0..=m1).contains(&mass)) {
-            return Err(DesignError::new(
-                "mass",
-                format!("{} kg: expected {m0:e} to {m1:e} kg", crate::spec::fmt_num(mass)),
-            ));
-        }
-        let (g0, g1) = crate::defaults::GRAVITY_RANGE;
-        if !(gravity.is_finite() && (g0..=g1).contains(&gravity)) {
-            return Err(DesignError::new(
-                "gravity",
-                format!(
-                    "{} m/s^2: expected {g0:e} to {g1:e} m/s^2",
-                    crate::spec::fmt_num(gravity)
-                ),
-            ));
-        }
+        // the spec's own checks (a spec's mass and gravity pass them already)
+        crate::spec::check_mass(mass).map_err(|m| DesignError::new("mass", m))?;
+        crate::spec::check_gravity(gravity).map_err(|m| DesignError::new("gravity", m))?;
         let centroid = a.iter().sum::<Vec3>() / 6.0;
         let frame = a.iter().map(|ai| (ai - centroid).norm()).fold(0.0, f64::max);
         let platform = b.iter().map(|bi| bi.norm()).fold(0.0, f64::max);

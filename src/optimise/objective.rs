@@ -131,12 +131,11 @@ impl Objective {
     /// points; where an index is infinite everywhere, 1 for sigma_p and
     /// 1 / (largest |b_i|) for sigma_r.
     pub fn new(spec: &OptimiseSpec, origin: &str) -> Result<Self, SpecError> {
-        spec.validate(origin)?;
+        let checked = spec.validate(origin)?;
         let family = Family::from_spec(spec);
         let initial = crate::design::family::check_initial(&family, origin)?;
-        let design_spec = spec.design_spec(&[[1.0, 0.0, 0.0]; 6], &[[1.0, 0.0, 0.0]; 6]);
-        let requirement = Requirement::from_spec(&design_spec, &initial, origin)?;
-        let grid = Grid::from(spec.workspace.validate(origin)?);
+        let requirement = checked.requirement;
+        let grid = Grid::from(checked.workspace);
         let task = TaskGrid::new(grid);
         let statistic = spec.objective.statistic;
         let kernel = WorkspaceKernel::new(&initial, &requirement);
@@ -170,10 +169,7 @@ impl Objective {
             ..criteria
         };
         let w = &spec.objective.weights;
-        let installation = spec.installation_space.as_ref().map(|b| {
-            let v = |c: &[f64]| Vec3::new(c[0], c[1], c[2]);
-            (v(&b.min), v(&b.max))
-        });
+        let installation = checked.installation_space;
         Ok(Objective {
             family,
             task,

@@ -307,7 +307,7 @@ mod tests {
         let text = include_str!("../../designs/prototype-mm.json");
         let spec: crate::spec::DesignSpec = serde_json::from_str(text).unwrap();
         let design = Design::from_spec(&spec, "prototype-mm.json").unwrap();
-        let req = Requirement::from_spec(&spec, &design, "prototype-mm.json").unwrap();
+        let req = spec.validate("prototype-mm.json").unwrap().requirement;
         // more than one chunk, with singular poses (on the exit points' plane)
         let points = (0..CHUNK + 37)
             .map(|i| {

@@ -11,14 +11,17 @@ use schemars::JsonSchema;
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use nalgebra::Vector3;
+
 use super::{
-    check_box, parse_json_with_sections, point3, read_text, BoxSpec, DesignSpec, SpecError, TensionLimitsSpec, Unit,
-    WorkspaceSpec, WrenchSetSpec,
+    check_box, parse_json_with_sections, point3, read_text, BoxSpec, DesignSpec, GridSpec, SpecError,
+    TensionLimitsSpec, Unit, WorkspaceSpec, WrenchSetSpec,
 };
 use crate::defaults::{
     MAX_OPTIMISER_ITERATIONS, MAX_OPTIMISER_PARTICLES, MAX_OPTIMISER_STARTS, MAX_TASK_GRID_POINTS, MIN_PAIR_RATIO,
 };
 use crate::workspace::evaluator::Statistic;
+use crate::workspace::requirement::Requirement;
 
 /// One family parameter: a number (fixed) or `{"min", "max", "init"}` (free,
 /// searched within [min, max] from init; init defaults to the middle).
@@ -432,6 +435,20 @@ pub struct OptimiseSpec {
     pub optimiser: OptimiserSpec,
 }
 
+/// An optimisation spec checked by [`OptimiseSpec::validate`]: the values of
+/// the sections it shares with a design spec, typed (the family, objective,
+/// constraints and optimiser settings are read from the spec itself).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedOptimiseSpec {
+    /// the task grid
+    pub workspace: GridSpec,
+    /// the `tension_limits` and `wrench_set` sections (no limits and
+    /// gravity alone where they are omitted)
+    pub requirement: Requirement,
+    /// the installation space's (min, max) corners, design unit, if given
+    pub installation_space: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
 /// The sections that must be JSON objects (serde's derived readers would
 /// also take arrays of the fields in order).
 const OBJECT_SECTIONS: &[&str] = &[
@@ -508,13 +525,16 @@ impl OptimiseSpec {
     /// (name, mass, gravity, workspace, limits, wrench set), the task grid
     /// size, the installation space, the family's parameters (bounds, init,
     /// ranges, at least one free), the objective, the constraints and the
-    /// optimiser settings. Every error names the field and the value.
-    pub fn validate(&self, origin: &str) -> Result<(), SpecError> {
+    /// optimiser settings. Every error names the field and the value. The
+    /// sections it shares with a design spec come back typed.
+    pub fn validate(&self, origin: &str) -> Result<CheckedOptimiseSpec, SpecError> {
         // the shared sections, through the design spec's own checks (the
         // points are placeholders of a valid shape)
         let placeholder = [[1.0, 0.0, 0.0]; 6];
-        self.design_spec(&placeholder, &placeholder).validate(origin)?;
-        let grid = self.workspace.validate(origin)?;
+        let shared = self.design_spec(&placeholder, &placeholder).validate(origin)?;
+        let grid = shared
+            .workspace
+            .expect("an optimisation spec's workspace is required, so checked");
         let points: usize = grid.n.iter().product();
         if points > MAX_TASK_GRID_POINTS {
             return Err(SpecError::invalid(
@@ -528,11 +548,15 @@ impl OptimiseSpec {
                 ),
             ));
         }
-        if let Some(b) = &self.installation_space {
-            let min = point3(&b.min, "installation_space.min", origin)?;
-            let max = point3(&b.max, "installation_space.max", origin)?;
-            check_box(&min, &max, "installation_space", origin)?;
-        }
+        let installation_space = match &self.installation_space {
+            Some(b) => {
+                let min = point3(&b.min, "installation_space.min", origin)?;
+                let max = point3(&b.max, "installation_space.max", origin)?;
+                check_box(&min, &max, "installation_space", origin)?;
+                Some((min, max))
+            }
+            None => None,
+        };
         self.validate_family(origin)?;
         let w = &self.objective.weights;
         for (name, v) in [("sigma_r", w.sigma_r), ("sigma_p", w.sigma_p)] {
@@ -605,7 +629,11 @@ impl OptimiseSpec {
                 format!("{}: expected a finite number >= 0", o.tolerance),
             ));
         }
-        Ok(())
+        Ok(CheckedOptimiseSpec {
+            workspace: grid,
+            requirement: shared.requirement,
+            installation_space,
+        })
     }
 
     fn validate_family(&self, origin: &str) -> Result<(), SpecError> {

@@ -1,15 +1,13 @@
 //! The requirement: what the robot must do at every pose of its workspace
-//! (Section III-B). The per-cable tension limits and the set of wrenches the
+//! (Section III-B): the per-cable tension limits and the set of wrenches the
 //! cables must supply, from the spec's optional `tension_limits` and
-//! `wrench_set` sections (the static equilibrium workspace when neither is
-//! given), and the spec's workspace grid. The solvers that check a pose
-//! against it are in [`crate::workspace::feasibility`].
+//! `wrench_set` sections (checked by [`crate::spec::DesignSpec::validate`];
+//! the static equilibrium workspace when neither is given). The solvers that
+//! check a pose against it are in [`crate::workspace::feasibility`].
 
 use nalgebra::{Vector3, Vector6};
 
 use crate::design::Design;
-use crate::spec::{DesignSpec, SpecError};
-use crate::workspace::grid::Grid;
 
 /// Per-cable tension limits in N. Without limits: min 0, max +inf.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -112,28 +110,14 @@ impl Requirement {
         }
     }
 
-    /// From the spec's optional `tension_limits` and `wrench_set` sections.
-    pub fn from_spec(spec: &DesignSpec, design: &Design, origin: &str) -> Result<Self, SpecError> {
-        let mut r = Requirement::static_equilibrium(design);
-        if let Some(t) = &spec.tension_limits {
-            let (min, max) = t.validate(origin)?;
-            r.limits = TensionLimits { min, max };
-            r.explicit = true;
+    /// The requirement of a spec's optional sections, checked: the limits
+    /// (none: min 0, no max) and the wrench set (none: gravity alone on a
+    /// platform of `mass` kg under `gravity` m/s^2).
+    pub fn from_sections(mass: f64, gravity: f64, limits: Option<TensionLimits>, wrench: Option<WrenchSet>) -> Self {
+        Requirement {
+            limits: limits.unwrap_or_default(),
+            wrench: wrench.unwrap_or(WrenchSet::gravity_only(mass, gravity)),
+            explicit: limits.is_some() || wrench.is_some(),
         }
-        if let Some(w) = &spec.wrench_set {
-            let (payload, acceleration) = w.validate(origin)?;
-            r.wrench.payload = payload;
-            r.wrench.acceleration = acceleration;
-            r.explicit = true;
-        }
-        Ok(r)
     }
-}
-
-/// The spec's workspace grid, if it has one.
-pub fn grid_from_spec(spec: &DesignSpec, origin: &str) -> Result<Option<Grid>, SpecError> {
-    spec.workspace
-        .as_ref()
-        .map(|w| w.validate(origin).map(Grid::from))
-        .transpose()
 }
