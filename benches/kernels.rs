@@ -8,10 +8,11 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use cspr::bench::{bench_points, bench_requirement, reference_design};
 use cspr::design::Vec3;
-use cspr::kernel::{detected_level, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel};
+use cspr::kernel::{
+    detected_level, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel, WorkspaceKernel,
+};
 use cspr::pose::evaluate;
 use cspr::workspace::grid::Grid;
-use cspr::workspace::kernel::WorkspaceKernel;
 use cspr::workspace::summary::summarise;
 
 fn kernels(c: &mut Criterion) {

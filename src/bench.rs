@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::defaults::Tolerances;
 use crate::design::{Design, Vec3};
 use crate::kernel::batch::{run_at, BatchOp};
+use crate::kernel::WorkspaceKernel;
 use crate::kernel::{
     detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
     SimdLevel,
@@ -19,7 +20,6 @@ use crate::kernel::{
 use crate::spec::Unit;
 use crate::workspace::feasibility::{ClarabelSolver, ClosedForm, TensionSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::WorkspaceKernel;
 use crate::workspace::requirement::{Requirement, TensionLimits};
 use crate::workspace::summary::summarise;
 

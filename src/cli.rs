@@ -506,7 +506,8 @@ fn progress_bar(total: u64, min_total: u64) -> Option<indicatif::ProgressBar> {
 }
 
 fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel, summary};
+    use crate::kernel::WorkspaceKernel;
+    use crate::workspace::{grid::Grid, summary};
 
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
@@ -669,7 +670,8 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
 }
 
 fn map(args: MapArgs) -> Result<(), CliError> {
-    use crate::workspace::{grid::Grid, kernel::WorkspaceKernel};
+    use crate::kernel::WorkspaceKernel;
+    use crate::workspace::grid::Grid;
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?.validate(&origin)?;
     let design = design_of(&spec, &args.design)?;

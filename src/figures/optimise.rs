@@ -5,11 +5,11 @@
 use std::path::Path;
 
 use crate::design::{Design, Vec3};
+use crate::kernel::WorkspaceKernel;
 use crate::optimise::job::Job;
 use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
 use crate::report::optimise::PlotFiles;
 use crate::report::ProfileReport;
-use crate::workspace::kernel::WorkspaceKernel;
 
 /// Samples per axis of the sigma maps.
 const MAP_SAMPLES: usize = 161;

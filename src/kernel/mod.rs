@@ -1,12 +1,16 @@
 //! Batch kernels: sigma_p and sigma_r for many poses at once, exactly equal
 //! to the reference path in [`crate::pose`] up to rounding, several times
-//! faster. This is what workspace grids and the optimiser call.
+//! faster; and the workspace kernel ([`WorkspaceKernel`]), the same with the
+//! clearances and tension margins, over grid rows or lists of points. This is
+//! what workspace grids and the optimiser call.
 
 pub mod batch;
 pub mod lanes;
 pub mod sensitivity;
+pub mod workspace;
 
 pub use batch::{
     detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
     SimdLevel,
 };
+pub use workspace::{ColumnBuffer, Columns, PointResult, WorkspaceKernel};

@@ -13,6 +13,7 @@ use sha2::{Digest, Sha256};
 use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT};
 use crate::design::Design;
 use crate::kernel::detected_level;
+use crate::kernel::WorkspaceKernel;
 use crate::optimise::constraints;
 use crate::optimise::objective::{Evaluation, Objective};
 use crate::optimise::solvers::{SolverSettings, CONVERGED};
@@ -26,7 +27,6 @@ use crate::spec::optimise::OptimiseSpec;
 use crate::spec::{DesignSpec, SpecError};
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::WorkspaceKernel;
 use crate::workspace::requirement::Requirement;
 use crate::workspace::summary::summarise;
 

@@ -22,12 +22,12 @@ use thread_local::ThreadLocal;
 use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT, SIGMA_CAP};
 use crate::design::family::{Family, MAX_PARAMETERS};
 use crate::design::{Design, Vec3};
+use crate::kernel::WorkspaceKernel;
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
 use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::WorkspaceKernel;
 use crate::workspace::requirement::Requirement;
 
 /// The scales that make the two terms of J dimensionless.

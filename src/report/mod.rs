@@ -403,7 +403,7 @@ pub struct SingularCounts {
 /// fields where a value is infinite or undefined (singular points).
 pub fn grid_csv(
     grid: &crate::workspace::grid::Grid,
-    points: &[crate::workspace::kernel::PointResult],
+    points: &[crate::kernel::PointResult],
     unit: Unit,
     with_margin: bool,
 ) -> String {

@@ -12,9 +12,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::design::Vec3;
-use crate::kernel::{detected_level, Positions, SimdLevel};
+use crate::kernel::{detected_level, ColumnBuffer, Positions, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::{ColumnBuffer, WorkspaceKernel};
 use crate::workspace::summary::stats;
 
 /// Points evaluated per kernel batch (the scratch columns stay in cache).

@@ -5,8 +5,8 @@
 use rayon::prelude::*;
 
 use crate::design::{Design, Vec3};
+use crate::kernel::WorkspaceKernel;
 use crate::pose::PoseGeometry;
-use crate::workspace::kernel::WorkspaceKernel;
 
 /// Values on an nx x ny grid over [x0, x1] x [y0, y1] at height z, row-major
 /// (index iy * nx + ix). Infinite indices are +inf, undefined margins NaN.

@@ -1,9 +1,9 @@
-//! The workspace layer: grids of poses, tension feasibility, statistics.
+//! The workspace layer: grids of poses, tension feasibility, statistics
+//! (the kernel that evaluates grid rows is [`crate::kernel::WorkspaceKernel`]).
 
 pub mod evaluator;
 pub mod feasibility;
 pub mod grid;
-pub mod kernel;
 pub mod map;
 pub mod profile;
 pub mod requirement;

@@ -7,9 +7,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::design::Vec3;
-use crate::kernel::SimdLevel;
+use crate::kernel::{ColumnBuffer, PointResult, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::{ColumnBuffer, PointResult, WorkspaceKernel};
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]

@@ -10,11 +10,10 @@
 //! (m + dm)(c_iz g -+ (|c_ix| a_x + |c_iy| a_y + |c_iz| a_z)), extremised over
 //! the two payload endpoints.
 
+use super::batch::{detected_level, run_at, BatchOp, Positions, SensitivityKernel, SimdLevel};
+use super::lanes::{Lane, Lanes, V3};
+use super::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::design::Design;
-use crate::kernel::batch::{run_at, BatchOp};
-use crate::kernel::lanes::{Lane, Lanes, V3};
-use crate::kernel::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
-use crate::kernel::{detected_level, Positions, SensitivityKernel, SimdLevel};
 use crate::pose::SingularFlags;
 use crate::workspace::requirement::Requirement;
 
