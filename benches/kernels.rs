@@ -9,7 +9,8 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 use cspr::bench::{bench_points, bench_requirement, reference_design};
 use cspr::design::Vec3;
 use cspr::kernel::{
-    detected_level, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel, WorkspaceKernel,
+    detected_level, BatchIo, Exec, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel,
+    WorkspaceKernel,
 };
 use cspr::pose::evaluate;
 use cspr::workspace::grid::Grid;
@@ -28,16 +29,17 @@ fn kernels(c: &mut Criterion) {
     for (name, design, mid) in [("general", &general, false), ("midpoint", &midpoint, true)] {
         let k = SensitivityKernel::with_form(design, mid);
         g.bench_function(format!("{name}/soa_1_thread"), |b| {
-            b.iter(|| k.eval_soa_serial(black_box(soa.view()), out.columns()))
+            b.iter(|| k.eval_batch(Exec::SERIAL, BatchIo::Soa(black_box(soa.view()), out.columns())))
         });
         g.bench_function(format!("{name}/soa_all_threads"), |b| {
-            b.iter(|| k.eval_soa(black_box(soa.view()), out.columns()))
+            b.iter(|| k.eval_batch(Exec::PARALLEL, BatchIo::Soa(black_box(soa.view()), out.columns())))
         });
         g.bench_function(format!("{name}/aos_1_thread"), |b| {
-            b.iter(|| k.eval_batch_serial(black_box(&points), &mut aos))
+            b.iter(|| k.eval_batch(Exec::SERIAL, BatchIo::Aos(black_box(&points), &mut aos)))
         });
         g.bench_function(format!("{name}/portable_1_thread"), |b| {
-            b.iter(|| k.eval_soa_serial_at(SimdLevel::Portable, black_box(soa.view()), out.columns()))
+            let portable = Exec::serial_at(SimdLevel::Portable);
+            b.iter(|| k.eval_batch(portable, BatchIo::Soa(black_box(soa.view()), out.columns())))
         });
     }
     g.finish();

@@ -7,7 +7,7 @@
 
 use cspr::bench::{bench_points, reference_design};
 use cspr::design::Vec3;
-use cspr::kernel::{PositionBuffer, SensitivityBatch, SensitivityKernel, SimdLevel};
+use cspr::kernel::{BatchIo, Exec, PositionBuffer, SensitivityBatch, SensitivityKernel, SimdLevel};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -33,11 +33,12 @@ fn main() {
     let mut dt = f64::INFINITY;
     for _ in 0..reps {
         let t = std::time::Instant::now();
-        if parallel {
-            k.eval_soa(points.view(), out.columns());
+        let exec = if parallel {
+            Exec::PARALLEL
         } else {
-            k.eval_soa_serial_at(level, points.view(), out.columns());
-        }
+            Exec::serial_at(level)
+        };
+        k.eval_batch(exec, BatchIo::Soa(points.view(), out.columns()));
         dt = dt.min(t.elapsed().as_secs_f64());
     }
     let s: f64 = out.sigma_p.iter().chain(&out.sigma_r).sum();

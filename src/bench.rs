@@ -14,8 +14,8 @@ use crate::design::{Design, Vec3};
 use crate::kernel::batch::{run_at, BatchOp};
 use crate::kernel::WorkspaceKernel;
 use crate::kernel::{
-    detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
-    SimdLevel,
+    detected_level, BatchIo, Exec, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns,
+    SensitivityKernel, SimdLevel,
 };
 use crate::spec::Unit;
 use crate::workspace::feasibility::{ClarabelSolver, ClosedForm, TensionSolver};
@@ -277,21 +277,27 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
     let single = n.min(1 << 20);
     let level = detected_level();
     let head = Positions::new(&soa.x[..single], &soa.y[..single], &soa.z[..single]);
-    let sensitivity = rate(n, || kg.eval_soa(soa.view(), batch.columns()));
-    let sensitivity_1 = rate(single, || kg.eval_soa_serial(head, first(&mut batch, single)));
+    let soa_all = |k: &SensitivityKernel, b: &mut SensitivityBatch| {
+        k.eval_batch(Exec::PARALLEL, BatchIo::Soa(soa.view(), b.columns()))
+    };
+    let soa_head = |k: &SensitivityKernel, exec, b: &mut SensitivityBatch| {
+        k.eval_batch(exec, BatchIo::Soa(head, first(b, single)))
+    };
+    let sensitivity = rate(n, || soa_all(&kg, &mut batch));
+    let sensitivity_1 = rate(single, || soa_head(&kg, Exec::SERIAL, &mut batch));
     let portable_1 = rate(single, || {
-        kg.eval_soa_serial_at(SimdLevel::Portable, head, first(&mut batch, single))
+        soa_head(&kg, Exec::serial_at(SimdLevel::Portable), &mut batch)
     });
     let mut aos = vec![Sensitivity::default(); n];
-    let aos_rate = rate(n, || kg.eval_batch(&points, &mut aos));
-    let midpoint = rate(n, || km.eval_soa(soa.view(), batch.columns()));
-    let midpoint_1 = rate(single, || km.eval_soa_serial(head, first(&mut batch, single)));
+    let aos_rate = rate(n, || kg.eval_batch(Exec::PARALLEL, BatchIo::Aos(&points, &mut aos)));
+    let midpoint = rate(n, || soa_all(&km, &mut batch));
+    let midpoint_1 = rate(single, || soa_head(&km, Exec::SERIAL, &mut batch));
     let small = n.min(1 << 16);
     let hot = Positions::new(&soa.x[..small], &soa.y[..small], &soa.z[..small]);
     let in_cache = |k: &SensitivityKernel, b: &mut SensitivityBatch| {
         rate(16 * small, || {
             for _ in 0..16 {
-                k.eval_soa(hot, first(b, small));
+                k.eval_batch(Exec::PARALLEL, BatchIo::Soa(hot, first(b, small)));
             }
         })
     };

@@ -45,7 +45,7 @@ use std::sync::Mutex;
 use cspr::bench::{bench_points, reference_design};
 use cspr::defaults::Tolerances;
 use cspr::design::{Design, Vec3, PAIRS};
-use cspr::kernel::{detected_level, Sensitivity, SensitivityKernel, SimdLevel};
+use cspr::kernel::{detected_level, BatchIo, Exec, Sensitivity, SensitivityKernel, SimdLevel};
 use cspr::norms::{norm_inf2, norm_inf2_brute_force};
 use cspr::pose::cables::cable_directions;
 use cspr::pose::{
@@ -1089,7 +1089,7 @@ fn check_kernel(k: &SensitivityKernel, d: &Design, pts: &[Vec3], key: &str) -> R
     let mut by_level = Vec::new();
     for level in LEVELS {
         let mut out = vec![Sensitivity::default(); pts.len()];
-        k.eval_batch_serial_at(level, pts, &mut out);
+        k.eval_batch(Exec::serial_at(level), BatchIo::Aos(pts, &mut out));
         for ((a, b), r) in out.iter().zip(&single).zip(&refs) {
             compare_simd(a, b, d, r, k.is_midpoint(), &format!("{key} {level:?}"))?;
         }
@@ -1105,7 +1105,7 @@ fn check_kernel(k: &SensitivityKernel, d: &Design, pts: &[Vec3], key: &str) -> R
     ));
     // the portable level runs the same scalar code as eval: bit for bit
     let mut out = vec![Sensitivity::default(); pts.len()];
-    k.eval_batch_serial_at(SimdLevel::Portable, pts, &mut out);
+    k.eval_batch(Exec::serial_at(SimdLevel::Portable), BatchIo::Aos(pts, &mut out));
     for (i, (a, b)) in out.iter().zip(&single).enumerate() {
         prop_assert!(
             same_bits(a, b),
@@ -1116,15 +1116,15 @@ fn check_kernel(k: &SensitivityKernel, d: &Design, pts: &[Vec3], key: &str) -> R
             b
         );
     }
-    // the serial and parallel entry points are the detected level, bit for bit
-    k.eval_batch_serial(pts, &mut out);
+    // serial and parallel at the best level are the detected level, bit for bit
+    k.eval_batch(Exec::SERIAL, BatchIo::Aos(pts, &mut out));
     for (i, (a, b)) in out.iter().zip(&serial_at_detected).enumerate() {
-        prop_assert!(same_bits(a, b), "eval_batch_serial entry {}: {:?} vs {:?}", i, a, b);
+        prop_assert!(same_bits(a, b), "Exec::SERIAL entry {}: {:?} vs {:?}", i, a, b);
     }
     let mut par = vec![Sensitivity::default(); pts.len()];
-    k.eval_batch(pts, &mut par);
+    k.eval_batch(Exec::PARALLEL, BatchIo::Aos(pts, &mut par));
     for (i, (a, b)) in par.iter().zip(&serial_at_detected).enumerate() {
-        prop_assert!(same_bits(a, b), "eval_batch entry {}: {:?} vs {:?}", i, a, b);
+        prop_assert!(same_bits(a, b), "Exec::PARALLEL entry {}: {:?} vs {:?}", i, a, b);
     }
     Ok(())
 }

@@ -57,6 +57,47 @@ pub fn detected_level() -> SimdLevel {
     })
 }
 
+/// How a batch runs: at which instruction set, and on the calling thread or
+/// across the rayon pool (in chunks of [`CHUNK`] poses). Both kernels take it
+/// ([`SensitivityKernel::eval_batch`], [`crate::kernel::WorkspaceKernel`]);
+/// the pool only splits the batch, so a parallel run gives the serial run's
+/// results at the same level, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Exec {
+    /// the instruction set, downgraded to the best one the CPU has; `None`:
+    /// the best one ([`detected_level`])
+    pub level: Option<SimdLevel>,
+    /// across the rayon pool (false: on the calling thread)
+    pub parallel: bool,
+}
+
+impl Exec {
+    /// The calling thread at the best level (the default).
+    pub const SERIAL: Exec = Exec {
+        level: None,
+        parallel: false,
+    };
+
+    /// The rayon pool at the best level.
+    pub const PARALLEL: Exec = Exec {
+        level: None,
+        parallel: true,
+    };
+
+    /// The calling thread at `level`.
+    pub fn serial_at(level: SimdLevel) -> Self {
+        Exec {
+            level: Some(level),
+            parallel: false,
+        }
+    }
+
+    /// The level asked for (the CPU may downgrade it, see [`run_at`]).
+    pub fn simd_level(self) -> SimdLevel {
+        self.level.unwrap_or_else(detected_level)
+    }
+}
+
 /// Positions in structure-of-arrays layout (the fast input of the batch
 /// path): `x[i], y[i], z[i]` is pose i, design unit. All three the same length.
 #[derive(Debug, Clone, Copy)]
@@ -115,6 +156,17 @@ impl PositionBuffer {
     pub fn view(&self) -> Positions<'_> {
         Positions::new(&self.x, &self.y, &self.z)
     }
+}
+
+/// The poses of a sensitivity batch and where their results go, in either
+/// layout; every output as long as its input.
+#[derive(Debug)]
+pub enum BatchIo<'a> {
+    /// structure of arrays (the fast path)
+    Soa(Positions<'a>, SensitivityColumns<'a>),
+    /// array of structs: transposed in blocks of poses through stack buffers
+    /// (no heap) onto the structure-of-arrays path
+    Aos(&'a [Vec3], &'a mut [Sensitivity]),
 }
 
 /// Where the batch path writes, structure of arrays; every slice as long as
@@ -212,9 +264,10 @@ pub struct SensitivityKernel {
     midpoint: bool,
 }
 
-/// Poses per rayon task: large enough to amortise scheduling, small enough
-/// to balance two to a few dozen threads.
-const CHUNK: usize = 4096;
+/// Poses per rayon task of a parallel batch ([`Exec::parallel`]): large
+/// enough to amortise scheduling, small enough to balance two to a few dozen
+/// threads.
+pub const CHUNK: usize = 4096;
 
 /// Poses per stack buffer when the array-of-structs API transposes.
 const AOS_BLOCK: usize = 256;
@@ -282,22 +335,34 @@ impl SensitivityKernel {
         }
     }
 
-    /// Structure-of-arrays batch on the calling thread at a chosen level
-    /// (downgraded to one the CPU has). The fast path.
-    pub fn eval_soa_serial_at(&self, level: SimdLevel, pos: Positions<'_>, out: SensitivityColumns<'_>) {
+    /// A batch of poses in either layout, run as `exec` says: at its level
+    /// (downgraded to one the CPU has), on the calling thread or across the
+    /// rayon pool. Panics when an output's length is not its input's.
+    pub fn eval_batch(&self, exec: Exec, io: BatchIo<'_>) {
+        let level = exec.simd_level();
+        match io {
+            BatchIo::Soa(pos, out) if exec.parallel => self.soa_parallel(level, pos, out),
+            BatchIo::Soa(pos, out) => self.soa(level, pos, out),
+            BatchIo::Aos(points, out) if exec.parallel => {
+                assert_eq!(points.len(), out.len(), "points and output must have the same length");
+                points
+                    .par_chunks(CHUNK)
+                    .zip(out.par_chunks_mut(CHUNK))
+                    .for_each(|(p, o)| self.aos(level, p, o));
+            }
+            BatchIo::Aos(points, out) => self.aos(level, points, out),
+        }
+    }
+
+    /// Structure of arrays on the calling thread: the register loop.
+    fn soa(&self, level: SimdLevel, pos: Positions<'_>, out: SensitivityColumns<'_>) {
         out.check(pos.len());
         run_at(level, SoaOp { kernel: self, pos, out })
     }
 
-    /// Structure-of-arrays batch on the calling thread, best level.
-    pub fn eval_soa_serial(&self, pos: Positions<'_>, out: SensitivityColumns<'_>) {
-        self.eval_soa_serial_at(detected_level(), pos, out)
-    }
-
-    /// Structure-of-arrays batch across the rayon pool, best level.
-    pub fn eval_soa(&self, pos: Positions<'_>, out: SensitivityColumns<'_>) {
+    /// Structure of arrays across the rayon pool, in chunks of [`CHUNK`].
+    fn soa_parallel(&self, level: SimdLevel, pos: Positions<'_>, out: SensitivityColumns<'_>) {
         out.check(pos.len());
-        let level = detected_level();
         (
             pos.x.par_chunks(CHUNK),
             pos.y.par_chunks(CHUNK),
@@ -313,14 +378,13 @@ impl SensitivityKernel {
                     sigma_r,
                     singular,
                 };
-                self.eval_soa_serial_at(level, Positions { x, y, z }, cols)
+                self.soa(level, Positions { x, y, z }, cols)
             });
     }
 
-    /// Array-of-structs batch on the calling thread at a chosen level:
-    /// transposes blocks of poses through stack buffers (no heap) and runs
-    /// the structure-of-arrays path.
-    pub fn eval_batch_serial_at(&self, level: SimdLevel, points: &[Vec3], out: &mut [Sensitivity]) {
+    /// Array of structs on the calling thread: transposes blocks of poses
+    /// through stack buffers (no heap) and runs the structure-of-arrays path.
+    fn aos(&self, level: SimdLevel, points: &[Vec3], out: &mut [Sensitivity]) {
         assert_eq!(points.len(), out.len(), "points and output must have the same length");
         let mut c = [[0.0f64; AOS_BLOCK]; 5];
         let mut flags = [SingularFlags::default(); AOS_BLOCK];
@@ -338,7 +402,7 @@ impl SensitivityKernel {
                 sigma_r: &mut sr[..n],
                 singular: &mut flags[..n],
             };
-            self.eval_soa_serial_at(level, pos, cols);
+            self.soa(level, pos, cols);
             for (i, r) in o.iter_mut().enumerate() {
                 *r = Sensitivity {
                     sigma_p: sp[i],
@@ -347,21 +411,6 @@ impl SensitivityKernel {
                 };
             }
         }
-    }
-
-    /// Array-of-structs batch on the calling thread, best level.
-    pub fn eval_batch_serial(&self, points: &[Vec3], out: &mut [Sensitivity]) {
-        self.eval_batch_serial_at(detected_level(), points, out)
-    }
-
-    /// Array-of-structs batch across the rayon pool, best level.
-    pub fn eval_batch(&self, points: &[Vec3], out: &mut [Sensitivity]) {
-        assert_eq!(points.len(), out.len(), "points and output must have the same length");
-        let level = detected_level();
-        points
-            .par_chunks(CHUNK)
-            .zip(out.par_chunks_mut(CHUNK))
-            .for_each(|(p, o)| self.eval_batch_serial_at(level, p, o));
     }
 }
 
@@ -512,7 +561,7 @@ mod tests {
         let mut singular = 0;
         for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
             let mut out = vec![Sensitivity::default(); points.len() - 3];
-            kernel.eval_batch_serial_at(level, &points[3..], &mut out);
+            kernel.eval_batch(Exec::serial_at(level), BatchIo::Aos(&points[3..], &mut out));
             for (p, s) in points[3..].iter().zip(&out) {
                 let r = evaluate(design, p);
                 assert_eq!(s.singular, r.singular, "{level:?} {p:?}");
@@ -569,7 +618,7 @@ mod tests {
                 let mut far_regular = 0;
                 for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
                     let mut out = vec![Sensitivity::default(); points.len()];
-                    k.eval_batch_serial_at(level, &points, &mut out);
+                    k.eval_batch(Exec::serial_at(level), BatchIo::Aos(&points, &mut out));
                     for (p, s) in points.iter().zip(&out) {
                         let r = evaluate(&d, p);
                         let n = p.norm() / d.scale();
@@ -595,6 +644,76 @@ mod tests {
                 // the poses ~40 and ~110 sizes away are regular, and checked at every level
                 assert_eq!(far_regular, 2 * 3, "{f:e}");
             }
+        }
+    }
+
+    /// The one batch entry gives the same results for every execution
+    /// option on the same poses: at each SIMD level, serial and parallel,
+    /// structure of arrays and array of structs agree bit for bit (the pool
+    /// and the transposition only move poses around); `level: None` is the
+    /// detected level; and every level agrees with the portable one to
+    /// rounding, singularity flags exactly. More poses than two parallel
+    /// chunks, neither a whole number of registers nor of transposition
+    /// blocks, singular poses among them.
+    #[test]
+    fn every_execution_option_gives_the_same_results() {
+        let general = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let midpoint = reference_design(Vec3::zeros());
+        let kernels = [
+            (&general, SensitivityKernel::new(&general)),
+            (&midpoint, SensitivityKernel::new(&midpoint)),
+            (&midpoint, SensitivityKernel::with_form(&midpoint, false)),
+        ];
+        let bits = |s: &Sensitivity| (s.sigma_p.to_bits(), s.sigma_r.to_bits(), s.singular);
+        for (design, k) in kernels {
+            let mut points = bench_points(2 * CHUNK + 37);
+            let s = design.a_star();
+            // on plane Pi, and at an exit point of a pair
+            points[5] = (s[0] + s[1] + s[2]) / 3.0;
+            points[CHUNK + 1] = s[1];
+            points[2 * CHUNK + 36] = 0.3 * s[0] + 0.7 * s[2];
+            let soa = PositionBuffer::from_points(&points);
+            let n = points.len();
+            let run = |exec: Exec, aos: bool| -> Vec<Sensitivity> {
+                if aos {
+                    let mut out = vec![Sensitivity::default(); n];
+                    k.eval_batch(exec, BatchIo::Aos(&points, &mut out));
+                    out
+                } else {
+                    let mut out = SensitivityBatch::with_len(n);
+                    k.eval_batch(exec, BatchIo::Soa(soa.view(), out.columns()));
+                    (0..n).map(|i| out.get(i)).collect()
+                }
+            };
+            let portable = run(Exec::serial_at(SimdLevel::Portable), false);
+            let singular = portable.iter().filter(|s| s.singular.any()).count();
+            assert!(singular >= 3, "the singular poses are exercised ({singular})");
+            for level in [
+                Some(SimdLevel::Avx512),
+                Some(SimdLevel::Avx2),
+                Some(SimdLevel::Portable),
+                None,
+            ] {
+                let serial = run(Exec { level, parallel: false }, false);
+                for parallel in [false, true] {
+                    for aos in [false, true] {
+                        let got = run(Exec { level, parallel }, aos);
+                        for (i, (a, b)) in got.iter().zip(&serial).enumerate() {
+                            assert_eq!(bits(a), bits(b), "{level:?} parallel {parallel} aos {aos}, pose {i}");
+                        }
+                    }
+                }
+                for (i, (a, b)) in serial.iter().zip(&portable).enumerate() {
+                    assert_eq!(a.singular, b.singular, "{level:?} pose {i}");
+                    assert!(
+                        same(a.sigma_p, b.sigma_p) && same(a.sigma_r, b.sigma_r),
+                        "{level:?} pose {i}: {a:?} vs portable {b:?}"
+                    );
+                }
+            }
+            let detected = run(Exec::serial_at(detected_level()), false);
+            let best = run(Exec::SERIAL, false);
+            assert!(detected.iter().zip(&best).all(|(a, b)| bits(a) == bits(b)));
         }
     }
 

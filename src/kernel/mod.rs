@@ -10,7 +10,7 @@ pub mod sensitivity;
 pub mod workspace;
 
 pub use batch::{
-    detected_level, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns, SensitivityKernel,
-    SimdLevel,
+    detected_level, BatchIo, Exec, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns,
+    SensitivityKernel, SimdLevel,
 };
-pub use workspace::{ColumnBuffer, Columns, PointResult, WorkspaceKernel};
+pub use workspace::{ColumnBuffer, Columns, PointResult, Points, WorkspaceKernel};

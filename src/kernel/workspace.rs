@@ -10,7 +10,9 @@
 //! (m + dm)(c_iz g -+ (|c_ix| a_x + |c_iy| a_y + |c_iz| a_z)), extremised over
 //! the two payload endpoints.
 
-use super::batch::{detected_level, run_at, BatchOp, Positions, SensitivityKernel, SimdLevel};
+use rayon::prelude::*;
+
+use super::batch::{run_at, BatchOp, Exec, Positions, SensitivityKernel, CHUNK};
 use super::lanes::{Lane, Lanes, V3};
 use super::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::design::Design;
@@ -90,6 +92,33 @@ impl<'a> Columns<'a> {
             self.det_m_sup,
             self.pi_a_ratio,
         ]
+    }
+
+    /// The first `mid` points' columns and the rest's.
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let [a, b, c, d, e, f, g, h] = self.into_array().map(|col| col.split_at_mut(mid));
+        (
+            Columns {
+                sigma_p: a.0,
+                sigma_r: b.0,
+                actuation: c.0,
+                constraint: d.0,
+                min_tension: e.0,
+                margin: f.0,
+                det_m_sup: g.0,
+                pi_a_ratio: h.0,
+            },
+            Columns {
+                sigma_p: a.1,
+                sigma_r: b.1,
+                actuation: c.1,
+                constraint: d.1,
+                min_tension: e.1,
+                margin: f.1,
+                det_m_sup: g.1,
+                pi_a_ratio: h.1,
+            },
+        )
     }
 
     fn check(&self, n: usize) {
@@ -262,51 +291,98 @@ impl WorkspaceKernel {
         }
     }
 
-    /// A row of points `(xs[i], y, z)` at the best SIMD level.
-    pub fn eval_row(&self, xs: &[f64], y: f64, z: f64, out: Columns<'_>) {
-        self.eval_row_at(detected_level(), xs, y, z, out)
-    }
-
-    /// A row of points at a chosen level (downgraded to one the CPU has).
-    pub fn eval_row_at(&self, level: SimdLevel, xs: &[f64], y: f64, z: f64, out: Columns<'_>) {
-        out.check(xs.len());
-        run_at(
-            level,
-            PointsOp {
-                kernel: self,
-                input: Input::Row { xs, y, z },
-                out,
-            },
-        )
-    }
-
-    /// Points in structure-of-arrays layout, on the calling thread, at a
-    /// chosen level (downgraded to one the CPU has). The serial path of the
-    /// optimiser's task evaluator: parallelism goes across designs.
-    pub fn eval_points_at(&self, level: SimdLevel, pos: Positions<'_>, out: Columns<'_>) {
-        out.check(pos.len());
-        run_at(
-            level,
-            PointsOp {
-                kernel: self,
-                input: Input::Points(pos),
-                out,
-            },
-        )
+    /// A batch of points, run as `exec` says: at its level (downgraded to
+    /// one the CPU has), on the calling thread or across the rayon pool. The
+    /// summaries run one grid row per call on the calling thread (rows in
+    /// parallel), the optimiser's task evaluator lists of points (designs in
+    /// parallel). Panics when a column's length is not the batch's.
+    pub fn eval_batch(&self, exec: Exec, points: Points<'_>, out: Columns<'_>) {
+        out.check(points.len());
+        let level = exec.simd_level();
+        if !exec.parallel {
+            return run_at(
+                level,
+                PointsOp {
+                    kernel: self,
+                    input: points,
+                    out,
+                },
+            );
+        }
+        let (mut points, mut out) = (points, out);
+        let mut chunks = Vec::with_capacity(points.len().div_ceil(CHUNK));
+        while points.len() > CHUNK {
+            let (p, rest) = points.split_at(CHUNK);
+            let (o, rest_out) = out.split_at(CHUNK);
+            chunks.push((p, o));
+            (points, out) = (rest, rest_out);
+        }
+        chunks.push((points, out));
+        chunks.into_par_iter().for_each(|(input, out)| {
+            run_at(
+                level,
+                PointsOp {
+                    kernel: self,
+                    input,
+                    out,
+                },
+            )
+        });
     }
 }
 
-/// What a batch runs over: a grid row (x varying, y and z fixed) or a list
-/// of positions.
-#[derive(Clone, Copy)]
-enum Input<'a> {
-    Row { xs: &'a [f64], y: f64, z: f64 },
-    Points(Positions<'a>),
+/// The points of a workspace batch: a grid row (x varying, y and z fixed) or
+/// a list of positions.
+#[derive(Debug, Clone, Copy)]
+pub enum Points<'a> {
+    /// the points `(xs[i], y, z)`
+    Row {
+        /// x of each point
+        xs: &'a [f64],
+        /// y of every point
+        y: f64,
+        /// z of every point
+        z: f64,
+    },
+    /// positions in structure-of-arrays layout
+    List(Positions<'a>),
+}
+
+impl Points<'_> {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        match self {
+            Points::Row { xs, .. } => xs.len(),
+            Points::List(p) => p.len(),
+        }
+    }
+
+    /// True when there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The first `mid` points and the rest.
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        match self {
+            Points::Row { xs, y, z } => {
+                let (a, b) = xs.split_at(mid);
+                (Points::Row { xs: a, y, z }, Points::Row { xs: b, y, z })
+            }
+            Points::List(p) => {
+                let ((x0, x1), (y0, y1), (z0, z1)) = (p.x.split_at(mid), p.y.split_at(mid), p.z.split_at(mid));
+                (
+                    Points::List(Positions { x: x0, y: y0, z: z0 }),
+                    Points::List(Positions { x: x1, y: y1, z: z1 }),
+                )
+            }
+        }
+    }
 }
 
 struct PointsOp<'a> {
     kernel: &'a WorkspaceKernel,
-    input: Input<'a>,
+    input: Points<'a>,
     out: Columns<'a>,
 }
 
@@ -315,8 +391,8 @@ impl BatchOp for PointsOp<'_> {
         let mut o = self.out.into_array();
         for i in 0..o[0].len() {
             let p = match self.input {
-                Input::Row { xs, y, z } => V3 { x: xs[i], y, z },
-                Input::Points(pos) => V3 {
+                Points::Row { xs, y, z } => V3 { x: xs[i], y, z },
+                Points::List(pos) => V3 {
                     x: pos.x[i],
                     y: pos.y[i],
                     z: pos.z[i],
@@ -357,7 +433,7 @@ impl pulp::WithSimd for PointsOp<'_> {
         let lanes = |v| Lanes { simd, v };
         // the tail point (partial register), if any
         let tail = match self.input {
-            Input::Row { xs, y, z } => {
+            Points::Row { xs, y, z } => {
                 let (xh, xt) = S::as_simd_f64s(xs);
                 let (y, z) = (lanes(simd.splat_f64s(y)), lanes(simd.splat_f64s(z)));
                 for (r, &x) in xh.iter().enumerate() {
@@ -370,7 +446,7 @@ impl pulp::WithSimd for PointsOp<'_> {
                     z,
                 })
             }
-            Input::Points(pos) => {
+            Points::List(pos) => {
                 let (xh, xt) = S::as_simd_f64s(pos.x);
                 let (yh, yt) = S::as_simd_f64s(pos.y);
                 let (zh, zt) = S::as_simd_f64s(pos.z);
@@ -404,6 +480,7 @@ mod tests {
     use super::*;
     use crate::bench::reference_design;
     use crate::design::Vec3;
+    use crate::kernel::SimdLevel;
     use crate::pose::evaluate;
     use crate::workspace::requirement::TensionLimits;
 
@@ -417,6 +494,105 @@ mod tests {
             }
         }
         t
+    }
+
+    /// Every field of a point, bit for bit (NaN included).
+    fn bits(p: &PointResult) -> ([u64; 6], SingularFlags) {
+        let f = [p.sigma_p, p.sigma_r, p.min_tension, p.margin, p.det_m_sup, p.pi_a_ratio];
+        (f.map(f64::to_bits), p.singular)
+    }
+
+    /// The one batch entry gives the same results for every execution
+    /// option on the same points: at each SIMD level, serial and parallel, a
+    /// grid row and the same points as a list agree bit for bit (the pool
+    /// only splits the batch); `level: None` is the detected level; every
+    /// level agrees with the portable one to rounding, singularity flags
+    /// exactly. Rows longer than two parallel chunks, not a whole number of
+    /// registers: one below plane Pi (regular), one in it (singular), and a
+    /// slanted line through it as a list.
+    #[test]
+    fn every_execution_option_gives_the_same_results() {
+        use crate::kernel::batch::CHUNK;
+        use crate::kernel::detected_level;
+        let d = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let mut req = Requirement::static_equilibrium(&d);
+        req.limits = TensionLimits { min: 0.5, max: 25.0 };
+        req.wrench.payload = [0.0, 2.0];
+        req.wrench.acceleration = [0.5, 0.4, 1.0];
+        let k = WorkspaceKernel::new(&d, &req);
+        let n = 2 * CHUNK + 37;
+        let z_pi = d.a_star()[0].z;
+        let xs: Vec<f64> = (0..n).map(|i| -0.9 + 1.8 * i as f64 / (n - 1) as f64).collect();
+        let ys: Vec<f64> = xs.iter().map(|x| 0.1 - 0.2 * x).collect();
+        let zs: Vec<f64> = xs.iter().map(|x| z_pi + 0.05 - 0.5 * (x + 0.9)).collect();
+        for (y, z) in [(0.1, -0.8), (-0.2, z_pi)] {
+            let list_ys = vec![y; n];
+            let list_zs = vec![z; n];
+            let inputs = [
+                (Points::Row { xs: &xs, y, z }, "row"),
+                (
+                    Points::List(Positions::new(&xs, &list_ys, &list_zs)),
+                    "the row as a list",
+                ),
+            ];
+            let run = |exec: Exec, points: Points<'_>| -> Vec<PointResult> {
+                let mut buf = ColumnBuffer::with_len(points.len());
+                k.eval_batch(exec, points, buf.columns(points.len()));
+                (0..points.len()).map(|i| buf.point(i)).collect()
+            };
+            let portable = run(Exec::serial_at(SimdLevel::Portable), inputs[0].0);
+            let slanted = Points::List(Positions::new(&xs, &ys, &zs));
+            let slanted_portable = run(Exec::serial_at(SimdLevel::Portable), slanted);
+            for level in [
+                Some(SimdLevel::Avx512),
+                Some(SimdLevel::Avx2),
+                Some(SimdLevel::Portable),
+                None,
+            ] {
+                let serial = run(Exec { level, parallel: false }, inputs[0].0);
+                for (points, what) in inputs {
+                    for parallel in [false, true] {
+                        let got = run(Exec { level, parallel }, points);
+                        for (i, (a, b)) in got.iter().zip(&serial).enumerate() {
+                            assert_eq!(bits(a), bits(b), "{level:?} parallel {parallel} {what}, point {i}");
+                        }
+                    }
+                }
+                let slanted_serial = run(Exec { level, parallel: false }, slanted);
+                let slanted_parallel = run(Exec { level, parallel: true }, slanted);
+                assert!(slanted_serial
+                    .iter()
+                    .zip(&slanted_parallel)
+                    .all(|(a, b)| bits(a) == bits(b)));
+                for (a, b) in serial
+                    .iter()
+                    .zip(&portable)
+                    .chain(slanted_serial.iter().zip(&slanted_portable))
+                {
+                    assert_eq!(a.singular, b.singular, "{level:?}");
+                    let close = |u: f64, v: f64| u == v || (u - v).abs() <= 1e-9 * (1.0 + v.abs());
+                    assert!(
+                        close(a.sigma_p, b.sigma_p) && close(a.sigma_r, b.sigma_r),
+                        "{level:?} {a:?} {b:?}"
+                    );
+                    if !a.singular.any() {
+                        assert!(
+                            close(a.min_tension, b.min_tension) && close(a.margin, b.margin),
+                            "{a:?} {b:?}"
+                        );
+                    }
+                }
+            }
+            let best = run(Exec::SERIAL, inputs[0].0);
+            let detected = run(Exec::serial_at(detected_level()), inputs[0].0);
+            assert!(best.iter().zip(&detected).all(|(a, b)| bits(a) == bits(b)));
+            let singular = portable
+                .iter()
+                .chain(&slanted_portable)
+                .filter(|p| p.singular.any())
+                .count();
+            assert!(singular > 0 && singular < 2 * n, "{singular} singular points");
+        }
     }
 
     #[test]
@@ -434,11 +610,13 @@ mod tests {
             for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
                 for z in [-0.2, -0.6, -1.3] {
                     let mut buf = ColumnBuffer::with_len(xs.len());
-                    k.eval_row_at(level, &xs, 0.1, z, buf.columns(xs.len()));
+                    let row = Points::Row { xs: &xs, y: 0.1, z };
+                    k.eval_batch(Exec::serial_at(level), row, buf.columns(xs.len()));
                     // the same points as a list of positions
                     let (ys, zs) = (vec![0.1; xs.len()], vec![z; xs.len()]);
                     let mut listed = ColumnBuffer::with_len(xs.len());
-                    k.eval_points_at(level, Positions::new(&xs, &ys, &zs), listed.columns(xs.len()));
+                    let list = Points::List(Positions::new(&xs, &ys, &zs));
+                    k.eval_batch(Exec::serial_at(level), list, listed.columns(xs.len()));
                     let cols = &buf.cols;
                     for (i, &x) in xs.iter().enumerate() {
                         let r = evaluate(&d, &Vec3::new(x, 0.1, z));

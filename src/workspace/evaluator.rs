@@ -12,7 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::design::Vec3;
-use crate::kernel::{detected_level, ColumnBuffer, Positions, SimdLevel, WorkspaceKernel};
+use crate::kernel::{detected_level, ColumnBuffer, Exec, Points, Positions, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
 use crate::workspace::summary::stats;
 
@@ -209,7 +209,11 @@ impl TaskGrid {
             let len = BATCH.min(n - start);
             let end = start + len;
             let pos = Positions::new(&self.x[start..end], &self.y[start..end], &self.z[start..end]);
-            kernel.eval_points_at(self.level, pos, scratch.cols.columns(len));
+            kernel.eval_batch(
+                Exec::serial_at(self.level),
+                Points::List(pos),
+                scratch.cols.columns(len),
+            );
             for i in 0..len {
                 let r = scratch.cols.point(i);
                 let sp = r.sigma_p.min(c.cap_sigma_p);
@@ -279,7 +283,7 @@ impl TaskGrid {
         let n = self.len();
         let mut cols = ColumnBuffer::with_len(n);
         let pos = Positions::new(&self.x, &self.y, &self.z);
-        kernel.eval_points_at(self.level, pos, cols.columns(n));
+        kernel.eval_batch(Exec::serial_at(self.level), Points::List(pos), cols.columns(n));
         let (mut vp, mut vr) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for i in 0..n {
             let r = cols.point(i);

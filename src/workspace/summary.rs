@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::design::Vec3;
-use crate::kernel::{ColumnBuffer, PointResult, SimdLevel, WorkspaceKernel};
+use crate::kernel::{ColumnBuffer, Exec, PointResult, Points, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
@@ -209,7 +209,7 @@ impl Scratch {
     ) {
         let (nx, ny) = (grid.n[0], grid.n[1]);
         let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
-        kernel.eval_row_at(level, xs, y, z, self.cols.columns(nx));
+        kernel.eval_batch(Exec::serial_at(level), Points::Row { xs, y, z }, self.cols.columns(nx));
         for (ix, d) in dst.iter_mut().enumerate() {
             *d = self.cols.point(ix);
             if let (Some(f), false) = (margin_override, d.singular.any()) {
