@@ -58,10 +58,10 @@ pub fn detected_level() -> SimdLevel {
 }
 
 /// How a batch runs: at which instruction set, and on the calling thread or
-/// across the rayon pool (in chunks of [`CHUNK`] poses). Both kernels take it
-/// ([`SensitivityKernel::eval_batch`], [`crate::kernel::WorkspaceKernel`]);
-/// the pool only splits the batch, so a parallel run gives the serial run's
-/// results at the same level, bit for bit.
+/// across the rayon pool (in chunks of 4096 poses). Both kernels take it
+/// ([`SensitivityKernel::eval_batch`], and the workspace kernel inside the
+/// crate); the pool only splits the batch, so a parallel run gives the serial
+/// run's results at the same level, bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Exec {
     /// the instruction set, downgraded to the best one the CPU has; `None`:
@@ -92,7 +92,7 @@ impl Exec {
         }
     }
 
-    /// The level asked for (the CPU may downgrade it, see [`run_at`]).
+    /// The level asked for (run on the best level the CPU has at or below it).
     pub fn simd_level(self) -> SimdLevel {
         self.level.unwrap_or_else(detected_level)
     }
@@ -232,13 +232,13 @@ impl SensitivityBatch {
 
 /// A batch operation that runs at any SIMD level: pulp's [`pulp::WithSimd`]
 /// for the vector levels, and a plain-f64 loop for the portable one.
-pub trait BatchOp: pulp::WithSimd<Output = ()> {
+pub(crate) trait BatchOp: pulp::WithSimd<Output = ()> {
     /// The portable path (one pose at a time in f64).
     fn run_portable(self);
 }
 
 /// Run `op` at `level`, downgraded to the best level this CPU has.
-pub fn run_at<Op: BatchOp>(level: SimdLevel, op: Op) {
+pub(crate) fn run_at<Op: BatchOp>(level: SimdLevel, op: Op) {
     #[cfg(target_arch = "x86_64")]
     {
         if level == SimdLevel::Avx512 {
@@ -267,7 +267,7 @@ pub struct SensitivityKernel {
 /// Poses per rayon task of a parallel batch ([`Exec::parallel`]): large
 /// enough to amortise scheduling, small enough to balance two to a few dozen
 /// threads.
-pub const CHUNK: usize = 4096;
+pub(crate) const CHUNK: usize = 4096;
 
 /// Poses per stack buffer when the array-of-structs API transposes.
 const AOS_BLOCK: usize = 256;
@@ -316,7 +316,7 @@ impl SensitivityKernel {
     }
 
     /// The per-design constants (for kernels built on this one).
-    pub fn consts(&self) -> &KernelDesign {
+    pub(crate) fn consts(&self) -> &KernelDesign {
         &self.consts
     }
 

@@ -11,7 +11,7 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Arithmetic the kernels need, for one lane (`f64`) or several (`Lanes`).
-pub trait Lane:
+pub(crate) trait Lane:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
     /// All lanes set to `v` (same instruction set as `self`).
@@ -93,7 +93,7 @@ impl Lane for f64 {
 
 /// A SIMD register of f64 lanes with its instruction-set token.
 #[derive(Clone, Copy)]
-pub struct Lanes<S: pulp::Simd> {
+pub(crate) struct Lanes<S: pulp::Simd> {
     /// the instruction-set token (zero-sized)
     pub simd: S,
     /// the register
@@ -199,7 +199,7 @@ impl<S: pulp::Simd> Lane for Lanes<S> {
 /// dependency chains interleave instruction by instruction and the long
 /// square-root and division latencies overlap.
 #[derive(Clone, Copy)]
-pub struct Lanes2<S: pulp::Simd> {
+pub(crate) struct Lanes2<S: pulp::Simd> {
     /// the instruction-set token (zero-sized)
     pub simd: S,
     /// the registers
@@ -366,7 +366,7 @@ fn refine_rsqrt<T: Lane>(x: T, y: T) -> T {
 
 /// A 3-vector of lanes.
 #[derive(Debug, Clone, Copy)]
-pub struct V3<T> {
+pub(crate) struct V3<T> {
     /// x
     pub x: T,
     /// y

@@ -31,7 +31,7 @@ use super::lanes::{Lane, V3};
 /// unit or the size of the robot, and f64's range holds out to ~1e25 design
 /// sizes.
 #[derive(Debug, Clone, Copy)]
-pub struct KernelDesign {
+pub(crate) struct KernelDesign {
     /// 1 / design size (a power of two), per design unit.
     pub inv_size: f64,
     /// A*_k (pair exit points), design sizes.
@@ -56,7 +56,7 @@ pub struct KernelDesign {
 /// Kernel output for a lane-set: sigmas are +inf where infinite; `actuation`
 /// and `constraint` are <= 0 where that singularity holds.
 #[derive(Debug, Clone, Copy)]
-pub struct KernelOut<T> {
+pub(crate) struct KernelOut<T> {
     /// sigma_p = |J_p|_(inf,2), dimensionless
     pub sigma_p: T,
     /// sigma_r = |J_r|_(inf,2), rad per design unit
@@ -102,7 +102,7 @@ fn clearances<T: Lane>(k: &KernelDesign, det_l: T, pi_a: T, rho3: T, short: T) -
 /// n = |u1|^2 + |u2|^2 + |u3|^2, a = u1.u2, b = u1.u3, c = u2.u3:
 /// with s2 = +1 the best is a + |b + c|, with s2 = -1 it is -a + |b - c|.
 #[inline(always)]
-pub fn max_signed_sum_sq<T: Lane>(n: T, a: T, b: T, c: T) -> T {
+pub(crate) fn max_signed_sum_sq<T: Lane>(n: T, a: T, b: T, c: T) -> T {
     n.splat_like(2.0)
         .mul_add((a + (b + c).abs()).max(-a + (b - c).abs()), n)
 }
@@ -205,7 +205,7 @@ fn sigma_r_from<T: Lane>(v: &[V3<T>; 3]) -> T {
 /// eqs. (8)-(10) rearranged (the reference path evaluates those literally)
 /// with two 3 x 3 adjugates and no 6 x 6 algebra.
 #[inline(always)]
-pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
+pub(crate) fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     general_with_columns(k, p).0
 }
 
@@ -214,7 +214,7 @@ pub fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
 /// (so c_i + c_j = scale same_k, c_j - c_i = scale opposite_k). Meaningless
 /// where the pose is singular.
 #[derive(Debug, Clone, Copy)]
-pub struct PairColumns<T> {
+pub(crate) struct PairColumns<T> {
     /// the equal-signs candidate of each pair, unscaled
     pub same: [V3<T>; 3],
     /// the opposite-signs candidate of each pair, unscaled
@@ -226,7 +226,7 @@ pub struct PairColumns<T> {
 /// [`general`] together with the columns of J_p (for tensions, eq. 2 with
 /// J = M^-T: tau = J_p^T f for a zero-moment wrench).
 #[inline(always)]
-pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
+pub(crate) fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l); // adj(L) rows, det L
                                     // D~ = [d_k x l_k] and its adjugate
@@ -320,13 +320,13 @@ pub fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T
 /// sigma_p = |M_sup^-T|_(inf,2) and sigma_r = |A'^-T|_(inf,2) of a midpoint
 /// design (eqs. 15, 17, 18), unnormalised.
 #[inline(always)]
-pub fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
+pub(crate) fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
     midpoint_with_columns(k, p).0
 }
 
 /// [`midpoint`] together with the columns of J_p = M_sup^-T S / 2 (15a).
 #[inline(always)]
-pub fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
+pub(crate) fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l);
     let h = [lam[0].scale(rho[0]), lam[1].scale(rho[1]), lam[2].scale(rho[2])];

@@ -56,7 +56,7 @@ pub struct PointResult {
 
 /// Output columns of a batch of points (a grid row or a list of positions),
 /// one slice per quantity, all as long as the batch.
-pub struct Columns<'a> {
+pub(crate) struct Columns<'a> {
     /// sigma_p per point
     pub sigma_p: &'a mut [f64],
     /// sigma_r per point
@@ -142,7 +142,7 @@ impl<'a> Columns<'a> {
 /// Owned output columns for batches of up to `len` points, allocated once
 /// and reused (per thread) across batches and designs.
 #[derive(Debug, Clone, Default)]
-pub struct ColumnBuffer {
+pub(crate) struct ColumnBuffer {
     cols: [Vec<f64>; OUTPUTS],
 }
 
@@ -157,11 +157,6 @@ impl ColumnBuffer {
     /// Points it holds.
     pub fn len(&self) -> usize {
         self.cols[0].len()
-    }
-
-    /// True when it holds no point.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// The first `n` entries of every column, for the kernel to write.
@@ -275,7 +270,7 @@ impl WorkspaceKernel {
     }
 
     /// One point, scalar arithmetic.
-    pub fn eval(&self, x: f64, y: f64, z: f64) -> PointResult {
+    pub(crate) fn eval(&self, x: f64, y: f64, z: f64) -> PointResult {
         let r = self.lanes(V3 { x, y, z });
         PointResult {
             sigma_p: r[0],
@@ -296,7 +291,7 @@ impl WorkspaceKernel {
     /// summaries run one grid row per call on the calling thread (rows in
     /// parallel), the optimiser's task evaluator lists of points (designs in
     /// parallel). Panics when a column's length is not the batch's.
-    pub fn eval_batch(&self, exec: Exec, points: Points<'_>, out: Columns<'_>) {
+    pub(crate) fn eval_batch(&self, exec: Exec, points: Points<'_>, out: Columns<'_>) {
         out.check(points.len());
         let level = exec.simd_level();
         if !exec.parallel {
@@ -334,7 +329,7 @@ impl WorkspaceKernel {
 /// The points of a workspace batch: a grid row (x varying, y and z fixed) or
 /// a list of positions.
 #[derive(Debug, Clone, Copy)]
-pub enum Points<'a> {
+pub(crate) enum Points<'a> {
     /// the points `(xs[i], y, z)`
     Row {
         /// x of each point
@@ -355,11 +350,6 @@ impl Points<'_> {
             Points::Row { xs, .. } => xs.len(),
             Points::List(p) => p.len(),
         }
-    }
-
-    /// True when there are no points.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// The first `mid` points and the rest.
