@@ -121,3 +121,36 @@ impl Requirement {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::reference_design;
+    use crate::design::Vec3;
+
+    #[test]
+    fn vertex_counts() {
+        let design = reference_design(Vec3::zeros());
+        let set = WrenchSet {
+            mass: design.mass(),
+            gravity: design.gravity(),
+            payload: [0.0, 2.0],
+            acceleration: [2.0, 2.0, 3.0],
+        };
+        let forces = set.vertex_forces();
+        assert_eq!(forces.len(), 16);
+        for (i, a) in forces.iter().enumerate() {
+            for b in &forces[i + 1..] {
+                assert!((a - b).norm() > 1e-9, "duplicate vertex {a:?}");
+            }
+        }
+        let g = WrenchSet::gravity_only(design.mass(), design.gravity());
+        let forces = g.vertex_forces();
+        assert_eq!(forces.len(), 1);
+        assert_eq!(forces[0], Vector3::new(0.0, 0.0, design.weight()));
+        assert_eq!(
+            g.vertex_wrenches()[0],
+            Vector6::new(0.0, 0.0, design.weight(), 0.0, 0.0, 0.0)
+        );
+    }
+}
