@@ -21,7 +21,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let kernel = SensitivityKernel::new(&design); // per-design constants
     let mut out = SensitivityBatch::with_len(xs.len());
-    kernel.eval_soa(Positions::new(&xs, &ys, &zs), out.columns());
+    kernel.eval_batch(
+        Exec::PARALLEL,
+        BatchIo::Soa(Positions::new(&xs, &ys, &zs), out.columns()),
+    );
     println!("sigma_r = {:?} rad/mm", out.sigma_r);
 
     // the optimiser's objective, for your own search or a parameter study

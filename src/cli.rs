@@ -398,13 +398,14 @@ fn file<'a>(flag: &'a str, path: &'a Path) -> crate::io::Output<'a> {
 /// Load and validate a design spec file (warning on stderr when its size is
 /// implausible for its unit).
 pub fn load_design(path: &Path) -> Result<Design, CliError> {
-    let spec = DesignSpec::from_file(path)?;
+    let spec = DesignSpec::from_file(path)?.validate(&path.display().to_string())?;
     design_of(&spec, path)
 }
 
-/// The design of a parsed spec, with the unit warning.
-fn design_of(spec: &DesignSpec, path: &Path) -> Result<Design, CliError> {
-    let design = Design::from_spec(spec, &path.display().to_string())?;
+/// The design of a checked spec, with the unit warning.
+fn design_of(spec: &crate::spec::CheckedSpec, path: &Path) -> Result<Design, CliError> {
+    let origin = path.display().to_string();
+    let design = Design::from_checked(spec, &origin, crate::defaults::Tolerances::default())?;
     if let Some(w) = design.unit_warning() {
         eprintln!("warning: {}: {w}", path.display());
     }
@@ -418,9 +419,9 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
     let outputs = Outputs::plan(&inputs, &outs)?;
     let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
+    let spec = DesignSpec::from_file(&args.design)?.validate(&origin)?;
     let design = design_of(&spec, &args.design)?;
-    let req = crate::workspace::task::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = spec.requirement;
     let mut points: Vec<Vec3> = Vec::new();
     if let Some(p) = &args.points {
         let file = PointsSpec::from_file(p)?;
@@ -546,14 +547,16 @@ fn resolve_grid(
 }
 
 fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
-    use crate::workspace::{kernel::WorkspaceKernel, summary, task};
+    use crate::kernel::WorkspaceKernel;
+    use crate::workspace::{grid::Grid, summary};
 
     let origin = args.design.display().to_string();
     let spec = DesignSpec::from_file(&args.design)?;
-    let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let checked = spec.validate(&origin)?;
+    let design = design_of(&checked, &args.design)?;
+    let req = checked.requirement;
     let grid = resolve_grid(
-        task::grid_from_spec(&spec, &origin)?,
+        checked.workspace.map(Grid::from),
         args.bounds.as_deref(),
         args.n.as_deref(),
         &origin,
@@ -705,11 +708,12 @@ fn resolve_slice(
 }
 
 fn map(args: MapArgs) -> Result<(), CliError> {
-    use crate::workspace::{kernel::WorkspaceKernel, task};
+    use crate::kernel::WorkspaceKernel;
+    use crate::workspace::grid::Grid;
     let origin = args.design.display().to_string();
-    let spec = DesignSpec::from_file(&args.design)?;
+    let spec = DesignSpec::from_file(&args.design)?.validate(&origin)?;
     let design = design_of(&spec, &args.design)?;
-    let req = task::Requirement::from_spec(&spec, &design, &origin)?;
+    let req = spec.requirement;
     let z = coordinate_flag(args.z, "--z")?;
     if let Some(p) = &args.plot {
         if p.extension()
@@ -732,7 +736,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
     }
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let (x, y, n) = resolve_slice(
-        task::grid_from_spec(&spec, &origin)?,
+        spec.workspace.map(Grid::from),
         &design,
         args.box2d.as_deref(),
         &args.n,

@@ -5,8 +5,8 @@
 //! infinity as strings and nested wrong types, fed through the functions the
 //! CLI loads them with:
 //!
-//! - design specs: `DesignSpec::from_json`, `Design::from_spec`,
-//!   `Requirement::from_spec`, `task::grid_from_spec` (`analyse`,
+//! - design specs: `DesignSpec::from_json`, `DesignSpec::validate`,
+//!   `Design::from_checked` (`analyse`,
 //!   `workspace`, `profile`, `map`);
 //! - points files: `spec::parse_json::<PointsSpec>`, `PointsSpec::validate`;
 //! - optimisation specs: `optimise::job::parse_spec`, then `Objective::new`
@@ -42,7 +42,6 @@ use cspr::defaults::{
 use cspr::design::Design;
 use cspr::optimise::objective::Objective;
 use cspr::spec::{DesignSpec, PointsSpec};
-use cspr::workspace::task::{grid_from_spec, Requirement};
 use proptest::prelude::*;
 use serde_json::{json, Value};
 
@@ -649,10 +648,12 @@ fn load(kind: Kind, text: &str, origin: &str) -> Result<(), String> {
     let e = |e: cspr::spec::SpecError| e.to_string();
     match kind {
         Kind::Design => {
-            let spec = DesignSpec::from_json(text, origin).map_err(e)?;
-            let design = Design::from_spec(&spec, origin).map_err(e)?;
-            Requirement::from_spec(&spec, &design, origin).map_err(e)?;
-            grid_from_spec(&spec, origin).map_err(e)?;
+            // as the CLI: every section validated once, then the geometry
+            let checked = DesignSpec::from_json(text, origin)
+                .map_err(e)?
+                .validate(origin)
+                .map_err(e)?;
+            Design::from_checked(&checked, origin, cspr::defaults::Tolerances::default()).map_err(e)?;
         }
         Kind::Points => {
             let p: PointsSpec = cspr::spec::parse_json(text, origin).map_err(e)?;

@@ -26,7 +26,6 @@ use cspr::design::{Design, Vec3};
 use cspr::pose::evaluate;
 use cspr::report::PoseReport;
 use cspr::spec::DesignSpec;
-use cspr::workspace::task::Requirement;
 use serde_json::{json, Value};
 use tempfile::TempDir;
 
@@ -959,9 +958,9 @@ fn map_overlays_are_drawn_from_their_own_fields() {
     use cspr::plot::OverlayStyle;
     let path = manifest(GENERAL);
     let (spec, design) = load(&path);
-    let req = Requirement::from_spec(&spec, &design, "general").unwrap();
+    let req = spec.validate("general").unwrap().requirement;
     assert!(req.explicit);
-    let kernel = cspr::workspace::kernel::WorkspaceKernel::new(&design, &req);
+    let kernel = cspr::kernel::WorkspaceKernel::new(&design, &req);
     let ctr = design.a_star().iter().sum::<Vec3>() / 3.0;
     // two slices: below the frame (taut and slack, feasible and not) and
     // through the A* centroid (plane Pi crosses it: det M_sup changes sign)

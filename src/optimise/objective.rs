@@ -22,13 +22,13 @@ use thread_local::ThreadLocal;
 use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT, SIGMA_CAP};
 use crate::design::family::{Family, MAX_PARAMETERS};
 use crate::design::{Design, Vec3};
+use crate::kernel::WorkspaceKernel;
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
 use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::kernel::WorkspaceKernel;
-use crate::workspace::task::Requirement;
+use crate::workspace::requirement::Requirement;
 
 /// The scales that make the two terms of J dimensionless.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
@@ -131,12 +131,11 @@ impl Objective {
     /// points; where an index is infinite everywhere, 1 for sigma_p and
     /// 1 / (largest |b_i|) for sigma_r.
     pub fn new(spec: &OptimiseSpec, origin: &str) -> Result<Self, SpecError> {
-        spec.validate(origin)?;
+        let checked = spec.validate(origin)?;
         let family = Family::from_spec(spec);
         let initial = crate::design::family::check_initial(&family, origin)?;
-        let design_spec = spec.design_spec(&[[1.0, 0.0, 0.0]; 6], &[[1.0, 0.0, 0.0]; 6]);
-        let requirement = Requirement::from_spec(&design_spec, &initial, origin)?;
-        let grid = Grid::from(spec.workspace.validate(origin)?);
+        let requirement = checked.requirement;
+        let grid = Grid::from(checked.workspace);
         let task = TaskGrid::new(grid);
         let statistic = spec.objective.statistic;
         let kernel = WorkspaceKernel::new(&initial, &requirement);
@@ -170,10 +169,7 @@ impl Objective {
             ..criteria
         };
         let w = &spec.objective.weights;
-        let installation = spec.installation_space.as_ref().map(|b| {
-            let v = |c: &[f64]| Vec3::new(c[0], c[1], c[2]);
-            (v(&b.min), v(&b.max))
-        });
+        let installation = checked.installation_space;
         Ok(Objective {
             family,
             task,

@@ -5,8 +5,8 @@
 use rayon::prelude::*;
 
 use crate::design::{Design, Vec3};
+use crate::kernel::WorkspaceKernel;
 use crate::pose::PoseGeometry;
-use crate::workspace::kernel::WorkspaceKernel;
 
 /// Values on an nx x ny grid over [x0, x1] x [y0, y1] at height z, row-major
 /// (index iy * nx + ix). Infinite indices are +inf, undefined margins NaN.
@@ -48,12 +48,12 @@ impl SliceMap {
     }
 
     /// Points in the static equilibrium workspace (the rule of
-    /// [`PointResult::in_sew`](crate::workspace::kernel::PointResult::in_sew) on the stored minimum tensions).
+    /// [`PointResult::in_sew`](crate::kernel::PointResult::in_sew) on the stored minimum tensions).
     pub fn in_sew(&self) -> Vec<bool> {
         self.min_tension.iter().map(|&m| m > 0.0).collect()
     }
 
-    /// Wrench-feasible points (the rule of [`PointResult::wrench_feasible`](crate::workspace::kernel::PointResult::wrench_feasible)
+    /// Wrench-feasible points (the rule of [`PointResult::wrench_feasible`](crate::kernel::PointResult::wrench_feasible)
     /// on the stored margins).
     pub fn wrench_feasible(&self) -> Vec<bool> {
         self.margin.iter().map(|&m| m >= 0.0).collect()
