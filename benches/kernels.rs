@@ -6,8 +6,8 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use cspr::bench::{bench_points, bench_requirement, reference_design};
 use cspr::design::Vec3;
+use cspr::fixtures::{bench_points, bench_requirement, reference_design};
 use cspr::kernel::{
     detected_level, BatchIo, Exec, PositionBuffer, Sensitivity, SensitivityBatch, SensitivityKernel, SimdLevel,
     WorkspaceKernel,

@@ -5,8 +5,8 @@
 //! serial (default): one thread at the given level; parallel: the rayon pool
 //! at the best level the CPU has (the level argument is then ignored).
 
-use cspr::bench::{bench_points, reference_design};
 use cspr::design::Vec3;
+use cspr::fixtures::{bench_points, reference_design};
 use cspr::kernel::{BatchIo, Exec, PositionBuffer, SensitivityBatch, SensitivityKernel, SimdLevel};
 
 fn main() {

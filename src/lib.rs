@@ -21,6 +21,7 @@ pub mod cli;
 pub mod defaults;
 pub mod design;
 pub mod figures;
+pub mod fixtures;
 pub mod io;
 pub mod kernel;
 pub mod norms;

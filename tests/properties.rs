@@ -42,9 +42,9 @@ use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 use std::sync::Mutex;
 
-use cspr::bench::{bench_points, reference_design};
 use cspr::defaults::Tolerances;
 use cspr::design::{Design, Vec3, PAIRS};
+use cspr::fixtures::{bench_points, reference_design};
 use cspr::kernel::{detected_level, BatchIo, Exec, Sensitivity, SensitivityKernel, SimdLevel};
 use cspr::norms::{norm_inf2, norm_inf2_brute_force};
 use cspr::pose::cables::cable_directions;

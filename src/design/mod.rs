@@ -49,7 +49,7 @@ impl DesignError {
 ///
 /// ```
 /// use cspr::design::{Design, Vec3};
-/// let d = cspr::bench::reference_design(Vec3::zeros());
+/// let d = cspr::fixtures::reference_design(Vec3::zeros());
 /// let mut b = *d.b();
 /// b[1] += Vec3::new(0.0, 0.0, 0.01); // breaks the parallelogram of pair (1,2)
 /// let err = Design::new("moved", d.unit(), *d.a(), b, d.mass(), d.gravity(), d.tol()).unwrap_err();
@@ -57,7 +57,7 @@ impl DesignError {
 /// ```
 ///
 /// ```compile_fail
-/// let mut d = cspr::bench::reference_design(cspr::design::Vec3::zeros());
+/// let mut d = cspr::fixtures::reference_design(cspr::design::Vec3::zeros());
 /// d.b[1].z += 0.01; // private: A*_k, d_k and the scale would go stale
 /// ```
 #[derive(Debug, Clone)]

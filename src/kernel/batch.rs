@@ -543,7 +543,7 @@ impl pulp::WithSimd for SoaOp<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::{bench_points, reference_design};
+    use crate::fixtures::{bench_points, reference_design};
     use crate::pose::evaluate;
 
     /// sigma equal to rel, or both infinite.

@@ -484,8 +484,8 @@ impl pulp::WithSimd for PointsOp<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::reference_design;
     use crate::design::Vec3;
+    use crate::fixtures::reference_design;
     use crate::kernel::SimdLevel;
     use crate::pose::evaluate;
     use crate::workspace::requirement::TensionLimits;

@@ -297,7 +297,7 @@ mod tests {
     /// The lengths of a known pose, translational or rotated, give it back.
     #[test]
     fn round_trip_from_the_translational_guess() {
-        let d = crate::bench::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
         let opts = DkOptions::default();
         let mut worst: (f64, f64, usize) = (0.0, 0.0, 0);
         for k in 0..200 {

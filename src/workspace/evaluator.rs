@@ -313,7 +313,7 @@ pub struct FiniteStatistic {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::{bench_requirement, reference_design};
+    use crate::fixtures::{bench_requirement, reference_design};
     use crate::pose::evaluate;
 
     fn criteria(statistic: Statistic) -> TaskCriteria {

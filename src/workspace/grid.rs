@@ -120,7 +120,7 @@ mod tests {
     /// and a map's x / y are the grid's values on the same range, bit for bit.
     #[test]
     fn maps_and_profiles_sample_the_grids_linspace() {
-        let d = crate::bench::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
         let (lo, hi, n) = (-1.37, -0.11, 37);
         let g = Grid {
             min: [0.2, -0.3, lo],

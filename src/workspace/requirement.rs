@@ -125,8 +125,8 @@ impl Requirement {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::reference_design;
     use crate::design::Vec3;
+    use crate::fixtures::reference_design;
 
     #[test]
     fn vertex_counts() {

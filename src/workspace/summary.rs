@@ -340,7 +340,7 @@ mod tests {
     /// `--grid-out`) and the streaming one agree, override and all.
     #[test]
     fn stored_and_streamed_summaries_agree() {
-        use crate::bench::{bench_requirement, reference_design};
+        use crate::fixtures::{bench_requirement, reference_design};
         use crate::kernel::detected_level;
         let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
         let kernel = WorkspaceKernel::new(&design, &bench_requirement(&design));
@@ -365,5 +365,58 @@ mod tests {
             // index values are merged in grid order by both routes
             assert_eq!(stored, streamed);
         }
+    }
+
+    /// The summary against brute force over `pose::evaluate` (the reference
+    /// path: J by the paper's equations, indices over all sign vectors,
+    /// tensions, the closed-form margin from J_p), point by point, on a
+    /// general design whose grid holds singular, infeasible and feasible
+    /// points (issue 9, item 26: the summary's numerics at library level).
+    #[test]
+    fn summary_matches_brute_force_over_the_reference_path() {
+        use crate::fixtures::{bench_requirement, reference_design};
+        use crate::workspace::feasibility::closed_form_margin_from_jp;
+        let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let req = bench_requirement(&design);
+        let kernel = WorkspaceKernel::new(&design, &req);
+        let z_pi = design.a_star()[0].z;
+        let grid = Grid {
+            min: [-0.7, -0.6, z_pi - 1.6],
+            max: [0.6, 0.7, z_pi],
+            n: [17, 13, 21],
+        };
+        let s = summarise(&kernel, &grid, crate::kernel::detected_level(), None, &|_| {});
+        let (mut act, mut con, mut sew, mut feasible) = (0, 0, 0, 0);
+        let (mut sum_p, mut sum_r, mut max_p, mut max_r) = (0.0, 0.0, 0.0f64, 0.0f64);
+        let mut min_margin = f64::INFINITY;
+        for i in 0..grid.len() {
+            let r = crate::pose::evaluate(&design, &grid.point(i));
+            if r.singular.actuation {
+                act += 1;
+                continue;
+            }
+            if r.singular.constraint {
+                con += 1;
+                continue;
+            }
+            let m = closed_form_margin_from_jp(r.jacobian.j_p.as_ref().unwrap(), &req.wrench, &req.limits);
+            min_margin = min_margin.min(m);
+            feasible += usize::from(m >= 0.0);
+            if r.in_sew {
+                sew += 1;
+                let (p, q) = (r.position_indices.unwrap().sigma, r.rotation_indices.unwrap().sigma);
+                (sum_p, sum_r, max_p, max_r) = (sum_p + p, sum_r + q, max_p.max(p), max_r.max(q));
+            }
+        }
+        assert!(act > 0 && sew > 0 && feasible > 0 && feasible < sew, "{act} {con} {sew} {feasible}");
+        assert_eq!(
+            (s.actuation_singular, s.constraint_singular, s.in_sew, s.feasible),
+            (act, con, sew, feasible)
+        );
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        let (sp, sr) = (s.sigma_p.unwrap(), s.sigma_r.unwrap());
+        assert!(close(sp.mean, sum_p / sew as f64) && close(sr.mean, sum_r / sew as f64));
+        assert!(close(sp.max, max_p) && close(sr.max, max_r));
+        assert!(close(s.min_margin.unwrap().value, min_margin));
     }
 }

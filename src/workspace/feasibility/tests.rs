@@ -2,8 +2,8 @@
 //! definitions (per-vertex solves, the J_p shortcut, the smallest tension).
 
 use super::*;
-use crate::bench::reference_design;
 use crate::design::{Design, Vec3};
+use crate::fixtures::reference_design;
 use crate::pose::{evaluate, m_matrix_pairs, pair_cables};
 use crate::spec::DesignSpec;
 use crate::workspace::requirement::WrenchSet;
