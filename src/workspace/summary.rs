@@ -408,7 +408,10 @@ mod tests {
                 (sum_p, sum_r, max_p, max_r) = (sum_p + p, sum_r + q, max_p.max(p), max_r.max(q));
             }
         }
-        assert!(act > 0 && sew > 0 && feasible > 0 && feasible < sew, "{act} {con} {sew} {feasible}");
+        assert!(
+            act > 0 && sew > 0 && feasible > 0 && feasible < sew,
+            "{act} {con} {sew} {feasible}"
+        );
         assert_eq!(
             (s.actuation_singular, s.constraint_singular, s.in_sew, s.feasible),
             (act, con, sew, feasible)
