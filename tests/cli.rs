@@ -7,7 +7,7 @@
 //! the inputs. Bad inputs are generated from the shipped good designs.
 
 mod common;
-use common::{read_json, run, text, write_json};
+use common::{parse_report, read_json, run, text, write_json};
 
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
@@ -53,16 +53,6 @@ fn run_ok(args: &[OsString]) -> String {
         text(&out.stderr)
     );
     String::from_utf8(out.stdout).expect("stdout is UTF-8")
-}
-
-/// Strict parse of a report: no NaN / Infinity tokens, exactly one JSON value.
-fn parse_report(report: &str) -> Value {
-    for bad in ["NaN", "Infinity"] {
-        assert!(!report.contains(bad), "report contains {bad}:\n{report}");
-    }
-    let v: Value = serde_json::from_str(report).unwrap_or_else(|e| panic!("not one JSON value: {e}\n{report}"));
-    assert!(v.is_object(), "report is not an object: {report}");
-    v
 }
 
 fn analyse_ok(args: &[OsString]) -> Value {

@@ -17,7 +17,7 @@
 //!   `pose::evaluate` at every cell; each profile series is its column.
 
 mod common;
-use common::{manifest, read_json, run, write_json};
+use common::{manifest, num, parse_report, read_json, run, show, write_json};
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -34,13 +34,6 @@ const REL: f64 = 1e-9;
 
 // ------------------------------------------------------------------ helpers
 
-fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
-    args.iter()
-        .map(|a| a.as_ref().to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 /// Run, require exit code 0 (or `code`) and return stdout.
 fn run_code<S: AsRef<OsStr>>(args: &[S], code: i32) -> String {
     let out = run(args);
@@ -54,23 +47,8 @@ fn run_code<S: AsRef<OsStr>>(args: &[S], code: i32) -> String {
     String::from_utf8(out.stdout).expect("stdout is UTF-8")
 }
 
-/// Strict parse of a report: no NaN / Infinity tokens, one JSON object.
-fn parse_report(text: &str) -> Value {
-    for bad in ["NaN", "Infinity"] {
-        assert!(!text.contains(bad), "report contains {bad}");
-    }
-    let v: Value = serde_json::from_str(text).unwrap_or_else(|e| panic!("not one JSON value: {e}\n{text}"));
-    assert!(v.is_object(), "report is not an object");
-    v
-}
-
 fn run_json<S: AsRef<OsStr>>(args: &[S]) -> Value {
     parse_report(&run_code(args, 0))
-}
-
-fn num(v: &Value, at: &str) -> f64 {
-    v.as_f64()
-        .unwrap_or_else(|| panic!("{at}: expected a number, found {v}"))
 }
 
 fn load(path: &Path) -> (DesignSpec, Design) {

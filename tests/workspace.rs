@@ -8,7 +8,7 @@
 //! those closed forms.
 
 mod common;
-use common::{manifest, read_json, run, text, write_json};
+use common::{manifest, num, parse_report, read_json, run, show, text, write_json};
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -24,13 +24,6 @@ use tempfile::TempDir;
 const REL: f64 = 1e-9;
 
 // ------------------------------------------------------------------ helpers
-
-fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
-    args.iter()
-        .map(|a| a.as_ref().to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
 
 /// Run, require exit code 0 and an empty stderr, return stdout.
 fn run_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
@@ -51,23 +44,8 @@ fn run_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
     String::from_utf8(out.stdout).expect("stdout is UTF-8")
 }
 
-/// Strict parse of a report: no NaN / Infinity tokens, one JSON object.
-fn parse_report(report: &str) -> Value {
-    for bad in ["NaN", "Infinity"] {
-        assert!(!report.contains(bad), "report contains {bad}:\n{report}");
-    }
-    let v: Value = serde_json::from_str(report).unwrap_or_else(|e| panic!("not one JSON value: {e}\n{report}"));
-    assert!(v.is_object(), "report is not an object");
-    v
-}
-
 fn run_json<S: AsRef<OsStr>>(args: &[S]) -> Value {
     parse_report(&run_ok(args))
-}
-
-fn num(v: &Value, at: &str) -> f64 {
-    v.as_f64()
-        .unwrap_or_else(|| panic!("{at}: expected a number, found {v}"))
 }
 
 fn count(v: &Value, at: &str) -> usize {

@@ -42,3 +42,27 @@ pub fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
     std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
     p
 }
+
+/// The command line of `args`, for messages.
+pub fn show<S: AsRef<OsStr>>(args: &[S]) -> String {
+    args.iter()
+        .map(|a| a.as_ref().to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Strict parse of a report: no NaN / Infinity tokens, one JSON object.
+pub fn parse_report(report: &str) -> Value {
+    for bad in ["NaN", "Infinity"] {
+        assert!(!report.contains(bad), "report contains {bad}:\n{report}");
+    }
+    let v: Value = serde_json::from_str(report).unwrap_or_else(|e| panic!("not one JSON value: {e}\n{report}"));
+    assert!(v.is_object(), "report is not an object: {report}");
+    v
+}
+
+/// A JSON number, or a panic naming `at`.
+pub fn num(v: &Value, at: &str) -> f64 {
+    v.as_f64()
+        .unwrap_or_else(|| panic!("{at}: expected a number, found {v}"))
+}
