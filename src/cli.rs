@@ -47,6 +47,10 @@ enum Command {
     /// Direct kinematics: the pose (position and rotation) that six cable
     /// lengths give, by Newton / Levenberg-Marquardt (JSON).
     Dkp(DkpArgs),
+    /// Error analysis at a pose: the nonlinear platform (direct kinematics)
+    /// under cable-length errors bounded by D, at the 64 sign vertices and at
+    /// random samples, against the bounds sigma_p D and sigma_r D (JSON).
+    Errors(ErrorsArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map) into a folder.
@@ -67,6 +71,27 @@ struct DkpArgs {
     /// translational lengths are closest to the given ones).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     guess: Option<String>,
+    /// Write the report here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct ErrorsArgs {
+    /// Design spec (JSON).
+    design: PathBuf,
+    /// The nominal position x,y,z, design unit.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    point: String,
+    /// The bound D of every cable-length error, design unit (> 0).
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
+    delta: f64,
+    /// Uniform random samples in the error box (besides the 64 vertices).
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    samples: usize,
+    /// Seed of the samples.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
     /// Write the report here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -277,6 +302,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
             Command::Dkp(a) => dkp(a),
+            Command::Errors(a) => errors(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },
@@ -800,6 +826,46 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
         return Ok(EXIT_NO_POSE);
     }
     Ok(0)
+}
+
+fn errors(args: ErrorsArgs) -> Result<(), CliError> {
+    let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
+    let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
+    let design = load_design(&args.design)?;
+    let p = parse_point_arg(&args.point, "--point")?;
+    let max_delta = crate::defaults::MAX_ERROR_BOUND * design.scale();
+    if !(args.delta.is_finite() && args.delta > 0.0 && args.delta <= max_delta) {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--delta",
+            format!(
+                "{}: expected a length error bound > 0 and at most {} {} ({} of the design size)",
+                crate::spec::fmt_num(args.delta),
+                crate::spec::fmt_num(max_delta),
+                design.unit(),
+                crate::defaults::MAX_ERROR_BOUND
+            ),
+        )
+        .into());
+    }
+    let max = crate::defaults::MAX_ERROR_SAMPLES;
+    if args.samples > max {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--samples",
+            format!("{}: expected 0 to {max} samples", args.samples),
+        )
+        .into());
+    }
+    let a = crate::pose::errors::analyse_errors(&design, &p, args.delta, args.samples, args.seed)
+        .map_err(|e| SpecError::invalid(COMMAND_LINE, "--point", format!("'{}': {e}", args.point)))?;
+    let report = crate::report::errors::ErrorReport::new(&design, p, args.delta, args.seed, &a);
+    if let Some(path) = crate::report::finite::first_non_finite(&report) {
+        return Err(CliError::Other(format!(
+            "internal error: a non-finite value at {path}; nothing written"
+        )));
+    }
+    outputs.finish(&to_json(&report), args.out.as_deref())
 }
 
 /// Exit code of `cspr optimise` when the best design found violates a

@@ -96,6 +96,13 @@ pub const DK_TOLERANCE: f64 = 1e-12;
 /// guess; Levenberg-Marquardt damping far from a solution takes more).
 pub const DK_MAX_ITERATIONS: usize = 100;
 
+/// Largest cable-length error bound `cspr errors --delta` takes, times the
+/// design size: beyond a few per cent the first-order bounds say little.
+pub const MAX_ERROR_BOUND: f64 = 0.1;
+
+/// Most random samples of `cspr errors --samples`.
+pub const MAX_ERROR_SAMPLES: usize = 10_000_000;
+
 /// Most samples of `cspr profile --n`.
 pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
 

@@ -114,3 +114,72 @@ fn batch_is_the_single_solve() {
         assert!(s.converged(), "{s:?}");
     }
 }
+
+/// `cspr errors` (issue 8): at the 64 vertices the nonlinear errors meet
+/// the first-order bounds, |ratio - 1| <= C D / size with C measured at
+/// 0.27-1.4 on the reference designs (asserted with C = 10); random samples
+/// stay at or below the vertex ratios; a seed gives the same report.
+#[test]
+fn errors_meet_the_first_order_bounds_at_the_vertices() {
+    let path = manifest("designs/prototype-mm.json");
+    let path = path.to_str().unwrap();
+    let d = design("designs/prototype-mm.json");
+    for rel in [1e-3, 1e-4] {
+        let delta = rel * d.scale();
+        let args = [
+            "errors",
+            path,
+            "--point=100,-50,-900",
+            "--delta",
+            &delta.to_string(),
+            "--samples",
+            "300",
+        ];
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let f = |a: &str, b: &str| v[a][b].as_f64().unwrap();
+        for k in ["max_position_ratio", "max_rotation_ratio"] {
+            assert!((f("vertex", k) - 1.0).abs() <= 10.0 * rel, "D = {rel:e} size: {k} {v}");
+            assert!(f("random", k) <= f("vertex", k) + 10.0 * rel, "{k}: {v}");
+        }
+        assert_eq!(v["vertex"]["samples"], 64);
+        assert_eq!(v["random"]["samples"], 300);
+        assert_eq!(v["units"]["rotation"], "rad");
+        let sigma_p = v["sigma_p"].as_f64().unwrap();
+        assert!((v["bounds"]["position"].as_f64().unwrap() - sigma_p * delta).abs() <= 1e-12 * sigma_p * delta);
+        // the same seed, the same report; another seed, other samples
+        assert_eq!(run(&args).stdout, out.stdout);
+        let mut other = args.to_vec();
+        other.extend(["--seed", "99"]);
+        let w: serde_json::Value = serde_json::from_slice(&run(&other).stdout).unwrap();
+        assert_eq!(w["vertex"], v["vertex"]);
+        assert_ne!(w["random"], v["random"]);
+    }
+}
+
+#[test]
+fn errors_rejects_bad_bounds_and_singular_poses() {
+    let path = manifest("designs/prototype-mm.json");
+    let path = path.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--point=0,0,-900", "--delta", "0"], "--delta"),
+        (vec!["--point=0,0,-900", "--delta", "-1"], "--delta"),
+        (vec!["--point=0,0,-900", "--delta", "1e6"], "of the design size"),
+        (vec!["--point=0,0,-900", "--delta", "NaN"], "--delta"),
+        (vec!["--point=0,0,0", "--delta", "1"], "actuation-singular"),
+        (
+            vec!["--point=0,0,-900", "--delta", "1", "--samples", "100000000"],
+            "--samples",
+        ),
+        (vec!["--point=0,0", "--delta", "1"], "--point"),
+    ] {
+        let mut argv = vec!["errors", path];
+        argv.extend(&args);
+        let out = run(&argv);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{argv:?}: {err}");
+        assert!(err.contains(needle), "{argv:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}

@@ -58,7 +58,16 @@ fn synopsis(readme: &str, command: &str) -> String {
 #[test]
 fn readme_synopses_match_the_command_line() {
     let readme = file("README.md");
-    for command in ["analyse", "workspace", "profile", "map", "dkp", "optimise", "bench"] {
+    for command in [
+        "analyse",
+        "workspace",
+        "profile",
+        "map",
+        "dkp",
+        "errors",
+        "optimise",
+        "bench",
+    ] {
         let help = Command::new(BIN).args([command, "--help"]).output().unwrap();
         assert!(help.status.success());
         let mut help = flags(&String::from_utf8_lossy(&help.stdout));

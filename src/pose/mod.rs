@@ -8,6 +8,7 @@
 
 pub mod cables;
 pub mod direct;
+pub mod errors;
 pub mod indices;
 pub mod jacobian;
 pub mod midpoint;

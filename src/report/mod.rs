@@ -10,6 +10,7 @@ use crate::spec::Unit;
 
 pub mod analyse;
 pub mod direct;
+pub mod errors;
 pub mod finite;
 pub mod optimise;
 
