@@ -403,10 +403,11 @@ impl Outputs {
             None => {
                 use std::io::Write;
                 let mut stdout = std::io::stdout().lock();
-                stdout
-                    .write_all(text.as_bytes())
-                    .and_then(|_| stdout.flush())
-                    .map_err(|e| CliError::Other(format!("stdout: {e}")))
+                match stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
+                    // the reader stopped reading (`| head`): not an error
+                    Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+                    r => r.map_err(|e| CliError::Other(format!("stdout: {e}"))),
+                }
             }
         }
     }
@@ -496,9 +497,14 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
             // stdout cannot be staged: an internal error after the first
             // chunk leaves a truncated document there (and exit code 1)
             let mut stdout = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
-            job.write(&mut stdout, format)
+            match job
+                .write(&mut stdout, format)
                 .and_then(|_| std::io::Write::flush(&mut stdout).map_err(Into::into))
-                .map_err(|e| stopped(e, Path::new("stdout")))?;
+            {
+                // the reader stopped reading (`| head`): not an error
+                Err(crate::report::analyse::StreamError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+                r => r.map_err(|e| stopped(e, Path::new("stdout")))?,
+            }
         }
     }
     Ok(())
@@ -814,12 +820,13 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     outputs.finish(&to_json(&report), args.out.as_deref())?;
     if !s.converged() {
         eprintln!(
-            "no pose found: {} after {} iterations, the lengths are matched only to {} {} (see status)",
+            "no pose found: {} after {} iteration{}, the lengths are matched only to {} {} (see status)",
             match s.status {
                 direct::DkStatus::NoPose => "the search stalled at a least-squares minimum",
                 _ => "the iteration cap was reached",
             },
             s.iterations,
+            if s.iterations == 1 { "" } else { "s" },
             crate::spec::fmt_num(s.residual),
             design.unit()
         );

@@ -349,3 +349,41 @@ fn clarabel_margins_do_not_depend_on_the_thread_count() {
     assert!(one == csv("2"), "1 and 2 threads differ");
     assert!(one == csv("7"), "1 and 7 threads differ");
 }
+
+/// A reader that stops early (`cspr analyse ... | head -2`) is not an
+/// error: no message, exit 0 (found by a new-user trial).
+#[test]
+fn a_closed_stdout_pipe_is_not_an_error() {
+    use std::io::{BufRead, BufReader};
+    let dir = TempDir::new().unwrap();
+    let points: Vec<String> = (0..20_000)
+        .map(|i| format!("[{}, {}, -900]", (i % 100) as f64 - 50.0, (i / 100) as f64 - 100.0))
+        .collect();
+    let p = dir.path().join("p.json");
+    std::fs::write(&p, format!("{{\"points\": [{}]}}", points.join(","))).unwrap();
+    let design = manifest("designs/prototype-mm.json");
+    for format in ["csv", "json"] {
+        let mut child = std::process::Command::new(BIN)
+            .arg("analyse")
+            .args([
+                design.as_os_str(),
+                "--points".as_ref(),
+                p.as_os_str(),
+                "--format".as_ref(),
+                format.as_ref(),
+            ])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        let mut line = String::new();
+        for _ in 0..2 {
+            out.read_line(&mut line).unwrap();
+        }
+        drop(out);
+        let done = child.wait_with_output().unwrap();
+        assert_eq!(done.status.code(), Some(0), "{format}: {}", stderr(&done));
+        assert!(done.stderr.is_empty(), "{format}: {}", stderr(&done));
+    }
+}
