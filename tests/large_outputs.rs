@@ -1,5 +1,5 @@
 //! Large outputs (issue 9, item 17), through the binary: `analyse` streams
-//! its report in every format, so 200,000 poses (543 MB of pretty JSON) run
+//! its report in every format, so 200,000 poses (567 MB of pretty JSON) run
 //! in a few tens of MB; the CSV and JSON Lines formats carry the same poses
 //! as the JSON report; `--threads N` changes no byte of any output.
 //!
@@ -50,7 +50,7 @@ fn analyse_streams_every_format_in_bounded_memory() {
     #[cfg(target_os = "linux")]
     {
         let peak = children_peak_rss();
-        // was 840 MB when the report was built in memory
+        // 1.4 GB (measured) when the report was built in memory
         assert!(peak < 120 << 20, "analyse of {n} points peaked at {} MB", peak >> 20);
     }
 

@@ -194,21 +194,25 @@ pub fn solve(design: &Design, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> D
             polished += 1;
         }
         iterations += 1;
-        let e: [Vec3; 6] = std::array::from_fn(|i| v[i] / v[i].norm());
+        // the lengths rho = r + L are at hand: e_i = v_i / rho_i
+        let rho = r + target;
+        let e: [Vec3; 6] = std::array::from_fn(|i| v[i] / rho[i]);
         // J = -M^T; Newton: M^T dx = r
         let mt: Matrix6<f64> = m_matrix(&rb, &e).transpose();
+        // the normal equations, formed once per iteration if damping is needed
+        let mut normal: Option<(Matrix6<f64>, Vector6<f64>)> = None;
         let mut accepted = false;
         for _ in 0..40 {
             let step = if lambda == 0.0 {
                 mt.lu().solve(&r)
             } else {
                 // (J^T J + lambda diag(J^T J)) dx = -J^T r, with J = -M^T
-                let jtj = mt.transpose() * mt;
+                let (jtj, jtr) = *normal.get_or_insert_with(|| (mt.transpose() * mt, mt.transpose() * r));
                 let mut a = jtj;
                 for k in 0..6 {
                     a[(k, k)] += lambda * jtj[(k, k)].max(1e-30);
                 }
-                a.cholesky().map(|c| c.solve(&(mt.transpose() * r)))
+                a.cholesky().map(|c| c.solve(&jtr))
             };
             let Some(dx) = step.filter(|dx| dx.iter().all(|x| x.is_finite())) else {
                 lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 };
