@@ -53,7 +53,7 @@ enum Command {
     Errors(ErrorsArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
-    /// profile, map) into a folder.
+    /// profile, map, dkp, errors) into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
@@ -195,6 +195,11 @@ struct WorkspaceArgs {
     /// Also write every grid point's values as CSV (atomically).
     #[arg(long, value_name = "FILE.csv")]
     grid_out: Option<PathBuf>,
+    /// Also report the coupled-actuation indices (one motor per pair:
+    /// sigma_p_common, sigma_p_mismatch, sigma_r_mismatch) over the SEW
+    /// points, pose by pose (slower than the kernel, about 1 us per point).
+    #[arg(long)]
+    coupled: bool,
 }
 
 /// Tension-margin solver.
@@ -632,13 +637,17 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         let s = summary::summarise(&kernel, &grid, level, margin_override, &progress);
         (s, None)
     };
+    let coupled = args
+        .coupled
+        .then(|| crate::workspace::coupled::coupled_summary(&design, &grid));
     let elapsed_s = started.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let solver = if clarabel { "clarabel" } else { "closed-form" };
     let given = (spec.tension_limits.is_some(), spec.wrench_set.is_some());
-    let report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
+    let mut report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
+    report.coupled = coupled.flatten();
     // everything is computed before anything is written
     let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit(), req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {

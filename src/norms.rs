@@ -7,24 +7,25 @@ use nalgebra::{Matrix3, Matrix3x6, SMatrix, SVector};
 
 /// An induced (inf,2) norm and one sign vector that attains it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inf2 {
-    /// max over s in {-1,1}^6 of |M s|_2 (eq. 13).
+pub struct Inf2<const C: usize = 6> {
+    /// max over s in {-1,1}^C of |M s|_2 (eq. 13).
     pub value: f64,
     /// A maximising sign vector, with s_1 = +1 (s and -s tie). Not unique in
     /// symmetric designs.
-    pub maximiser: [f64; 6],
+    pub maximiser: [f64; C],
 }
 
-/// |M|_(inf,2) of an R x 6 matrix (eq. 13): the largest |M s|_2 over the 32
-/// sign vectors with s_1 = +1, visited in Gray-code order so that each step
-/// adds or subtracts one column (twice) instead of a full product.
-pub fn norm_inf2<const R: usize>(m: &SMatrix<f64, R, 6>) -> Inf2 {
-    let mut s = [1.0f64; 6];
+/// |M|_(inf,2) of an R x C matrix (eq. 13; C = 6 cables, or C = 3 motors of
+/// coupled pairs): the largest |M s|_2 over the 2^(C-1) sign vectors with
+/// s_1 = +1, visited in Gray-code order so that each step adds or subtracts
+/// one column (twice) instead of a full product.
+pub fn norm_inf2<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Inf2<C> {
+    let mut s = [1.0f64; C];
     let mut v: SVector<f64, R> = m.column_sum();
     let mut best = v.norm_squared();
     let mut best_s = s;
-    for step in 1u32..32 {
-        // Gray code: step t flips bit trailing_zeros(t); columns 1..5 flip.
+    for step in 1u32..1 << (C - 1) {
+        // Gray code: step t flips bit trailing_zeros(t); columns 1..C-1 flip.
         let c = step.trailing_zeros() as usize + 1;
         s[c] = -s[c];
         v += m.column(c) * (2.0 * s[c]);
@@ -40,12 +41,12 @@ pub fn norm_inf2<const R: usize>(m: &SMatrix<f64, R, 6>) -> Inf2 {
     }
 }
 
-/// |M|_(inf,2) by brute force over all 64 sign vectors with a full product
+/// |M|_(inf,2) by brute force over all 2^C sign vectors with a full product
 /// each time. Independent check of [`norm_inf2`]; not for hot paths.
-pub fn norm_inf2_brute_force<const R: usize>(m: &SMatrix<f64, R, 6>) -> f64 {
-    (0u32..64)
+pub fn norm_inf2_brute_force<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
+    (0u32..1 << C)
         .map(|bits| {
-            let s = SVector::<f64, 6>::from_fn(|i, _| if bits >> i & 1 == 1 { -1.0 } else { 1.0 });
+            let s = SVector::<f64, C>::from_fn(|i, _| if bits >> i & 1 == 1 { -1.0 } else { 1.0 });
             (m * s).norm()
         })
         .fold(0.0, f64::max)
@@ -80,6 +81,15 @@ mod tests {
         let s = SVector::<f64, 6>::from(n.maximiser);
         assert!(((m * s).norm() - n.value).abs() <= 1e-12 * n.value);
         assert_eq!(n.maximiser[0], 1.0);
+    }
+
+    #[test]
+    fn three_column_walk_matches_brute_force() {
+        let m = sample();
+        let m3: SMatrix<f64, 3, 3> = m.fixed_columns::<3>(2).into_owned();
+        let n = norm_inf2(&m3);
+        assert!((n.value - norm_inf2_brute_force(&m3)).abs() <= 1e-12 * n.value);
+        assert!(((m3 * SVector::<f64, 3>::from(n.maximiser)).norm() - n.value).abs() <= 1e-12 * n.value);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! JSON Schemas (draft 2020-12) of cspr's input and output formats (the
 //! design spec, points file and optimisation spec; the reports of `cspr
-//! optimise`, `analyse`, `workspace`, `profile` and `map`),
+//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp` and `errors`),
 //! generated from the Rust types with schemars: what `cspr schemas` writes
 //! and what `schemas/` at the top of the repository holds (a test checks the
 //! committed files against these).
@@ -8,6 +8,8 @@
 use schemars::generate::SchemaSettings;
 use schemars::JsonSchema;
 
+use crate::report::direct::DkReport;
+use crate::report::errors::ErrorReport;
 use crate::report::optimise::OptimiseReport;
 use crate::report::{AnalyseReport, MapReport, ProfileReport, WorkspaceReport};
 use crate::spec::optimise::OptimiseSpec;
@@ -45,5 +47,7 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("workspace-report.schema.json", pretty(output::<WorkspaceReport>())),
         ("profile-report.schema.json", pretty(output::<ProfileReport>())),
         ("map-report.schema.json", pretty(output::<MapReport>())),
+        ("dkp-report.schema.json", pretty(output::<DkReport>())),
+        ("errors-report.schema.json", pretty(output::<ErrorReport>())),
     ]
 }

@@ -29,7 +29,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod common;
-use common::{read_json, BIN};
+use common::{num, read_json, BIN};
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -369,7 +369,30 @@ fn expected_pose(spec: &Value, p: V3, worst_fd: &mut f64) -> Expected {
             }
         }
     }
+    // coupled actuation: d rho_i = c_k + m_k / 2, d rho_j = c_k - m_k / 2 for
+    // pair k = (2k, 2k+1), J applied to every vertex of the c- and m-cubes
+    let coupled = |mismatch: bool| -> (f64, f64) {
+        let (mut wp, mut wr) = (0.0_f64, 0.0_f64);
+        for bits in 0..8u32 {
+            let mut d = [0.0; 6];
+            for k in 0..3 {
+                let s = if bits >> k & 1 == 1 { -1.0 } else { 1.0 };
+                let (c, m) = if mismatch { (0.0, s) } else { (s, 0.0) };
+                d[2 * k] = c + m / 2.0;
+                d[2 * k + 1] = c - m / 2.0;
+            }
+            let dx: [f64; 6] = std::array::from_fn(|r| (0..6).map(|c| j[r][c] * d[c]).sum());
+            wp = wp.max(norm([dx[0], dx[1], dx[2]]));
+            wr = wr.max(norm([dx[3], dx[4], dx[5]]));
+        }
+        (wp, wr)
+    };
+    let ((p_common, r_common), (p_mismatch, r_mismatch)) = (coupled(false), coupled(true));
     let pose = json!({
+        "coupled": {
+            "sigma_p_common": p_common, "sigma_p_mismatch": p_mismatch,
+            "sigma_r_common": r_common, "sigma_r_mismatch": r_mismatch,
+        },
         "position": p,
         "lengths": lengths_at(&a, &b, p, None),
         "jacobian": j,
@@ -431,7 +454,9 @@ fn compare(expected: &Value, got: &Value, at: &str, worst: &mut f64) {
             gk.sort();
             assert_eq!(gk, ek, "{at}: keys");
             for (k, x) in map {
-                if at.is_empty() && k == "worst_errors" {
+                // (coupled: checked separately, against the block's scale:
+                // sigma_r_common is 0 up to rounding)
+                if at.is_empty() && (k == "worst_errors" || k == "coupled") {
                     continue;
                 }
                 compare(x, &g[k], &format!("{at}.{k}"), worst);
@@ -526,6 +551,19 @@ fn general_case_matches_an_independent_computation() {
             e.pose["sigma_r"].as_f64().unwrap(),
             &format!("{at}.worst_errors.rotation"),
         );
+        for (key, scale) in [
+            ("sigma_p_common", "sigma_p"),
+            ("sigma_p_mismatch", "sigma_p"),
+            ("sigma_r_common", "sigma_r"),
+            ("sigma_r_mismatch", "sigma_r"),
+        ] {
+            let (want, have) = (e.pose["coupled"][key].as_f64().unwrap(), num(&got["coupled"][key], key));
+            let s = e.pose[scale].as_f64().unwrap();
+            assert!(
+                (have - want).abs() <= REL * s,
+                "{at}.coupled.{key}: expected {want:e}, got {have:e}"
+            );
+        }
         match (
             e.pose["in_sew"].as_bool().unwrap(),
             e.pose["wrench_feasible"].as_bool().unwrap(),

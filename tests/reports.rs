@@ -114,7 +114,8 @@ fn make_reports(dir: &Path) -> Vec<Made> {
             a.push("--point".as_ref());
             a.push(p.as_ref());
         }
-        push("analyse", &name, unit, run_json(&a));
+        let analysed = run_json(&a);
+        push("analyse", &name, unit, analysed.clone());
         let (zmin, zmax) = if unit == "mm" {
             ("-1500", "100")
         } else {
@@ -165,6 +166,38 @@ fn make_reports(dir: &Path) -> Vec<Made> {
                 design.as_os_str(),
                 format!("--box={bx}").as_ref(),
                 "--n=5,5,4".as_ref(),
+                "--coupled".as_ref(),
+            ]),
+        );
+        // the lengths of the first point, a few per mille off (a rotated pose)
+        let lengths: Vec<String> = (0..6)
+            .map(|i| {
+                (num(&analysed["poses"][0]["lengths"][i], "length") * (1.0 + 0.002 * (i as f64 - 2.5))).to_string()
+            })
+            .collect();
+        let lengths = lengths.join(",");
+        let (point, delta) = (points[0], if unit == "mm" { "1" } else { "0.001" });
+        push(
+            "dkp",
+            &name,
+            unit,
+            run_json(&[
+                "dkp".as_ref(),
+                design.as_os_str(),
+                format!("--lengths={lengths}").as_ref(),
+            ]),
+        );
+        push(
+            "errors",
+            &name,
+            unit,
+            run_json(&[
+                "errors".as_ref(),
+                design.as_os_str(),
+                format!("--point={point}").as_ref(),
+                "--delta".as_ref(),
+                delta.as_ref(),
+                "--samples=50".as_ref(),
             ]),
         );
     }
@@ -257,7 +290,7 @@ fn sorted(list: &[&str]) -> Vec<String> {
 // The documented key sets (README: "cspr analyse", "The workspace", "The
 // design report"; profile and map under "The workspace").
 const HEAD: [&str; 4] = ["design", "unit", "format_version", "units"];
-const ANALYSE_POSE: [&str; 24] = [
+const ANALYSE_POSE: [&str; 25] = [
     "position",
     "lengths",
     "jacobian",
@@ -282,6 +315,41 @@ const ANALYSE_POSE: [&str; 24] = [
     "wrench_feasible",
     "singularity",
     "worst_errors",
+    "coupled",
+];
+// README: "Coupled actuation"
+const COUPLED_POSE: [&str; 4] = [
+    "sigma_p_common",
+    "sigma_p_mismatch",
+    "sigma_r_common",
+    "sigma_r_mismatch",
+];
+// README: "Direct kinematics" and "Error analysis"
+const DKP: [&str; 11] = [
+    "lengths",
+    "guess",
+    "position",
+    "rotation_vector",
+    "rotation_angle",
+    "residual",
+    "iterations",
+    "converged",
+    "status",
+    "singularity",
+    "clearance",
+];
+const ERRORS: [&str; 9] = [
+    "position", "delta", "sigma_p", "sigma_r", "bounds", "vertex", "random", "seed", "units",
+];
+const ERROR_STATS: [&str; 8] = [
+    "samples",
+    "unconverged",
+    "max_position_ratio",
+    "max_rotation_ratio",
+    "worst_position_pattern",
+    "worst_rotation_pattern",
+    "position_linearisation_error",
+    "rotation_linearisation_error",
 ];
 const UNITS: [&str; 6] = [
     "length",
@@ -398,10 +466,18 @@ fn published_schemas_have_the_documented_keys() {
         sorted(&UNITS),
         "analyse: units"
     );
+    assert_eq!(schema_keys(&s, &pose["properties"]["coupled"]), sorted(&COUPLED_POSE));
 
     let s = schema("workspace");
     let mut top: Vec<&str> = metrics_keys();
-    top.extend(["grid", "tension_solver", "tension_limits", "wrench_set", "elapsed_s"]);
+    top.extend([
+        "grid",
+        "tension_solver",
+        "tension_limits",
+        "wrench_set",
+        "coupled",
+        "elapsed_s",
+    ]);
     assert_eq!(schema_keys(&s, &s), with(&top), "workspace: top level");
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
     assert_eq!(schema_keys(&s, &s["properties"]["grid"]), sorted(&["min", "max", "n"]));
@@ -430,6 +506,45 @@ fn published_schemas_have_the_documented_keys() {
             "{w}"
         );
     }
+
+    let c = resolve(&s, &s["properties"]["coupled"]);
+    assert_eq!(
+        schema_keys(&s, c),
+        sorted(&[
+            "in_sew",
+            "sigma_p_common",
+            "sigma_p_mismatch",
+            "sigma_r_mismatch",
+            "max_sigma_r_common"
+        ])
+    );
+    assert_eq!(
+        schema_keys(&s, &c["properties"]["sigma_r_mismatch"]),
+        sorted(&["mean", "p95", "max", "worst_at"])
+    );
+
+    let s = schema("dkp");
+    let mut top = HEAD.to_vec();
+    top.extend(DKP);
+    assert_eq!(schema_keys(&s, &s), sorted(&top), "dkp: top level");
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["units"]),
+        sorted(&["length", "rotation"])
+    );
+    let s = schema("errors");
+    let mut top = HEAD.to_vec();
+    top.extend(ERRORS.iter().filter(|k| **k != "units"));
+    assert_eq!(schema_keys(&s, &s), sorted(&top), "errors: top level");
+    assert_eq!(schema_keys(&s, &s["properties"]["vertex"]), sorted(&ERROR_STATS));
+    assert_eq!(schema_keys(&s, &s["properties"]["random"]), sorted(&ERROR_STATS));
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["bounds"]),
+        sorted(&["position", "rotation"])
+    );
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["units"]),
+        sorted(&["length", "sigma_r", "rotation", "ratio"])
+    );
 
     let s = schema("profile");
     assert_eq!(
@@ -474,7 +589,7 @@ fn published_schemas_have_the_documented_keys() {
 fn every_report_has_exactly_the_keys_of_its_published_schema() {
     let dir = TempDir::new().unwrap();
     let reports = make_reports(dir.path());
-    for kind in ["analyse", "workspace", "profile", "map", "optimise"] {
+    for kind in ["analyse", "workspace", "profile", "map", "optimise", "dkp", "errors"] {
         assert!(reports.iter().any(|m| m.kind == kind), "no {kind} report made");
         let published = read_json(&schema_file(kind));
         let validator = jsonschema::validator_for(&strict(&published)).unwrap_or_else(|e| panic!("{kind}: {e}"));
@@ -519,6 +634,13 @@ fn documented_units(kind: &str, u: &str) -> Value {
             "payload": "kg",
             "acceleration": "m/s^2",
         }),
+        "dkp" => json!({"length": u, "rotation": "rad"}),
+        "errors" => json!({
+            "length": u,
+            "sigma_r": format!("rad/{u}"),
+            "rotation": "rad",
+            "ratio": "1 (dimensionless)",
+        }),
         _ => panic!("{kind}"),
     }
 }
@@ -539,7 +661,7 @@ fn every_report_states_the_documented_units() {
         );
         seen.insert((m.kind, m.unit));
     }
-    for kind in ["analyse", "workspace", "profile", "map", "optimise"] {
+    for kind in ["analyse", "workspace", "profile", "map", "optimise", "dkp", "errors"] {
         for unit in ["m", "mm"] {
             assert!(seen.contains(&(kind, unit)), "no {kind} report in {unit}");
         }

@@ -1766,3 +1766,67 @@ fn profile_svg_text_names_dejavu_sans_with_a_generic_fallback() {
         "a font is embedded"
     );
 }
+
+/// `cspr workspace --coupled` against a brute force written here: at every
+/// grid point of the reference path in the SEW, the 6 x 6 Jacobian applied
+/// to the 8 common-mode and the 8 mismatch vertices (d rho_i = c_k + m_k/2,
+/// d rho_j = c_k - m_k/2). The SEW count equals the kernel's; common mode
+/// never rotates; without the flag `coupled` is null.
+#[test]
+fn coupled_indices_over_the_workspace_match_brute_force() {
+    let dir = TempDir::new().unwrap();
+    let (path, design, grid) = write_general_design(dir.path());
+    let r = parse_report(&run_ok(&[
+        OsStr::new("workspace"),
+        path.as_os_str(),
+        OsStr::new("--coupled"),
+    ]));
+    let c = &r["coupled"];
+    assert_eq!(count(&c["in_sew"], "in_sew"), count(&r["in_sew"], "in_sew"));
+    let vertex_norm = |j: &nalgebra::Matrix6<f64>, mismatch: bool| -> (f64, f64) {
+        let (mut p, mut q) = (0.0f64, 0.0f64);
+        for bits in 0u32..8 {
+            let mut d = nalgebra::Vector6::zeros();
+            for k in 0..3 {
+                let s = if bits >> k & 1 == 1 { -1.0 } else { 1.0 };
+                let (cm, mm) = if mismatch { (0.0, s) } else { (s, 0.0) };
+                d[2 * k] = cm + mm / 2.0;
+                d[2 * k + 1] = cm - mm / 2.0;
+            }
+            let dx = j * d;
+            p = p.max(dx.fixed_rows::<3>(0).norm());
+            q = q.max(dx.fixed_rows::<3>(3).norm());
+        }
+        (p, q)
+    };
+    let points: Vec<Vec3> = (0..grid.len()).map(|i| grid.point(i)).collect();
+    let (mut pc, mut pm, mut rm) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rc_max = 0.0f64;
+    for res in evaluate_all(&design, &points).iter().filter(|r| r.in_sew) {
+        let j = res.jacobian.full().expect("finite J in the SEW");
+        let (p_common, r_common) = vertex_norm(&j, false);
+        let (p_mismatch, r_mismatch) = vertex_norm(&j, true);
+        pc.push(p_common);
+        pm.push(p_mismatch);
+        rm.push(r_mismatch);
+        rc_max = rc_max.max(r_common / r_mismatch);
+    }
+    assert_eq!(pc.len(), count(&c["in_sew"], "in_sew"));
+    for (values, key) in [
+        (&pc, "sigma_p_common"),
+        (&pm, "sigma_p_mismatch"),
+        (&rm, "sigma_r_mismatch"),
+    ] {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let max = values.iter().copied().fold(0.0, f64::max);
+        assert_close(num(&c[key]["mean"], key), mean, 1e-12, key);
+        assert_close(num(&c[key]["max"], key), max, 1e-12, key);
+        assert_close(num(&c[key]["p95"], key), p95_by_sorting(values), 1e-12, key);
+    }
+    // the general design's offset platform couples mismatch into position
+    let max = |key: &str| num(&c[key]["max"], key);
+    assert!(max("sigma_p_mismatch") > 1e-3 * max("sigma_p_common"));
+    assert!(rc_max <= 1e-12 && num(&c["max_sigma_r_common"], "max_sigma_r_common") <= 1e-12 * max("sigma_r_mismatch"));
+    let plain = parse_report(&run_ok(&[OsStr::new("workspace"), path.as_os_str()]));
+    assert!(plain["coupled"].is_null());
+}

@@ -7,6 +7,7 @@
 //! poses at once and are tested against it.
 
 pub mod cables;
+pub mod coupled;
 pub mod direct;
 pub mod errors;
 pub mod indices;
@@ -19,6 +20,7 @@ use nalgebra::Vector3;
 
 use crate::design::{Design, Vec3};
 pub use cables::{cable_lengths, pair_cables, pi_vectors, PairCables};
+pub use coupled::{coupled_indices, CoupledIndices};
 pub use indices::{block_indices, BlockIndices};
 pub use jacobian::{jacobian_general, m_matrix, m_matrix_pairs, JacobianBlocks};
 pub use midpoint::jacobian_midpoint;

@@ -226,6 +226,8 @@ pub fn csv_header(unit: Unit) -> String {
     cols.push(format!("spectral_r_rad_per_{u}"));
     cols.push("inf_p".into());
     cols.push(format!("inf_r_rad_per_{u}"));
+    cols.extend(["sigma_p_common", "sigma_p_mismatch"].map(String::from));
+    cols.extend(["sigma_r_common", "sigma_r_mismatch"].map(|c| format!("{c}_rad_per_{u}")));
     cols.push("det_m_sup".into());
     cols.push(format!("pi_a_{u}3"));
     cols.extend(["pi_a_ratio", "clearance"].map(String::from));
@@ -260,6 +262,15 @@ fn csv_row(s: &mut String, p: &PoseReport) {
         p.spectral_r,
         p.inf_p,
         p.inf_r,
+    ] {
+        num(s, v);
+    }
+    let c = p.coupled.as_ref();
+    for v in [
+        c.map(|c| c.sigma_p_common),
+        c.map(|c| c.sigma_p_mismatch),
+        c.map(|c| c.sigma_r_common),
+        c.map(|c| c.sigma_r_mismatch),
     ] {
         num(s, v);
     }
@@ -353,6 +364,11 @@ mod tests {
             assert_eq!(value("tau_4_N"), pose.tensions.map(|t| t[3]));
             assert_eq!(value("tau_56_N"), pose.pair_tensions.map(|t| t[2]));
             assert_eq!(value("tension_margin_N"), pose.tension_margin);
+            assert_eq!(value("sigma_p_mismatch"), pose.coupled.map(|c| c.sigma_p_mismatch));
+            assert_eq!(
+                value("sigma_r_mismatch_rad_per_mm"),
+                pose.coupled.map(|c| c.sigma_r_mismatch)
+            );
             assert_eq!(field("in_sew"), pose.in_sew.to_string());
             let kind = serde_json::to_value(pose.singularity).unwrap();
             assert_eq!(field("singularity"), kind.as_str().unwrap_or(""));

@@ -8,7 +8,7 @@ use crate::pose::direct::{DkSolution, DkStatus};
 use crate::pose::Singularity;
 
 /// Units of a direct-kinematics report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DkUnits {
     /// lengths, guess, position, residual
     pub length: String,
@@ -18,7 +18,7 @@ pub struct DkUnits {
 
 /// `cspr dkp`'s report. `position`, `rotation_vector`, `residual`,
 /// `iterations` and `converged` are a fixed interface.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct DkReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]

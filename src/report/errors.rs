@@ -8,7 +8,7 @@ use crate::design::{Design, Vec3};
 use crate::pose::errors::{ErrorAnalysis, ErrorStats};
 
 /// Units of an error report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ErrorUnits {
     /// position, delta, patterns, the position bound
     pub length: String,
@@ -21,7 +21,7 @@ pub struct ErrorUnits {
 }
 
 /// The first-order bounds sigma_p D and sigma_r D.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Bounds {
     /// sigma_p D, design unit
     pub position: f64,
@@ -31,7 +31,7 @@ pub struct Bounds {
 
 /// `cspr errors`'s report; `sigma_p`, `sigma_r`, `vertex` and `random` (each
 /// with `max_position_ratio` and `max_rotation_ratio`) are a fixed interface.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ErrorReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]

@@ -164,6 +164,10 @@ pub struct PoseReport {
     pub singularity: Option<Singularity>,
     /// worst actuator-error patterns
     pub worst_errors: WorstErrors,
+    /// sensitivities to common-mode (per motor) and mismatch (per pair)
+    /// errors when one motor drives both cables of a pair (null at a
+    /// singular pose)
+    pub coupled: Option<crate::pose::CoupledIndices>,
 }
 
 fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
@@ -213,6 +217,7 @@ impl PoseReport {
                 position: p.map(|x| x.worst),
                 rotation: q.map(|x| x.worst),
             },
+            coupled: crate::pose::coupled_indices(&r.jacobian),
         }
     }
 }
@@ -263,6 +268,14 @@ impl PoseReport {
             .chain(self.pair_tensions.into_iter().flatten())
             .chain(self.tensions.into_iter().flatten())
             .chain(self.tension_margin)
+            .chain(self.coupled.iter().flat_map(|c| {
+                [
+                    c.sigma_p_common,
+                    c.sigma_p_mismatch,
+                    c.sigma_r_common,
+                    c.sigma_r_mismatch,
+                ]
+            }))
     }
 
     /// True when every number is finite (nulls stand for infinite values).
@@ -288,6 +301,9 @@ pub struct WorkspaceReport {
     /// What the grid holds: counts, volumes, index statistics, margins.
     #[serde(flatten)]
     pub metrics: WorkspaceMetrics,
+    /// Coupled-actuation indices (one motor per pair: common-mode and
+    /// mismatch errors) over the SEW points; null without `--coupled`.
+    pub coupled: Option<crate::workspace::coupled::CoupledSummary>,
     /// Wall-clock time of the evaluation, s.
     pub elapsed_s: f64,
 }
@@ -318,6 +334,7 @@ impl WorkspaceReport {
                 vertices: req.wrench.vertex_forces().len(),
             }),
             metrics: WorkspaceMetrics::new(&grid, summary, req.explicit),
+            coupled: None,
             elapsed_s,
         }
     }
