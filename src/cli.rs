@@ -95,6 +95,9 @@ struct ErrorsArgs {
     /// Write the report here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Also draw the error clouds against the bounds (SVG).
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -657,14 +660,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
 }
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
-    if let Some(p) = &args.plot {
-        if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("svg")) {
-            return Err(CliError::Usage(format!(
-                "--plot {}: profiles are drawn as SVG: give a file name ending in .svg",
-                p.display()
-            )));
-        }
-    }
+    svg_plot_path(args.plot.as_deref(), "profiles")?;
     let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
         .into_iter()
         .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
@@ -844,9 +840,24 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     Ok(0)
 }
 
+/// Refuse a `--plot` file that is not an SVG (before any work).
+fn svg_plot_path(plot: Option<&Path>, what: &str) -> Result<(), CliError> {
+    match plot {
+        Some(p) if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("svg")) => Err(CliError::Usage(format!(
+            "--plot {}: {what} are drawn as SVG: give a file name ending in .svg",
+            p.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 fn errors(args: ErrorsArgs) -> Result<(), CliError> {
-    let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
-    let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
+    svg_plot_path(args.plot.as_deref(), "error clouds")?;
+    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
+        .collect();
+    let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
     let p = parse_point_arg(&args.point, "--point")?;
     let max_delta = crate::defaults::MAX_ERROR_BOUND * design.scale();
@@ -873,13 +884,19 @@ fn errors(args: ErrorsArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    let a = crate::pose::errors::analyse_errors(&design, &p, args.delta, args.samples, args.seed)
+    let mut cloud = crate::pose::errors::ErrorCloud::default();
+    let keep = args.plot.is_some().then_some(&mut cloud);
+    let a = crate::pose::errors::analyse_errors_with_cloud(&design, &p, args.delta, args.samples, args.seed, keep)
         .map_err(|e| SpecError::invalid(COMMAND_LINE, "--point", format!("'{}': {e}", args.point)))?;
     let report = crate::report::errors::ErrorReport::new(&design, p, args.delta, args.seed, &a);
     if let Some(path) = crate::report::finite::first_non_finite(&report) {
         return Err(CliError::Other(format!(
             "internal error: a non-finite value at {path}; nothing written"
         )));
+    }
+    if let Some(path) = &args.plot {
+        let svg = crate::figures::errors::errors_plot(path, &report, &cloud)?;
+        outputs.staging.put(path, svg.as_bytes())?;
     }
     outputs.finish(&to_json(&report), args.out.as_deref())
 }

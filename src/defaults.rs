@@ -199,3 +199,7 @@ impl Default for Tolerances {
         }
     }
 }
+
+/// Random samples drawn in an error plot's cloud (`cspr errors --plot`; the
+/// statistics use every sample).
+pub const MAX_CLOUD_POINTS: usize = 5_000;

@@ -158,6 +158,55 @@ fn errors_meet_the_first_order_bounds_at_the_vertices() {
     }
 }
 
+/// `--plot` draws every solved sample: one dot per vertex and random sample
+/// in each of the four panels (plus three legend dots per cloud and panel),
+/// with the bounds of the report in the legend; the plot is written with the
+/// report, and only as SVG.
+#[test]
+fn errors_plot_draws_every_sample_against_the_bounds() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let path = manifest("designs/prototype-mm.json");
+    let (svg, json) = (dir.path().join("clouds.svg"), dir.path().join("e.json"));
+    let args = [
+        "errors".as_ref(),
+        path.as_os_str(),
+        "--point=100,-50,-900".as_ref(),
+        "--delta=2".as_ref(),
+        "--samples=300".as_ref(),
+        "--plot".as_ref(),
+        svg.as_os_str(),
+        "--out".as_ref(),
+        json.as_os_str(),
+    ];
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = common::read_json(&json);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"));
+    let dots = text.matches("<circle").count();
+    assert_eq!(dots, 4 * (64 + 300) + 4 * 2 * 3, "dots drawn");
+    let bound = |k: &str| cspr::spec::fmt_num(v["bounds"][k].as_f64().unwrap());
+    for (k, name) in [("position", "sigma_p D"), ("rotation", "sigma_r D")] {
+        // the legend rounds to 4 digits: compare the leading ones
+        let b = bound(k);
+        assert!(
+            text.contains(&format!("first-order bound {name} = {}", &b[..4])),
+            "{k}: {b}"
+        );
+    }
+    // the plot does not change the report
+    let plain = run(&args[..5]);
+    assert_eq!(
+        serde_json::from_slice::<serde_json::Value>(&plain.stdout).unwrap(),
+        v,
+        "the report with and without --plot"
+    );
+    let png = dir.path().join("clouds.png");
+    let bad = run(&[args[..5].to_vec(), vec!["--plot".as_ref(), png.as_os_str()]].concat());
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("SVG") && !png.exists());
+}
+
 #[test]
 fn errors_rejects_bad_bounds_and_singular_poses() {
     let path = manifest("designs/prototype-mm.json");

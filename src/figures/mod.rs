@@ -308,4 +308,5 @@ pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
     overlays
 }
 
+pub mod errors;
 pub mod optimise;

@@ -29,6 +29,23 @@ pub(super) fn stroke<DB: DrawingBackend>(
     halo: bool,
     z: &Sizes,
 ) -> Result<(), String> {
+    if style == OverlayStyle::Dots {
+        // a legend swatch (two points) shows three dots
+        let dots: Vec<Pt> = match pts {
+            [a, b] => (0..3)
+                .map(|k| {
+                    let t = 0.15 + 0.35 * k as f64;
+                    (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+                })
+                .collect(),
+            _ => pts.to_vec(),
+        };
+        let r = (z.px(1.6) as u32).max(width).max(1);
+        for p in dots.iter().filter(|p| clip.contains(**p)) {
+            root.draw(&Circle::new(ipt(*p), r, colour.filled())).map_err(de)?;
+        }
+        return Ok(());
+    }
     let min_px = if z.raster { 3.0 } else { 0.75 * z.s };
     let mut pieces: Vec<Vec<Pt>> = clip_polyline(pts, clip).iter().map(|p| simplify(p, min_px)).collect();
     if style == OverlayStyle::Dashed {

@@ -21,6 +21,9 @@ pub enum OverlayStyle {
     Solid,
     /// A dashed line (dashes measured in pixels along the curve).
     Dashed,
+    /// No line: a small filled dot at every point (a scatter plot, e.g. a
+    /// cloud of samples); NaN points are skipped.
+    Dots,
 }
 
 /// A curve drawn over a heatmap: the zero-level contour of `field`.

@@ -12,7 +12,7 @@ use super::draw::{de, ipt, stroke, Sizes};
 use super::geometry::{Frame, IRect, Pt};
 use super::legend::{draw_legend, legend_height, LegendEntry, Swatch};
 use super::text::{font, max_text_w};
-use super::LinePlot;
+use super::{LinePlot, OverlayStyle};
 
 /// One line-plot panel in `area` (absolute coordinates), which is `k` times
 /// finer than the pixels it is shown with.
@@ -231,7 +231,9 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
         let c = rgb(s.colour);
         let mut run: Vec<Pt> = Vec::new();
         let flush = |run: &mut Vec<Pt>| -> Result<(), String> {
-            if run.len() == 1 {
+            if s.style == OverlayStyle::Dots {
+                stroke(root, run, &clip, c, 1, s.style, false, &z)?;
+            } else if run.len() == 1 {
                 let p = run[0];
                 if clip.contains(p) {
                     root.draw(&Circle::new(ipt(p), z.px(2.5).max(2), c.filled()))

@@ -59,6 +59,16 @@ pub enum ErrorAnalysisError {
     Singular(Singularity),
 }
 
+/// The errors (dp, dphi) of the solved samples, for plotting: every vertex
+/// and the first [`crate::defaults::MAX_CLOUD_POINTS`] random samples.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ErrorCloud {
+    /// (dp design unit, dphi rad) at the sign vertices
+    pub vertex: Vec<(Vec3, Vec3)>,
+    /// (dp, dphi) of the random samples
+    pub random: Vec<(Vec3, Vec3)>,
+}
+
 /// Analyse the pose `p` for errors bounded by `delta` (design unit): the 64
 /// vertices, then `samples` uniform samples drawn with `seed`.
 pub fn analyse_errors(
@@ -68,6 +78,18 @@ pub fn analyse_errors(
     samples: usize,
     seed: u64,
 ) -> Result<ErrorAnalysis, ErrorAnalysisError> {
+    analyse_errors_with_cloud(design, p, delta, samples, seed, None)
+}
+
+/// [`analyse_errors`], also collecting the errors into `cloud` when given.
+pub fn analyse_errors_with_cloud(
+    design: &Design,
+    p: &Vec3,
+    delta: f64,
+    samples: usize,
+    seed: u64,
+    mut cloud: Option<&mut ErrorCloud>,
+) -> Result<ErrorAnalysis, ErrorAnalysisError> {
     let r = crate::pose::evaluate(design, p);
     if let Some(kind) = r.singularity() {
         return Err(ErrorAnalysisError::Singular(kind));
@@ -76,7 +98,7 @@ pub fn analyse_errors(
     let (sp, sr) = (r.position_indices.unwrap().sigma, r.rotation_indices.unwrap().sigma);
     let rho = r.lengths;
     let opts = DkOptions::default();
-    let stats = |errors: &mut dyn Iterator<Item = [f64; 6]>| -> ErrorStats {
+    let stats = |errors: &mut dyn Iterator<Item = [f64; 6]>, mut keep: Option<&mut Vec<(Vec3, Vec3)>>| -> ErrorStats {
         let mut s = ErrorStats {
             samples: 0,
             unconverged: 0,
@@ -97,6 +119,12 @@ pub fn analyse_errors(
             }
             let de = nalgebra::Vector6::from_row_slice(&e);
             let (dp, dphi) = (sol.position - p, sol.rotation_vector());
+            if let Some(k) = keep
+                .as_deref_mut()
+                .filter(|k| k.len() < crate::defaults::MAX_CLOUD_POINTS)
+            {
+                k.push((dp, dphi));
+            }
             // rho + d rho = rho(x + dx) ~ rho - M^T dx, so dx ~ -J d rho
             let (lin_p, lin_r): (Vec3, Vec3) = (-(jp * de), -(jr * de));
             let (pr, rr) = (dp.norm() / (sp * delta), dphi.norm() / (sr * delta));
@@ -111,10 +139,16 @@ pub fn analyse_errors(
         }
         s
     };
-    let vertex = stats(&mut (0..64u32).map(|k| std::array::from_fn(|i| if k >> i & 1 == 1 { -delta } else { delta })));
+    let vertex = stats(
+        &mut (0..64u32).map(|k| std::array::from_fn(|i| if k >> i & 1 == 1 { -delta } else { delta })),
+        cloud.as_deref_mut().map(|c| &mut c.vertex),
+    );
     let random = (samples > 0).then(|| {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        stats(&mut (0..samples).map(|_| std::array::from_fn(|_| rng.random_range(-delta..=delta))))
+        stats(
+            &mut (0..samples).map(|_| std::array::from_fn(|_| rng.random_range(-delta..=delta))),
+            cloud.as_deref_mut().map(|c| &mut c.random),
+        )
     });
     Ok(ErrorAnalysis {
         sigma_p: sp,
@@ -161,5 +195,27 @@ mod tests {
             // measured: 3.4 and 6.6-6.7 times D / size
             assert!(v.position_linearisation_error <= 10.0 * rel && v.rotation_linearisation_error <= 10.0 * rel);
         }
+    }
+
+    /// The cloud holds the errors the statistics are taken over.
+    #[test]
+    fn the_cloud_is_the_data_of_the_statistics() {
+        let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let p = Vec3::new(0.1, -0.05, -0.8);
+        let delta = 1e-3 * d.scale();
+        let mut cloud = ErrorCloud::default();
+        let a = analyse_errors_with_cloud(&d, &p, delta, 200, 3, Some(&mut cloud)).unwrap();
+        assert_eq!(a, analyse_errors(&d, &p, delta, 200, 3).unwrap());
+        assert_eq!((cloud.vertex.len(), cloud.random.len()), (64, 200));
+        let max = |pts: &[(Vec3, Vec3)], rot: bool| {
+            pts.iter()
+                .map(|(dp, dphi)| if rot { dphi.norm() } else { dp.norm() })
+                .fold(0.0, f64::max)
+        };
+        let r = a.random.unwrap();
+        assert_eq!(max(&cloud.vertex, false) / (a.sigma_p * delta), a.vertex.max_position_ratio);
+        assert_eq!(max(&cloud.vertex, true) / (a.sigma_r * delta), a.vertex.max_rotation_ratio);
+        assert_eq!(max(&cloud.random, false) / (a.sigma_p * delta), r.max_position_ratio);
+        assert_eq!(max(&cloud.random, true) / (a.sigma_r * delta), r.max_rotation_ratio);
     }
 }
