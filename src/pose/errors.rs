@@ -213,8 +213,14 @@ mod tests {
                 .fold(0.0, f64::max)
         };
         let r = a.random.unwrap();
-        assert_eq!(max(&cloud.vertex, false) / (a.sigma_p * delta), a.vertex.max_position_ratio);
-        assert_eq!(max(&cloud.vertex, true) / (a.sigma_r * delta), a.vertex.max_rotation_ratio);
+        assert_eq!(
+            max(&cloud.vertex, false) / (a.sigma_p * delta),
+            a.vertex.max_position_ratio
+        );
+        assert_eq!(
+            max(&cloud.vertex, true) / (a.sigma_r * delta),
+            a.vertex.max_rotation_ratio
+        );
         assert_eq!(max(&cloud.random, false) / (a.sigma_p * delta), r.max_position_ratio);
         assert_eq!(max(&cloud.random, true) / (a.sigma_r * delta), r.max_rotation_ratio);
     }
