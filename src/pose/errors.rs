@@ -147,7 +147,7 @@ pub fn analyse_errors_with_cloud(
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         stats(
             &mut (0..samples).map(|_| std::array::from_fn(|_| rng.random_range(-delta..=delta))),
-            cloud.as_deref_mut().map(|c| &mut c.random),
+            cloud.map(|c| &mut c.random),
         )
     });
     Ok(ErrorAnalysis {
