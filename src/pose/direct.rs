@@ -6,7 +6,10 @@
 //! platform: columns [e_i; (R b_i) x e_i].
 //!
 //! Everything is fixed-size (no allocation per solve); [`solve_batch`] runs
-//! many length sets in parallel.
+//! many length sets in parallel. The core, [`solve_geometry`], takes the
+//! twelve points alone ([`CableGeometry`]), so a robot off its nominal
+//! geometry (manufacturing tolerances, [`crate::pose::tolerance`]) is solved
+//! the same way.
 
 use nalgebra::{Matrix6, Rotation3, Vector6};
 use rayon::prelude::*;
@@ -89,17 +92,49 @@ pub fn rotation_vector(r: &Rotation3<f64>) -> Vec3 {
     w * (sin.atan2(cos) / sin)
 }
 
-/// The cable vectors a_i - p - R b_i of a pose.
+/// The points the direct kinematics needs, and nothing else: the six exit
+/// points a_i (frame), the six attachment points b_i (platform frame, from
+/// P) and the size the tolerance is relative to. `Copy` and on the stack, so
+/// a perturbed robot (a built one, off its nominal geometry: manufacturing
+/// tolerances) is solved without building a [`Design`] and without
+/// allocating; the pairs need not be parallelograms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableGeometry {
+    /// exit points a_1..a_6, design unit
+    pub a: [Vec3; 6],
+    /// attachment points b_1..b_6 in the platform frame, design unit
+    pub b: [Vec3; 6],
+    /// the design size ([`Design::scale`]): the solver's tolerance is
+    /// relative to it
+    pub scale: f64,
+}
+
+impl CableGeometry {
+    /// The nominal geometry of a design.
+    pub fn of(design: &Design) -> Self {
+        CableGeometry {
+            a: *design.a(),
+            b: *design.b(),
+            scale: design.scale(),
+        }
+    }
+}
+
+/// The cable vectors a_i - p - R b_i of a pose, and the R b_i.
 #[inline]
-fn cable_vectors(design: &Design, p: &Vec3, r: &Rotation3<f64>) -> ([Vec3; 6], [Vec3; 6]) {
-    let (a, b) = (design.a(), design.b());
-    let rb: [Vec3; 6] = std::array::from_fn(|i| r * b[i]);
-    (std::array::from_fn(|i| a[i] - p - rb[i]), rb)
+fn cable_vectors(g: &CableGeometry, p: &Vec3, r: &Rotation3<f64>) -> ([Vec3; 6], [Vec3; 6]) {
+    let rb: [Vec3; 6] = std::array::from_fn(|i| r * g.b[i]);
+    (std::array::from_fn(|i| g.a[i] - p - rb[i]), rb)
 }
 
 /// The cable lengths of a pose with rotation `r` (the inverse kinematics).
 pub fn lengths(design: &Design, p: &Vec3, r: &Rotation3<f64>) -> [f64; 6] {
-    cable_vectors(design, p, r).0.map(|v| v.norm())
+    lengths_of(&CableGeometry::of(design), p, r)
+}
+
+/// [`lengths`] of any cable geometry (e.g. a perturbed one).
+pub fn lengths_of(g: &CableGeometry, p: &Vec3, r: &Rotation3<f64>) -> [f64; 6] {
+    cable_vectors(g, p, r).0.map(|v| v.norm())
 }
 
 /// The position whose purely translational lengths |A*_k - p| are closest
@@ -166,12 +201,17 @@ pub fn translational_guess(design: &Design, l: &[f64; 6]) -> Vec3 {
 /// Solve the direct kinematics for lengths `l` (design unit), starting at
 /// position `start` with no rotation.
 pub fn solve(design: &Design, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> DkSolution {
+    solve_geometry(&CableGeometry::of(design), l, start, opts)
+}
+
+/// [`solve`] for any cable geometry: the core solver (no allocation).
+pub fn solve_geometry(g: &CableGeometry, l: &[f64; 6], start: &Vec3, opts: &DkOptions) -> DkSolution {
     let target = Vector6::from_row_slice(l);
-    let tol = opts.tolerance * design.scale();
+    let tol = opts.tolerance * g.scale;
     let mut p = *start;
     let mut rot = Rotation3::identity();
     let residual_of = |p: &Vec3, rot: &Rotation3<f64>| -> (Vector6<f64>, [Vec3; 6], [Vec3; 6]) {
-        let (v, rb) = cable_vectors(design, p, rot);
+        let (v, rb) = cable_vectors(g, p, rot);
         let rho = Vector6::from_fn(|i, _| v[i].norm());
         (rho - target, v, rb)
     };
@@ -272,9 +312,10 @@ pub fn solve_batch(
     out: &mut [DkSolution],
 ) {
     assert_eq!(lengths.len(), out.len(), "one solution per length set");
+    let g = CableGeometry::of(design);
     out.par_iter_mut().zip(lengths.par_iter()).for_each(|(o, l)| {
         let s = start.copied().unwrap_or_else(|| translational_guess(design, l));
-        *o = solve(design, l, &s, opts);
+        *o = solve_geometry(&g, l, &s, opts);
     });
 }
 

@@ -14,6 +14,7 @@ pub mod jacobian;
 pub mod midpoint;
 pub mod singularity;
 pub mod statics;
+pub mod tolerance;
 
 use nalgebra::Vector3;
 
