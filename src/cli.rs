@@ -14,6 +14,8 @@ use crate::design::{Design, Vec3};
 use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod tolerance;
+
 /// Design and check purely-translational cable-suspended parallel robots.
 #[derive(Debug, Parser)]
 #[command(name = "cspr", version, about, long_about = None)]
@@ -51,6 +53,12 @@ enum Command {
     /// under cable-length errors bounded by D, at the 64 sign vertices and at
     /// random samples, against the bounds sigma_p D and sigma_r D (JSON).
     Errors(ErrorsArgs),
+    /// Manufacturing tolerances: the platform's position and rotation errors
+    /// when every coordinate of every exit and attachment point is off by at
+    /// most E, by the direct kinematics (64 worst-first-order vertices and
+    /// random samples) beside the first-order model, at a pose or over a
+    /// grid (JSON).
+    Tolerance(tolerance::ToleranceArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map) into a folder.
@@ -303,6 +311,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Optimise(o) => optimise(o, &signals),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
+            Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },

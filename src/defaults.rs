@@ -103,6 +103,22 @@ pub const MAX_ERROR_BOUND: f64 = 0.1;
 /// Most random samples of `cspr errors --samples`.
 pub const MAX_ERROR_SAMPLES: usize = 10_000_000;
 
+/// Largest placement error bound `cspr tolerance --placement` takes, times
+/// the design size: manufacturing tolerances are far below it, and beyond a
+/// few per cent the first-order model says little.
+pub const MAX_PLACEMENT_ERROR: f64 = 0.05;
+
+/// Most random placements per pose of `cspr tolerance --samples`.
+pub const MAX_TOLERANCE_SAMPLES: usize = 1_000_000;
+
+/// Most direct-kinematics solves of one `cspr tolerance` run, grid points
+/// times (64 + samples): ~2 us each, about two minutes on 2 cores.
+pub const MAX_TOLERANCE_SOLVES: usize = 100_000_000;
+
+/// Most grid points of `cspr tolerance --box/--n` (each analysis is kept
+/// until the summary, ~1.5 kB).
+pub const MAX_TOLERANCE_GRID_POINTS: usize = 100_000;
+
 /// Most samples of `cspr profile --n`.
 pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
 
