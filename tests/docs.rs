@@ -65,6 +65,7 @@ fn readme_synopses_match_the_command_line() {
         "map",
         "dkp",
         "errors",
+        "tolerance",
         "optimise",
         "bench",
     ] {

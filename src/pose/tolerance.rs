@@ -353,11 +353,11 @@ impl Accumulator {
         };
         self.converged += 1;
         let err = [dp.norm(), dphi.norm()];
-        for k in 0..2 {
-            self.sum[k] += err[k];
-            self.sum_sq[k] += err[k] * err[k];
-            if err[k] > self.max[k] {
-                self.max[k] = err[k];
+        for (k, &x) in err.iter().enumerate() {
+            self.sum[k] += x;
+            self.sum_sq[k] += x * x;
+            if x > self.max[k] {
+                self.max[k] = x;
                 let worst = Some(*pl);
                 if k == 0 {
                     self.stats.worst_position_placement = worst;
