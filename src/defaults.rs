@@ -109,6 +109,22 @@ pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
 /// Most samples per axis of `cspr map --n` (a 4000 x 4000 image).
 pub const MAX_MAP_SAMPLES_PER_AXIS: usize = 4000;
 
+/// Most data rows of a trajectory log (`cspr trajectory --log`) and most
+/// samples `cspr simulate` writes: 10^6 rows (an hour at ~280 Hz). A row
+/// costs two direct-kinematics solves (~10 us on one core) and ~0.6 kB of
+/// report; the 64 MiB input limit ([`MAX_INPUT_BYTES`]) allows ~250 000
+/// rows of full-precision numbers anyway.
+pub const MAX_LOG_ROWS: usize = 1_000_000;
+
+/// Largest sample rate of `cspr simulate --rate`, Hz.
+pub const MAX_SIMULATE_RATE: f64 = 1e6;
+
+/// Default duration of each rest-to-rest segment of `cspr simulate`, s.
+pub const SIMULATE_SEGMENT_S: f64 = 4.0;
+
+/// Default sample rate of `cspr simulate`, Hz.
+pub const SIMULATE_RATE_HZ: f64 = 100.0;
+
 /// `cspr workspace` shows a progress bar (on a terminal) from this many grid
 /// points: about a second of work with the closed form, and with Clarabel.
 pub const PROGRESS_MIN_POINTS: (usize, usize) = (5_000_000, 20_000);

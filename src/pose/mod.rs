@@ -12,8 +12,10 @@ pub mod errors;
 pub mod indices;
 pub mod jacobian;
 pub mod midpoint;
+pub mod simulate;
 pub mod singularity;
 pub mod statics;
+pub mod trajectory;
 
 use nalgebra::Vector3;
 
