@@ -14,6 +14,8 @@ use crate::design::{Design, Vec3};
 use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod trajectory;
+
 /// Design and check purely-translational cable-suspended parallel robots.
 #[derive(Debug, Parser)]
 #[command(name = "cspr", version, about, long_about = None)]
@@ -51,6 +53,15 @@ enum Command {
     /// under cable-length errors bounded by D, at the 64 sign vertices and at
     /// random samples, against the bounds sigma_p D and sigma_r D (JSON).
     Errors(ErrorsArgs),
+    /// Trajectory validation (the paper's Fig. 6): for each row of a CSV log
+    /// of commanded and measured (encoder) cable lengths, the direct
+    /// kinematics of both, the position error and rotation angle between
+    /// them against sigma_p |d rho|_inf and sigma_r |d rho|_inf (JSON,
+    /// optionally an SVG plot).
+    Trajectory(trajectory::TrajectoryArgs),
+    /// Write such a log (CSV) for a rest-to-rest motion through given points:
+    /// minimum-jerk profile, encoder noise, bias and quantisation, seeded.
+    Simulate(trajectory::SimulateArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map) into a folder.
@@ -303,6 +314,8 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Optimise(o) => optimise(o, &signals),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
+            Command::Trajectory(a) => trajectory::trajectory(a).map(|_| 0),
+            Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },

@@ -309,3 +309,4 @@ pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
 }
 
 pub mod optimise;
+pub mod trajectory;

@@ -163,6 +163,23 @@ pub fn check_pose(design: &Design, p: &Vec3) -> Result<(), PoseProblem> {
     Ok(())
 }
 
+/// `x` rounded to a multiple of `q` (`x` itself for q = 0). For a
+/// resolution whose inverse is a whole number (0.1, 0.01, 1e-3) the
+/// multiple is formed as k / (1 / q), the double nearest the decimal
+/// (1488.1, not 1488.1000000000001).
+pub fn quantise(x: f64, q: f64) -> f64 {
+    if q <= 0.0 {
+        return x;
+    }
+    let k = (x / q).round();
+    let inv = 1.0 / q;
+    if (inv - inv.round()).abs() <= 1e-9 * inv {
+        k / inv.round()
+    } else {
+        k * q
+    }
+}
+
 /// Standard normal pairs by the Box-Muller transform.
 fn normal_pair(rng: &mut Xoshiro256PlusPlus) -> (f64, f64) {
     // u1 in (0, 1]: ln u1 finite
@@ -213,7 +230,7 @@ pub fn simulate(design: &Design, motion: &Motion, encoder: &Encoder) -> Result<L
         let mut measured = [0.0; 6];
         for i in 0..6 {
             let raw = c[i] + encoder.bias[i] + noise[i];
-            let m = if q > 0.0 { (raw / q).round() * q } else { raw };
+            let m = quantise(raw, q);
             if !(m > 0.0) {
                 return Err(SimulateError::NonPositiveReading { t, cable: i, value: m });
             }
@@ -246,6 +263,15 @@ mod tests {
         // peak velocity 15/8 at the middle
         let v = (min_jerk(0.5 + h) - min_jerk(0.5 - h)) / (2.0 * h);
         assert!((v - 1.875).abs() < 1e-6);
+    }
+
+    #[test]
+    fn quantised_readings_are_the_nearest_multiples() {
+        assert_eq!(quantise(1488.0612, 0.1), 1488.1);
+        assert_eq!(quantise(1488.0612, 0.0), 1488.0612);
+        assert_eq!(quantise(-0.26, 0.5), -0.5);
+        assert_eq!(quantise(7.4, 3.0), 6.0);
+        assert_eq!(quantise(1.23456, 0.001), 1.235);
     }
 
     #[test]

@@ -13,6 +13,7 @@ pub mod direct;
 pub mod errors;
 pub mod finite;
 pub mod optimise;
+pub mod trajectory;
 
 /// Report format version, bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
