@@ -65,6 +65,8 @@ fn readme_synopses_match_the_command_line() {
         "map",
         "dkp",
         "errors",
+        "trajectory",
+        "simulate",
         "optimise",
         "bench",
     ] {
@@ -107,6 +109,8 @@ fn readme_states_the_codes_limits_and_links() {
     assert!(readme.contains("at\nmost 10^6 positions") || readme.contains("at most 10^6 positions"));
     assert_eq!(cspr::defaults::MAX_INPUT_BYTES, 64 << 20);
     assert!(readme.contains("larger than 64 MiB"));
+    assert_eq!(cspr::defaults::MAX_LOG_ROWS, 1_000_000);
+    assert!(readme.contains("At most 10^6 data rows"));
     // every relative link and every docs/ file named exists
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut named = Vec::new();

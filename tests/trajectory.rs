@@ -37,7 +37,10 @@ fn points(design: &Path) -> ([V3; 6], [V3; 6]) {
 fn size(design: &Path) -> f64 {
     let (a, b) = points(design);
     let c = a.iter().sum::<V3>() / 6.0;
-    a.iter().map(|x| (x - c).norm()).chain(b.iter().map(|x| x.norm())).fold(0.0, f64::max)
+    a.iter()
+        .map(|x| (x - c).norm())
+        .chain(b.iter().map(|x| x.norm()))
+        .fold(0.0, f64::max)
 }
 
 /// Run `cspr simulate` into `dir/log.csv`; the log's text.
@@ -100,14 +103,24 @@ fn an_exact_encoder_gives_the_path_and_no_error() {
     for (rel, w) in [
         (
             "designs/prototype-mm.json",
-            vec![V3::new(0.0, 0.0, -900.0), V3::new(300.0, -200.0, -1100.0), V3::new(-250.0, 150.0, -700.0)],
+            vec![
+                V3::new(0.0, 0.0, -900.0),
+                V3::new(300.0, -200.0, -1100.0),
+                V3::new(-250.0, 150.0, -700.0),
+            ],
         ),
-        ("tests/cases/general-m/design.json", vec![V3::new(0.1, 0.0, -0.9), V3::new(-0.2, 0.1, -1.2)]),
+        (
+            "tests/cases/general-m/design.json",
+            vec![V3::new(0.1, 0.0, -0.9), V3::new(-0.2, 0.1, -1.2)],
+        ),
     ] {
         let design = manifest(rel);
         let dir = tmp("exact");
         let arg = |p: &V3| format!("{},{},{}", p.x, p.y, p.z);
-        let mut args = vec![format!("--from={}", arg(&w[0])), format!("--to={}", arg(w.last().unwrap()))];
+        let mut args = vec![
+            format!("--from={}", arg(&w[0])),
+            format!("--to={}", arg(w.last().unwrap())),
+        ];
         for p in &w[1..w.len() - 1] {
             args.push(format!("--via={}", arg(p)));
         }
@@ -124,7 +137,10 @@ fn an_exact_encoder_gives_the_path_and_no_error() {
             assert_eq!(c, m);
             let p = path(&w, 1.5, *t);
             for i in 0..6 {
-                assert!((c[i] - (a[i] - p - b[i]).norm()).abs() <= 1e-12 * scale, "{rel} t {t} cable {i}");
+                assert!(
+                    (c[i] - (a[i] - p - b[i]).norm()).abs() <= 1e-12 * scale,
+                    "{rel} t {t} cable {i}"
+                );
             }
         }
         let r = trajectory(&design, &dir);
@@ -134,16 +150,25 @@ fn an_exact_encoder_gives_the_path_and_no_error() {
         for (row, (t, ..)) in rows.iter().zip(&log) {
             assert_eq!(row["status"], "ok", "{row}");
             let p = path(&w, 1.5, *t);
-            assert!((v3(&row["commanded_position"]) - p).norm() <= 1e-12 * scale, "{rel}: {row}");
+            assert!(
+                (v3(&row["commanded_position"]) - p).norm() <= 1e-12 * scale,
+                "{rel}: {row}"
+            );
             assert!(num(&row["commanded_rotation_angle"], "angle") <= 1e-12, "{row}");
             assert!(num(&row["position_error"], "dp") <= 1e-12 * scale, "{row}");
             assert!(num(&row["rotation_angle"], "angle") <= 1e-12, "{row}");
             assert_eq!(num(&row["length_error"], "d rho"), 0.0);
             // no error, no ratio (the bound is 0)
-            assert!(row["position_ratio"].is_null() && row["rotation_ratio"].is_null(), "{row}");
+            assert!(
+                row["position_ratio"].is_null() && row["rotation_ratio"].is_null(),
+                "{row}"
+            );
         }
         let s = &r["summary"];
-        assert_eq!((s["ok"].as_u64(), s["unconverged"].as_u64()), (Some(log.len() as u64), Some(0)));
+        assert_eq!(
+            (s["ok"].as_u64(), s["unconverged"].as_u64()),
+            (Some(log.len() as u64), Some(0))
+        );
         assert!(s["max_position_ratio"].is_null());
     }
 }
@@ -211,7 +236,11 @@ fn noisy_readings_stay_within_the_bounds_and_agree_with_dkp() {
         assert!((pc - v3(&row["commanded_position"])).norm() <= 1e-9 * scale, "row {k}");
         assert!((pm - v3(&row["measured_position"])).norm() <= 1e-9 * scale, "row {k}");
         let e = num(&row["position_error"], "dp");
-        assert!(((pm - pc).norm() - e).abs() <= 1e-9 * scale, "row {k}: {} vs {e}", (pm - pc).norm());
+        assert!(
+            ((pm - pc).norm() - e).abs() <= 1e-9 * scale,
+            "row {k}: {} vs {e}",
+            (pm - pc).norm()
+        );
         let rot = |v: &Value| Rotation3::new(v3(&v["rotation_vector"]));
         let angle = (rot(&m) * rot(&c).inverse()).angle();
         assert!((angle - num(&row["rotation_angle"], "angle")).abs() <= 1e-9, "row {k}");
@@ -235,11 +264,19 @@ fn an_equal_bias_translates_the_platform_without_rotating_it() {
     let b = 2e-3;
     for (rel, from, to) in [
         ("designs/reference-m.json", "--from=0,0,-0.6", "--to=0,0,-1.4"),
-        ("tests/cases/general-m/design.json", "--from=0.1,0,-0.9", "--to=-0.2,0.1,-1.2"),
+        (
+            "tests/cases/general-m/design.json",
+            "--from=0.1,0,-0.9",
+            "--to=-0.2,0.1,-1.2",
+        ),
     ] {
         let design = manifest(rel);
         let dir = tmp("bias");
-        simulate(&design, &dir, &[from, to, "--duration=1", "--rate=10", &format!("--bias={b}")]);
+        simulate(
+            &design,
+            &dir,
+            &[from, to, "--duration=1", "--rate=10", &format!("--bias={b}")],
+        );
         let r = trajectory(&design, &dir);
         let (a, att) = points(&design);
         let a_star: [V3; 3] = std::array::from_fn(|k| a[2 * k] - att[2 * k]);
@@ -251,7 +288,10 @@ fn an_equal_bias_translates_the_platform_without_rotating_it() {
             }
             if rel.contains("reference") {
                 let zm = -(((1.0 + pc.z * pc.z).sqrt() + b).powi(2) - 1.0).sqrt();
-                assert!(pm.x.abs() <= 1e-12 && pm.y.abs() <= 1e-12 && (pm.z - zm).abs() <= 1e-12, "{row}");
+                assert!(
+                    pm.x.abs() <= 1e-12 && pm.y.abs() <= 1e-12 && (pm.z - zm).abs() <= 1e-12,
+                    "{row}"
+                );
             }
         }
     }
@@ -260,7 +300,13 @@ fn an_equal_bias_translates_the_platform_without_rotating_it() {
 #[test]
 fn a_seed_gives_the_same_log_and_another_seed_another() {
     let design = manifest("designs/prototype-mm.json");
-    let args = ["--from=0,0,-900", "--to=200,100,-1000", "--rate=20", "--noise=0.2", "--quantisation=0.05"];
+    let args = [
+        "--from=0,0,-900",
+        "--to=200,100,-1000",
+        "--rate=20",
+        "--noise=0.2",
+        "--quantisation=0.05",
+    ];
     let (d1, d2, d3) = (tmp("seed1"), tmp("seed2"), tmp("seed3"));
     let a = simulate(&design, &d1, &args);
     let with_threads = {
@@ -299,7 +345,11 @@ fn a_seed_gives_the_same_log_and_another_seed_another() {
 fn malformed_logs_are_refused_with_line_and_column() {
     let design = manifest("designs/prototype-mm.json");
     let dir = tmp("malformed");
-    let good = simulate(&design, &dir, &["--from=0,0,-900", "--to=100,0,-900", "--rate=2", "--duration=1"]);
+    let good = simulate(
+        &design,
+        &dir,
+        &["--from=0,0,-900", "--to=100,0,-900", "--rate=2", "--duration=1"],
+    );
     // 3 comment lines, the header on line 4, data from line 5
     assert_eq!(good.lines().take_while(|l| l.starts_with('#')).count(), 3);
     let line = |n: usize| good.lines().nth(n - 1).unwrap().to_string();
@@ -314,10 +364,22 @@ fn malformed_logs_are_refused_with_line_and_column() {
         with_line(n, &f.join(","))
     };
     let cases: Vec<(String, &str)> = vec![
-        (field(6, 3, "12x"), "line 6, column 3 (commanded_2_mm): '12x' is not a number"),
-        (field(5, 9, "inf"), "line 5, column 9 (measured_2_mm): 'inf' is not a finite number"),
-        (field(7, 13, "-3"), "line 7, column 13 (measured_6_mm): cable length -3 mm is not > 0"),
-        (field(6, 1, "0"), "line 6, column 1 (t_s): time 0 s is not after the previous row's 0 s (line 5)"),
+        (
+            field(6, 3, "12x"),
+            "line 6, column 3 (commanded_2_mm): '12x' is not a number",
+        ),
+        (
+            field(5, 9, "inf"),
+            "line 5, column 9 (measured_2_mm): 'inf' is not a finite number",
+        ),
+        (
+            field(7, 13, "-3"),
+            "line 7, column 13 (measured_6_mm): cable length -3 mm is not > 0",
+        ),
+        (
+            field(6, 1, "0"),
+            "line 6, column 1 (t_s): time 0 s is not after the previous row's 0 s (line 5)",
+        ),
         (
             with_line(6, &line(6).rsplit_once(',').unwrap().0.to_string()),
             "line 6, column 13 (measured_6_mm): found 12 fields, expected 13",
@@ -347,7 +409,10 @@ fn malformed_logs_are_refused_with_line_and_column() {
         ]);
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{needle}: {err}");
-        assert!(err.contains(&format!("{}: {needle}", log.display())), "want {needle}\n got {err}");
+        assert!(
+            err.contains(&format!("{}: {needle}", log.display())),
+            "want {needle}\n got {err}"
+        );
         assert!(!out.exists(), "nothing is written for a bad log");
     }
     // not text at all
@@ -366,7 +431,11 @@ fn simulate_refuses_bad_arguments_naming_the_flag() {
         (vec!["--rate=0"], "--rate", "expected a sample rate > 0"),
         (vec!["--rate=-5"], "--rate", "expected a sample rate > 0"),
         (vec!["--rate=NaN"], "--rate", "NaN"),
-        (vec!["--rate=1e6", "--duration=10"], "--rate", "more than 1000000 samples"),
+        (
+            vec!["--rate=1e6", "--duration=10"],
+            "--rate",
+            "more than 1000000 samples",
+        ),
         (vec!["--duration=0"], "--duration", "> 0 s"),
         (vec!["--noise=-1"], "--noise", "-1: expected a value >= 0"),
         (vec!["--noise=1e4"], "--noise", "0.1 of the design size"),
@@ -374,7 +443,11 @@ fn simulate_refuses_bad_arguments_naming_the_flag() {
         (vec!["--bias=1,2,3"], "--bias", "expected 6 coordinates"),
         (vec!["--bias=abc"], "--bias", "'abc' is not a number"),
         (vec!["--bias=-1e4"], "--bias", "0.1 of the design size"),
-        (vec!["--via=5000,0,-900"], "--via", "'5000,0,-900': it is outside the static equilibrium workspace"),
+        (
+            vec!["--via=5000,0,-900"],
+            "--via",
+            "'5000,0,-900': it is outside the static equilibrium workspace",
+        ),
         (vec!["--via=0,0,0"], "--via", "actuation-singular"),
     ] {
         let mut argv = vec!["simulate", d];
@@ -386,7 +459,10 @@ fn simulate_refuses_bad_arguments_naming_the_flag() {
         assert!(err.contains(flag) && err.contains(needle), "{argv:?}: {err}");
         assert!(o.stdout.is_empty());
     }
-    for (from, to, flag) in [("--from=0,0,100", "--to=0,0,-900", "--from"), ("--from=0,0,-900", "--to=0,1e9,0", "--to")] {
+    for (from, to, flag) in [
+        ("--from=0,0,100", "--to=0,0,-900", "--from"),
+        ("--from=0,0,-900", "--to=0,1e9,0", "--to"),
+    ] {
         let o = run(&["simulate", d, from, to]);
         assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
         assert!(text(&o.stderr).contains(flag), "{}", text(&o.stderr));
@@ -397,7 +473,11 @@ fn simulate_refuses_bad_arguments_naming_the_flag() {
 fn the_plot_shows_both_errors_and_bounds_against_time() {
     let design = manifest("designs/prototype-mm.json");
     let dir = tmp("plot");
-    simulate(&design, &dir, &["--from=0,0,-900", "--to=200,100,-1000", "--rate=20", "--noise=0.2"]);
+    simulate(
+        &design,
+        &dir,
+        &["--from=0,0,-900", "--to=200,100,-1000", "--rate=20", "--noise=0.2"],
+    );
     let (svg, json) = (dir.join("fig.svg"), dir.join("r.json"));
     let log = dir.join("log.csv");
     let argv = [
@@ -426,8 +506,22 @@ fn the_plot_shows_both_errors_and_bounds_against_time() {
     }
     assert_eq!(common::read_json(&json)["log"], log.to_str().unwrap());
     // a plot that is not SVG, and an output that is the log, are usage errors
-    let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap(), "--plot", "x.png"]);
+    let o = run(&[
+        "trajectory",
+        design.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--plot",
+        "x.png",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+    let o = run(&[
+        "trajectory",
+        design.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        log.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
 }

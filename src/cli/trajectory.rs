@@ -78,16 +78,22 @@ fn read_log(path: &Path) -> Result<String, CliError> {
         source,
     };
     if path.is_dir() {
-        return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a folder, not a file")).into());
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is a folder, not a file",
+        ))
+        .into());
     }
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
         .map_err(io)?;
-    let fail = |message: String| CliError::from(SpecError::Json {
-        path: shown.clone(),
-        message,
-    });
+    let fail = |message: String| {
+        CliError::from(SpecError::Json {
+            path: shown.clone(),
+            message,
+        })
+    };
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(fail(format!(
             "larger than {} MiB: split the log (the limit keeps a wrong file from filling the memory)",

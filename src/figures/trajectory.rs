@@ -19,7 +19,8 @@ pub fn trajectory_plot(path: &Path, r: &TrajectoryReport, unit: Unit) -> Result<
 /// series over the rows' times (gaps where a row has no value).
 pub fn trajectory_panels(r: &TrajectoryReport, unit: Unit) -> [LinePlot; 2] {
     let ts: Vec<f64> = r.rows.iter().map(|q| q.t).collect();
-    let col = |f: fn(&RowReport) -> Option<f64>| -> Vec<f64> { r.rows.iter().map(|q| f(q).unwrap_or(f64::NAN)).collect() };
+    let col =
+        |f: fn(&RowReport) -> Option<f64>| -> Vec<f64> { r.rows.iter().map(|q| f(q).unwrap_or(f64::NAN)).collect() };
     let series = |label: String, colour, ys, style| Series {
         label,
         colour,

@@ -213,7 +213,10 @@ pub fn simulate(design: &Design, motion: &Motion, encoder: &Encoder) -> Result<L
             problem: check_pose(design, &positions[k]).unwrap_err(),
         });
     }
-    let commanded: Vec<[f64; 6]> = positions.par_iter().map(|p| crate::pose::cable_lengths(design, p)).collect();
+    let commanded: Vec<[f64; 6]> = positions
+        .par_iter()
+        .map(|p| crate::pose::cable_lengths(design, p))
+        .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(encoder.seed);
     let q = encoder.quantisation;
     let mut rows = Vec::with_capacity(times.len());
@@ -290,7 +293,11 @@ mod tests {
     #[test]
     fn waypoints_are_reached_at_rest() {
         let m = Motion {
-            waypoints: vec![Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.2, 0.0, -1.0), Vec3::new(0.2, 0.1, -0.8)],
+            waypoints: vec![
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.2, 0.0, -1.0),
+                Vec3::new(0.2, 0.1, -0.8),
+            ],
             segment_duration: 2.0,
             rate: 10.0,
         };
@@ -331,7 +338,12 @@ mod tests {
             }
         }
         assert!((mean[0] - 1e-3).abs() < 1e-4 && (mean[5] + 1e-3).abs() < 1e-4 && mean[2].abs() < 1e-4);
-        let var: f64 = a.rows.iter().map(|r| (r.measured[2] - r.commanded[2]).powi(2)).sum::<f64>() / n;
+        let var: f64 = a
+            .rows
+            .iter()
+            .map(|r| (r.measured[2] - r.commanded[2]).powi(2))
+            .sum::<f64>()
+            / n;
         assert!((var.sqrt() / 1e-4 - 1.0).abs() < 0.3, "sd {}", var.sqrt());
     }
 
@@ -347,9 +359,27 @@ mod tests {
         let inside = Vec3::new(0.0, 0.0, -1.0);
         // on the plane of the exit points: actuation-singular
         let err = simulate(&d, &m(vec![inside, Vec3::new(0.0, 0.0, 0.0)]), &e).unwrap_err();
-        assert!(matches!(err, SimulateError::Waypoint { index: 1, problem: PoseProblem::Singular(Singularity::Actuation) }), "{err}");
+        assert!(
+            matches!(
+                err,
+                SimulateError::Waypoint {
+                    index: 1,
+                    problem: PoseProblem::Singular(Singularity::Actuation)
+                }
+            ),
+            "{err}"
+        );
         // far outside the exit-point triangle: slack cables
         let err = simulate(&d, &m(vec![Vec3::new(3.0, 0.0, -1.0), inside]), &e).unwrap_err();
-        assert!(matches!(err, SimulateError::Waypoint { index: 0, problem: PoseProblem::OutsideSew }), "{err}");
+        assert!(
+            matches!(
+                err,
+                SimulateError::Waypoint {
+                    index: 0,
+                    problem: PoseProblem::OutsideSew
+                }
+            ),
+            "{err}"
+        );
     }
 }

@@ -238,10 +238,7 @@ pub fn parse_log(text: &str, unit: Unit) -> Result<Log, LogError> {
             return Err(err(
                 line,
                 None,
-                format!(
-                    "more than {} data rows: split the log",
-                    crate::defaults::MAX_LOG_ROWS
-                ),
+                format!("more than {} data rows: split the log", crate::defaults::MAX_LOG_ROWS),
             ));
         }
         let mut v = [0.0; LOG_COLUMNS];
@@ -550,8 +547,14 @@ pub fn summarise(rows: &[RowAnalysis]) -> TrajectorySummary {
         max_rotation_angle: max_of(&|r| r.rotation_angle),
         max_position_ratio: max_of(&|r| r.position_ratio()),
         max_rotation_ratio: max_of(&|r| r.rotation_ratio()),
-        rows_over_position_bound: rows.iter().filter(|r| r.position_ratio().is_some_and(|x| x > 1.0)).count(),
-        rows_over_rotation_bound: rows.iter().filter(|r| r.rotation_ratio().is_some_and(|x| x > 1.0)).count(),
+        rows_over_position_bound: rows
+            .iter()
+            .filter(|r| r.position_ratio().is_some_and(|x| x > 1.0))
+            .count(),
+        rows_over_rotation_bound: rows
+            .iter()
+            .filter(|r| r.rotation_ratio().is_some_and(|x| x > 1.0))
+            .count(),
     }
 }
 
@@ -630,7 +633,11 @@ mod tests {
                 "line 1, column 14 (extra): more than 13 columns",
             ),
             (
-                format!("# a\n\n{h}\n{}\n# b\n{}\n", row(0.0, 1.0), row(1.0, 1.0).replacen(",1", ",x", 1)),
+                format!(
+                    "# a\n\n{h}\n{}\n# b\n{}\n",
+                    row(0.0, 1.0),
+                    row(1.0, 1.0).replacen(",1", ",x", 1)
+                ),
                 "line 6, column 2 (commanded_1_mm): 'x' is not a number",
             ),
             (
@@ -723,7 +730,10 @@ mod tests {
         let a = analyse_trajectory(&d, &Log { rows: rows.to_vec() }, &DkOptions::default());
         assert_eq!(a.rows[0].status, RowStatus::CommandedUnconverged);
         assert_eq!(a.rows[1].status, RowStatus::MeasuredUnconverged);
-        assert!(a.rows.iter().all(|r| r.position_error.is_none() && r.position_ratio().is_none()));
+        assert!(a
+            .rows
+            .iter()
+            .all(|r| r.position_error.is_none() && r.position_ratio().is_none()));
         assert_eq!((a.summary.unconverged, a.summary.ok), (2, 0));
         assert_eq!(a.summary.max_position_error, None);
     }
