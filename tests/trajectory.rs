@@ -67,9 +67,12 @@ fn trajectory(design: &Path, dir: &Path) -> Value {
     parse_report(&text(&o.stdout))
 }
 
+/// A data row of a log: t, commanded, measured, and the fields' text.
+type Row = (f64, [f64; 6], [f64; 6], Vec<String>);
+
 /// The data rows of a log: (t, commanded, measured), as numbers and as the
 /// fields' text.
-fn rows(csv: &str) -> Vec<(f64, [f64; 6], [f64; 6], Vec<String>)> {
+fn rows(csv: &str) -> Vec<Row> {
     let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
     let header = lines.next().unwrap();
     assert!(header.starts_with("t_s,commanded_1_"), "{header}");
@@ -381,7 +384,7 @@ fn malformed_logs_are_refused_with_line_and_column() {
             "line 6, column 1 (t_s): time 0 s is not after the previous row's 0 s (line 5)",
         ),
         (
-            with_line(6, &line(6).rsplit_once(',').unwrap().0.to_string()),
+            with_line(6, line(6).rsplit_once(',').unwrap().0),
             "line 6, column 13 (measured_6_mm): found 12 fields, expected 13",
         ),
         (

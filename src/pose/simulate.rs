@@ -234,7 +234,7 @@ pub fn simulate(design: &Design, motion: &Motion, encoder: &Encoder) -> Result<L
         for i in 0..6 {
             let raw = c[i] + encoder.bias[i] + noise[i];
             let m = quantise(raw, q);
-            if !(m > 0.0) {
+            if m.is_nan() || m <= 0.0 {
                 return Err(SimulateError::NonPositiveReading { t, cable: i, value: m });
             }
             measured[i] = m;
@@ -331,10 +331,10 @@ mod tests {
         let n = a.rows.len() as f64;
         let mut mean = [0.0; 6];
         for r in &a.rows {
-            for i in 0..6 {
+            for (i, m) in mean.iter_mut().enumerate() {
                 let k = r.measured[i] / 1e-5;
                 assert!((k - k.round()).abs() < 1e-6, "{}", r.measured[i]);
-                mean[i] += (r.measured[i] - r.commanded[i]) / n;
+                *m += (r.measured[i] - r.commanded[i]) / n;
             }
         }
         assert!((mean[0] - 1e-3).abs() < 1e-4 && (mean[5] + 1e-3).abs() < 1e-4 && mean[2].abs() < 1e-4);
