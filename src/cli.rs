@@ -15,6 +15,7 @@ use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
 mod tolerance;
+mod trajectory;
 
 /// Design and check purely-translational cable-suspended parallel robots.
 #[derive(Debug, Parser)]
@@ -59,6 +60,15 @@ enum Command {
     /// random samples) beside the first-order model, at a pose or over a
     /// grid (JSON).
     Tolerance(tolerance::ToleranceArgs),
+    /// Trajectory validation (the paper's Fig. 6): for each row of a CSV log
+    /// of commanded and measured (encoder) cable lengths, the direct
+    /// kinematics of both, the position error and rotation angle between
+    /// them against sigma_p |d rho|_inf and sigma_r |d rho|_inf (JSON,
+    /// optionally an SVG plot).
+    Trajectory(trajectory::TrajectoryArgs),
+    /// Write such a log (CSV) for a rest-to-rest motion through given points:
+    /// minimum-jerk profile, encoder noise, bias and quantisation, seeded.
+    Simulate(trajectory::SimulateArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map, dkp, errors) into a folder.
@@ -320,6 +330,8 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
+            Command::Trajectory(a) => trajectory::trajectory(a).map(|_| 0),
+            Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },

@@ -310,3 +310,4 @@ pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
 
 pub mod errors;
 pub mod optimise;
+pub mod trajectory;

@@ -13,9 +13,11 @@ pub mod errors;
 pub mod indices;
 pub mod jacobian;
 pub mod midpoint;
+pub mod simulate;
 pub mod singularity;
 pub mod statics;
 pub mod tolerance;
+pub mod trajectory;
 
 use nalgebra::Vector3;
 

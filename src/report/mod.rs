@@ -14,6 +14,7 @@ pub mod errors;
 pub mod finite;
 pub mod optimise;
 pub mod tolerance;
+pub mod trajectory;
 
 /// Report format version, bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
