@@ -71,7 +71,7 @@ enum Command {
     Simulate(trajectory::SimulateArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
-    /// profile, map, dkp, errors) into a folder.
+    /// profile, map, dkp, errors, tolerance, trajectory) into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).

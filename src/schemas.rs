@@ -1,6 +1,6 @@
 //! JSON Schemas (draft 2020-12) of cspr's input and output formats (the
 //! design spec, points file and optimisation spec; the reports of `cspr
-//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp` and `errors`),
+//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp`, `errors`, `tolerance` and `trajectory`),
 //! generated from the Rust types with schemars: what `cspr schemas` writes
 //! and what `schemas/` at the top of the repository holds (a test checks the
 //! committed files against these).
@@ -11,6 +11,8 @@ use schemars::JsonSchema;
 use crate::report::direct::DkReport;
 use crate::report::errors::ErrorReport;
 use crate::report::optimise::OptimiseReport;
+use crate::report::tolerance::{ToleranceGridReport, ToleranceReport};
+use crate::report::trajectory::TrajectoryReport;
 use crate::report::{AnalyseReport, MapReport, ProfileReport, WorkspaceReport};
 use crate::spec::optimise::OptimiseSpec;
 use crate::spec::{DesignSpec, PointsSpec};
@@ -49,5 +51,11 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("map-report.schema.json", pretty(output::<MapReport>())),
         ("dkp-report.schema.json", pretty(output::<DkReport>())),
         ("errors-report.schema.json", pretty(output::<ErrorReport>())),
+        ("tolerance-report.schema.json", pretty(output::<ToleranceReport>())),
+        (
+            "tolerance-grid-report.schema.json",
+            pretty(output::<ToleranceGridReport>()),
+        ),
+        ("trajectory-report.schema.json", pretty(output::<TrajectoryReport>())),
     ]
 }

@@ -187,6 +187,63 @@ fn make_reports(dir: &Path) -> Vec<Made> {
                 format!("--lengths={lengths}").as_ref(),
             ]),
         );
+        let (placement, bx) = if unit == "mm" {
+            ("0.5", "--box=-300,-300,-1400,300,300,-600")
+        } else {
+            ("0.0005", "--box=-0.3,-0.3,-1.4,0.3,0.3,-0.6")
+        };
+        push(
+            "tolerance",
+            &name,
+            unit,
+            run_json(&[
+                "tolerance".as_ref(),
+                design.as_os_str(),
+                format!("--point={point}").as_ref(),
+                format!("--placement={placement}").as_ref(),
+                "--samples=20".as_ref(),
+            ]),
+        );
+        push(
+            "tolerance-grid",
+            &name,
+            unit,
+            run_json(&[
+                "tolerance".as_ref(),
+                design.as_os_str(),
+                bx.as_ref(),
+                "--n=2,2,2".as_ref(),
+                format!("--placement={placement}").as_ref(),
+                "--samples=5".as_ref(),
+            ]),
+        );
+        let log = dir.join(format!("{}.csv", design.file_stem().unwrap().to_string_lossy()));
+        let to = if unit == "mm" { "50,20,-850" } else { "0.05,0.02,-0.85" };
+        run_code(
+            &[
+                "simulate".as_ref(),
+                design.as_os_str(),
+                format!("--from={point}").as_ref(),
+                format!("--to={to}").as_ref(),
+                "--duration=1".as_ref(),
+                "--rate=5".as_ref(),
+                format!("--noise={placement}").as_ref(),
+                "--out".as_ref(),
+                log.as_os_str(),
+            ],
+            0,
+        );
+        push(
+            "trajectory",
+            &name,
+            unit,
+            run_json(&[
+                "trajectory".as_ref(),
+                design.as_os_str(),
+                "--log".as_ref(),
+                log.as_os_str(),
+            ]),
+        );
         push(
             "errors",
             &name,
@@ -340,6 +397,74 @@ const DKP: [&str; 11] = [
 ];
 const ERRORS: [&str; 9] = [
     "position", "delta", "sigma_p", "sigma_r", "bounds", "vertex", "random", "seed", "units",
+];
+// README: "Manufacturing tolerances"
+const TOLERANCE: [&str; 7] = [
+    "position",
+    "placement",
+    "seed",
+    "first_order",
+    "worst",
+    "vertex",
+    "random",
+];
+const TOLERANCE_FIRST_ORDER: [&str; 6] = [
+    "position_sensitivity",
+    "rotation_sensitivity",
+    "position",
+    "rotation",
+    "worst_position_signs",
+    "worst_rotation_signs",
+];
+const TOLERANCE_STATS: [&str; 14] = [
+    "samples",
+    "unconverged",
+    "max_position_error",
+    "mean_position_error",
+    "rms_position_error",
+    "max_rotation_error",
+    "mean_rotation_error",
+    "rms_rotation_error",
+    "max_position_ratio",
+    "max_rotation_ratio",
+    "position_linearisation_error",
+    "rotation_linearisation_error",
+    "worst_position_placement",
+    "worst_rotation_placement",
+];
+const TOLERANCE_GRID: [&str; 14] = [
+    "grid",
+    "points",
+    "singular_points",
+    "solves",
+    "unconverged",
+    "first_order_position",
+    "first_order_rotation",
+    "position",
+    "rotation",
+    "rms_position_error",
+    "rms_rotation_error",
+    "placement",
+    "samples",
+    "seed",
+];
+// README: "Trajectories"
+const TRAJECTORY_ROW: [&str; 15] = [
+    "t",
+    "status",
+    "commanded_position",
+    "commanded_rotation_angle",
+    "measured_position",
+    "length_error",
+    "position_error",
+    "rotation_angle",
+    "sigma_p",
+    "sigma_r",
+    "position_bound",
+    "rotation_bound",
+    "position_ratio",
+    "rotation_ratio",
+    "singularity",
 ];
 const ERROR_STATS: [&str; 8] = [
     "samples",
@@ -546,6 +671,38 @@ fn published_schemas_have_the_documented_keys() {
         sorted(&["length", "sigma_r", "rotation", "ratio"])
     );
 
+    let s = schema("tolerance");
+    let mut top = HEAD.to_vec();
+    top.extend(TOLERANCE);
+    assert_eq!(schema_keys(&s, &s), sorted(&top), "tolerance: top level");
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["first_order"]),
+        sorted(&TOLERANCE_FIRST_ORDER)
+    );
+    assert_eq!(schema_keys(&s, &s["properties"]["vertex"]), sorted(&TOLERANCE_STATS));
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["worst"]),
+        sorted(&["position_error", "rotation_error"])
+    );
+    let s = schema("tolerance-grid");
+    let mut top = HEAD.to_vec();
+    top.extend(TOLERANCE_GRID);
+    assert_eq!(schema_keys(&s, &s), sorted(&top), "tolerance grid: top level");
+    for k in ["first_order_position", "first_order_rotation", "position", "rotation"] {
+        assert_eq!(
+            schema_keys(&s, &s["properties"][k]),
+            sorted(&["max", "mean", "at"]),
+            "{k}"
+        );
+    }
+    let s = schema("trajectory");
+    assert_eq!(
+        schema_keys(&s, &s),
+        with(&["log", "rows", "summary"]),
+        "trajectory: top level"
+    );
+    assert_eq!(schema_keys(&s, &s["properties"]["rows"]), sorted(&TRAJECTORY_ROW));
+
     let s = schema("profile");
     assert_eq!(
         schema_keys(&s, &s),
@@ -589,7 +746,18 @@ fn published_schemas_have_the_documented_keys() {
 fn every_report_has_exactly_the_keys_of_its_published_schema() {
     let dir = TempDir::new().unwrap();
     let reports = make_reports(dir.path());
-    for kind in ["analyse", "workspace", "profile", "map", "optimise", "dkp", "errors"] {
+    for kind in [
+        "analyse",
+        "workspace",
+        "profile",
+        "map",
+        "optimise",
+        "dkp",
+        "errors",
+        "tolerance",
+        "tolerance-grid",
+        "trajectory",
+    ] {
         assert!(reports.iter().any(|m| m.kind == kind), "no {kind} report made");
         let published = read_json(&schema_file(kind));
         let validator = jsonschema::validator_for(&strict(&published)).unwrap_or_else(|e| panic!("{kind}: {e}"));
@@ -635,6 +803,21 @@ fn documented_units(kind: &str, u: &str) -> Value {
             "acceleration": "m/s^2",
         }),
         "dkp" => json!({"length": u, "rotation": "rad"}),
+        "tolerance" | "tolerance-grid" => json!({
+            "length": u,
+            "rotation": "rad",
+            "position_sensitivity": "1 (unit/unit, dimensionless)",
+            "rotation_sensitivity": format!("rad/{u}"),
+            "ratio": "1 (dimensionless)",
+        }),
+        "trajectory" => json!({
+            "time": "s",
+            "length": u,
+            "rotation": "rad",
+            "sigma_p": "1 (unit/unit, dimensionless)",
+            "sigma_r": format!("rad/{u}"),
+            "ratio": "1 (dimensionless)",
+        }),
         "errors" => json!({
             "length": u,
             "sigma_r": format!("rad/{u}"),
@@ -661,7 +844,18 @@ fn every_report_states_the_documented_units() {
         );
         seen.insert((m.kind, m.unit));
     }
-    for kind in ["analyse", "workspace", "profile", "map", "optimise", "dkp", "errors"] {
+    for kind in [
+        "analyse",
+        "workspace",
+        "profile",
+        "map",
+        "optimise",
+        "dkp",
+        "errors",
+        "tolerance",
+        "tolerance-grid",
+        "trajectory",
+    ] {
         for unit in ["m", "mm"] {
             assert!(seen.contains(&(kind, unit)), "no {kind} report in {unit}");
         }

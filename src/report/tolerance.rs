@@ -10,7 +10,7 @@ use crate::pose::tolerance::{FirstOrder, ToleranceAnalysis, ToleranceStats, Tole
 use crate::workspace::grid::Grid;
 
 /// Units of a tolerance report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ToleranceUnits {
     /// positions, the placement bound, placements, position errors
     pub length: String,
@@ -38,7 +38,7 @@ impl ToleranceUnits {
 }
 
 /// The worst errors found, vertices and random placements together.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Worst {
     /// max |p' - p| (null when no solve converged)
     pub position_error: Option<f64>,
@@ -47,7 +47,7 @@ pub struct Worst {
 }
 
 /// `cspr tolerance --point`'s report.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ToleranceReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -88,7 +88,7 @@ impl ToleranceReport {
 }
 
 /// `cspr tolerance --box/--n`'s report: statistics over the grid.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ToleranceGridReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]

@@ -11,7 +11,7 @@ use crate::pose::trajectory::{RowAnalysis, RowStatus, TrajectoryAnalysis, Trajec
 use crate::pose::Singularity;
 
 /// Units of a trajectory report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct TrajectoryUnits {
     /// time t
     pub time: &'static str,
@@ -30,7 +30,7 @@ pub struct TrajectoryUnits {
 /// One row of the log, analysed. A quantity that is undefined for the row
 /// (no pose found, a singular commanded pose, d rho at the solver's
 /// resolution) is null.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct RowReport {
     /// time
     pub t: f64,
@@ -91,7 +91,7 @@ impl RowReport {
 }
 
 /// `cspr trajectory`'s report.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct TrajectoryReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
