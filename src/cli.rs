@@ -818,7 +818,7 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
     let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
-    let lengths = crate::spec::parse_coordinates::<6>(&args.lengths, "--lengths", "l1,l2,l3,l4,l5,l6")?;
+    let lengths = crate::spec::parse_numbers::<6>(&args.lengths, "--lengths", "l1,l2,l3,l4,l5,l6", "lengths")?;
     if let Some(i) = lengths.iter().position(|&l| l <= 0.0) {
         return Err(SpecError::invalid(
             COMMAND_LINE,

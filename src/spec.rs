@@ -702,11 +702,17 @@ pub fn point3(c: &[f64], field: &str, origin: &str) -> Result<Vector3<f64>, Spec
 /// spec or a flag gives): finite, magnitude <= [`MAX_COORDINATE`]. The error
 /// is the message.
 pub fn check_coordinate(v: f64) -> Result<f64, String> {
+    check_number(v, "coordinates")
+}
+
+/// [`check_coordinate`] for numbers of another kind (`what`: "lengths",
+/// "biases"), named so in the message.
+fn check_number(v: f64, what: &str) -> Result<f64, String> {
     if v.is_finite() && v.abs() <= MAX_COORDINATE {
         Ok(v)
     } else {
         Err(format!(
-            "{} is out of range: coordinates must be finite with magnitude <= {MAX_COORDINATE:e}",
+            "{} is out of range: {what} must be finite with magnitude <= {MAX_COORDINATE:e}",
             fmt_num(v)
         ))
     }
@@ -717,10 +723,16 @@ pub fn check_coordinate(v: f64) -> Result<f64, String> {
 /// values allowed, each range-checked by [`check_coordinate`]; errors name
 /// `flag` and the offending part.
 pub fn parse_coordinates<const K: usize>(text: &str, flag: &str, names: &str) -> Result<[f64; K], SpecError> {
+    parse_numbers::<K>(text, flag, names, "coordinates")
+}
+
+/// [`parse_coordinates`] for a list of numbers of another kind (`what`:
+/// "lengths", "biases"), named so in the messages.
+pub fn parse_numbers<const K: usize>(text: &str, flag: &str, names: &str, what: &str) -> Result<[f64; K], SpecError> {
     let bad = |message: String| SpecError::invalid(COMMAND_LINE, flag, format!("'{text}': {message}"));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != K {
-        return Err(bad(format!("expected {K} coordinates {names}, found {}", parts.len())));
+        return Err(bad(format!("expected {K} {what} {names}, found {}", parts.len())));
     }
     let labels: Vec<&str> = names.split(',').collect();
     let mut out = [0.0; K];
@@ -729,7 +741,7 @@ pub fn parse_coordinates<const K: usize>(text: &str, flag: &str, names: &str) ->
         let v: f64 = p
             .parse()
             .map_err(|_| bad(format!("{label} = '{p}' is not a number (expected {names})")))?;
-        out[k] = check_coordinate(v).map_err(|m| bad(format!("{label} = {m}")))?;
+        out[k] = check_number(v, what).map_err(|m| bad(format!("{label} = {m}")))?;
     }
     Ok(out)
 }

@@ -70,11 +70,11 @@ fn dkp_rejects_bad_lengths_and_guesses() {
     let path = manifest("designs/prototype-mm.json");
     let path = path.to_str().unwrap();
     for (args, needle) in [
-        (vec!["--lengths=1,2,3,4,5"], "expected 6"),
+        (vec!["--lengths=1,2,3,4,5"], "expected 6 lengths"),
         (vec!["--lengths=1,2,3,4,5,-6"], "must be > 0"),
         (vec!["--lengths=1,2,3,4,5,0"], "must be > 0"),
         (vec!["--lengths=1,2,3,abc,5,6"], "'abc' is not a number"),
-        (vec!["--lengths=1,2,3,4,5,1e9"], "out of range"),
+        (vec!["--lengths=1,2,3,4,5,1e9"], "out of range: lengths must be finite"),
         (vec!["--lengths=1,2,3,4,5,6", "--guess=0,0"], "--guess"),
         (vec![], "--lengths"),
     ] {

@@ -443,7 +443,7 @@ fn simulate_refuses_bad_arguments_naming_the_flag() {
         (vec!["--noise=-1"], "--noise", "-1: expected a value >= 0"),
         (vec!["--noise=1e4"], "--noise", "0.1 of the design size"),
         (vec!["--quantisation=-0.1"], "--quantisation", ">= 0"),
-        (vec!["--bias=1,2,3"], "--bias", "expected 6 coordinates"),
+        (vec!["--bias=1,2,3"], "--bias", "expected 6 biases"),
         (vec!["--bias=abc"], "--bias", "'abc' is not a number"),
         (vec!["--bias=-1e4"], "--bias", "0.1 of the design size"),
         (

@@ -188,7 +188,7 @@ fn check_encoder_value(v: f64, flag: &str, design: &Design, signed: bool) -> Res
 /// `--bias`: one value for all six cables, or six.
 fn parse_bias(text: &str, design: &Design) -> Result<[f64; 6], CliError> {
     let b = if text.contains(',') {
-        crate::spec::parse_coordinates::<6>(text, "--bias", "b1,b2,b3,b4,b5,b6")?
+        crate::spec::parse_numbers::<6>(text, "--bias", "b1,b2,b3,b4,b5,b6", "biases")?
     } else {
         let v: f64 = text
             .trim()
