@@ -330,7 +330,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
-            Command::Trajectory(a) => trajectory::trajectory(a).map(|_| 0),
+            Command::Trajectory(a) => trajectory::trajectory(a),
             Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
@@ -838,11 +838,7 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     };
     let s = direct::solve(&design, &lengths, &guess, &direct::DkOptions::default());
     let report = crate::report::direct::DkReport::new(&design, lengths, guess, &s);
-    if let Some(path) = crate::report::finite::first_non_finite(&report) {
-        return Err(CliError::Other(format!(
-            "internal error: a non-finite value at {path}; nothing written"
-        )));
-    }
+    ensure_finite(&report)?;
     outputs.finish(&to_json(&report), args.out.as_deref())?;
     if !s.converged() {
         eprintln!(
@@ -859,6 +855,50 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
         return Ok(EXIT_NO_POSE);
     }
     Ok(0)
+}
+
+/// Warn on stderr when a non-singular pose given by `flag` is one the robot
+/// cannot rest at (outside the static equilibrium workspace: a cable would
+/// be slack under gravity) or is close to a singularity (the indices are
+/// then large, often a sign of a point in the wrong unit).
+fn warn_about_pose(design: &Design, p: &Vec3, flag: &str) {
+    let r = crate::pose::evaluate(design, p);
+    if r.singularity().is_some() {
+        return;
+    }
+    let at = format!("{flag} {},{},{}", p.x, p.y, p.z);
+    if !r.in_sew {
+        let slack = r
+            .tensions
+            .map(|t| t.iter().copied().fold(f64::INFINITY, f64::min))
+            .map(|t| format!(" (smallest tension {} N)", crate::plot::fmt_sig(t, 4)))
+            .unwrap_or_default();
+        eprintln!(
+            "warning: {at} is outside the static equilibrium workspace{slack}: the robot cannot rest there; the \
+             analysis is of the geometry alone"
+        );
+    }
+    let pi_a_ratio = (r.pi_a.abs() / design.d_norm_product()).min(1.0);
+    let clearance = r.det_m_sup.abs().min(pi_a_ratio);
+    if clearance < crate::defaults::NEAR_SINGULAR_CLEARANCE {
+        eprintln!(
+            "warning: {at} is close to a singularity (clearance {}): the first-order bounds are large there \
+             (is the point in {}?)",
+            crate::plot::fmt_sig(clearance, 3),
+            design.unit()
+        );
+    }
+}
+
+/// Refuse to write a report with a non-finite number (a bug: every value is
+/// finite or null by construction).
+fn ensure_finite<T: serde::Serialize>(report: &T) -> Result<(), CliError> {
+    match crate::report::finite::first_non_finite(report) {
+        Some(path) => Err(CliError::Other(format!(
+            "internal error: the report has a non-finite value at {path}; nothing written"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Refuse a `--plot` file that is not an SVG (before any work).
@@ -905,15 +945,27 @@ fn errors(args: ErrorsArgs) -> Result<(), CliError> {
         )
         .into());
     }
+    warn_about_pose(&design, &p, "--point");
     let mut cloud = crate::pose::errors::ErrorCloud::default();
     let keep = args.plot.is_some().then_some(&mut cloud);
     let a = crate::pose::errors::analyse_errors_with_cloud(&design, &p, args.delta, args.samples, args.seed, keep)
         .map_err(|e| SpecError::invalid(COMMAND_LINE, "--point", format!("'{}': {e}", args.point)))?;
     let report = crate::report::errors::ErrorReport::new(&design, p, args.delta, args.seed, &a);
-    if let Some(path) = crate::report::finite::first_non_finite(&report) {
-        return Err(CliError::Other(format!(
-            "internal error: a non-finite value at {path}; nothing written"
-        )));
+    ensure_finite(&report)?;
+    for (what, st) in [("vertex", Some(&a.vertex)), ("random", a.random.as_ref())] {
+        let Some(st) = st.filter(|st| st.unconverged > 0) else {
+            continue;
+        };
+        eprintln!(
+            "warning: {} of {} {what} solves did not converge (no pose has those lengths near the nominal one; \
+             the errors are large for this pose: sigma_p D = {} {}, sigma_r D = {} rad): left out of the \
+             statistics (counted in \"unconverged\")",
+            st.unconverged,
+            st.samples,
+            crate::plot::fmt_sig(report.bounds.position, 4),
+            design.unit(),
+            crate::plot::fmt_sig(report.bounds.rotation, 4)
+        );
     }
     if let Some(path) = &args.plot {
         let svg = crate::figures::errors::errors_plot(path, &report, &cloud)?;
@@ -1015,11 +1067,7 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
             Err(e) => eprintln!("warning: plots not written ({e}); the report is"),
         }
     }
-    if let Some(path) = crate::report::finite::first_non_finite(&report) {
-        return Err(CliError::Other(format!(
-            "internal error: the report has a non-finite value at {path}; nothing written"
-        )));
-    }
+    ensure_finite(&report)?;
     // the report and its plots appear together; a second Ctrl-C now would
     // find no temporary file left behind
     outputs.finish(&to_json(&report), Some(&out))?;

@@ -128,9 +128,13 @@ pub const MAX_MAP_SAMPLES_PER_AXIS: usize = 4000;
 /// Most data rows of a trajectory log (`cspr trajectory --log`) and most
 /// samples `cspr simulate` writes: 10^6 rows (an hour at ~280 Hz). A row
 /// costs two direct-kinematics solves (~10 us on one core) and ~0.6 kB of
-/// report; the 64 MiB input limit ([`MAX_INPUT_BYTES`]) allows ~250 000
-/// rows of full-precision numbers anyway.
+/// report. A full-precision row is ~230 bytes: [`MAX_LOG_BYTES`] holds
+/// them all.
 pub const MAX_LOG_ROWS: usize = 1_000_000;
+
+/// Largest trajectory log read, bytes: 320 MiB, room for [`MAX_LOG_ROWS`]
+/// rows of full-precision numbers (what `cspr simulate` writes).
+pub const MAX_LOG_BYTES: u64 = 320 << 20;
 
 /// Largest sample rate of `cspr simulate --rate`, Hz.
 pub const MAX_SIMULATE_RATE: f64 = 1e6;
@@ -235,3 +239,8 @@ impl Default for Tolerances {
 /// Random samples drawn in an error plot's cloud (`cspr errors --plot`; the
 /// statistics use every sample).
 pub const MAX_CLOUD_POINTS: usize = 5_000;
+
+/// Below this clearance min(|det M_sup|, pi_A ratio) a pose given on the
+/// command line gets a "close to a singularity" warning (the indices grow
+/// like 1 / clearance).
+pub const NEAR_SINGULAR_CLEARANCE: f64 = 1e-3;

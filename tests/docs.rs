@@ -111,7 +111,8 @@ fn readme_states_the_codes_limits_and_links() {
     assert_eq!(cspr::defaults::MAX_INPUT_BYTES, 64 << 20);
     assert!(readme.contains("larger than 64 MiB"));
     assert_eq!(cspr::defaults::MAX_LOG_ROWS, 1_000_000);
-    assert!(readme.contains("At most 10^6 data rows"));
+    assert!(readme.contains("At most\n10^6 data rows and 320 MiB"));
+    assert_eq!(cspr::defaults::MAX_LOG_BYTES, 320 << 20);
     // every relative link and every docs/ file named exists
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut named = Vec::new();

@@ -432,9 +432,10 @@ const TOLERANCE_STATS: [&str; 14] = [
     "worst_position_placement",
     "worst_rotation_placement",
 ];
-const TOLERANCE_GRID: [&str; 14] = [
+const TOLERANCE_GRID: [&str; 15] = [
     "grid",
     "points",
+    "outside_sew",
     "singular_points",
     "solves",
     "unconverged",
@@ -466,9 +467,11 @@ const TRAJECTORY_ROW: [&str; 15] = [
     "rotation_ratio",
     "singularity",
 ];
-const ERROR_STATS: [&str; 8] = [
+const ERROR_STATS: [&str; 10] = [
     "samples",
     "unconverged",
+    "max_position_error",
+    "max_rotation_error",
     "max_position_ratio",
     "max_rotation_ratio",
     "worst_position_pattern",

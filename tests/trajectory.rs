@@ -396,6 +396,18 @@ fn malformed_logs_are_refused_with_line_and_column() {
             "line 4, column 11 (measured_4): unknown column",
         ),
         ("# nothing\n".into(), "line 1: no header row"),
+        (
+            with_line(4, &line(4).replace(',', ";")),
+            "line 4: the fields are separated by semicolons: expected commas",
+        ),
+        (
+            with_line(4, &line(4).replace(',', "\t")),
+            "line 4: the fields are separated by tabs",
+        ),
+        (
+            with_line(4, &format!("{}\ns,mm,mm,mm,mm,mm,mm,mm,mm,mm,mm,mm,mm", line(4))),
+            "line 5, column 1 (t_s): 's' is not a number (a units row under the header? start it with # to make it a comment)",
+        ),
         (format!("{}\n", line(4)), "line 1: no data rows after the header"),
     ];
     let log = dir.join("bad.csv");
@@ -418,6 +430,30 @@ fn malformed_logs_are_refused_with_line_and_column() {
         );
         assert!(!out.exists(), "nothing is written for a bad log");
     }
+    // what a spreadsheet adds is read as the plain log: a byte-order mark,
+    // quotes, CRLF and trailing empty columns
+    let plain = {
+        std::fs::write(&log, &good).unwrap();
+        let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        parse_report(&text(&o.stdout))
+    };
+    let spreadsheet: String = "\u{feff}".to_string()
+        + &good
+            .lines()
+            .map(|l| {
+                if l.starts_with('#') {
+                    l.to_string()
+                } else {
+                    l.split(',').map(|f| format!("\"{f}\"")).collect::<Vec<_>>().join(",") + ",,"
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\r\n");
+    std::fs::write(&log, &spreadsheet).unwrap();
+    let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(parse_report(&text(&o.stdout))["rows"], plain["rows"]);
     // not text at all
     std::fs::write(&log, b"t_s\n\xff\xfe").unwrap();
     let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap()]);
@@ -527,4 +563,60 @@ fn the_plot_shows_both_errors_and_bounds_against_time() {
         log.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}
+
+/// A log of another design is flagged; a log no row of which has a pose
+/// (lengths in m under `_mm` headers) writes its report and exits 3 with a
+/// hint at the unit.
+#[test]
+fn a_log_of_another_design_or_unit_is_flagged() {
+    let design = manifest("designs/prototype-mm.json");
+    let dir = tmp("flagged");
+    let good = simulate(
+        &design,
+        &dir,
+        &["--from=0,0,-900", "--to=100,0,-900", "--rate=2", "--duration=1"],
+    );
+    let log = dir.join("log.csv");
+    std::fs::write(&log, &good).unwrap();
+    let other = manifest("designs/asymmetric-mm.json");
+    let o = run(&["trajectory", other.to_str().unwrap(), "--log", log.to_str().unwrap()]);
+    assert!(
+        text(&o.stderr).contains("was simulated for the design 'prototype_mm'"),
+        "{}",
+        text(&o.stderr)
+    );
+    // the same numbers in m
+    let in_m: String = good
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') || l.starts_with("t_s") {
+                return l.to_string();
+            }
+            let f: Vec<String> = l
+                .split(',')
+                .enumerate()
+                .map(|(k, v)| {
+                    if k == 0 {
+                        v.to_string()
+                    } else {
+                        (v.parse::<f64>().unwrap() / 1000.0).to_string()
+                    }
+                })
+                .collect();
+            f.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&log, in_m).unwrap();
+    let o = run(&["trajectory", design.to_str().unwrap(), "--log", log.to_str().unwrap()]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("no row could be checked: no pose has the logged lengths (are they in mm"),
+        "{err}"
+    );
+    let r = parse_report(&text(&o.stdout));
+    assert_eq!(r["summary"]["ok"], 0);
+    assert_eq!(r["summary"]["unconverged"], r["summary"]["rows"]);
 }

@@ -79,6 +79,7 @@ pub(super) fn tolerance(args: ToleranceArgs) -> Result<(), CliError> {
     let text = match &args.point {
         Some(point) => {
             let p = parse_point_arg(point, "--point")?;
+            super::warn_about_pose(&design, &p, "--point");
             let a = tolerance::analyse_tolerance(&design, &p, &opts)
                 .map_err(|e| SpecError::invalid(COMMAND_LINE, "--point", format!("'{point}': {e}")))?;
             warn_unconverged(a.solves());
@@ -121,26 +122,45 @@ pub(super) fn tolerance(args: ToleranceArgs) -> Result<(), CliError> {
                 )
                 .into());
             }
-            let points: Vec<Vec3> = (0..grid.len()).map(|i| grid.point(i)).collect();
+            // the statistics are over the static equilibrium workspace, as
+            // `cspr workspace`'s: where the robot can rest at all
+            let points: Vec<Vec3> = {
+                use rayon::prelude::*;
+                (0..grid.len())
+                    .into_par_iter()
+                    .map(|i| grid.point(i))
+                    .filter(|p| crate::pose::evaluate(&design, p).in_sew)
+                    .collect()
+            };
+            let outside_sew = grid.len() - points.len();
+            if points.is_empty() {
+                return Err(CliError::Other(format!(
+                    "{origin}: no point of the grid is in the static equilibrium workspace: nothing to analyse \
+                     (check the box and the unit)"
+                )));
+            }
             let none = Err(tolerance::ToleranceError::Singular(crate::pose::Singularity::Actuation));
             let mut out = vec![none; points.len()];
             tolerance::tolerance_batch(&design, &points, &opts, &mut out);
             let s = tolerance::summarise(&points, &out);
             warn_unconverged((s.solves, s.unconverged));
-            if s.singular_points > 0 {
+            if outside_sew > 0 {
                 eprintln!(
-                    "warning: {} of {} grid points are singular (no analysis; counted in singular_points)",
-                    s.singular_points, s.points
+                    "note: {outside_sew} of {} grid points are outside the static equilibrium workspace and left \
+                     out (counted in outside_sew)",
+                    grid.len()
                 );
             }
-            checked(&crate::report::tolerance::ToleranceGridReport::new(
+            let mut report = crate::report::tolerance::ToleranceGridReport::new(
                 &design,
                 grid,
                 args.placement,
                 args.samples,
                 args.seed,
                 s,
-            ))?
+            );
+            report.outside_sew = outside_sew;
+            checked(&report)?
         }
     };
     outputs.finish(&text, args.out.as_deref())
@@ -158,10 +178,6 @@ fn warn_unconverged((solves, unconverged): (usize, usize)) {
 
 /// The report as JSON, refused when a number is not finite.
 fn checked<T: serde::Serialize>(report: &T) -> Result<String, CliError> {
-    if let Some(path) = crate::report::finite::first_non_finite(report) {
-        return Err(CliError::Other(format!(
-            "internal error: a non-finite value at {path}; nothing written"
-        )));
-    }
+    super::ensure_finite(report)?;
     Ok(to_json(report))
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{file, load_design, CliError, Outputs};
-use crate::defaults::{MAX_ERROR_BOUND, MAX_INPUT_BYTES, MAX_LOG_ROWS, MAX_SIMULATE_RATE};
+use crate::defaults::{MAX_ERROR_BOUND, MAX_LOG_BYTES, MAX_LOG_ROWS, MAX_SIMULATE_RATE};
 use crate::design::{Design, Vec3};
 use crate::pose::simulate::{self, Encoder, Motion, SimulateError};
 use crate::report::to_json;
@@ -69,7 +69,7 @@ pub(super) struct SimulateArgs {
     out: Option<PathBuf>,
 }
 
-/// Read a log file as UTF-8 text, at most [`MAX_INPUT_BYTES`].
+/// Read a log file as UTF-8 text, at most [`MAX_LOG_BYTES`].
 fn read_log(path: &Path) -> Result<String, CliError> {
     use std::io::Read;
     let shown = path.display().to_string();
@@ -86,7 +86,7 @@ fn read_log(path: &Path) -> Result<String, CliError> {
     }
     let mut bytes = Vec::new();
     std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+        .and_then(|f| f.take(MAX_LOG_BYTES + 1).read_to_end(&mut bytes))
         .map_err(io)?;
     let fail = |message: String| {
         CliError::from(SpecError::Json {
@@ -94,10 +94,10 @@ fn read_log(path: &Path) -> Result<String, CliError> {
             message,
         })
     };
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
+    if bytes.len() as u64 > MAX_LOG_BYTES {
         return Err(fail(format!(
             "larger than {} MiB: split the log (the limit keeps a wrong file from filling the memory)",
-            MAX_INPUT_BYTES >> 20
+            MAX_LOG_BYTES >> 20
         )));
     }
     String::from_utf8(bytes).map_err(|e| {
@@ -107,24 +107,8 @@ fn read_log(path: &Path) -> Result<String, CliError> {
     })
 }
 
-fn internal_non_finite<T: serde::Serialize>(report: &T) -> Result<(), CliError> {
-    match crate::report::finite::first_non_finite(report) {
-        Some(path) => Err(CliError::Other(format!(
-            "internal error: a non-finite value at {path}; nothing written"
-        ))),
-        None => Ok(()),
-    }
-}
-
-pub(super) fn trajectory(args: TrajectoryArgs) -> Result<(), CliError> {
-    if let Some(p) = &args.plot {
-        if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("svg")) {
-            return Err(CliError::Usage(format!(
-                "--plot {}: the trajectory is drawn as SVG: give a file name ending in .svg",
-                p.display()
-            )));
-        }
-    }
+pub(super) fn trajectory(args: TrajectoryArgs) -> Result<i32, CliError> {
+    super::svg_plot_path(args.plot.as_deref(), "trajectories")?;
     let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
         .into_iter()
         .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
@@ -137,10 +121,22 @@ pub(super) fn trajectory(args: TrajectoryArgs) -> Result<(), CliError> {
         path: shown.clone(),
         message: e.to_string(),
     })?;
+    // a log `cspr simulate` wrote names its design: another one is a mistake
+    let written_for = text
+        .lines()
+        .take_while(|l| l.starts_with('#') || l.trim().is_empty())
+        .find_map(|l| l.strip_prefix("# cspr simulate: design "))
+        .and_then(|r| r.split(',').next());
+    if let Some(name) = written_for.filter(|n| *n != design.name()) {
+        eprintln!(
+            "warning: {shown} was simulated for the design '{name}', this is '{}': the lengths may not fit",
+            design.name()
+        );
+    }
     drop(text);
     let a = crate::pose::trajectory::analyse_trajectory(&design, &log, &crate::pose::direct::DkOptions::default());
     let report = crate::report::trajectory::TrajectoryReport::new(&design, &shown, &a);
-    internal_non_finite(&report)?;
+    super::ensure_finite(&report)?;
     if let Some(path) = &args.plot {
         let svg = crate::figures::trajectory::trajectory_plot(path, &report, design.unit())?;
         outputs.staging.put(path, svg.as_bytes())?;
@@ -157,7 +153,21 @@ pub(super) fn trajectory(args: TrajectoryArgs) -> Result<(), CliError> {
             s.singular
         );
     }
-    Ok(())
+    if s.ok == 0 {
+        eprintln!(
+            "no row could be checked{}",
+            if s.unconverged > 0 {
+                format!(
+                    ": no pose has the logged lengths (are they in {}, and of this design?)",
+                    design.unit()
+                )
+            } else {
+                String::new()
+            }
+        );
+        return Ok(super::EXIT_NO_POSE);
+    }
+    Ok(0)
 }
 
 /// A usage error of `flag`.

@@ -25,20 +25,28 @@ pub fn errors_plot(path: &Path, r: &ErrorReport, cloud: &ErrorCloud) -> Result<S
         fmt_sig(r.delta, 4)
     );
     let ratios = |s: &crate::pose::errors::ErrorStats| {
-        format!(
-            "max |dp| / sigma_p D = {}, max |dphi| / sigma_r D = {}",
-            fmt_sig(s.max_position_ratio, 4),
-            fmt_sig(s.max_rotation_ratio, 4)
-        )
+        let failed = if s.unconverged > 0 {
+            format!(" ({} without a pose, left out)", s.unconverged)
+        } else {
+            String::new()
+        };
+        match (s.max_position_ratio, s.max_rotation_ratio) {
+            (Some(p), Some(r)) => format!(
+                "{failed}: max |dp| / sigma_p D = {}, max |dphi| / sigma_r D = {}",
+                fmt_sig(p, 4),
+                fmt_sig(r, 4)
+            ),
+            _ => format!("{failed}: no solve converged"),
+        }
     };
-    let mut notes = vec![format!("64 vertices: {}", ratios(&r.vertex))];
+    let mut notes = vec![format!("64 vertices{}", ratios(&r.vertex))];
     if let Some(s) = &r.random {
         let shown = if cloud.random.len() < s.samples {
             format!(" ({} shown)", cloud.random.len())
         } else {
             String::new()
         };
-        notes.push(format!("{} random samples{shown}: {}", s.samples, ratios(s)));
+        notes.push(format!("{} random samples{shown}{}", s.samples, ratios(s)));
     }
     let mut panels = Vec::new();
     for (rotation, quantity, unit, bound, bound_name) in [

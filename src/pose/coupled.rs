@@ -14,10 +14,11 @@
 //! Two facts follow from the parallelograms (docs/paper-notes.md):
 //! - for every design, common-mode errors keep each pair's two lengths equal,
 //!   so the platform stays purely translational: J_r T_c = 0, sigma_r_common
-//!   = 0 (to rounding), also for the nonlinear direct kinematics;
+//!   = 0 (to rounding), also for the nonlinear direct kinematics. Then J_r's
+//!   two columns of a pair are opposite, and sigma_r_mismatch = sigma_r / 2;
 //! - for the midpoint architecture (b_j = -b_i), a mismatch leaves every
 //!   e_k . dp = 0, so P does not move to first order: J_p T_m = 0; then
-//!   sigma_p_common = sigma_p and sigma_r_mismatch = sigma_r / 2.
+//!   J_p's two columns of a pair are equal and sigma_p_common = sigma_p.
 
 use nalgebra::{Matrix3, Matrix3x6};
 
@@ -37,7 +38,8 @@ pub struct CoupledIndices {
     /// |J_r T_c|_(inf,2) (rad/unit): 0 up to rounding for every design, since
     /// common-mode errors only translate the platform.
     pub sigma_r_common: f64,
-    /// |J_r T_m|_(inf,2): worst |dphi|_2 for mismatches |m_k| <= 1 (rad/unit).
+    /// |J_r T_m|_(inf,2): worst |dphi|_2 for mismatches |m_k| <= 1 (rad/unit;
+    /// sigma_r / 2 for every design).
     pub sigma_r_mismatch: f64,
 }
 
@@ -157,9 +159,9 @@ mod tests {
         }
     }
 
-    /// Common-mode errors never rotate the platform (any design); for the
-    /// midpoint architecture mismatches do not move P, and the indices equal
-    /// sigma_p and sigma_r / 2.
+    /// Common-mode errors never rotate the platform and sigma_r_mismatch =
+    /// sigma_r / 2 (any design); for the midpoint architecture mismatches do
+    /// not move P, and sigma_p_common = sigma_p.
     #[test]
     fn common_mode_translates_and_midpoint_mismatch_only_rotates() {
         for (offset, midpoint) in [(Vec3::zeros(), true), (Vec3::new(0.013, -0.021, 0.008), false)] {
@@ -170,11 +172,10 @@ mod tests {
                 let c = coupled_indices(&r.jacobian).unwrap();
                 let (sp, sr) = (r.position_indices.unwrap().sigma, r.rotation_indices.unwrap().sigma);
                 assert!(c.sigma_r_common <= 1e-12 * sr, "{c:?}");
-                assert!(c.sigma_r_mismatch >= 1e-3 * sr, "{c:?}");
+                assert!((c.sigma_r_mismatch - sr / 2.0).abs() <= 1e-12 * sr, "{c:?} vs {sr}");
                 if midpoint {
                     assert!(c.sigma_p_mismatch <= 1e-12 * sp, "{c:?}");
                     assert!((c.sigma_p_common - sp).abs() <= 1e-12 * sp, "{c:?} vs {sp}");
-                    assert!((c.sigma_r_mismatch - sr / 2.0).abs() <= 1e-12 * sr, "{c:?} vs {sr}");
                 } else {
                     // an offset platform couples the mismatch into position
                     assert!(c.sigma_p_mismatch >= 1e-3 * sp, "{c:?}");

@@ -13,26 +13,61 @@ use crate::design::{Design, Vec3};
 use crate::pose::direct::{self, DkOptions};
 use crate::pose::Singularity;
 
-/// The worst of a set of length-error samples.
+/// The worst of a set of length-error samples; every statistic is over the
+/// converged samples (None when none converged).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct ErrorStats {
     /// samples solved
     pub samples: usize,
-    /// samples whose direct kinematics did not converge (left out)
+    /// samples whose direct kinematics did not converge (left out: no pose
+    /// has those lengths near the nominal one)
     pub unconverged: usize,
+    /// max |dp|_2, design unit
+    pub max_position_error: Option<f64>,
+    /// max |dphi|_2, rad
+    pub max_rotation_error: Option<f64>,
     /// max |dp|_2 / (sigma_p D)
-    pub max_position_ratio: f64,
+    pub max_position_ratio: Option<f64>,
     /// max |dphi|_2 / (sigma_r D)
-    pub max_rotation_ratio: f64,
+    pub max_rotation_ratio: Option<f64>,
     /// the length errors (design unit) of the largest |dp|
-    pub worst_position_pattern: [f64; 6],
+    pub worst_position_pattern: Option<[f64; 6]>,
     /// the length errors (design unit) of the largest |dphi|
-    pub worst_rotation_pattern: [f64; 6],
+    pub worst_rotation_pattern: Option<[f64; 6]>,
     /// max |dp - dp_lin| / (sigma_p D), dp_lin = -J_p d rho the first-order
     /// prediction
-    pub position_linearisation_error: f64,
+    pub position_linearisation_error: Option<f64>,
     /// max |dphi - dphi_lin| / (sigma_r D)
-    pub rotation_linearisation_error: f64,
+    pub rotation_linearisation_error: Option<f64>,
+}
+
+/// The running maxima behind [`ErrorStats`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Worst {
+    samples: usize,
+    converged: usize,
+    position: (f64, [f64; 6]),
+    rotation: (f64, [f64; 6]),
+    position_lin: f64,
+    rotation_lin: f64,
+}
+
+impl Worst {
+    fn stats(&self, bound_p: f64, bound_r: f64) -> ErrorStats {
+        let some = |v: f64| (self.converged > 0).then_some(v);
+        ErrorStats {
+            samples: self.samples,
+            unconverged: self.samples - self.converged,
+            max_position_error: some(self.position.0),
+            max_rotation_error: some(self.rotation.0),
+            max_position_ratio: some(self.position.0 / bound_p),
+            max_rotation_ratio: some(self.rotation.0 / bound_r),
+            worst_position_pattern: (self.converged > 0).then_some(self.position.1),
+            worst_rotation_pattern: (self.converged > 0).then_some(self.rotation.1),
+            position_linearisation_error: some(self.position_lin / bound_p),
+            rotation_linearisation_error: some(self.rotation_lin / bound_r),
+        }
+    }
 }
 
 /// The error analysis of one pose.
@@ -98,25 +133,17 @@ pub fn analyse_errors_with_cloud(
     let (sp, sr) = (r.position_indices.unwrap().sigma, r.rotation_indices.unwrap().sigma);
     let rho = r.lengths;
     let opts = DkOptions::default();
+    let (bound_p, bound_r) = (sp * delta, sr * delta);
     let stats = |errors: &mut dyn Iterator<Item = [f64; 6]>, mut keep: Option<&mut Vec<(Vec3, Vec3)>>| -> ErrorStats {
-        let mut s = ErrorStats {
-            samples: 0,
-            unconverged: 0,
-            max_position_ratio: 0.0,
-            max_rotation_ratio: 0.0,
-            worst_position_pattern: [0.0; 6],
-            worst_rotation_pattern: [0.0; 6],
-            position_linearisation_error: 0.0,
-            rotation_linearisation_error: 0.0,
-        };
+        let mut w = Worst::default();
         for e in errors {
             let l: [f64; 6] = std::array::from_fn(|i| rho[i] + e[i]);
             let sol = direct::solve(design, &l, p, &opts);
-            s.samples += 1;
+            w.samples += 1;
             if !sol.converged() {
-                s.unconverged += 1;
                 continue;
             }
+            w.converged += 1;
             let de = nalgebra::Vector6::from_row_slice(&e);
             let (dp, dphi) = (sol.position - p, sol.rotation_vector());
             if let Some(k) = keep
@@ -127,17 +154,17 @@ pub fn analyse_errors_with_cloud(
             }
             // rho + d rho = rho(x + dx) ~ rho - M^T dx, so dx ~ -J d rho
             let (lin_p, lin_r): (Vec3, Vec3) = (-(jp * de), -(jr * de));
-            let (pr, rr) = (dp.norm() / (sp * delta), dphi.norm() / (sr * delta));
-            if pr > s.max_position_ratio {
-                (s.max_position_ratio, s.worst_position_pattern) = (pr, e);
+            let (ep, er) = (dp.norm(), dphi.norm());
+            if ep > w.position.0 {
+                w.position = (ep, e);
             }
-            if rr > s.max_rotation_ratio {
-                (s.max_rotation_ratio, s.worst_rotation_pattern) = (rr, e);
+            if er > w.rotation.0 {
+                w.rotation = (er, e);
             }
-            s.position_linearisation_error = s.position_linearisation_error.max((dp - lin_p).norm() / (sp * delta));
-            s.rotation_linearisation_error = s.rotation_linearisation_error.max((dphi - lin_r).norm() / (sr * delta));
+            w.position_lin = w.position_lin.max((dp - lin_p).norm());
+            w.rotation_lin = w.rotation_lin.max((dphi - lin_r).norm());
         }
-        s
+        w.stats(bound_p, bound_r)
     };
     let vertex = stats(
         &mut (0..64u32).map(|k| std::array::from_fn(|i| if k >> i & 1 == 1 { -delta } else { delta })),
@@ -173,27 +200,35 @@ mod tests {
             let delta = rel * d.scale();
             let a = analyse_errors(&d, &p, delta, 500, 7).unwrap();
             let (v, r) = (a.vertex, a.random.unwrap());
+            let (vp, vr) = (v.max_position_ratio.unwrap(), v.max_rotation_ratio.unwrap());
+            let (rp, rr) = (r.max_position_ratio.unwrap(), r.max_rotation_ratio.unwrap());
+            let (lp, lr) = (
+                v.position_linearisation_error.unwrap(),
+                v.rotation_linearisation_error.unwrap(),
+            );
             eprintln!(
-                "D = {rel:e} size: C_p = {:.3}, C_r = {:.3}, linearisation {:.3} / {:.3} (times D / size), random {:.4} / {:.4}",
-                (v.max_position_ratio - 1.0) / rel,
-                (v.max_rotation_ratio - 1.0) / rel,
-                v.position_linearisation_error / rel,
-                v.rotation_linearisation_error / rel,
-                r.max_position_ratio,
-                r.max_rotation_ratio
+                "D = {rel:e} size: C_p = {:.3}, C_r = {:.3}, linearisation {:.3} / {:.3} (times D / size), random {rp:.4} / {rr:.4}",
+                (vp - 1.0) / rel,
+                (vr - 1.0) / rel,
+                lp / rel,
+                lr / rel,
             );
             assert_eq!((v.samples, v.unconverged, r.unconverged), (64, 0, 0));
-            for (ratio, what) in [(v.max_position_ratio, "position"), (v.max_rotation_ratio, "rotation")] {
-                // measured: 1 + C D / size with C = 0.27 (position), 1.25-1.42 (rotation)
-                assert!(
-                    (ratio - 1.0).abs() <= 10.0 * rel,
-                    "D = {rel:e} size: vertex {what} ratio {ratio}"
-                );
-            }
-            assert!(r.max_position_ratio <= v.max_position_ratio + 10.0 * rel);
-            assert!(r.max_rotation_ratio <= v.max_rotation_ratio + 10.0 * rel);
+            // measured: 1 + C D / size with C = 0.27 (position), 1.25-1.42
+            // (rotation); asserted at about twice that
+            assert!(
+                (vp - 1.0).abs() <= 0.6 * rel,
+                "D = {rel:e} size: vertex position ratio {vp}"
+            );
+            assert!(
+                (vr - 1.0).abs() <= 3.0 * rel,
+                "D = {rel:e} size: vertex rotation ratio {vr}"
+            );
+            assert!(rp <= vp + 10.0 * rel && rr <= vr + 10.0 * rel);
+            // the absolute errors are the ratios times the bounds
+            assert!((v.max_position_error.unwrap() - vp * a.sigma_p * delta).abs() <= 1e-15 * d.scale());
             // measured: 3.4 and 6.6-6.7 times D / size
-            assert!(v.position_linearisation_error <= 10.0 * rel && v.rotation_linearisation_error <= 10.0 * rel);
+            assert!(lp <= 7.0 * rel && lr <= 14.0 * rel, "linearisation {lp:e} / {lr:e}");
         }
     }
 
@@ -213,15 +248,32 @@ mod tests {
                 .fold(0.0, f64::max)
         };
         let r = a.random.unwrap();
+        assert_eq!(Some(max(&cloud.vertex, false)), a.vertex.max_position_error);
+        assert_eq!(Some(max(&cloud.vertex, true)), a.vertex.max_rotation_error);
+        assert_eq!(Some(max(&cloud.random, false)), r.max_position_error);
+        assert_eq!(Some(max(&cloud.random, true)), r.max_rotation_error);
+    }
+
+    /// When no solve converges the statistics are null, not 0.
+    #[test]
+    fn no_converged_solve_gives_no_statistics() {
+        let none = Worst {
+            samples: 64,
+            ..Worst::default()
+        }
+        .stats(1.0, 1.0);
+        assert_eq!((none.samples, none.unconverged), (64, 64));
+        assert_eq!((none.max_position_ratio, none.max_rotation_error), (None, None));
         assert_eq!(
-            max(&cloud.vertex, false) / (a.sigma_p * delta),
-            a.vertex.max_position_ratio
+            (none.worst_position_pattern, none.position_linearisation_error),
+            (None, None)
         );
-        assert_eq!(
-            max(&cloud.vertex, true) / (a.sigma_r * delta),
-            a.vertex.max_rotation_ratio
-        );
-        assert_eq!(max(&cloud.random, false) / (a.sigma_p * delta), r.max_position_ratio);
-        assert_eq!(max(&cloud.random, true) / (a.sigma_r * delta), r.max_rotation_ratio);
+        let one = Worst {
+            samples: 64,
+            converged: 1,
+            ..Worst::default()
+        }
+        .stats(1.0, 1.0);
+        assert_eq!((one.unconverged, one.max_position_ratio), (63, Some(0.0)));
     }
 }

@@ -72,8 +72,11 @@ pub fn sample_count(total: f64, rate: f64) -> usize {
     k + 1 + usize::from(needs_end(total, rate, k))
 }
 
+/// Whether the last sample k / rate falls short of the end (by more than
+/// rounding: a billionth of the sample period or of the motion, whichever
+/// is shorter; a rate below 1 / total still ends at the end).
 fn needs_end(total: f64, rate: f64, k: usize) -> bool {
-    total - k as f64 / rate > 1e-9 / rate
+    total - k as f64 / rate > 1e-9 * total.min(1.0 / rate)
 }
 
 /// The sample times k / rate for k = 0, 1, ... up to `total`, and `total`
@@ -381,5 +384,16 @@ mod tests {
             ),
             "{err}"
         );
+    }
+
+    /// A rate too low for even one period still samples the end.
+    #[test]
+    fn a_very_low_rate_still_ends_at_the_end() {
+        for rate in [1e-10, 0.1, 0.3] {
+            let t = sample_times(4.0, rate);
+            assert_eq!(*t.last().unwrap(), 4.0, "rate {rate}: {t:?}");
+            assert_eq!(t.len(), sample_count(4.0, rate), "rate {rate}");
+        }
+        assert_eq!(sample_times(4.0, 0.5), vec![0.0, 2.0, 4.0]);
     }
 }

@@ -120,13 +120,26 @@ fn header_slot(name: &str) -> Option<(usize, Option<Unit>)> {
 fn fields(line: &str) -> ([&str; LOG_COLUMNS + 1], usize) {
     let mut out = [""; LOG_COLUMNS + 1];
     let mut n = 0;
+    // empty fields after the last column (a spreadsheet's trailing commas)
+    // do not count
+    let mut last_filled = 0;
     for f in line.split(',') {
+        // a spreadsheet may quote every field
+        let f = f.trim();
+        let f = f
+            .strip_prefix('"')
+            .and_then(|g| g.strip_suffix('"'))
+            .unwrap_or(f)
+            .trim();
         if n < out.len() {
-            out[n] = f.trim();
+            out[n] = f;
         }
         n += 1;
+        if !f.is_empty() {
+            last_filled = n;
+        }
     }
-    (out, n)
+    (out, n.min(LOG_COLUMNS).max(last_filled))
 }
 
 /// Parse a log whose lengths are in `unit` (see the module documentation
@@ -147,6 +160,8 @@ pub fn parse_log(text: &str, unit: Unit) -> Result<Log, LogError> {
     let mut rows: Vec<LogRow> = Vec::new();
     let mut last_line = 0;
     let mut previous: Option<(f64, usize)> = None;
+    // a spreadsheet's "CSV UTF-8" starts with a byte-order mark
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
         last_line = line;
@@ -163,6 +178,19 @@ pub fn parse_log(text: &str, unit: Unit) -> Result<Log, LogError> {
                     None,
                     format!("expected the header row {expected}, found a row of numbers"),
                 ));
+            }
+            if n == 1 {
+                if let Some(sep) = [';', '\t'].into_iter().find(|c| s.contains(*c)) {
+                    return Err(err(
+                        line,
+                        None,
+                        format!(
+                            "the fields are separated by {}: expected commas, the header {expected} (export the \
+                             spreadsheet as comma-separated CSV)",
+                            if sep == ';' { "semicolons" } else { "tabs" }
+                        ),
+                    ));
+                }
             }
             let mut slots = [usize::MAX; LOG_COLUMNS];
             let mut seen: [Option<usize>; LOG_COLUMNS] = [None; LOG_COLUMNS];
@@ -249,9 +277,15 @@ pub fn parse_log(text: &str, unit: Unit) -> Result<Log, LogError> {
             if text.is_empty() {
                 return Err(err(line, here(), "empty field: expected a number".into()));
             }
-            let x: f64 = text
-                .parse()
-                .map_err(|_| err(line, here(), format!("'{text}' is not a number")))?;
+            let first_row = rows.is_empty();
+            let x: f64 = text.parse().map_err(|_| {
+                let hint = if first_row {
+                    " (a units row under the header? start it with # to make it a comment)"
+                } else {
+                    ""
+                };
+                err(line, here(), format!("'{text}' is not a number{hint}"))
+            })?;
             if !x.is_finite() {
                 return Err(err(line, here(), format!("'{text}' is not a finite number")));
             }

@@ -101,7 +101,10 @@ pub struct ToleranceGridReport {
     pub samples: usize,
     /// the seed of the batch (point k uses pose::tolerance::point_seed(seed, k))
     pub seed: u64,
-    /// the statistics
+    /// grid points outside the static equilibrium workspace (singular ones
+    /// included): left out, as in `cspr workspace`'s statistics
+    pub outside_sew: usize,
+    /// the statistics over the grid's SEW points (`points` of them)
     #[serde(flatten)]
     pub summary: ToleranceSummary,
 }
@@ -115,6 +118,7 @@ impl ToleranceGridReport {
             placement,
             samples,
             seed,
+            outside_sew: 0,
             summary: s,
         }
     }
