@@ -840,6 +840,13 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     let report = crate::report::direct::DkReport::new(&design, lengths, guess, &s);
     ensure_finite(&report)?;
     outputs.finish(&to_json(&report), args.out.as_deref())?;
+    if s.converged() && !crate::pose::evaluate(&design, &s.position).in_sew {
+        eprintln!(
+            "warning: the pose found is outside the static equilibrium workspace: the robot cannot rest there \
+             (a pose above the exit points is the mirror image of a hanging one); try --guess=x,y,z where the \
+             platform hangs"
+        );
+    }
     if !s.converged() {
         eprintln!(
             "no pose found: {} after {} iteration{}, the lengths are matched only to {} {} (see status)",

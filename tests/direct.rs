@@ -207,6 +207,25 @@ fn errors_plot_draws_every_sample_against_the_bounds() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("SVG") && !png.exists());
 }
 
+/// A guess above the exit points finds the mirror image of the hanging
+/// pose: a valid solution of the equations, reported with a warning.
+#[test]
+fn a_mirror_pose_above_the_exit_points_is_flagged() {
+    let path = manifest("designs/prototype-mm.json");
+    let path = path.to_str().unwrap();
+    let d = design("designs/prototype-mm.json");
+    let l = direct::lengths(&d, &Vec3::new(0.0, 0.0, -900.0), &Rotation3::identity());
+    let lengths = format!("--lengths={}", csv(&l));
+    let below = run(&["dkp", path, &lengths]);
+    assert!(below.stderr.is_empty(), "{}", String::from_utf8_lossy(&below.stderr));
+    let above = run(&["dkp", path, &lengths, "--guess=0,0,500"]);
+    assert_eq!(above.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&above.stdout).unwrap();
+    assert!((v["position"][2].as_f64().unwrap() - 900.0).abs() < 1e-9, "{v}");
+    let err = String::from_utf8_lossy(&above.stderr);
+    assert!(err.contains("outside the static equilibrium workspace"), "{err}");
+}
+
 #[test]
 fn errors_rejects_bad_bounds_and_singular_poses() {
     let path = manifest("designs/prototype-mm.json");

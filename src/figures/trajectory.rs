@@ -9,6 +9,49 @@ use crate::plot::{fmt_sig, line_svgs_stacked, LinePlot, OverlayStyle, PlotError,
 use crate::report::trajectory::{RowReport, TrajectoryReport};
 use crate::spec::Unit;
 
+/// Rows drawn per series before a long log is thinned.
+const MAX_PLOTTED_ROWS: usize = 4000;
+
+/// A series of more than `max` points thinned to its envelope: the rows in
+/// max / 2 equal groups, each drawn as its smallest and largest value in
+/// time order (a gap, NaN, where a group has a row without a value), so
+/// that every peak stays visible.
+fn envelope(xs: &[f64], ys: &[f64], max: usize) -> (Vec<f64>, Vec<f64>) {
+    if xs.len() <= max {
+        return (xs.to_vec(), ys.to_vec());
+    }
+    let groups = max / 2;
+    let (mut ox, mut oy) = (Vec::with_capacity(max + groups), Vec::with_capacity(max + groups));
+    for g in 0..groups {
+        let (a, b) = (g * xs.len() / groups, (g + 1) * xs.len() / groups);
+        let mut lo: Option<usize> = None;
+        let mut hi: Option<usize> = None;
+        let mut gap = false;
+        for i in a..b {
+            if !ys[i].is_finite() {
+                gap = true;
+                continue;
+            }
+            if lo.is_none_or(|l| ys[i] < ys[l]) {
+                lo = Some(i);
+            }
+            if hi.is_none_or(|h| ys[i] > ys[h]) {
+                hi = Some(i);
+            }
+        }
+        if let (Some(l), Some(h)) = (lo, hi) {
+            let (first, second) = if l <= h { (l, h) } else { (h, l) };
+            ox.extend([xs[first], xs[second]]);
+            oy.extend([ys[first], ys[second]]);
+        }
+        if gap {
+            ox.push(xs[b - 1]);
+            oy.push(f64::NAN);
+        }
+    }
+    (ox, oy)
+}
+
 /// The two panels of [`trajectory_plot`] as one SVG (`path` names it in
 /// errors).
 pub fn trajectory_plot(path: &Path, r: &TrajectoryReport, unit: Unit) -> Result<String, PlotError> {
@@ -21,14 +64,24 @@ pub fn trajectory_panels(r: &TrajectoryReport, unit: Unit) -> [LinePlot; 2] {
     let ts: Vec<f64> = r.rows.iter().map(|q| q.t).collect();
     let col =
         |f: fn(&RowReport) -> Option<f64>| -> Vec<f64> { r.rows.iter().map(|q| f(q).unwrap_or(f64::NAN)).collect() };
-    let series = |label: String, colour, ys, style| Series {
-        label,
-        colour,
-        xs: ts.clone(),
-        ys,
-        style,
+    let series = |label: String, colour, ys: Vec<f64>, style| {
+        let (xs, ys) = envelope(&ts, &ys, MAX_PLOTTED_ROWS);
+        Series {
+            label,
+            colour,
+            xs,
+            ys,
+            style,
+        }
     };
     let s = &r.summary;
+    let thinned = (ts.len() > MAX_PLOTTED_ROWS).then(|| {
+        format!(
+            "{} rows drawn as the minimum and maximum of each of {} equal groups (no peak is lost)",
+            ts.len(),
+            MAX_PLOTTED_ROWS / 2
+        )
+    });
     let missing = s.rows - s.ok;
     let gaps = (missing > 0).then(|| {
         format!(
@@ -43,6 +96,7 @@ pub fn trajectory_panels(r: &TrajectoryReport, unit: Unit) -> [LinePlot; 2] {
             ratio.map_or("-".into(), |v| fmt_sig(v, 4))
         )];
         n.extend(gaps.clone());
+        n.extend(thinned.clone());
         n
     };
     let pos = LinePlot {
@@ -100,4 +154,28 @@ pub fn trajectory_panels(r: &TrajectoryReport, unit: Unit) -> [LinePlot; 2] {
         ..LinePlot::default()
     };
     [pos, rot]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::envelope;
+
+    #[test]
+    fn the_envelope_keeps_every_peak_and_gap() {
+        let xs: Vec<f64> = (0..10_000).map(|i| i as f64 * 0.01).collect();
+        let mut ys: Vec<f64> = xs.iter().map(|t| (7.0 * t).sin()).collect();
+        ys[1234] = 5.0;
+        ys[8000] = f64::NAN;
+        let (ox, oy) = envelope(&xs, &ys, 400);
+        assert!(ox.len() <= 600 && ox.windows(2).all(|w| w[0] <= w[1]));
+        let finite = oy.iter().copied().filter(|y| y.is_finite());
+        assert_eq!(finite.clone().fold(f64::MIN, f64::max), 5.0);
+        let true_min = ys.iter().copied().filter(|y| y.is_finite()).fold(f64::MAX, f64::min);
+        assert_eq!(finite.fold(f64::MAX, f64::min), true_min);
+        assert_eq!(oy.iter().filter(|y| y.is_nan()).count(), 1);
+        assert_eq!(
+            envelope(&xs[..300], &ys[..300], 400),
+            (xs[..300].to_vec(), ys[..300].to_vec())
+        );
+    }
 }
