@@ -7,6 +7,9 @@ use std::path::Path;
 use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
 use crate::optimise::job::Job;
+use crate::optimise::solvers::StartRecord;
+use crate::workspace::grid::Grid;
+use crate::workspace::requirement::Requirement;
 use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
 use crate::report::optimise::PlotFiles;
 use crate::report::ProfileReport;
@@ -56,16 +59,33 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
     ] {
         out.push((dir.join(name), svg.into_bytes()));
     }
-    let g = &job.grid;
+    let task = task_figures(dir, &job.design, &job.grid, &job.requirement)?;
+    for (name, bytes) in task {
+        out.push((name, bytes));
+    }
+    Ok((files, out))
+}
+
+/// The sigma maps at mid-height of the task box (with its outline) and the
+/// z-profile through its centre, as [`optimise_plots`] renders them into
+/// `dir`: `sigma_r.png`, `sigma_p.png`, `profile.svg`, in that order.
+pub fn task_figures(
+    dir: &Path,
+    design: &Design,
+    grid: &Grid,
+    requirement: &Requirement,
+) -> Result<super::Rendered, PlotError> {
+    let mut out = super::Rendered::new();
+    let g = grid;
     let centre = |k: usize| 0.5 * (g.min[k] + g.max[k]);
     // the maps cover the task box and a quarter of its size around it
     let widen = |k: usize| {
-        let h = 0.75 * (g.max[k] - g.min[k]).max(1e-9 * job.design.scale());
+        let h = 0.75 * (g.max[k] - g.min[k]).max(1e-9 * design.scale());
         (centre(k) - h, centre(k) + h)
     };
-    let kernel = WorkspaceKernel::new(&job.design, &job.requirement);
+    let kernel = WorkspaceKernel::new(design, requirement);
     let m = crate::workspace::map::slice_map(
-        &job.design,
+        design,
         &kernel,
         centre(2),
         widen(0),
@@ -85,23 +105,17 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
         field: task_box,
         style: OverlayStyle::Dashed,
     }];
-    out.extend(super::map_plots_with(
-        dir,
-        &job.design,
-        &m,
-        job.requirement.explicit,
-        &extra,
-    )?);
+    out.extend(super::map_plots_with(dir, design, &m, requirement.explicit, &extra)?);
     let (z0, z1) = if g.max[2] > g.min[2] {
         (g.min[2], g.max[2])
     } else {
-        (g.min[2] - 0.5 * job.design.scale(), g.min[2] + 0.5 * job.design.scale())
+        (g.min[2] - 0.5 * design.scale(), g.min[2] + 0.5 * design.scale())
     };
-    let p = crate::workspace::profile::profile(&job.design, centre(0), centre(1), z0, z1, PROFILE_SAMPLES);
-    let path = dir.join(&files.profile);
-    let svg = super::profile_plot(&path, &ProfileReport::new(&job.design, p), job.design.unit())?;
+    let p = crate::workspace::profile::profile(design, centre(0), centre(1), z0, z1, PROFILE_SAMPLES);
+    let path = dir.join("profile.svg");
+    let svg = super::profile_plot(&path, &ProfileReport::new(design, p), design.unit())?;
     out.push((path, svg.into_bytes()));
-    Ok((files, out))
+    Ok(out)
 }
 
 /// The best cost after each iteration of every start (log scale) and, below,
@@ -109,20 +123,34 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
 /// converge and how far).
 pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     let r = &job.report;
-    let best = r.trace.iter().map(|s| s.cost).fold(f64::INFINITY, f64::min);
+    convergence_plot_of(path, &r.name, r.solver.method, r.evaluations, r.best_start, &r.trace)
+}
+
+/// [`convergence_plot`] from the report's parts: the design name, the
+/// method, the evaluations of the search, the start whose result was taken
+/// and the record of every start.
+pub fn convergence_plot_of(
+    path: &Path,
+    name: &str,
+    method: crate::spec::optimise::MethodSpec,
+    evaluations: u64,
+    best_start: usize,
+    starts: &[StartRecord],
+) -> Result<String, PlotError> {
+    let best = starts.iter().map(|s| s.cost).fold(f64::INFINITY, f64::min);
     let series = |gap: bool| -> Vec<Series> {
-        r.trace
+        starts
             .iter()
             .map(|s| Series {
                 label: format!(
                     "start {}{}",
                     s.start,
-                    if s.start == r.best_start { " (best)" } else { "" }
+                    if s.start == best_start { " (best)" } else { "" }
                 ),
                 colour: PALETTE[s.start % PALETTE.len()],
                 xs: (0..s.trace.len()).map(|i| i as f64).collect(),
                 ys: s.trace.iter().map(|&c| if gap { c - best } else { c }).collect(),
-                style: if s.start == r.best_start {
+                style: if s.start == best_start {
                     OverlayStyle::Solid
                 } else {
                     OverlayStyle::Dashed
@@ -130,12 +158,12 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
             })
             .collect()
     };
-    let method = match r.solver.method {
+    let method = match method {
         crate::spec::optimise::MethodSpec::NelderMead => "Nelder-Mead",
         crate::spec::optimise::MethodSpec::ParticleSwarm => "particle swarm",
     };
     let cost = LinePlot {
-        title: format!("{}: convergence ({method}, {} evaluations)", r.name, r.evaluations),
+        title: format!("{}: convergence ({method}, {} evaluations)", name, evaluations),
         x_label: "iteration".into(),
         y_label: "best cost (objective + penalty)".into(),
         series: series(false),
@@ -167,20 +195,33 @@ pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
 /// points, the cables to the platform at the task box centre, the platform,
 /// the task box and the installation space; the initial design dashed.
 pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
-    let g = &job.grid;
+    let designs = (&job.design, &job.initial);
+    layout_plot_of(path, &job.report.name, designs, &job.grid, job.installation)
+}
+
+/// [`layout_plot`] from its parts: the design name, the (optimum, initial)
+/// designs, the task grid and the installation space (min, max corners).
+pub fn layout_plot_of(
+    path: &Path,
+    name: &str,
+    (design, initial): (&Design, &Design),
+    grid: &Grid,
+    installation: Option<(Vec3, Vec3)>,
+) -> Result<String, PlotError> {
+    let g = grid;
     let centre = Vec3::new(
         0.5 * (g.min[0] + g.max[0]),
         0.5 * (g.min[1] + g.max[1]),
         0.5 * (g.min[2] + g.max[2]),
     );
-    let unit = job.design.unit();
+    let unit = design.unit();
     let view = |axes: (usize, usize), title: &str| {
         let mut series = Vec::new();
-        for (d, initial) in [(&job.initial, true), (&job.design, false)] {
-            series.extend(design_series(d, &centre, axes, initial));
+        for (d, is_initial) in [(initial, true), (design, false)] {
+            series.extend(design_series(d, &centre, axes, is_initial));
         }
         series.push(box_series("task box", (44, 160, 44), g.min.into(), g.max.into(), axes));
-        if let Some(b) = &job.installation {
+        if let Some(b) = &installation {
             series.push(box_series("installation space", (127, 127, 127), b.0, b.1, axes));
         }
         let name = ["x", "y", "z"];
@@ -192,8 +233,7 @@ pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
             log_y: false,
             equal_aspect: true,
             full_range: false,
-            markers: job
-                .design
+            markers: design
                 .a()
                 .iter()
                 .enumerate()
@@ -206,7 +246,7 @@ pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     };
     let top = view(
         (0, 1),
-        &format!("{}: top view (initial design dashed)", job.report.name),
+        &format!("{}: top view (initial design dashed)", name),
     );
     let side = view((0, 2), "side view");
     line_svgs_grid(path, &[top, side], 2, (1400, 700))
