@@ -1,0 +1,3 @@
+//! Files made from a report for other tools and readers: the one-page HTML report.
+
+pub mod html;
