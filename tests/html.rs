@@ -1,0 +1,332 @@
+//! `cspr html` end to end, in a real headless browser (issue 10): the page of
+//! a report made by `cspr optimise designs/prototype-mm-opt.json` renders
+//! in Chromium without console errors, its DOM has the design name, every
+//! metric value, every section and every image, it names no URL, and its
+//! screenshot is not blank. Needs the Debian package `chromium` (`make
+//! browser` installs it; `make test` depends on that): without it these
+//! tests fail, naming the package.
+
+mod common;
+use common::{manifest, read_json, run, text};
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cspr::export::html::number;
+use serde_json::Value;
+use tempfile::TempDir;
+
+/// The browser: `$CHROMIUM`, else `chromium` on the PATH.
+fn chromium() -> PathBuf {
+    let name = std::env::var_os("CHROMIUM").unwrap_or_else(|| "chromium".into());
+    let found = Command::new(&name).arg("--version").output();
+    match found {
+        Ok(o) if o.status.success() => PathBuf::from(name),
+        _ => panic!(
+            "these tests need a headless browser: the Debian package `chromium` was not found ({:?} --version \
+             failed); install it with `make browser` (apt-get install -y chromium) or set CHROMIUM",
+            name
+        ),
+    }
+}
+
+/// Run headless Chromium on `page` with `args` (a fresh profile each time);
+/// returns (stdout, stderr).
+fn browse(page: &Path, args: &[&str]) -> (String, String) {
+    let profile = TempDir::new().unwrap();
+    let url = format!("file://{}", page.canonicalize().unwrap().display());
+    let o = Command::new("timeout")
+        .arg("180")
+        .arg(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--no-first-run",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(args)
+        .arg(&url)
+        .output()
+        .expect("cannot start timeout/chromium");
+    assert!(o.status.success(), "chromium {args:?} {url} failed: {}", text(&o.stderr));
+    (text(&o.stdout), text(&o.stderr))
+}
+
+/// The lines of Chromium's log that report the page's console (script
+/// errors, failed loads, console.* calls): none is expected.
+fn console_lines(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| l.contains(":CONSOLE") || l.contains("Uncaught") || l.contains("net::ERR"))
+        .collect()
+}
+
+/// Optimise `spec` into `dir/NAME.json` (with plots) and make `dir/NAME.html`.
+fn report_and_page(dir: &Path, spec: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let report = dir.join(format!("{name}.json"));
+    let o = run(&[
+        "optimise".as_ref(),
+        spec.as_os_str(),
+        "--out".as_ref(),
+        report.as_os_str(),
+    ]);
+    assert!(o.status.success(), "optimise: {}", text(&o.stderr));
+    let page = dir.join(format!("{name}.html"));
+    let o = run(&["html".as_ref(), report.as_os_str(), "--out".as_ref(), page.as_os_str()]);
+    assert!(o.status.success(), "html: {}", text(&o.stderr));
+    (report, page)
+}
+
+/// A number of a report as the page writes it.
+fn shown(v: &Value) -> String {
+    match v {
+        Value::Null => "n/a".into(),
+        Value::Number(n) if n.is_u64() || n.is_i64() => n.to_string(),
+        Value::Number(n) => number(n.as_f64().unwrap()),
+        other => panic!("not a number: {other}"),
+    }
+}
+
+/// Every metric of `metrics` as (dotted path, value), as the page lists them.
+fn metric_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, Value)>) {
+    for (k, x) in v.as_object().unwrap() {
+        if k.ends_with("_at") || k == "position" {
+            continue;
+        }
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match x {
+            Value::Object(o) if o.contains_key("position") => out.push((format!("{path}.value"), o["value"].clone())),
+            Value::Object(_) => metric_leaves(x, &path, out),
+            _ => out.push((path, x.clone())),
+        }
+    }
+}
+
+/// Decode standard base64 (independent of the encoder under test).
+fn unbase64(s: &str) -> Vec<u8> {
+    let val = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    } as u32;
+    let b = s.trim_end_matches('=').as_bytes();
+    let mut out = Vec::new();
+    for chunk in b.chunks(4) {
+        let n = chunk.iter().enumerate().fold(0u32, |n, (i, &c)| n | val(c) << (18 - 6 * i));
+        out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
+    }
+    out
+}
+
+/// The PNGs of a page, decoded from their data URLs.
+fn pngs(page: &str) -> Vec<Vec<u8>> {
+    let head = "src=\"data:image/png;base64,";
+    page.match_indices(head)
+        .map(|(i, _)| {
+            let rest = &page[i + head.len()..];
+            unbase64(&rest[..rest.find('"').unwrap()])
+        })
+        .collect()
+}
+
+#[test]
+fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
+    let dir = TempDir::new().unwrap();
+    let (report, page) = report_and_page(dir.path(), &manifest("designs/prototype-mm-opt.json"), "prototype");
+    let r = read_json(&report);
+    let html = std::fs::read_to_string(&page).unwrap();
+    for bad in ["http:", "https:", "<script", "<link", "@import", "url("] {
+        assert!(!html.contains(bad), "the page has {bad}: it must be self-contained");
+    }
+    let (dom, stderr) = browse(&page, &["--dump-dom"]);
+    assert!(dom.contains("</html>"), "no DOM from chromium: {stderr}");
+    assert_eq!(console_lines(&stderr), Vec::<&str>::new(), "console errors");
+    for bad in ["http:", "https:"] {
+        assert!(!dom.contains(bad), "the DOM names a URL ({bad})");
+    }
+    // the design name, in the heading and the title
+    let name = r["name"].as_str().unwrap();
+    assert!(dom.contains(&format!("<h1 id=\"design-name\">{name}</h1>")), "no heading");
+    assert!(dom.contains(&format!("<title>{name}: cspr design report</title>")));
+    for id in [
+        "summary",
+        "parameters",
+        "metrics",
+        "constraints",
+        "starts",
+        "layout",
+        "maps",
+        "profile",
+        "convergence",
+    ] {
+        assert!(dom.contains(&format!("id=\"{id}\"")), "no section {id}");
+    }
+    assert!(!dom.contains("id=\"pareto\""), "a Pareto section without a front");
+    // every metric, initial and optimum, in its row
+    let mut leaves = Vec::new();
+    metric_leaves(&r["metrics"], "", &mut leaves);
+    assert!(leaves.len() >= 15, "{leaves:?}");
+    for (path, v) in &leaves {
+        let mut at = String::new();
+        for part in path.split('.') {
+            at.push('/');
+            at.push_str(part);
+        }
+        let initial = r["initial_metrics"].pointer(&at).unwrap();
+        let row = format!(
+            "<td><code>{path}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td>",
+            shown(initial),
+            shown(v)
+        );
+        assert!(dom.contains(&row), "no row {row}");
+    }
+    for key in ["objective", "sigma_r", "sigma_p"] {
+        assert!(dom.contains(&shown(&r["objective"]["optimum"][key])), "objective.{key}");
+    }
+    // every parameter, every constraint, every start
+    for (k, v) in r["parameters"].as_object().unwrap() {
+        assert!(dom.contains(&format!("<td><code>{k}</code></td>")), "parameter {k}");
+        assert!(dom.contains(&shown(v)), "value of {k}");
+    }
+    for k in r["constraints"].as_object().unwrap().keys() {
+        assert!(dom.contains(&format!("<td><code>{k}</code></td>")), "constraint {k}");
+    }
+    let best = r["best_start"].as_u64().unwrap();
+    for s in r["trace"].as_array().unwrap() {
+        let k = s["start"].as_u64().unwrap();
+        let mark = if k == best { " (best)" } else { "" };
+        assert!(dom.contains(&format!("<tr><td>{k}{mark}</td>")), "start {k}");
+        assert!(dom.contains(&shown(&s["cost"])), "cost of start {k}");
+    }
+    assert!(dom.contains(r["spec"]["sha256"].as_str().unwrap()));
+    // three inline SVGs (layout, profile, convergence), two PNG maps: the
+    // very bytes `cspr optimise` wrote beside the report
+    assert_eq!(dom.matches("<svg ").count(), 3);
+    assert_eq!(dom.matches("<img ").count(), 2);
+    let maps = pngs(&dom);
+    assert_eq!(maps.len(), 2);
+    let plots = report.with_extension("");
+    for (png, file) in maps.iter().zip(["sigma_r.png", "sigma_p.png"]) {
+        assert_eq!(png, &std::fs::read(plots.join(file)).unwrap(), "{file} differs from optimise's");
+        let img = image::load_from_memory(png).unwrap();
+        assert!(img.width() >= 500 && img.height() >= 400);
+    }
+    // the screenshot shows something, including the colour maps
+    let shot = dir.path().join("shot.png");
+    let (_, stderr) = browse(
+        &page,
+        &["--window-size=1200,6000", "--hide-scrollbars", &format!("--screenshot={}", shot.display())],
+    );
+    assert_eq!(console_lines(&stderr), Vec::<&str>::new(), "console errors");
+    let img = image::open(&shot).unwrap().to_rgb8();
+    let total = (img.width() * img.height()) as usize;
+    let (mut ink, mut colour) = (0usize, 0usize);
+    let mut seen = std::collections::HashSet::new();
+    for p in img.pixels() {
+        let [r, g, b] = p.0;
+        if r < 240 || g < 240 || b < 240 {
+            ink += 1;
+        }
+        if r.max(g).max(b) - r.min(g).min(b) > 80 {
+            colour += 1;
+        }
+        seen.insert(p.0);
+    }
+    assert!(ink * 20 > total, "the screenshot is nearly blank: {ink} of {total} pixels not white");
+    assert!(colour * 50 > total, "no colour maps on the screenshot: {colour} of {total} pixels coloured");
+    assert!(seen.len() > 1000, "{} colours only", seen.len());
+}
+
+#[test]
+fn the_console_check_sees_script_errors() {
+    // the negative control of the check above, with this Chromium
+    let dir = TempDir::new().unwrap();
+    let page = dir.path().join("bad.html");
+    std::fs::write(
+        &page,
+        "<!DOCTYPE html><html><body><p>x</p><script>console.error('boom'); nosuchfunction();</script></body></html>",
+    )
+    .unwrap();
+    let (_, stderr) = browse(&page, &["--dump-dom"]);
+    let lines = console_lines(&stderr);
+    assert!(lines.iter().any(|l| l.contains("boom")), "{stderr}");
+    assert!(lines.iter().any(|l| l.contains("nosuchfunction")), "{stderr}");
+}
+
+#[test]
+fn a_hostile_design_name_is_text_in_the_browser() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let hostile = "<script>console.error('pwned')</script><img src=x onerror=alert(1)> & co";
+    spec["name"] = hostile.into();
+    spec["optimiser"]["starts"] = 1.into();
+    let spec_path = common::write_json(dir.path(), "hostile-opt.json", &spec);
+    let (_, page) = report_and_page(dir.path(), &spec_path, "hostile");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("<script") && !html.contains("<img src=x"));
+    let (dom, stderr) = browse(&page, &["--dump-dom"]);
+    assert_eq!(console_lines(&stderr), Vec::<&str>::new(), "the name ran as a script");
+    assert!(!dom.contains("<script"));
+    assert!(dom.contains(
+        "<h1 id=\"design-name\">&lt;script&gt;console.error('pwned')&lt;/script&gt;&lt;img src=x onerror=alert(1)&gt; \
+         &amp; co</h1>"
+    ));
+}
+
+#[test]
+fn the_page_is_deterministic_and_needs_no_plot_files() {
+    let dir = TempDir::new().unwrap();
+    let (report, page) = report_and_page(dir.path(), &manifest("designs/prototype-mm-opt.json"), "p");
+    let first = std::fs::read(&page).unwrap();
+    // the figures are re-rendered from the report: the plot files may go
+    std::fs::remove_dir_all(report.with_extension("")).unwrap();
+    let again = dir.path().join("again.html");
+    let o = run(&["html".as_ref(), report.as_os_str(), "--out".as_ref(), again.as_os_str()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(first == std::fs::read(&again).unwrap(), "two pages of one report differ");
+    // a second optimisation (other timings) gives the same page
+    let (_, page2) = report_and_page(dir.path(), &manifest("designs/prototype-mm-opt.json"), "p2");
+    assert!(first == std::fs::read(&page2).unwrap(), "the page depends on the run's timings");
+}
+
+#[test]
+fn other_json_and_bad_outputs_are_refused() {
+    let dir = TempDir::new().unwrap();
+    let out = dir.path().join("x.html");
+    for (input, says) in [
+        ("designs/prototype-mm-opt.json", "found an optimisation spec"),
+        ("designs/prototype-mm.json", "found a design spec"),
+    ] {
+        let o = run(&["html".as_ref(), manifest(input).as_os_str(), "--out".as_ref(), out.as_os_str()]);
+        assert_eq!(o.status.code(), Some(1), "{input}");
+        let e = text(&o.stderr);
+        assert!(e.contains("not an optimise report") && e.contains("cspr optimise") && e.contains(says), "{e}");
+        assert!(!out.exists());
+    }
+    // another command's report
+    let ws = dir.path().join("ws.json");
+    let o = run(&[
+        "workspace".as_ref(),
+        manifest("designs/prototype-mm.json").as_os_str(),
+        "--n".as_ref(),
+        "3,3,3".as_ref(),
+        "--out".as_ref(),
+        ws.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(&["html".as_ref(), ws.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("the report of another cspr command"), "{}", text(&o.stderr));
+    // the output may not be the input; --out is required
+    let o = run(&["html".as_ref(), ws.as_os_str(), "--out".as_ref(), ws.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let o = run(&["html", "r.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--out"));
+}
