@@ -8,6 +8,8 @@ SPEC ?= designs/prototype-mm-opt.json
 # every optimisation spec (a "family" section) and its report (make optimise)
 OPT_SPECS := $(shell grep -l '"family"' designs/*.json)
 OPT_REPORTS := $(patsubst designs/%.json,reports/%.json,$(OPT_SPECS))
+# and the one-page HTML report of each, beside it
+OPT_PAGES := $(OPT_REPORTS:.json=.html)
 # the binary, wherever cargo puts it (CARGO_TARGET_DIR is honoured)
 BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 
@@ -15,7 +17,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build run optimise analyse workspace plots examples schemas test tools lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build browser run optimise analyse workspace plots examples schemas test tools lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -32,12 +34,13 @@ run: build
 	@mkdir -p reports
 	$(BIN) optimise $(SPEC) --out reports/$(notdir $(SPEC))
 
-# Every optimisation spec in designs/ -> reports/STEM.json (+ plots), redone
-# only when its spec or the binary changed; `make -j optimise` runs them in
+# Every optimisation spec in designs/ -> reports/STEM.json (+ plots) and
+# reports/STEM.html (the one-page report), redone only when its spec or the
+# binary changed; `make -j optimise` runs them in
 # parallel. Exit code 3 (no feasible design; the report says so) is a result,
 # not a failure of the batch.
 optimise: build
-	@$(MAKE) --no-print-directory $(OPT_REPORTS)
+	@$(MAKE) --no-print-directory $(OPT_REPORTS) $(OPT_PAGES)
 
 # The report is written under a temporary name and moved into place only when
 # cspr finished (0, or 3: infeasible): an interrupted run leaves no report
@@ -47,6 +50,11 @@ reports/%.json: designs/%.json $(BIN)
 	@rm -f $@.part
 	$(BIN) optimise $< --out $@.part --plots $(basename $@); code=$$?; \
 	if [ $$code -eq 0 ] || [ $$code -eq 3 ]; then mv -f $@.part $@; else rm -f $@.part; exit $$code; fi
+
+# The one-page HTML report of a report (cspr writes it atomically: an
+# interrupted run leaves none).
+reports/%.html: reports/%.json $(BIN)
+	$(BIN) html $< --out $@
 
 # Regenerate the JSON Schemas in schemas/ from the Rust types (a test checks
 # that the committed files match).
@@ -79,8 +87,9 @@ examples: plots
 	@mkdir -p reports/examples
 	cp reports/prototype-mm/profile.svg reports/prototype-mm/sigma_r.png reports/prototype-mm/sigma_p.png reports/examples/
 
-# The test command (.ci/run calls exactly this): format, lints, all tests.
-test: lint
+# The test command (.ci/run calls exactly this): format, lints, all tests
+# (tests/html.rs needs the headless browser: `browser` installs it).
+test: lint browser
 	$(CARGO) test --release --locked
 
 # rustfmt and clippy are rustup components, not crates: add them when missing
@@ -88,6 +97,19 @@ tools:
 	@$(CARGO) fmt --version >/dev/null 2>&1 && $(CARGO) clippy --version >/dev/null 2>&1 || \
 	{ command -v rustup >/dev/null 2>&1 || { echo "make test needs rustfmt and clippy: install them with your toolchain (rustup component add rustfmt clippy)"; exit 1; }; \
 	  echo "adding the rustfmt and clippy components (rustup component add rustfmt clippy)"; rustup component add rustfmt clippy; }
+
+# The headless browser of tests/html.rs: the Debian package chromium, added
+# with apt-get when missing (as root, else through sudo); without apt-get, or
+# when the install fails, make stops naming the package.
+CHROMIUM ?= chromium
+SUDO := $(shell [ "$$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1 && echo sudo)
+browser:
+	@command -v $(CHROMIUM) >/dev/null 2>&1 || { \
+	  command -v apt-get >/dev/null 2>&1 || { echo "make test needs a headless browser, the Debian package chromium (no apt-get here: install chromium, or set CHROMIUM=/path/to/chromium)"; exit 1; }; \
+	  echo "adding the headless browser for tests/html.rs (apt-get install -y chromium)"; \
+	  { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y chromium; } || \
+	  { echo "could not install the package chromium (needed by tests/html.rs): install it, or set CHROMIUM=/path/to/chromium"; exit 1; }; \
+	  command -v $(CHROMIUM) >/dev/null 2>&1 || { echo "$(CHROMIUM) still not found after apt-get install -y chromium: set CHROMIUM=/path/to/chromium"; exit 1; }; }
 
 lint: tools
 	$(CARGO) fmt --check

@@ -51,7 +51,11 @@ fn browse(page: &Path, args: &[&str]) -> (String, String) {
         .arg(&url)
         .output()
         .expect("cannot start timeout/chromium");
-    assert!(o.status.success(), "chromium {args:?} {url} failed: {}", text(&o.stderr));
+    assert!(
+        o.status.success(),
+        "chromium {args:?} {url} failed: {}",
+        text(&o.stderr)
+    );
     (text(&o.stdout), text(&o.stderr))
 }
 
@@ -96,7 +100,11 @@ fn metric_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, Value)>) {
         if k.ends_with("_at") || k == "position" {
             continue;
         }
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match x {
             Value::Object(o) if o.contains_key("position") => out.push((format!("{path}.value"), o["value"].clone())),
             Value::Object(_) => metric_leaves(x, &path, out),
@@ -118,7 +126,10 @@ fn unbase64(s: &str) -> Vec<u8> {
     let b = s.trim_end_matches('=').as_bytes();
     let mut out = Vec::new();
     for chunk in b.chunks(4) {
-        let n = chunk.iter().enumerate().fold(0u32, |n, (i, &c)| n | val(c) << (18 - 6 * i));
+        let n = chunk
+            .iter()
+            .enumerate()
+            .fold(0u32, |n, (i, &c)| n | val(c) << (18 - 6 * i));
         out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
     }
     out
@@ -152,7 +163,10 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
     }
     // the design name, in the heading and the title
     let name = r["name"].as_str().unwrap();
-    assert!(dom.contains(&format!("<h1 id=\"design-name\">{name}</h1>")), "no heading");
+    assert!(
+        dom.contains(&format!("<h1 id=\"design-name\">{name}</h1>")),
+        "no heading"
+    );
     assert!(dom.contains(&format!("<title>{name}: cspr design report</title>")));
     for id in [
         "summary",
@@ -213,7 +227,11 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
     assert_eq!(maps.len(), 2);
     let plots = report.with_extension("");
     for (png, file) in maps.iter().zip(["sigma_r.png", "sigma_p.png"]) {
-        assert_eq!(png, &std::fs::read(plots.join(file)).unwrap(), "{file} differs from optimise's");
+        assert_eq!(
+            png,
+            &std::fs::read(plots.join(file)).unwrap(),
+            "{file} differs from optimise's"
+        );
         let img = image::load_from_memory(png).unwrap();
         assert!(img.width() >= 500 && img.height() >= 400);
     }
@@ -221,7 +239,11 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
     let shot = dir.path().join("shot.png");
     let (_, stderr) = browse(
         &page,
-        &["--window-size=1200,6000", "--hide-scrollbars", &format!("--screenshot={}", shot.display())],
+        &[
+            "--window-size=1200,6000",
+            "--hide-scrollbars",
+            &format!("--screenshot={}", shot.display()),
+        ],
     );
     assert_eq!(console_lines(&stderr), Vec::<&str>::new(), "console errors");
     let img = image::open(&shot).unwrap().to_rgb8();
@@ -238,8 +260,14 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
         }
         seen.insert(p.0);
     }
-    assert!(ink * 20 > total, "the screenshot is nearly blank: {ink} of {total} pixels not white");
-    assert!(colour * 50 > total, "no colour maps on the screenshot: {colour} of {total} pixels coloured");
+    assert!(
+        ink * 20 > total,
+        "the screenshot is nearly blank: {ink} of {total} pixels not white"
+    );
+    assert!(
+        colour * 50 > total,
+        "no colour maps on the screenshot: {colour} of {total} pixels coloured"
+    );
     assert!(seen.len() > 1000, "{} colours only", seen.len());
 }
 
@@ -289,10 +317,16 @@ fn the_page_is_deterministic_and_needs_no_plot_files() {
     let again = dir.path().join("again.html");
     let o = run(&["html".as_ref(), report.as_os_str(), "--out".as_ref(), again.as_os_str()]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(first == std::fs::read(&again).unwrap(), "two pages of one report differ");
+    assert!(
+        first == std::fs::read(&again).unwrap(),
+        "two pages of one report differ"
+    );
     // a second optimisation (other timings) gives the same page
     let (_, page2) = report_and_page(dir.path(), &manifest("designs/prototype-mm-opt.json"), "p2");
-    assert!(first == std::fs::read(&page2).unwrap(), "the page depends on the run's timings");
+    assert!(
+        first == std::fs::read(&page2).unwrap(),
+        "the page depends on the run's timings"
+    );
 }
 
 #[test]
@@ -303,10 +337,18 @@ fn other_json_and_bad_outputs_are_refused() {
         ("designs/prototype-mm-opt.json", "found an optimisation spec"),
         ("designs/prototype-mm.json", "found a design spec"),
     ] {
-        let o = run(&["html".as_ref(), manifest(input).as_os_str(), "--out".as_ref(), out.as_os_str()]);
+        let o = run(&[
+            "html".as_ref(),
+            manifest(input).as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
         assert_eq!(o.status.code(), Some(1), "{input}");
         let e = text(&o.stderr);
-        assert!(e.contains("not an optimise report") && e.contains("cspr optimise") && e.contains(says), "{e}");
+        assert!(
+            e.contains("not an optimise report") && e.contains("cspr optimise") && e.contains(says),
+            "{e}"
+        );
         assert!(!out.exists());
     }
     // another command's report
@@ -322,7 +364,11 @@ fn other_json_and_bad_outputs_are_refused() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let o = run(&["html".as_ref(), ws.as_os_str(), "--out".as_ref(), out.as_os_str()]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("the report of another cspr command"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("the report of another cspr command"),
+        "{}",
+        text(&o.stderr)
+    );
     // the output may not be the input; --out is required
     let o = run(&["html".as_ref(), ws.as_os_str(), "--out".as_ref(), ws.as_os_str()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));

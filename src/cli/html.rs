@@ -79,7 +79,8 @@ fn figures(r: &ReportView, report: &str, out: &Path) -> Result<Figures, CliError
         Ok(task.swap_remove(i).1)
     };
     let (sigma_r, sigma_p, profile) = (take("sigma_r.png")?, take("sigma_p.png")?, take("profile.svg")?);
-    let profile = String::from_utf8(profile).map_err(|_| CliError::Other("internal error: profile SVG not UTF-8".into()))?;
+    let profile =
+        String::from_utf8(profile).map_err(|_| CliError::Other("internal error: profile SVG not UTF-8".into()))?;
     let unit = optimum.unit();
     let z = 0.5 * (grid.min[2] + grid.max[2]);
     let map_caption = |index: &str| {

@@ -398,7 +398,14 @@ pub fn parse_report(text: &str) -> Result<ReportView, ReportError> {
         } else if missing.is_empty() {
             "found \"design\" that is not a design spec".to_string()
         } else {
-            format!("it has no {}", missing.iter().map(|k| format!("\"{k}\"")).collect::<Vec<_>>().join(", "))
+            format!(
+                "it has no {}",
+                missing
+                    .iter()
+                    .map(|k| format!("\"{k}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
         };
         return Err(ReportError::NotOptimise { expected, found });
     }
@@ -476,7 +483,10 @@ fn value(t: Option<&Tree>) -> String {
 /// The unit of a family parameter: angles in degrees, the rest lengths.
 pub fn parameter_unit(name: &str, unit: Unit) -> &'static str {
     let last = name.rsplit('.').next().unwrap_or(name);
-    if ["rotation", "angle", "azimuth", "elevation"].iter().any(|w| last.contains(w)) {
+    if ["rotation", "angle", "azimuth", "elevation"]
+        .iter()
+        .any(|w| last.contains(w))
+    {
         "deg"
     } else {
         unit.symbol()
@@ -506,7 +516,11 @@ fn metric_rows(metrics: &Tree) -> Vec<(String, Option<String>)> {
     fn walk(t: &Tree, prefix: &str, out: &mut Vec<(String, Option<String>)>) {
         let Tree::Object(o) = t else { return };
         for (k, v) in &o.0 {
-            let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            let path = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
             if k.ends_with("_at") || k == "position" {
                 continue;
             }
@@ -520,7 +534,13 @@ fn metric_rows(metrics: &Tree) -> Vec<(String, Option<String>)> {
                 }
                 _ => {
                     let at = format!("{k}_at");
-                    let at = o.get(&at).map(|_| if prefix.is_empty() { at.clone() } else { format!("{prefix}.{at}") });
+                    let at = o.get(&at).map(|_| {
+                        if prefix.is_empty() {
+                            at.clone()
+                        } else {
+                            format!("{prefix}.{at}")
+                        }
+                    });
                     out.push((path, at));
                 }
             }
@@ -536,7 +556,7 @@ color:#222;padding:0 1em}h1{margin-bottom:.2em}h2{border-bottom:1px solid #ccc;p
 margin-top:1.6em}table{border-collapse:collapse;margin:.5em 0;font-size:.9em}th,td{border:1px solid #ccc;\
 padding:.25em .6em;text-align:left}td.n{text-align:right;font-variant-numeric:tabular-nums}\
 th{background:#f3f3f3}dl{display:grid;grid-template-columns:max-content auto;gap:.2em 1em}dt{font-weight:bold}\
-dd{margin:0;word-break:break-all}.ok{color:#176317}.bad{color:#b00020;font-weight:bold}\
+dd{margin:0;overflow-wrap:anywhere}.ok{color:#176317}.bad{color:#b00020;font-weight:bold}\
 figure{margin:1em 0}figure svg,figure img{max-width:100%;height:auto;border:1px solid #ddd}\
 figcaption{font-size:.9em;color:#555}";
 
@@ -673,7 +693,14 @@ fn metrics(h: &mut String, r: &ReportView) {
          <th>metric</th><th>initial</th><th>optimum</th><th>unit</th><th>where (optimum)</th></tr></thead>\n<tbody>\n",
     );
     let units = &r.units;
-    for key in ["objective", "cost", "sigma_r", "sigma_p", "sigma_r_ratio", "sigma_p_ratio"] {
+    for key in [
+        "objective",
+        "cost",
+        "sigma_r",
+        "sigma_p",
+        "sigma_r_ratio",
+        "sigma_p_ratio",
+    ] {
         let unit = match key {
             "sigma_r" => units.get("sigma_r").cloned().unwrap_or_default(),
             _ => "1".into(),
@@ -812,7 +839,11 @@ fn inline_svg(svg: &str, title: &str) -> String {
         s = s.find("?>").map_or(s, |i| s[i + 2..].trim_start());
     }
     let s = s.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1);
-    s.replacen("<svg ", &format!("<svg role=\"img\" aria-label=\"{}\" ", escape(title)), 1)
+    s.replacen(
+        "<svg ",
+        &format!("<svg role=\"img\" aria-label=\"{}\" ", escape(title)),
+        1,
+    )
 }
 
 #[cfg(test)]
@@ -857,7 +888,10 @@ mod tests {
             "<?xml version=\"1.0\"?>\n<svg width=\"1\" xmlns=\"http://www.w3.org/2000/svg\"><text>a</text></svg>",
             "t<",
         );
-        assert_eq!(s, "<svg role=\"img\" aria-label=\"t&lt;\" width=\"1\"><text>a</text></svg>");
+        assert_eq!(
+            s,
+            "<svg role=\"img\" aria-label=\"t&lt;\" width=\"1\"><text>a</text></svg>"
+        );
     }
 
     #[test]
@@ -892,7 +926,10 @@ mod tests {
     fn hostile_report() -> ReportView {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/prototype-mm-opt.json"))
             .unwrap()
-            .replace("\"name\": \"prototype\"", "\"name\": \"<script>alert('x')</script> & \\\"co\\\"\"");
+            .replace(
+                "\"name\": \"prototype\"",
+                "\"name\": \"<script>alert('x')</script> & \\\"co\\\"\"",
+            );
         assert!(text.contains("<script>"));
         let spec = crate::optimise::job::parse_spec(&text, "t.json", None).unwrap();
         let stop = std::sync::atomic::AtomicBool::new(false);
@@ -926,7 +963,9 @@ mod tests {
         assert_eq!(r.name, "<script>alert('x')</script> & \"co\"");
         let page = html(&r, &figures(false));
         assert!(!page.to_lowercase().contains("<script"), "raw markup from the name");
-        assert!(page.contains("<h1 id=\"design-name\">&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;co&quot;</h1>"));
+        assert!(page.contains(
+            "<h1 id=\"design-name\">&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;co&quot;</h1>"
+        ));
         assert!(page.contains("<title>&lt;script&gt;"));
         assert!(!page.contains("http:") && !page.contains("https:"));
         // deterministic, and the Pareto hook adds its section only when given
@@ -934,7 +973,17 @@ mod tests {
         assert!(!page.contains("id=\"pareto\""));
         let with = html(&r, &figures(true));
         assert!(with.contains("<section id=\"pareto\">\n<h2>Pareto front</h2>"));
-        for id in ["summary", "parameters", "metrics", "constraints", "starts", "layout", "maps", "profile", "convergence"] {
+        for id in [
+            "summary",
+            "parameters",
+            "metrics",
+            "constraints",
+            "starts",
+            "layout",
+            "maps",
+            "profile",
+            "convergence",
+        ] {
             assert!(page.contains(&format!("id=\"{id}\"")), "no section {id}");
         }
         assert!(page.contains("src=\"data:image/png;base64,iVBORw==\""));
@@ -944,7 +993,10 @@ mod tests {
     fn other_json_is_refused_naming_what_was_expected() {
         let e = parse_report(r#"{"design": "prototype", "unit": "mm", "format_version": 1}"#).unwrap_err();
         let m = e.to_string();
-        assert!(m.contains("not an optimise report") && m.contains("cspr optimise") && m.contains("another cspr command"), "{m}");
+        assert!(
+            m.contains("not an optimise report") && m.contains("cspr optimise") && m.contains("another cspr command"),
+            "{m}"
+        );
         let e = parse_report(r#"{"name": "p", "family": {}}"#).unwrap_err().to_string();
         assert!(e.contains("optimisation spec"), "{e}");
         assert!(parse_report("[1]").unwrap_err().to_string().contains("no JSON object"));

@@ -8,11 +8,11 @@ use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
 use crate::optimise::job::Job;
 use crate::optimise::solvers::StartRecord;
-use crate::workspace::grid::Grid;
-use crate::workspace::requirement::Requirement;
 use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
 use crate::report::optimise::PlotFiles;
 use crate::report::ProfileReport;
+use crate::workspace::grid::Grid;
+use crate::workspace::requirement::Requirement;
 
 /// Samples per axis of the sigma maps.
 const MAP_SAMPLES: usize = 161;
@@ -244,10 +244,7 @@ pub fn layout_plot_of(
             notes: Vec::new(),
         }
     };
-    let top = view(
-        (0, 1),
-        &format!("{}: top view (initial design dashed)", name),
-    );
+    let top = view((0, 1), &format!("{}: top view (initial design dashed)", name));
     let side = view((0, 2), "side view");
     line_svgs_grid(path, &[top, side], 2, (1400, 700))
 }
