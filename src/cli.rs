@@ -14,6 +14,7 @@ use crate::design::{Design, Vec3};
 use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod export;
 mod tolerance;
 mod trajectory;
 
@@ -69,6 +70,10 @@ enum Command {
     /// Write such a log (CSV) for a rest-to-rest motion through given points:
     /// minimum-jerk profile, encoder noise, bias and quantisation, seeded.
     Simulate(trajectory::SimulateArgs),
+    /// CAD exports of a design (from an optimise report or a design spec): a
+    /// DXF drawing (top and side views on named layers), an OpenSCAD model or
+    /// a CSV table of the cables, in the design unit.
+    Export(export::ExportArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map, dkp, errors, tolerance, trajectory) into a folder.
@@ -332,6 +337,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
             Command::Trajectory(a) => trajectory::trajectory(a).map(|_| 0),
             Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
+            Command::Export(a) => export::export(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },

@@ -20,6 +20,7 @@ pub mod bench;
 pub mod cli;
 pub mod defaults;
 pub mod design;
+pub mod export;
 pub mod figures;
 pub mod fixtures;
 pub mod io;
