@@ -1,0 +1,584 @@
+//! `cspr export` through the binary (issue 10): the DXF read back with the
+//! dxf crate, the CSV parsed, the OpenSCAD variables parsed and the model
+//! rendered by openscad; every expected point computed here from the JSON
+//! (the input spec or the report's `design` section), not by cspr's Design.
+
+mod common;
+use common::{manifest, read_json, run, show, text, write_json};
+
+use std::path::{Path, PathBuf};
+
+use dxf::entities::EntityType;
+use dxf::Drawing;
+use serde_json::{json, Value};
+
+type P3 = [f64; 3];
+
+/// What the export must show, from the JSON alone.
+struct Expected {
+    unit: String,
+    a: [P3; 6],
+    b: [P3; 6],
+    task_box: Option<(P3, P3)>,
+    /// P: the task box centre, else the exit points' centroid in x, y, half
+    /// their largest horizontal distance from it below the lowest one
+    p: P3,
+}
+
+fn triple(v: &Value) -> P3 {
+    let c: Vec<f64> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    [c[0], c[1], c[2]]
+}
+
+fn six(v: &Value) -> [P3; 6] {
+    let list: Vec<P3> = v.as_array().unwrap().iter().map(triple).collect();
+    list.try_into().unwrap()
+}
+
+impl Expected {
+    /// From a design spec or a design report (its `design` section).
+    fn of(input: &Value) -> Self {
+        let d = if input.get("schema_version").is_some() {
+            &input["design"]
+        } else {
+            input
+        };
+        let a = six(&d["exit_points"]);
+        let task_box = d
+            .get("workspace")
+            .map(|w| (triple(&w["box"]["min"]), triple(&w["box"]["max"])));
+        let p = match task_box {
+            Some((lo, hi)) => [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])),
+            None => {
+                let c = [0, 1].map(|k| a.iter().map(|p| p[k]).sum::<f64>() / 6.0);
+                let reach = a
+                    .iter()
+                    .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt())
+                    .fold(0.0, f64::max);
+                let lowest = a.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+                [c[0], c[1], lowest - 0.5 * reach]
+            }
+        };
+        Expected {
+            unit: d["unit"].as_str().unwrap().to_string(),
+            a,
+            b: six(&d["attachment_points"]),
+            task_box,
+            p,
+        }
+    }
+
+    /// B_i at the drawn position: P + b_i.
+    fn attachment(&self, i: usize) -> P3 {
+        [0, 1, 2].map(|k| self.p[k] + self.b[i][k])
+    }
+
+    /// A*_k: the mean of a_i - b_i over pair k.
+    fn frame(&self, k: usize) -> P3 {
+        let (i, j) = (2 * k, 2 * k + 1);
+        [0, 1, 2].map(|c| 0.5 * ((self.a[i][c] - self.b[i][c]) + (self.a[j][c] - self.b[j][c])))
+    }
+
+    /// The smallest and largest x of everything drawn.
+    fn x_range(&self) -> (f64, f64) {
+        let mut xs: Vec<f64> = self.a.iter().map(|p| p[0]).collect();
+        xs.extend((0..6).map(|i| self.attachment(i)[0]));
+        xs.extend((0..3).map(|k| self.frame(k)[0]));
+        if let Some((lo, hi)) = self.task_box {
+            xs.extend([lo[0], hi[0]]);
+        }
+        (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    }
+}
+
+const PAIRS: [(usize, usize); 3] = [(0, 1), (2, 3), (4, 5)];
+
+fn export(input: &Path, format: &str, out: &Path) -> std::process::Output {
+    let args = [
+        "export".as_ref(),
+        input.as_os_str(),
+        "--format".as_ref(),
+        format.as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    let o = run(&args);
+    assert!(o.status.success(), "{} failed: {}", show(&args), text(&o.stderr));
+    o
+}
+
+/// A small optimisation of a shipped spec: its design report.
+fn report_of(dir: &Path, spec: &str) -> PathBuf {
+    let mut s = read_json(&manifest(spec));
+    s["workspace"]["points_per_axis"] = json!([3, 3, 3]);
+    s["optimiser"] = json!({"method": "nelder-mead", "starts": 1, "max_iterations": 20, "seed": 7});
+    let stem = Path::new(spec).file_stem().unwrap().to_string_lossy().into_owned();
+    let spec_path = write_json(dir, &format!("{stem}.json"), &s);
+    let out = dir.join(format!("{stem}.report.json"));
+    let o = run(&[
+        "optimise".as_ref(),
+        spec_path.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--no-plots".as_ref(),
+    ]);
+    assert!(
+        matches!(o.status.code(), Some(0 | 3)),
+        "optimise {spec}: {}",
+        text(&o.stderr)
+    );
+    out
+}
+
+/// The inputs: two optimise reports (mm and m, one with pairs at different
+/// heights) and plain design specs with and without a task box.
+fn inputs(dir: &Path) -> Vec<PathBuf> {
+    let mut no_box = read_json(&manifest("designs/asymmetric-mm.json"));
+    no_box.as_object_mut().unwrap().remove("workspace");
+    vec![
+        report_of(dir, "designs/prototype-mm-opt.json"),
+        report_of(dir, "designs/hall-m-opt.json"),
+        manifest("designs/reference-m.json"),
+        manifest("designs/asymmetric-mm.json"),
+        write_json(dir, "no-box.json", &no_box),
+    ]
+}
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+// ---------------------------------------------------------------- DXF
+
+fn close(p: [f64; 2], q: [f64; 2]) -> bool {
+    (0..2).all(|k| (p[k] - q[k]).abs() <= 1e-10 + 1e-12 * q[k].abs())
+}
+
+fn xy(p: &dxf::Point) -> [f64; 2] {
+    assert_eq!(p.z, 0.0, "an entity off the drawing plane");
+    [p.x, p.y]
+}
+
+/// Every expected item matched by exactly one found item (`same` decides).
+fn match_all<T: std::fmt::Debug, U: std::fmt::Debug>(
+    what: &str,
+    found: &[T],
+    expected: &[U],
+    same: impl Fn(&T, &U) -> bool,
+) {
+    assert_eq!(
+        found.len(),
+        expected.len(),
+        "{what}: found {found:?}, expected {expected:?}"
+    );
+    let mut used = vec![false; found.len()];
+    for e in expected {
+        let k = (0..found.len()).find(|&k| !used[k] && same(&found[k], e));
+        let k = k.unwrap_or_else(|| panic!("{what}: nothing at {e:?} among {found:?}"));
+        used[k] = true;
+    }
+}
+
+fn on<'a>(dr: &'a Drawing, layer: &str) -> Vec<&'a EntityType> {
+    dr.entities()
+        .filter(|e| e.common.layer == layer)
+        .map(|e| &e.specific)
+        .collect()
+}
+
+fn points(dr: &Drawing, layer: &str) -> Vec<[f64; 2]> {
+    on(dr, layer)
+        .into_iter()
+        .filter_map(|e| match e {
+            EntityType::ModelPoint(p) => Some(xy(&p.location)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn circles(dr: &Drawing, layer: &str) -> Vec<([f64; 2], f64)> {
+    on(dr, layer)
+        .into_iter()
+        .filter_map(|e| match e {
+            EntityType::Circle(c) => Some((xy(&c.center), c.radius)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn lines(dr: &Drawing, layer: &str) -> Vec<([f64; 2], [f64; 2])> {
+    on(dr, layer)
+        .into_iter()
+        .filter_map(|e| match e {
+            EntityType::Line(l) => Some((xy(&l.p1), xy(&l.p2))),
+            _ => None,
+        })
+        .collect()
+}
+
+fn texts(dr: &Drawing) -> Vec<(String, [f64; 2])> {
+    on(dr, "TEXT")
+        .into_iter()
+        .filter_map(|e| match e {
+            EntityType::Text(t) => Some((t.value.clone(), xy(&t.location))),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Either direction of a segment.
+fn same_segment(f: &([f64; 2], [f64; 2]), e: &([f64; 2], [f64; 2])) -> bool {
+    (close(f.0, e.0) && close(f.1, e.1)) || (close(f.0, e.1) && close(f.1, e.0))
+}
+
+/// The number after `dx = ` in the side view's title.
+fn stated_offset(dr: &Drawing) -> f64 {
+    let titles: Vec<String> = texts(dr)
+        .into_iter()
+        .map(|(t, _)| t)
+        .filter(|t| t.starts_with("SIDE VIEW"))
+        .collect();
+    assert_eq!(titles.len(), 1, "one side view title: {titles:?}");
+    let rest = titles[0].split("dx = ").nth(1).expect("the title states dx");
+    rest.split(' ').next().unwrap().parse().expect("dx is a number")
+}
+
+fn check_dxf(path: &Path, e: &Expected) {
+    let dr = Drawing::load_file(path).unwrap_or_else(|err| panic!("{}: not readable: {err}", path.display()));
+    let code = dr.header.default_drawing_units as i32;
+    assert_eq!(code, if e.unit == "mm" { 4 } else { 6 }, "$INSUNITS for {}", e.unit);
+    let layers: Vec<String> = dr.layers().map(|l| l.name.clone()).collect();
+    for l in [
+        "EXIT_POINTS",
+        "PAIR_SEGMENTS",
+        "PLATFORM",
+        "CABLES",
+        "FRAME",
+        "TASK_BOX",
+        "TEXT",
+    ] {
+        assert!(layers.iter().any(|n| n == l), "no layer {l} in {layers:?}");
+    }
+    let dx = stated_offset(&dr);
+    let (x0, x1) = e.x_range();
+    assert!(
+        dx > x1 - x0,
+        "side view offset {dx} overlaps the top view (x from {x0} to {x1})"
+    );
+    // both views: (x, y) and (x + dx, z)
+    let views = |p: P3| [[p[0], p[1]], [p[0] + dx, p[2]]];
+    let all = |pts: &[P3]| -> Vec<[f64; 2]> { pts.iter().flat_map(|&p| views(p)).collect() };
+    let seg = |p: P3, q: P3| -> [([f64; 2], [f64; 2]); 2] {
+        let (u, v) = (views(p), views(q));
+        [(u[0], v[0]), (u[1], v[1])]
+    };
+    let bs: Vec<P3> = (0..6).map(|i| e.attachment(i)).collect();
+
+    match_all("exit points", &points(&dr, "EXIT_POINTS"), &all(&e.a), |f, x| {
+        close(*f, *x)
+    });
+    let rings = circles(&dr, "EXIT_POINTS");
+    match_all("exit point circles", &rings, &all(&e.a), |f, x| close(f.0, *x));
+    let r = rings[0].1;
+    assert!(r > 0.0 && r < 0.05 * (x1 - x0), "circle radius {r}");
+
+    let mut platform: Vec<P3> = bs.clone();
+    platform.push(e.p);
+    match_all("platform points", &points(&dr, "PLATFORM"), &all(&platform), |f, x| {
+        close(*f, *x)
+    });
+    let rings_b = circles(&dr, "PLATFORM");
+    match_all("attachment circles", &rings_b, &all(&bs), |f, x| close(f.0, *x));
+    assert!(rings.iter().chain(&rings_b).all(|c| c.1 == r), "one circle radius");
+
+    let mut pair_lines = Vec::new();
+    for &(i, j) in &PAIRS {
+        pair_lines.extend(seg(e.a[i], e.a[j]));
+        pair_lines.extend(seg(bs[i], bs[j]));
+    }
+    match_all("pair segments", &lines(&dr, "PAIR_SEGMENTS"), &pair_lines, same_segment);
+    let cables: Vec<_> = (0..6).flat_map(|i| seg(e.a[i], bs[i])).collect();
+    match_all("cables", &lines(&dr, "CABLES"), &cables, same_segment);
+    let frame: Vec<_> = (0..3).flat_map(|k| seg(e.frame(k), e.frame((k + 1) % 3))).collect();
+    match_all("frame", &lines(&dr, "FRAME"), &frame, same_segment);
+
+    let boxes: Vec<_> = match e.task_box {
+        None => Vec::new(),
+        Some((lo, hi)) => {
+            let mut v = Vec::new();
+            for (shift, j) in [(0.0, 1), (dx, 2)] {
+                let c = [[lo[0], lo[j]], [hi[0], lo[j]], [hi[0], hi[j]], [lo[0], hi[j]]].map(|p| [p[0] + shift, p[1]]);
+                v.extend((0..4).map(|k| (c[k], c[(k + 1) % 4])));
+            }
+            v
+        }
+    };
+    match_all("task box", &lines(&dr, "TASK_BOX"), &boxes, same_segment);
+
+    // the outline: one closed loop through the six attachment points in the
+    // top view, going round once; the side view draws the same edges
+    let outline = lines(&dr, "PLATFORM");
+    assert_eq!(outline.len(), 12, "platform outline: {outline:?}");
+    let split = 0.5 * (x1 + x0 + dx);
+    let (top, side): (Vec<_>, Vec<_>) = outline.into_iter().partition(|l| l.0[0] < split && l.1[0] < split);
+    let index = |p: [f64; 2]| {
+        (0..6)
+            .find(|&i| close(p, views(bs[i])[0]))
+            .unwrap_or_else(|| panic!("outline vertex {p:?} is no attachment point"))
+    };
+    let mut next = [usize::MAX; 6];
+    for l in &top {
+        next[index(l.0)] = index(l.1);
+    }
+    let mut at = 0;
+    let mut seen = [false; 6];
+    for _ in 0..6 {
+        assert!(at < 6 && !seen[at], "the outline is not one loop: {next:?}");
+        seen[at] = true;
+        at = next[at];
+    }
+    assert_eq!(at, 0, "the outline does not close: {next:?}");
+    let c = [0, 1].map(|k| bs.iter().map(|p| p[k]).sum::<f64>() / 6.0);
+    let ang = |i: usize| (bs[i][1] - c[1]).atan2(bs[i][0] - c[0]);
+    let turn: f64 = (0..6)
+        .map(|i| {
+            let d = ang(next[i]) - ang(i);
+            d.sin().atan2(d.cos())
+        })
+        .sum();
+    assert!(
+        (turn.abs() - std::f64::consts::TAU).abs() < 1e-9,
+        "outline turns {turn}"
+    );
+    let side_edges: Vec<_> = (0..6).map(|i| seg(bs[i], bs[next[i]])[1]).collect();
+    match_all("side view outline", &side, &side_edges, same_segment);
+
+    // labels near their points, both views; titles and the note
+    let t = texts(&dr);
+    assert_eq!(t.len(), 2 * 13 + 1, "texts: {t:?}");
+    for (name, pts) in [("A", &e.a[..]), ("B", &bs[..])] {
+        for (i, p) in pts.iter().enumerate() {
+            let label = format!("{name}{}", i + 1);
+            let at: Vec<[f64; 2]> = t.iter().filter(|(v, _)| *v == label).map(|(_, q)| *q).collect();
+            match_all(&label, &at, &views(*p), |f, x| {
+                ((f[0] - x[0]).powi(2) + (f[1] - x[1]).powi(2)).sqrt() < 3.0 * r
+            });
+        }
+    }
+    let note: Vec<&String> = t
+        .iter()
+        .map(|(v, _)| v)
+        .filter(|v| v.starts_with("cspr export"))
+        .collect();
+    assert_eq!(note.len(), 1);
+    let placed = if e.task_box.is_some() {
+        "task box centre"
+    } else {
+        "no task box"
+    };
+    assert!(
+        note[0].contains(placed) && note[0].contains(&format!("[{}]", e.unit)),
+        "note: {}",
+        note[0]
+    );
+}
+
+#[test]
+fn dxf_round_trip_shows_every_point_in_both_views() {
+    let dir = tempdir();
+    for input in inputs(dir.path()) {
+        let e = Expected::of(&read_json(&input));
+        let out = dir.path().join("drawing.dxf");
+        export(&input, "dxf", &out);
+        check_dxf(&out, &e);
+        // the same input gives the same bytes
+        let first = std::fs::read(&out).unwrap();
+        export(&input, "dxf", &out);
+        assert_eq!(
+            first,
+            std::fs::read(&out).unwrap(),
+            "{}: not reproducible",
+            input.display()
+        );
+    }
+}
+
+// ---------------------------------------------------------------- CSV
+
+#[test]
+fn csv_has_one_row_per_cable_with_its_pair() {
+    let dir = tempdir();
+    for input in inputs(dir.path()) {
+        let e = Expected::of(&read_json(&input));
+        let out = dir.path().join("cables.csv");
+        export(&input, "csv", &out);
+        let body = std::fs::read_to_string(&out).unwrap();
+        let rows: Vec<&str> = body.lines().collect();
+        let u = &e.unit;
+        assert_eq!(
+            rows[0],
+            format!("cable,pair,a_x_{u},a_y_{u},a_z_{u},b_x_{u},b_y_{u},b_z_{u}")
+        );
+        assert_eq!(rows.len(), 7, "{body}");
+        let pair_of = |i: usize| PAIRS.iter().position(|&(p, q)| p == i || q == i).unwrap() + 1;
+        for (i, row) in rows[1..].iter().enumerate() {
+            let f: Vec<&str> = row.split(',').collect();
+            assert_eq!(f.len(), 8, "{row}");
+            assert_eq!(f[0].parse::<usize>().unwrap(), i + 1);
+            assert_eq!(f[1].parse::<usize>().unwrap(), pair_of(i), "{row}");
+            let v: Vec<f64> = f[2..].iter().map(|x| x.parse().unwrap()).collect();
+            // shortest round-trip numbers: exactly the input's values
+            assert_eq!(v[..3], e.a[i], "{row}");
+            assert_eq!(v[3..], e.b[i], "{row}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------- OpenSCAD
+
+/// The numbers of `name = [ ... ];` in a .scad text.
+fn scad_numbers(t: &str, name: &str) -> Vec<f64> {
+    let head = format!("\n{name} = [");
+    let start = t.find(&head).unwrap_or_else(|| panic!("no variable {name}")) + head.len();
+    let mut depth = 1;
+    let mut end = start;
+    for (k, ch) in t[start..].char_indices() {
+        depth += match ch {
+            '[' => 1,
+            ']' => -1,
+            _ => 0,
+        };
+        if depth == 0 {
+            end = start + k;
+            break;
+        }
+    }
+    // drop the `// A1` comments, keep the numbers
+    t[start..end]
+        .lines()
+        .map(|l| l.split("//").next().unwrap())
+        .collect::<Vec<_>>()
+        .join(" ")
+        .split(|c: char| c == ',' || c == '[' || c == ']' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap_or_else(|_| panic!("{name}: '{s}' is not a number")))
+        .collect()
+}
+
+fn flat(p: &[P3]) -> Vec<f64> {
+    p.iter().flatten().copied().collect()
+}
+
+fn openscad() -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|d| d.join("openscad"))
+            .find(|p| p.is_file())
+    })
+}
+
+#[test]
+fn scad_variables_are_the_points_and_openscad_renders_it() {
+    let dir = tempdir();
+    let inputs = inputs(dir.path());
+    for input in &inputs {
+        let e = Expected::of(&read_json(input));
+        let out = dir.path().join("model.scad");
+        export(input, "scad", &out);
+        let t = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(scad_numbers(&t, "A"), flat(&e.a));
+        assert_eq!(scad_numbers(&t, "b"), flat(&e.b));
+        let p = scad_numbers(&t, "P");
+        assert!(
+            p.iter().zip(e.p).all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + y.abs())),
+            "P {p:?} vs {:?}",
+            e.p
+        );
+        assert!(t.contains(&format!("unit = \"{}\";", e.unit)));
+        assert!(t.contains(&format!("every length below is in {}", e.unit)));
+        match e.task_box {
+            Some((lo, hi)) => {
+                assert_eq!(scad_numbers(&t, "box_min"), lo.to_vec());
+                assert_eq!(scad_numbers(&t, "box_max"), hi.to_vec());
+                assert!(t.contains("%translate(box_min) cube(box_max - box_min);"));
+            }
+            None => assert!(!t.contains("box_min")),
+        }
+    }
+    // the render: `make openscad` installs it (make test does)
+    let Some(bin) = openscad() else {
+        panic!("openscad is not installed: run `make openscad` (apt-get install -y openscad) to render the .scad test");
+    };
+    for input in &inputs[..2] {
+        let scad = dir.path().join("render.scad");
+        let stl = dir.path().join("render.stl");
+        export(input, "scad", &scad);
+        let o = std::process::Command::new(&bin)
+            .arg("-o")
+            .arg(&stl)
+            .arg(&scad)
+            .output()
+            .unwrap();
+        let log = text(&o.stderr);
+        assert!(o.status.success(), "openscad failed on {}: {log}", input.display());
+        assert!(!log.contains("WARNING") && !log.contains("ERROR"), "openscad: {log}");
+        let stl_text = std::fs::read_to_string(&stl).unwrap();
+        assert!(stl_text.starts_with("solid") && stl_text.matches("facet normal").count() > 100);
+    }
+}
+
+// ---------------------------------------------------------------- rejections
+
+#[test]
+fn bad_command_lines_and_inputs_are_refused() {
+    let dir = tempdir();
+    let spec = manifest("designs/prototype-mm.json");
+    let out = dir.path().join("x.dxf");
+    let s = spec.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    for (args, code, says) in [
+        (vec!["export", s, "--format", "step", "--out", o], 2, "step"),
+        (vec!["export", s, "--format", "dxf"], 2, "--out"),
+        (vec!["export", s, "--out", o], 2, "--format"),
+        (vec!["export", s, "--format", "csv", "--out", s], 2, "input"),
+    ] {
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(code), "{}: {}", show(&args), text(&r.stderr));
+        assert!(text(&r.stderr).contains(says), "{}: {}", show(&args), text(&r.stderr));
+        assert!(!out.exists(), "{}: wrote {o}", show(&args));
+    }
+    // JSON that is no design and no report: a points file, an optimisation
+    // spec, a report of another command
+    let points = manifest("designs/prototype-mm.points.json");
+    let opt = manifest("designs/prototype-mm-opt.json");
+    let other = write_json(
+        dir.path(),
+        "profile.json",
+        &json!({"schema_version": 1, "kind": "profile", "samples": []}),
+    );
+    for input in [&points, &opt, &other] {
+        let args = [
+            "export".as_ref(),
+            input.as_os_str(),
+            "--format".as_ref(),
+            "dxf".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(1), "{}: {}", show(&args), text(&r.stderr));
+        assert!(
+            text(&r.stderr).contains(&input.display().to_string()),
+            "{}",
+            text(&r.stderr)
+        );
+        assert!(!out.exists());
+    }
+    // the input is left as it was when --out names it
+    let before = std::fs::read(&spec).unwrap();
+    run(&["export", s, "--format", "dxf", "--out", s]);
+    assert_eq!(before, std::fs::read(&spec).unwrap());
+}
