@@ -15,7 +15,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build run optimise analyse workspace plots examples schemas test tools lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build run optimise analyse workspace plots examples schemas test tools openscad lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -80,7 +80,7 @@ examples: plots
 	cp reports/prototype-mm/profile.svg reports/prototype-mm/sigma_r.png reports/prototype-mm/sigma_p.png reports/examples/
 
 # The test command (.ci/run calls exactly this): format, lints, all tests.
-test: lint
+test: lint openscad
 	$(CARGO) test --release --locked
 
 # rustfmt and clippy are rustup components, not crates: add them when missing
@@ -88,6 +88,15 @@ tools:
 	@$(CARGO) fmt --version >/dev/null 2>&1 && $(CARGO) clippy --version >/dev/null 2>&1 || \
 	{ command -v rustup >/dev/null 2>&1 || { echo "make test needs rustfmt and clippy: install them with your toolchain (rustup component add rustfmt clippy)"; exit 1; }; \
 	  echo "adding the rustfmt and clippy components (rustup component add rustfmt clippy)"; rustup component add rustfmt clippy; }
+
+# tests/export.rs renders the OpenSCAD export with openscad (a Debian
+# package): installed here when missing; without it that test fails naming it
+openscad:
+	@command -v openscad >/dev/null 2>&1 || \
+	{ command -v apt-get >/dev/null 2>&1 || { echo "make test needs openscad (tests/export.rs renders the .scad export): install it with your package manager"; exit 1; }; \
+	  echo "installing openscad (apt-get install -y openscad)"; \
+	  { [ "$$(id -u)" = 0 ] && apt-get update && apt-get install -y openscad; } || \
+	  { sudo apt-get update && sudo apt-get install -y openscad; }; }
 
 lint: tools
 	$(CARGO) fmt --check
