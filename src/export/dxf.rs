@@ -139,10 +139,12 @@ fn marker(layer: &str, p: Point, r: f64) -> [Entity; 2] {
 }
 
 fn text(at: Point, height: f64, value: String) -> Entity {
-    let mut t = Text::default();
-    t.location = at;
-    t.text_height = height;
-    t.value = value;
+    let t = Text {
+        location: at,
+        text_height: height,
+        value,
+        ..Default::default()
+    };
     entity(TEXT, EntityType::Text(t))
 }
 
@@ -222,9 +224,11 @@ pub fn drawing(s: &Scene) -> Drawing {
     dr.header.default_drawing_units = insunits(unit);
     dr.header.drawing_units = DrawingUnits::Metric;
     for (name, colour) in LAYERS {
-        let mut l = Layer::default();
-        l.name = name.to_string();
-        l.color = Color::from_index(colour);
+        let l = Layer {
+            name: name.to_string(),
+            color: Color::from_index(colour),
+            ..Default::default()
+        };
         dr.add_layer(l);
     }
     let top = View {
