@@ -7,9 +7,10 @@
 //! indices, statics; `kernel` for batches of poses) -> `workspace` (grids,
 //! statistics, tension feasibility, profiles, slice maps;
 //! `workspace::evaluator` for the optimiser) -> `optimise` (objective,
-//! constraints, solvers, the job) -> `report` / `figures` / `schemas` (JSON,
-//! plots, JSON Schemas out; `figures` draws with `plot`, which knows no
-//! robotics) -> `cli` (thin: parse, call, print). Beside the stages: `norms`,
+//! constraints, solvers, the job) -> `report` / `figures` / `export` /
+//! `schemas` (JSON, plots, CAD files (DXF, OpenSCAD, CSV), JSON Schemas out;
+//! `figures` draws with `plot`, which knows no robotics) -> `cli` (thin:
+//! parse, call, print). Beside the stages: `norms`,
 //! `defaults` (every tolerance), `io` (atomic outputs), `bench`.
 //!
 //! Equation numbers refer to Mottola, Gosselin, Carricato, "Effect of
