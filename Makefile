@@ -17,7 +17,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build browser run optimise analyse workspace plots examples schemas test tools lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build browser run optimise analyse workspace plots examples schemas test tools openscad lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -88,8 +88,9 @@ examples: plots
 	cp reports/prototype-mm/profile.svg reports/prototype-mm/sigma_r.png reports/prototype-mm/sigma_p.png reports/examples/
 
 # The test command (.ci/run calls exactly this): format, lints, all tests
-# (tests/html.rs needs the headless browser: `browser` installs it).
-test: lint browser
+# (tests/html.rs needs the headless browser, tests/export.rs openscad:
+# `browser` and `openscad` install them when missing).
+test: lint browser openscad
 	$(CARGO) test --release --locked
 
 # rustfmt and clippy are rustup components, not crates: add them when missing
@@ -110,6 +111,15 @@ browser:
 	  { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y chromium; } || \
 	  { echo "could not install the package chromium (needed by tests/html.rs): install it, or set CHROMIUM=/path/to/chromium"; exit 1; }; \
 	  command -v $(CHROMIUM) >/dev/null 2>&1 || { echo "$(CHROMIUM) still not found after apt-get install -y chromium: set CHROMIUM=/path/to/chromium"; exit 1; }; }
+
+# tests/export.rs renders the OpenSCAD export with openscad (a Debian
+# package): installed here when missing; without it that test fails naming it
+openscad:
+	@command -v openscad >/dev/null 2>&1 || { \
+	  command -v apt-get >/dev/null 2>&1 || { echo "make test needs openscad, the Debian package openscad (tests/export.rs renders the .scad export): install it with your package manager"; exit 1; }; \
+	  echo "adding openscad for tests/export.rs (apt-get install -y openscad)"; \
+	  { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y openscad; } || \
+	  { echo "could not install the package openscad (needed by tests/export.rs): install it"; exit 1; }; }
 
 lint: tools
 	$(CARGO) fmt --check

@@ -14,6 +14,7 @@ use crate::design::{Design, Vec3};
 use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod export;
 mod html;
 mod tolerance;
 mod trajectory;
@@ -74,6 +75,10 @@ enum Command {
     /// constraints, layout, maps, profile, convergence, in one self-contained
     /// file (inline SVG and PNG, no network).
     Html(html::HtmlArgs),
+    /// CAD exports of a design (from an optimise report or a design spec): a
+    /// DXF drawing (top and side views on named layers), an OpenSCAD model or
+    /// a CSV table of the cables, in the design unit.
+    Export(export::ExportArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map, dkp, errors, tolerance, trajectory) into a folder.
@@ -338,6 +343,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Trajectory(a) => trajectory::trajectory(a),
             Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
             Command::Html(a) => html::html(a).map(|_| 0),
+            Command::Export(a) => export::export(a).map(|_| 0),
             Command::Schemas(a) => schemas(a).map(|_| 0),
             Command::Bench(b) => bench(b).map(|_| 0),
         },

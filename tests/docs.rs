@@ -70,6 +70,7 @@ fn readme_synopses_match_the_command_line() {
         "simulate",
         "optimise",
         "html",
+        "export",
         "bench",
     ] {
         let help = Command::new(BIN).args([command, "--help"]).output().unwrap();
