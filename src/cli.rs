@@ -16,6 +16,7 @@ use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, Spec
 
 mod export;
 mod html;
+mod pareto;
 mod tolerance;
 mod trajectory;
 
@@ -49,6 +50,11 @@ enum Command {
     /// sigma_r / sigma_p over the task workspace under its constraints, write
     /// the design report (JSON) and its plots.
     Optimise(OptimiseArgs),
+    /// The Pareto front of sigma_r against sigma_p of an optimisation spec
+    /// (the epsilon-constraint method over the optimiser, the same
+    /// constraints), its knee and the weighted optimum (JSON, optionally an
+    /// SVG plot).
+    Pareto(pareto::ParetoArgs),
     /// Direct kinematics: the pose (position and rotation) that six cable
     /// lengths give, by Newton / Levenberg-Marquardt (JSON).
     Dkp(DkpArgs),
@@ -81,7 +87,7 @@ enum Command {
     Export(export::ExportArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
-    /// profile, map, dkp, errors, tolerance, trajectory) into a folder.
+    /// profile, map, dkp, errors, tolerance, trajectory, pareto) into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
@@ -337,6 +343,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Profile(p) => profile(p).map(|_| 0),
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
+            Command::Pareto(a) => pareto::pareto(a).map(|_| 0),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),

@@ -244,3 +244,7 @@ pub const MAX_CLOUD_POINTS: usize = 5_000;
 /// command line gets a "close to a singularity" warning (the indices grow
 /// like 1 / clearance).
 pub const NEAR_SINGULAR_CLEARANCE: f64 = 1e-3;
+
+/// Most points of a Pareto front (`cspr pareto --points`), each one
+/// optimisation.
+pub const MAX_FRONT_POINTS: usize = 50;

@@ -1,6 +1,6 @@
 //! JSON Schemas (draft 2020-12) of cspr's input and output formats (the
 //! design spec, points file and optimisation spec; the reports of `cspr
-//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp`, `errors`, `tolerance` and `trajectory`),
+//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp`, `errors`, `tolerance`, `trajectory` and `pareto`),
 //! generated from the Rust types with schemars: what `cspr schemas` writes
 //! and what `schemas/` at the top of the repository holds (a test checks the
 //! committed files against these).
@@ -11,6 +11,7 @@ use schemars::JsonSchema;
 use crate::report::direct::DkReport;
 use crate::report::errors::ErrorReport;
 use crate::report::optimise::OptimiseReport;
+use crate::report::pareto::ParetoReport;
 use crate::report::tolerance::{ToleranceGridReport, ToleranceReport};
 use crate::report::trajectory::TrajectoryReport;
 use crate::report::{AnalyseReport, MapReport, ProfileReport, WorkspaceReport};
@@ -57,5 +58,6 @@ pub fn all() -> Vec<(&'static str, String)> {
             pretty(output::<ToleranceGridReport>()),
         ),
         ("trajectory-report.schema.json", pretty(output::<TrajectoryReport>())),
+        ("pareto-report.schema.json", pretty(output::<ParetoReport>())),
     ]
 }

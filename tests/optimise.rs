@@ -5,7 +5,7 @@
 //! every spec rejection path, and the JSON Schemas.
 
 mod common;
-use common::{manifest, read_json, run, text, write_json, BIN};
+use common::{grid_points, manifest, read_json, run, symmetric_points, text, write_json, BIN};
 
 use std::ffi::OsStr;
 use std::path::Path;
@@ -78,44 +78,6 @@ fn symmetric_spec(family: Value) -> Value {
         "objective": {"statistic": "mean", "weights": {"sigma_r": 1.0, "sigma_p": 1.0}},
         "optimiser": {"method": "nelder-mead", "starts": 3, "max_iterations": 600, "seed": 3}
     })
-}
-
-/// The symmetric family's points, written out from the definition
-/// (independently of the library's family code).
-fn symmetric_points(radius: f64, height: f64, rotation: f64, r: f64, angle: f64) -> ([Vec3; 6], [Vec3; 6]) {
-    let mut a = [Vec3::zeros(); 6];
-    let mut b = [Vec3::zeros(); 6];
-    for k in 0..3 {
-        let th = (rotation + 120.0 * k as f64).to_radians();
-        let t = Vec3::new(-th.sin(), th.cos(), 0.0);
-        let n = Vec3::new(th.cos(), th.sin(), 0.0);
-        let u = angle.to_radians().cos() * t + angle.to_radians().sin() * n;
-        let anchor = Vec3::new(radius * th.cos(), radius * th.sin(), height);
-        b[2 * k] = r * u;
-        b[2 * k + 1] = -r * u;
-        a[2 * k] = anchor + b[2 * k];
-        a[2 * k + 1] = anchor + b[2 * k + 1];
-    }
-    (a, b)
-}
-
-fn grid_points(min: [f64; 3], max: [f64; 3], n: [usize; 3]) -> Vec<Vec3> {
-    let v = |k: usize, i: usize| {
-        if n[k] == 1 {
-            min[k]
-        } else {
-            min[k] + (max[k] - min[k]) * i as f64 / (n[k] - 1) as f64
-        }
-    };
-    let mut out = Vec::new();
-    for iz in 0..n[2] {
-        for iy in 0..n[1] {
-            for ix in 0..n[0] {
-                out.push(Vec3::new(v(0, ix), v(1, iy), v(2, iz)));
-            }
-        }
-    }
-    out
 }
 
 /// Mean sigma_r and sigma_p over the points by the reference path (None if

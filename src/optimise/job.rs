@@ -104,6 +104,7 @@ pub fn run(
         seed: o.seed,
         particles: o.particles,
         tolerance: o.tolerance,
+        warm_starts: Vec::new(),
     };
     let outcome = optimise(&objective, &settings, interrupt).map_err(JobError::Failed)?;
     let named = |v: &[f64]| {

@@ -94,6 +94,41 @@ pub struct Evaluation {
     pub feasible: bool,
 }
 
+/// What J is: the spec's weighted sum, or one index alone with a bound on
+/// the other (the epsilon-constraint method of Pareto fronts).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// J = (w_r S_r / s_r + w_p S_p / s_p) / (w_r + w_p), the spec's weights
+    Weighted,
+    /// J = S_r / s_r, with S_p / s_p <= the bound as one more constraint
+    /// (infinite: no bound)
+    RotationWithPositionBound(f64),
+    /// J = S_p / s_p, with S_r / s_r <= the bound as one more constraint
+    PositionWithRotationBound(f64),
+}
+
+impl Goal {
+    /// J of the index ratios, and how far the bounded ratio is over its bound
+    /// (relative, >= 0; aimed [`CONSTRAINT_BACKOFF`] inside it).
+    fn terms(&self, weights: [f64; 2], sigma_r_ratio: f64, sigma_p_ratio: f64) -> (f64, f64, bool) {
+        let over = |ratio: f64, bound: f64| {
+            if bound.is_finite() {
+                ((ratio * (1.0 + CONSTRAINT_BACKOFF) / bound) - 1.0).max(0.0)
+            } else {
+                0.0
+            }
+        };
+        match *self {
+            Goal::Weighted => {
+                let [wr, wp] = weights;
+                ((wr * sigma_r_ratio + wp * sigma_p_ratio) / (wr + wp), 0.0, true)
+            }
+            Goal::RotationWithPositionBound(b) => (sigma_r_ratio, over(sigma_p_ratio, b), sigma_p_ratio <= b),
+            Goal::PositionWithRotationBound(b) => (sigma_p_ratio, over(sigma_r_ratio, b), sigma_r_ratio <= b),
+        }
+    }
+}
+
 /// The cost function of a family over a task (see the module docs).
 pub struct Objective {
     family: Family,
@@ -104,6 +139,7 @@ pub struct Objective {
     /// what the penalty measures against
     aim: TaskCriteria,
     weights: [f64; 2],
+    goal: Goal,
     scales: Scales,
     installation: Option<(Vec3, Vec3)>,
     tension_solver: TensionSolverSpec,
@@ -182,6 +218,7 @@ impl Objective {
                 let most = w.sigma_r.max(w.sigma_p);
                 [w.sigma_r / most, w.sigma_p / most]
             },
+            goal: Goal::Weighted,
             scales,
             installation,
             tension_solver: c.tension_solver,
@@ -189,6 +226,18 @@ impl Objective {
             evaluations: AtomicU64::new(0),
             progress: None,
         })
+    }
+
+    /// The same objective with another goal (the task, scales and
+    /// constraints unchanged).
+    pub fn with_goal(mut self, goal: Goal) -> Self {
+        self.goal = goal;
+        self
+    }
+
+    /// What J is.
+    pub fn goal(&self) -> Goal {
+        self.goal
     }
 
     /// Call `f` with the number of evaluations so far, every 64 evaluations
@@ -296,10 +345,9 @@ impl Objective {
     }
 
     fn assemble(&self, task: TaskMetrics, excess: Option<f64>, size: f64) -> Evaluation {
-        let [wr, wp] = self.weights;
         let sigma_r_ratio = task.sigma_r / self.scales.sigma_r;
         let sigma_p_ratio = task.sigma_p / self.scales.sigma_p;
-        let objective = (wr * sigma_r_ratio + wp * sigma_p_ratio) / (wr + wp);
+        let (objective, over_bound, within_bound) = self.goal.terms(self.weights, sigma_r_ratio, sigma_p_ratio);
         let c = &self.aim;
         let n = task.points as f64;
         let shortfall = |min: f64, bound: f64, sum: f64| {
@@ -321,10 +369,10 @@ impl Objective {
             tension_margin: margin_worst + task.margin_shortfall / n,
             installation_space: excess.map_or(0.0, |e| (e / size + CONSTRAINT_BACKOFF).max(0.0)),
         };
-        let feasible =
-            crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
+        let feasible = within_bound
+            && crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
         Evaluation {
-            cost: objective + PENALTY_WEIGHT * violation.total(),
+            cost: objective + PENALTY_WEIGHT * (violation.total() + over_bound),
             objective,
             sigma_r_ratio,
             sigma_p_ratio,

@@ -53,6 +53,12 @@ pub struct SolverSettings {
     pub particles: Option<usize>,
     /// a start ends when the cost improves by less than this
     pub tolerance: f64,
+    /// more start points (free values), run after the spec's: the optima of
+    /// neighbouring problems, for a chain of related searches (`cspr
+    /// pareto`); empty for `cspr optimise`
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub warm_starts: Vec<Vec<f64>>,
 }
 
 /// The bounds of the free parameters, and the maps between the solvers'
@@ -499,7 +505,8 @@ pub fn run_starts(
         .iter()
         .map(|&i| objective.family().parameters()[i].spec.init())
         .collect();
-    let starts = start_points(&init, &bounds, settings.starts, settings.seed);
+    let mut starts = start_points(&init, &bounds, settings.starts, settings.seed);
+    starts.extend(settings.warm_starts.iter().cloned());
     starts
         .par_iter()
         .enumerate()

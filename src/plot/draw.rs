@@ -40,7 +40,7 @@ pub(super) fn stroke<DB: DrawingBackend>(
                 .collect(),
             _ => pts.to_vec(),
         };
-        let r = (z.px(1.6) as u32).max(width).max(1);
+        let r = (z.px(2.0) as u32).max(width).max(1);
         for p in dots.iter().filter(|p| clip.contains(**p)) {
             root.draw(&Circle::new(ipt(*p), r, colour.filled())).map_err(de)?;
         }

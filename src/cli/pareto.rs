@@ -1,0 +1,87 @@
+//! `cspr pareto`: the sigma_r / sigma_p front of an optimisation spec
+//! ([`crate::explore::pareto`]).
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{file, CliError, Outputs};
+use crate::report::to_json;
+use crate::spec::{SpecError, COMMAND_LINE};
+
+/// The arguments of `cspr pareto`.
+#[derive(Debug, Args)]
+pub(super) struct ParetoArgs {
+    /// Optimisation spec (JSON with a "family" section, as for `cspr
+    /// optimise`).
+    spec: PathBuf,
+    /// Points of the front, its two ends included (each one optimisation).
+    #[arg(long, value_name = "N", default_value_t = 9)]
+    points: usize,
+    /// Write the report here (atomically) instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Also draw the front (SVG).
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+    /// Seed of every search (overrides optimiser.seed).
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+}
+
+/// Run `cspr pareto`.
+pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
+    use crate::explore::pareto::{front, FrontError};
+    use crate::optimise::job;
+
+    super::svg_plot_path(args.plot.as_deref(), "Pareto fronts")?;
+    let max = crate::defaults::MAX_FRONT_POINTS;
+    if !(2..=max).contains(&args.points) {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--points",
+            format!("{}: expected 2 to {max} points (the two ends included)", args.points),
+        )
+        .into());
+    }
+    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
+        .collect();
+    let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
+    let origin = args.spec.display().to_string();
+    let text = crate::spec::read_text(&args.spec)?;
+    let spec = job::parse_spec(&text, &origin, args.seed)?;
+    let started = std::time::Instant::now();
+    let bar = super::spinner();
+    let progress = |done: usize, total: usize| {
+        if let Some(b) = &bar {
+            b.set_message(format!("optimisation {done} of {total}"));
+        }
+    };
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let f = front(&spec, &origin, args.points, &never, &progress).map_err(|e| match e {
+        FrontError::Spec(s) => CliError::Spec(s),
+        other => CliError::Other(format!("{origin}: {other}")),
+    })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let objective = crate::optimise::objective::Objective::new(&spec, &origin)?;
+    let report = crate::report::pareto::ParetoReport::new(
+        &spec,
+        &text,
+        &origin,
+        &objective,
+        &f,
+        args.points,
+        started.elapsed().as_secs_f64(),
+    )
+    .map_err(CliError::Other)?;
+    super::ensure_finite(&report)?;
+    if let Some(path) = &args.plot {
+        let svg = crate::figures::pareto::pareto_plot(path, &report)?;
+        outputs.staging.put(path, svg.as_bytes())?;
+    }
+    outputs.finish(&to_json(&report), args.out.as_deref())
+}

@@ -1,0 +1,260 @@
+//! The sigma_r / sigma_p Pareto front of an optimisation spec by the
+//! epsilon-constraint method on top of the optimiser: the two
+//! single-objective optima are the ends (each refined lexicographically, so
+//! neither is weakly dominated), and each interior point minimises S_r / s_r
+//! subject to S_p / s_p <= eps for eps evenly spaced between the ends, with
+//! the spec's constraints. Unlike a sweep of the weights this also finds the
+//! non-convex parts of a front. S is the spec's statistic over the task grid
+//! and s its value at the initial design, as in [`crate::optimise::objective`].
+
+use std::sync::atomic::AtomicBool;
+
+use crate::optimise::objective::{Evaluation, Goal, Objective};
+use crate::optimise::solvers::SolverSettings;
+use crate::optimise::{optimise, Outcome};
+use crate::spec::optimise::OptimiseSpec;
+use crate::spec::SpecError;
+
+/// How far an end is refined: the second optimisation keeps the first
+/// index within this relative tolerance of its optimum.
+pub const END_TOLERANCE: f64 = 1e-6;
+
+/// Two front points whose ratios agree to this (relative) are one.
+pub const DUPLICATE: f64 = 1e-6;
+
+/// One optimised point of a front.
+#[derive(Debug, Clone)]
+pub struct FrontPoint {
+    /// the full parameter vector
+    pub parameters: Vec<f64>,
+    /// its evaluation (ratios to the initial design's statistics)
+    pub evaluation: Evaluation,
+    /// the bound on S_p / s_p it was optimised under (None: an end's first
+    /// stage had none)
+    pub bound: Option<f64>,
+    /// objective evaluations its search took
+    pub evaluations: u64,
+}
+
+/// A computed front.
+#[derive(Debug, Clone)]
+pub struct Front {
+    /// the non-dominated points, by increasing S_p
+    pub points: Vec<FrontPoint>,
+    /// optimised points left out as dominated by another (or infeasible)
+    pub dropped: usize,
+    /// index in `points` of the knee: the point farthest from the chord
+    /// between the ends, in coordinates scaled by the front's extent
+    pub knee: usize,
+    /// the spec's weighted optimum (what `cspr optimise` finds)
+    pub weighted: FrontPoint,
+    /// the initial design's evaluation
+    pub initial: Evaluation,
+    /// objective evaluations of every search
+    pub evaluations: u64,
+    /// the search was interrupted (the front may be incomplete)
+    pub interrupted: bool,
+}
+
+/// Why a front could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum FrontError {
+    /// the spec is invalid
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// the optimiser failed
+    #[error("{0}")]
+    Failed(String),
+    /// neither end has a feasible design
+    #[error("no feasible design minimises {0}: the constraints cannot be met in this family (see `cspr optimise`)")]
+    Infeasible(&'static str),
+}
+
+/// The search settings of a spec.
+pub fn settings(spec: &OptimiseSpec) -> SolverSettings {
+    let o = &spec.optimiser;
+    SolverSettings {
+        method: o.method,
+        starts: o.starts,
+        max_iterations: o.max_iterations,
+        seed: o.seed,
+        particles: o.particles,
+        tolerance: o.tolerance,
+        warm_starts: Vec::new(),
+    }
+}
+
+/// `a` dominates `b`: no worse in both ratios, better in one (to `tol`
+/// relative).
+pub fn dominates(a: &Evaluation, b: &Evaluation, tol: f64) -> bool {
+    let (ap, ar, bp, br) = (a.sigma_p_ratio, a.sigma_r_ratio, b.sigma_p_ratio, b.sigma_r_ratio);
+    let le = |x: f64, y: f64| x <= y * (1.0 + tol);
+    let lt = |x: f64, y: f64| x < y * (1.0 - tol);
+    le(ap, bp) && le(ar, br) && (lt(ap, bp) || lt(ar, br))
+}
+
+/// The knee of points sorted by S_p: the largest distance from the chord
+/// between the first and the last, both axes scaled to the front's extent
+/// (0 for fewer than three points).
+pub fn knee(points: &[(f64, f64)]) -> usize {
+    let (Some(&(p0, r0)), Some(&(p1, r1))) = (points.first(), points.last()) else {
+        return 0;
+    };
+    let (dp, dr) = (
+        (p1 - p0).abs().max(f64::MIN_POSITIVE),
+        (r1 - r0).abs().max(f64::MIN_POSITIVE),
+    );
+    let scaled = |&(p, r): &(f64, f64)| ((p - p0) / dp, (r - r0) / dr);
+    let (ex, ey) = scaled(&(p1, r1));
+    let len = (ex * ex + ey * ey).sqrt();
+    points
+        .iter()
+        .enumerate()
+        .map(|(k, q)| {
+            let (x, y) = scaled(q);
+            (k, (x * ey - y * ex).abs() / len)
+        })
+        .fold((0, -1.0), |best, (k, d)| if d > best.1 { (k, d) } else { best })
+        .0
+}
+
+/// Compute the front of `spec` with `count` points (ends included, at least
+/// 2). `progress` hears the number of optimisations done, of all.
+pub fn front(
+    spec: &OptimiseSpec,
+    origin: &str,
+    count: usize,
+    interrupt: &AtomicBool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Front, FrontError> {
+    assert!(count >= 2, "a front has at least its two ends");
+    let base = settings(spec);
+    let family = crate::design::family::Family::from_spec(spec);
+    let free_of = |full: &[f64]| -> Vec<f64> { family.free().iter().map(|&i| full[i]).collect() };
+    let total = 1 + 2 * 2 + (count - 2);
+    let mut done = 0;
+    let mut evaluations = 0;
+    let mut interrupted = false;
+    // every search also starts from the optima found before it (warm starts)
+    let mut found: Vec<Vec<f64>> = Vec::new();
+    let mut run = |goal: Goal, bound: Option<f64>| -> Result<FrontPoint, FrontError> {
+        let objective = Objective::new(spec, origin)?.with_goal(goal);
+        let settings = SolverSettings {
+            warm_starts: found.clone(),
+            ..base.clone()
+        };
+        let o: Outcome = optimise(&objective, &settings, interrupt).map_err(FrontError::Failed)?;
+        done += 1;
+        progress(done, total);
+        evaluations += o.evaluations;
+        interrupted |= o.interrupted;
+        let free = free_of(&o.best);
+        if !found.contains(&free) {
+            found.push(free);
+        }
+        Ok(FrontPoint {
+            parameters: o.best,
+            evaluation: o.best_evaluation,
+            bound,
+            evaluations: o.evaluations,
+        })
+    };
+    let weighted = run(Goal::Weighted, None)?;
+    // the ends: one index alone, then the other under the first's optimum
+    let p_first = run(Goal::PositionWithRotationBound(f64::INFINITY), None)?;
+    if !p_first.evaluation.feasible {
+        return Err(FrontError::Infeasible("sigma_p"));
+    }
+    let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
+    let p_end = run(Goal::RotationWithPositionBound(p_end_bound), Some(p_end_bound))?;
+    let r_first = run(Goal::RotationWithPositionBound(f64::INFINITY), None)?;
+    if !r_first.evaluation.feasible {
+        return Err(FrontError::Infeasible("sigma_r"));
+    }
+    let r_bound = r_first.evaluation.sigma_r_ratio * (1.0 + END_TOLERANCE);
+    let r_end = run(Goal::PositionWithRotationBound(r_bound), None)?;
+    // keep the better of each stage pair (the refinement may not improve)
+    let better = |a: FrontPoint, b: FrontPoint| {
+        if b.evaluation.feasible && (!a.evaluation.feasible || !dominates(&a.evaluation, &b.evaluation, 0.0)) {
+            b
+        } else {
+            a
+        }
+    };
+    let (lo_end, hi_end) = (better(p_first, p_end), better(r_first, r_end));
+    let (p_lo, p_hi) = (lo_end.evaluation.sigma_p_ratio, hi_end.evaluation.sigma_p_ratio);
+    let mut all = vec![lo_end];
+    for k in 1..count - 1 {
+        let eps = p_lo + (p_hi - p_lo) * k as f64 / (count - 1) as f64;
+        all.push(run(Goal::RotationWithPositionBound(eps), Some(eps))?);
+    }
+    all.push(hi_end);
+    // the weighted optimum competes too: a search that missed a design it
+    // dominates is corrected by it
+    all.push(weighted.clone());
+    let initial = Objective::new(spec, origin)?.evaluate(&family.initial());
+    // the non-dominated feasible points, by S_p (ties: the lower S_r first)
+    let candidates = all.len();
+    let mut points: Vec<FrontPoint> = all
+        .iter()
+        .filter(|a| a.evaluation.feasible)
+        .filter(|a| {
+            !all.iter()
+                .any(|b| b.evaluation.feasible && dominates(&b.evaluation, &a.evaluation, 1e-9))
+        })
+        .cloned()
+        .collect();
+    points.sort_by(|a, b| {
+        let (ea, eb) = (&a.evaluation, &b.evaluation);
+        ea.sigma_p_ratio
+            .total_cmp(&eb.sigma_p_ratio)
+            .then(ea.sigma_r_ratio.total_cmp(&eb.sigma_r_ratio))
+    });
+    // equal points (bounds that found the same design, to the optimiser's
+    // resolution) appear once
+    points.dedup_by(|b, a| {
+        let (ea, eb) = (&a.evaluation, &b.evaluation);
+        (ea.sigma_p_ratio - eb.sigma_p_ratio).abs() <= DUPLICATE * ea.sigma_p_ratio
+            && (ea.sigma_r_ratio - eb.sigma_r_ratio).abs() <= DUPLICATE * ea.sigma_r_ratio
+    });
+    let coords: Vec<(f64, f64)> = points
+        .iter()
+        .map(|q| (q.evaluation.sigma_p_ratio, q.evaluation.sigma_r_ratio))
+        .collect();
+    Ok(Front {
+        dropped: candidates - points.len(),
+        knee: knee(&coords),
+        points,
+        weighted,
+        initial,
+        evaluations,
+        interrupted,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eval(p: f64, r: f64) -> Evaluation {
+        let spec: OptimiseSpec =
+            serde_json::from_str(include_str!("../../designs/prototype-mm-opt.json")).expect("the shipped spec");
+        let o = Objective::new(&spec, "prototype-mm-opt.json").unwrap();
+        let mut e = o.evaluate(&crate::design::family::Family::from_spec(&spec).initial());
+        e.sigma_p_ratio = p;
+        e.sigma_r_ratio = r;
+        e
+    }
+
+    #[test]
+    fn domination_and_knee() {
+        let (a, b, c) = (eval(1.0, 2.0), eval(1.0, 3.0), eval(2.0, 1.0));
+        assert!(dominates(&a, &b, 0.0) && !dominates(&b, &a, 0.0));
+        assert!(!dominates(&a, &c, 0.0) && !dominates(&c, &a, 0.0));
+        assert!(!dominates(&a, &a, 0.0));
+        // an L-shaped front: the corner is the knee
+        let l = [(0.0, 10.0), (0.5, 2.0), (1.0, 1.0), (5.0, 0.8), (10.0, 0.5)];
+        assert_eq!(knee(&l), 2);
+        assert_eq!(knee(&[(0.0, 1.0), (1.0, 0.0)]), 0);
+    }
+}

@@ -1,0 +1,277 @@
+//! `cspr pareto` through the binary, against a front computed here
+//! independently: a one-parameter family (the frame radius) whose two
+//! indices have their minima at different radii, scanned densely with the
+//! reference path `pose::evaluate`; plus non-domination, re-evaluation of
+//! every front design with `cspr workspace`, determinism and rejections.
+
+mod common;
+use common::{grid_points, num, parse_report, run, symmetric_points, text, write_json};
+
+use cspr::defaults::Tolerances;
+use cspr::design::{Design, Vec3};
+use cspr::pose::evaluate;
+use cspr::spec::Unit;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use tempfile::TempDir;
+
+const BOX: ([f64; 3], [f64; 3], [usize; 3]) = ([-250.0, -250.0, -1300.0], [250.0, 250.0, -500.0], [6, 6, 6]);
+
+/// Only the frame radius is free: platform radius 100 mm, segments 20 deg
+/// off tangential, no tension requirement beyond the SEW.
+fn spec() -> Value {
+    json!({
+        "name": "radius-front", "unit": "mm", "mass": 1.2,
+        "family": {
+            "kind": "symmetric", "frame_radius": {"min": 600.0, "max": 3000.0, "init": 1200.0},
+            "frame_height": 0.0, "frame_rotation": 90.0, "platform_radius": 100.0, "segment_angle": 20.0
+        },
+        "workspace": {"box": {"min": BOX.0, "max": BOX.1}, "points_per_axis": BOX.2},
+        "objective": {"statistic": "mean", "weights": {"sigma_r": 1.0, "sigma_p": 1.0}},
+        "constraints": {"min_tension_margin": 0.0, "min_det_m_sup": 0.001, "min_pi_a_ratio": 0.001},
+        "optimiser": {"method": "nelder-mead", "starts": 3, "max_iterations": 600, "seed": 5}
+    })
+}
+
+/// (mean sigma_p, mean sigma_r) over the task grid at frame radius R, by
+/// the reference path; None when a point is singular or outside the SEW.
+fn means(radius: f64, points: &[Vec3]) -> Option<(f64, f64)> {
+    let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 20.0);
+    let d = Design::new("", Unit::Mm, a, b, 1.2, 9.81, Tolerances::default()).ok()?;
+    let (mut sp, mut sr) = (0.0, 0.0);
+    for p in points {
+        let r = evaluate(&d, p);
+        if !r.in_sew {
+            return None;
+        }
+        sp += r.position_indices?.sigma;
+        sr += r.rotation_indices?.sigma;
+    }
+    Some((sp / points.len() as f64, sr / points.len() as f64))
+}
+
+/// The minimum of f on [lo, hi] by a 1 mm scan and golden-section search.
+fn minimum(f: &(dyn Fn(f64) -> f64 + Sync), lo: f64, hi: f64) -> (f64, f64) {
+    let scan: Vec<(f64, f64)> = (lo as i64..=hi as i64)
+        .into_par_iter()
+        .map(|k| (k as f64, f(k as f64)))
+        .collect();
+    let i = (0..scan.len())
+        .min_by(|&a, &b| scan[a].1.total_cmp(&scan[b].1))
+        .unwrap();
+    assert!(i > 0 && i + 1 < scan.len(), "minimum at the scan's end: {:?}", scan[i]);
+    let (mut a, mut b) = (scan[i - 1].0, scan[i + 1].0);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    while b - a > 1e-6 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if f(x1) < f(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    let x = 0.5 * (a + b);
+    (x, f(x))
+}
+
+fn pareto(dir: &std::path::Path, spec: &Value, extra: &[&str]) -> (std::process::Output, Value) {
+    let path = write_json(dir, "spec.json", spec);
+    let out = dir.join("front.json");
+    let mut args = vec![
+        "pareto".to_string(),
+        path.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let o = run(&args);
+    let v = if o.status.success() {
+        parse_report(&std::fs::read_to_string(&out).unwrap())
+    } else {
+        Value::Null
+    };
+    (o, v)
+}
+
+/// The ends are the single-objective optima of a dense scan, every entry
+/// lies on the scanned front, none dominates another.
+#[test]
+fn the_front_of_a_one_parameter_family_matches_a_dense_scan() {
+    let dir = TempDir::new().unwrap();
+    let (o, r) = pareto(
+        dir.path(),
+        &spec(),
+        &["--points=7", "--plot", dir.path().join("front.svg").to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let points = grid_points(BOX.0, BOX.1, BOX.2);
+    let sp = |radius: f64| means(radius, &points).map_or(f64::INFINITY, |m| m.0);
+    let sr = |radius: f64| means(radius, &points).map_or(f64::INFINITY, |m| m.1);
+    let (r_p, min_p) = minimum(&sp, 600.0, 3000.0);
+    let (r_r, min_r) = minimum(&sr, 600.0, 3000.0);
+    assert!(
+        r_r < r_p - 100.0,
+        "the indices' optima must differ for a front: {r_r} vs {r_p}"
+    );
+    let front = r["front"].as_array().unwrap();
+    assert!(front.len() >= 5, "{} points", front.len());
+    let radius = |e: &Value| num(&e["parameters"]["frame_radius"], "frame_radius");
+    let (first, last) = (&front[0], front.last().unwrap());
+    eprintln!(
+        "scan: min sigma_p {min_p} at R = {r_p}, min sigma_r {min_r} at R = {r_r}; front ends at R = {} and {}",
+        radius(first),
+        radius(last)
+    );
+    // the ends: the single-objective minima, to the ends' refinement
+    // tolerance (END_TOLERANCE = 1e-6) and the optimiser's
+    let tol = 2.0 * cspr::explore::pareto::END_TOLERANCE;
+    assert!((num(&first["sigma_p"], "") - min_p).abs() <= tol * min_p, "{first}");
+    assert!((num(&last["sigma_r"], "") - min_r).abs() <= tol * min_r, "{last}");
+    assert!((radius(first) - r_p).abs() < 5.0 && (radius(last) - r_r).abs() < 5.0);
+    // every entry: the reference path's indices at its radius, on the
+    // scanned front (between the two optima, sigma_p rising as sigma_r falls)
+    let mut previous: Option<(f64, f64)> = None;
+    for e in front {
+        let (p, q) = (num(&e["sigma_p"], "sigma_p"), num(&e["sigma_r"], "sigma_r"));
+        let (p_ref, q_ref) = means(radius(e), &points).unwrap();
+        assert!((p - p_ref).abs() <= 1e-9 * p && (q - q_ref).abs() <= 1e-9 * q, "{e}");
+        let rad = radius(e);
+        assert!(
+            rad >= r_r - 5.0 && rad <= r_p + 5.0,
+            "R = {rad} is off the front [{r_r}, {r_p}]"
+        );
+        if let Some((p0, q0)) = previous {
+            assert!(
+                p > p0 && q < q0,
+                "not ordered by sigma_p / not a trade-off: {p0},{q0} then {p},{q}"
+            );
+        }
+        previous = Some((p, q));
+        assert_eq!(e["feasible"], true);
+    }
+    // non-domination, pairwise
+    for a in front {
+        for b in front {
+            let (pa, ra, pb, rb) = (
+                num(&a["sigma_p"], ""),
+                num(&a["sigma_r"], ""),
+                num(&b["sigma_p"], ""),
+                num(&b["sigma_r"], ""),
+            );
+            assert!(!(pa <= pb && ra <= rb && (pa < pb || ra < rb)), "{a} dominates {b}");
+        }
+    }
+    let knee = r["knee"].as_u64().unwrap() as usize;
+    assert!(
+        knee > 0 && knee + 1 < front.len(),
+        "the knee of a convex front is inside: {knee}"
+    );
+    let svg = std::fs::read_to_string(dir.path().join("front.svg")).unwrap();
+    for needle in ["knee", "weighted optimum", "initial design", "rad/mm"] {
+        assert!(svg.contains(needle), "the plot lacks {needle}");
+    }
+}
+
+/// `cspr workspace` on each entry's design reproduces its metrics; the same
+/// seed gives the same front; bad arguments are refused.
+#[test]
+fn entries_re_evaluate_and_the_front_is_deterministic() {
+    let dir = TempDir::new().unwrap();
+    let (o, r) = pareto(dir.path(), &spec(), &["--points=4"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for (k, e) in r["front"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain([&r["weighted"], &r["initial"]])
+        .enumerate()
+    {
+        let design = write_json(dir.path(), &format!("d{k}.json"), &e["design"]);
+        let w = run(&["workspace", design.to_str().unwrap()]);
+        assert_eq!(w.status.code(), Some(0), "{}", text(&w.stderr));
+        let mut got = parse_report(&text(&w.stdout));
+        let mut want = e["metrics"].clone();
+        for v in [&mut got, &mut want] {
+            let m = v.as_object_mut().unwrap();
+            for key in [
+                "design",
+                "unit",
+                "format_version",
+                "units",
+                "grid",
+                "tension_solver",
+                "tension_limits",
+                "wrench_set",
+                "coupled",
+                "elapsed_s",
+            ] {
+                m.remove(key);
+            }
+        }
+        assert_eq!(got, want, "entry {k}");
+    }
+    // the published schema, and the README's keys
+    let schema = common::read_json(&common::manifest("schemas/pareto-report.schema.json"));
+    let v = jsonschema::validator_for(&schema).unwrap();
+    assert!(
+        v.is_valid(&r),
+        "{:?}",
+        v.iter_errors(&r).map(|e| e.to_string()).collect::<Vec<_>>()
+    );
+    let mut keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    let mut documented = vec![
+        "tool",
+        "name",
+        "unit",
+        "spec",
+        "seed",
+        "solver",
+        "statistic",
+        "scales",
+        "points",
+        "front",
+        "knee",
+        "dropped",
+        "weighted",
+        "initial",
+        "interrupted",
+        "evaluations",
+        "elapsed_s",
+        "units",
+    ];
+    documented.sort();
+    assert_eq!(keys, documented);
+    let mut entry: Vec<&str> = r["front"][0].as_object().unwrap().keys().map(String::as_str).collect();
+    entry.sort();
+    assert_eq!(
+        entry,
+        [
+            "bound",
+            "design",
+            "feasible",
+            "metrics",
+            "parameters",
+            "sigma_p",
+            "sigma_p_ratio",
+            "sigma_r",
+            "sigma_r_ratio"
+        ]
+    );
+    let (_, again) = pareto(dir.path(), &spec(), &["--points=4", "--threads=1"]);
+    assert_eq!(again["front"], r["front"]);
+    assert_eq!(again["weighted"], r["weighted"]);
+    let design_only = write_json(dir.path(), "plain.json", &r["initial"]["design"]);
+    for (args, code, needle) in [
+        (vec!["--points=1"], 2, "--points"),
+        (vec!["--points=51"], 2, "--points"),
+        (vec!["--plot=front.png"], 2, "SVG"),
+    ] {
+        let (o, _) = pareto(dir.path(), &spec(), &args);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).contains(needle), "{args:?}: {}", text(&o.stderr));
+    }
+    let o = run(&["pareto", design_only.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(text(&o.stderr).contains("family"), "{}", text(&o.stderr));
+}
