@@ -16,6 +16,7 @@ use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, Spec
 
 mod export;
 mod html;
+mod sweep;
 mod tolerance;
 mod trajectory;
 
@@ -49,6 +50,10 @@ enum Command {
     /// sigma_r / sigma_p over the task workspace under its constraints, write
     /// the design report (JSON) and its plots.
     Optimise(OptimiseArgs),
+    /// Parameter study of an optimisation spec: J, sigma_r, sigma_p, the
+    /// margins, clearances and feasibility over a 1-D or 2-D sweep of family
+    /// parameters (JSON, a line plot or heatmaps).
+    Sweep(sweep::SweepArgs),
     /// Direct kinematics: the pose (position and rotation) that six cable
     /// lengths give, by Newton / Levenberg-Marquardt (JSON).
     Dkp(DkpArgs),
@@ -337,6 +342,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Profile(p) => profile(p).map(|_| 0),
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
+            Command::Sweep(a) => sweep::sweep(a).map(|_| 0),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),

@@ -46,6 +46,13 @@ pub const MAX_GRID_POINTS: usize = 100_000_000;
 /// ms per evaluation on 2 cores).
 pub const MAX_TASK_GRID_POINTS: usize = 1_000_000;
 
+/// Most designs a `cspr sweep` may evaluate (all axes' points multiplied):
+/// each one is a full task-grid evaluation, like one optimiser step.
+pub const MAX_SWEEP_POINTS: usize = 10_000;
+
+/// Most `--param` axes of a `cspr sweep` (a line or a map).
+pub const MAX_SWEEP_AXES: usize = 2;
+
 /// Most optimiser starts a spec may ask for.
 pub const MAX_OPTIMISER_STARTS: usize = 1000;
 

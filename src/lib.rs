@@ -21,6 +21,7 @@ pub mod bench;
 pub mod cli;
 pub mod defaults;
 pub mod design;
+pub mod explore;
 pub mod export;
 pub mod figures;
 pub mod fixtures;

@@ -310,4 +310,5 @@ pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
 
 pub mod errors;
 pub mod optimise;
+pub mod sweep;
 pub mod trajectory;

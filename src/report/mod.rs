@@ -13,6 +13,7 @@ pub mod direct;
 pub mod errors;
 pub mod finite;
 pub mod optimise;
+pub mod sweep;
 pub mod tolerance;
 pub mod trajectory;
 

@@ -1,0 +1,246 @@
+//! The output of `cspr sweep`: the objective J, both indices, the margins,
+//! the clearances and feasibility of every design of a 1-D or 2-D sweep of
+//! family parameters ([`crate::explore::sweep`]).
+
+use serde::Serialize;
+
+use super::optimise::{NamedValues, SpecInfo};
+use super::Header;
+use crate::design::Design;
+use crate::explore::sweep::{Axis, SweepPoint, SweepResult};
+use crate::optimise::objective::{Objective, Scales};
+use crate::spec::optimise::{ConstraintsSpec, OptimiseSpec, TensionSolverSpec};
+use crate::workspace::evaluator::Statistic;
+
+/// Units of a sweep report.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct SweepUnits {
+    /// the swept values: each axis states its own (`axes[k].unit`)
+    pub parameters: &'static str,
+    /// J and the ratios
+    pub objective: &'static str,
+    /// sigma_r statistics
+    pub sigma_r: String,
+    /// sigma_p statistics
+    pub sigma_p: &'static str,
+    /// tension margins
+    pub tension_margin: &'static str,
+    /// min_det_m_sup and min_pi_a_ratio
+    pub clearance: &'static str,
+    /// installation_excess
+    pub length: String,
+}
+
+impl SweepUnits {
+    fn of(design: &Design) -> Self {
+        let u = design.unit();
+        SweepUnits {
+            parameters: "per axis (axes[k].unit): the design unit for lengths, deg for angles",
+            objective: "1 (dimensionless, 1 at the initial design)",
+            sigma_r: format!("rad/{u}"),
+            sigma_p: "1 (unit/unit, dimensionless)",
+            tension_margin: "N",
+            clearance: "1 (dimensionless, 0 to 1)",
+            length: u.symbol().to_string(),
+        }
+    }
+}
+
+/// One swept parameter.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct SweepAxis {
+    /// the parameter's name (its JSON path inside the spec's family)
+    pub name: String,
+    /// the unit of its values
+    pub unit: String,
+    /// free in the spec (searched by `cspr optimise`), else fixed
+    pub free: bool,
+    /// [min, max] in the spec when free (null when fixed)
+    pub bounds: Option<[f64; 2]>,
+    /// its value at the initial design
+    pub initial: f64,
+    /// the values swept, evenly spaced, ends included
+    pub values: Vec<f64>,
+}
+
+impl From<&Axis> for SweepAxis {
+    fn from(a: &Axis) -> Self {
+        SweepAxis {
+            name: a.name.clone(),
+            unit: a.unit.clone(),
+            free: a.bounds.is_some(),
+            bounds: a.bounds.map(|(lo, hi)| [lo, hi]),
+            initial: a.initial,
+            values: a.values.clone(),
+        }
+    }
+}
+
+/// One design of the sweep.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct SweepPointReport {
+    /// the swept parameters' values (every other parameter is at its
+    /// initial value, `initial_parameters`)
+    pub parameters: NamedValues,
+    /// J = (w_r sigma_r_ratio + w_p sigma_p_ratio) / (w_r + w_p)
+    pub objective: f64,
+    /// the statistic of sigma_r over all task grid points (each capped at
+    /// SIGMA_CAP x its scale, reached only at singular points), rad/unit
+    pub sigma_r: f64,
+    /// the statistic of sigma_p over all task grid points (capped likewise)
+    pub sigma_p: f64,
+    /// sigma_r / scales.sigma_r
+    pub sigma_r_ratio: f64,
+    /// sigma_p / scales.sigma_p
+    pub sigma_p_ratio: f64,
+    /// smallest tension margin over the non-singular grid points, N (null
+    /// when every point is singular)
+    pub min_tension_margin: Option<f64>,
+    /// smallest |det M_sup| over the grid (clearance from plane Pi)
+    pub min_det_m_sup: f64,
+    /// smallest |pi_A| / (|d_12||d_34||d_56|) over the grid (clearance from
+    /// quadric Sigma)
+    pub min_pi_a_ratio: f64,
+    /// singular grid points (either kind)
+    pub singular: usize,
+    /// grid points in the static equilibrium workspace
+    pub in_sew: usize,
+    /// how far the farthest exit point is outside the installation space,
+    /// design unit (negative inside; null without one)
+    pub installation_excess: Option<f64>,
+    /// every constraint holds (as `cspr optimise` judges it during the
+    /// search, with the spec's tension solver)
+    pub feasible: bool,
+    /// the constraints that fail: `non_singular`, `min_det_m_sup`,
+    /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`
+    pub failing: Vec<&'static str>,
+    /// the swept parameters whose value lies outside their spec bounds
+    /// (`cspr optimise` would not go there; not counted as infeasible)
+    pub outside_bounds: Vec<String>,
+}
+
+impl SweepPointReport {
+    /// From a sweep point and its axes.
+    pub fn new(axes: &[Axis], p: &SweepPoint) -> Self {
+        let e = &p.evaluation;
+        let t = &e.task;
+        SweepPointReport {
+            parameters: NamedValues(axes.iter().map(|a| a.name.clone()).zip(p.values.iter().copied()).collect()),
+            objective: e.objective,
+            sigma_r: t.sigma_r,
+            sigma_p: t.sigma_p,
+            sigma_r_ratio: e.sigma_r_ratio,
+            sigma_p_ratio: e.sigma_p_ratio,
+            min_tension_margin: (t.points > t.singular && t.min_margin.is_finite()).then_some(t.min_margin),
+            min_det_m_sup: t.min_det_m_sup,
+            min_pi_a_ratio: t.min_pi_a_ratio,
+            singular: t.singular,
+            in_sew: t.in_sew,
+            installation_excess: e.installation_excess,
+            feasible: e.feasible,
+            failing: p.failing(),
+            outside_bounds: p.outside_bounds.clone(),
+        }
+    }
+}
+
+/// The feasible design with the smallest J.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct SweepBest {
+    /// its index in `points`
+    pub index: usize,
+    /// its swept values
+    pub parameters: NamedValues,
+    /// its J
+    pub objective: f64,
+}
+
+/// `cspr sweep`'s report.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct SweepReport {
+    /// Design (the spec's name), unit, format version and units.
+    #[serde(flatten)]
+    pub header: Header<SweepUnits>,
+    /// the optimisation spec swept
+    pub spec: SpecInfo,
+    /// `"symmetric"` or `"free"`
+    pub family: String,
+    /// the statistic of sigma_r and sigma_p over the task grid
+    pub statistic: Statistic,
+    /// the scales that make J dimensionless (the initial design's statistics)
+    pub scales: Scales,
+    /// how the margins are computed (the spec's `constraints.tension_solver`)
+    pub tension_solver: TensionSolverSpec,
+    /// the bounds every task grid point must meet (the spec's `constraints`)
+    pub constraints: ConstraintsSpec,
+    /// task grid points per design
+    pub grid_points: usize,
+    /// every family parameter at the initial design
+    pub initial_parameters: NamedValues,
+    /// the swept parameters: one (a line) or two (a map)
+    pub axes: Vec<SweepAxis>,
+    /// how `points` is ordered
+    pub order: &'static str,
+    /// the initial design's values
+    pub initial: SweepPointReport,
+    /// every design swept
+    pub points: Vec<SweepPointReport>,
+    /// how many of them are feasible
+    pub feasible_points: usize,
+    /// the feasible design with the smallest J (null when none is)
+    pub best: Option<SweepBest>,
+}
+
+impl SweepReport {
+    /// The report of a sweep of `spec` (`text` its file's bytes, `origin` its
+    /// path) by `objective`; `initial` is the initial design, named after the
+    /// spec.
+    pub fn new(
+        spec: &OptimiseSpec,
+        text: &str,
+        origin: &str,
+        objective: &Objective,
+        initial: &Design,
+        r: &SweepResult,
+    ) -> Self {
+        use sha2::{Digest, Sha256};
+        let family = objective.family();
+        let points: Vec<SweepPointReport> = r.points.iter().map(|p| SweepPointReport::new(&r.axes, p)).collect();
+        let best = r.best().map(|i| SweepBest {
+            index: i,
+            parameters: points[i].parameters.clone(),
+            objective: points[i].objective,
+        });
+        SweepReport {
+            header: Header::with_units(initial, SweepUnits::of(initial)),
+            spec: SpecInfo {
+                path: origin.to_string(),
+                sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
+            },
+            family: spec.family.kind().into(),
+            statistic: objective.statistic(),
+            scales: objective.scales(),
+            tension_solver: spec.constraints.tension_solver,
+            constraints: spec.constraints.clone(),
+            grid_points: objective.grid().len(),
+            initial_parameters: NamedValues(
+                family
+                    .parameters()
+                    .iter()
+                    .map(|p| (p.name.clone(), p.spec.init()))
+                    .collect(),
+            ),
+            axes: r.axes.iter().map(SweepAxis::from).collect(),
+            order: if r.axes.len() == 1 {
+                "points[i] has axes[0].values[i]"
+            } else {
+                "the first axis varies fastest: points[i] has axes[0].values[i % n0] and axes[1].values[i / n0], \
+                 n0 = the length of axes[0].values"
+            },
+            initial: SweepPointReport::new(&r.axes, &r.initial),
+            feasible_points: points.iter().filter(|p| p.feasible).count(),
+            points,
+            best,
+        }
+    }
+}
