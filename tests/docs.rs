@@ -69,6 +69,7 @@ fn readme_synopses_match_the_command_line() {
         "trajectory",
         "simulate",
         "optimise",
+        "sweep",
         "html",
         "export",
         "bench",

@@ -89,7 +89,6 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
     };
     let x_label = format!("{} [{}]", axis.name, axis.unit);
     let stat = r.statistic.name();
-    let unit = r.header.unit;
     let mut markers = vec![(axis.initial, r.initial.objective, "initial".to_string())];
     if let Some(b) = &r.best {
         markers.push((xs[b.index], b.objective, "best".to_string()));
@@ -146,8 +145,8 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
         ],
         false,
     );
-    let clearance = panel(
-        format!("clearances from the singularities (length unit {unit})"),
+    let mut clearance = panel(
+        "clearances from the singularities (plane Pi, quadric Sigma)".into(),
         "clearance [1]".into(),
         vec![
             series("min |det M_sup|", BLUE, col(|p| p.min_det_m_sup), OverlayStyle::Solid),
@@ -159,6 +158,8 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
         ],
         true,
     );
+    // the bounds (1e-3 by default) stay in view
+    clearance.full_range = true;
     [objective, margin, clearance]
 }
 
