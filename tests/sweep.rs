@@ -70,7 +70,15 @@ fn symmetric_points(radius: f64, height: f64, rotation: f64, r: f64, angle: f64)
 fn design_spec(opt: &Value, p: [f64; 5]) -> Value {
     let (a, b) = symmetric_points(p[0], p[1], p[2], p[3], p[4]);
     let mut d = json!({"exit_points": a, "attachment_points": b});
-    for k in ["name", "unit", "mass", "gravity", "workspace", "tension_limits", "wrench_set"] {
+    for k in [
+        "name",
+        "unit",
+        "mass",
+        "gravity",
+        "workspace",
+        "tension_limits",
+        "wrench_set",
+    ] {
         if let Some(v) = opt.get(k) {
             d[k] = v.clone();
         }
@@ -98,12 +106,24 @@ fn workspace(dir: &Path, spec: &Value, name: &str) -> Value {
 /// clearances, the singular and SEW counts.
 fn check_against_workspace(point: &Value, ws: &Value, what: &str) {
     let points = f(&ws["points"], "points");
-    assert_eq!(f(&ws["in_sew"], "in_sew"), points, "{what}: pick a design with the whole grid in the SEW");
+    assert_eq!(
+        f(&ws["in_sew"], "in_sew"),
+        points,
+        "{what}: pick a design with the whole grid in the SEW"
+    );
     assert_eq!(f(&point["in_sew"], "in_sew"), points, "{what}");
     let singular = f(&ws["singular"]["actuation"], "a") + f(&ws["singular"]["constraint"], "c");
     assert_eq!(f(&point["singular"], "singular"), singular, "{what}");
-    close(f(&point["sigma_r"], "sigma_r"), f(&ws["sigma_r"]["mean"], "ws sigma_r"), &format!("{what} sigma_r"));
-    close(f(&point["sigma_p"], "sigma_p"), f(&ws["sigma_p"]["mean"], "ws sigma_p"), &format!("{what} sigma_p"));
+    close(
+        f(&point["sigma_r"], "sigma_r"),
+        f(&ws["sigma_r"]["mean"], "ws sigma_r"),
+        &format!("{what} sigma_r"),
+    );
+    close(
+        f(&point["sigma_p"], "sigma_p"),
+        f(&ws["sigma_p"]["mean"], "ws sigma_p"),
+        &format!("{what} sigma_p"),
+    );
     for (k, w) in [
         ("min_tension_margin", "min_tension_margin"),
         ("min_det_m_sup", "min_det_m_sup"),
@@ -137,7 +157,11 @@ fn sweep_values_match_cspr_workspace() {
     for i in [0, 3, 6] {
         let radius = f(&r["axes"][0]["values"][i], "value");
         assert_eq!(f(&pts[i]["parameters"]["frame_radius"], "p"), radius);
-        let ws = workspace(dir.path(), &design_spec(&opt, [radius, 0.0, 90.0, 80.0, 30.0]), &format!("r{i}"));
+        let ws = workspace(
+            dir.path(),
+            &design_spec(&opt, [radius, 0.0, 90.0, 80.0, 30.0]),
+            &format!("r{i}"),
+        );
         check_against_workspace(&pts[i], &ws, &format!("R = {radius}"));
         // the feasibility from the independent numbers: margin bound, and
         // the exit points inside the installation space (|x|, |y| <= 2000)
@@ -145,14 +169,26 @@ fn sweep_values_match_cspr_workspace() {
         let room_ok = radius + 80.0 <= 2000.0;
         assert_eq!(pts[i]["feasible"], margin_ok && room_ok, "R = {radius}: {}", pts[i]);
         if !margin_ok {
-            assert!(pts[i]["failing"].as_array().unwrap().contains(&json!("min_tension_margin")));
+            assert!(pts[i]["failing"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("min_tension_margin")));
         }
         if !room_ok {
-            assert!(pts[i]["failing"].as_array().unwrap().contains(&json!("installation_space")));
+            assert!(pts[i]["failing"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("installation_space")));
         }
-        seen = (seen.0 || pts[i]["feasible"] == true, seen.1 || pts[i]["feasible"] == false);
+        seen = (
+            seen.0 || pts[i]["feasible"] == true,
+            seen.1 || pts[i]["feasible"] == false,
+        );
     }
-    assert!(seen.0 && seen.1, "expected feasible and infeasible designs among those checked");
+    assert!(
+        seen.0 && seen.1,
+        "expected feasible and infeasible designs among those checked"
+    );
     assert_eq!(
         f(&r["feasible_points"], "n") as usize,
         pts.iter().filter(|p| p["feasible"] == true).count()
@@ -186,9 +222,17 @@ fn two_dimensional_sweep_order_and_values() {
     {
         assert_eq!(f(&pts[i]["parameters"]["segment_angle"], "s"), *s, "{i}");
         assert_eq!(f(&pts[i]["parameters"]["frame_height"], "h"), *h, "{i}");
-        assert_eq!(pts[i]["outside_bounds"], json!([]), "a fixed parameter has no bounds to leave");
+        assert_eq!(
+            pts[i]["outside_bounds"],
+            json!([]),
+            "a fixed parameter has no bounds to leave"
+        );
     }
-    let ws = workspace(dir.path(), &design_spec(&opt, [1200.0, 100.0, 90.0, 80.0, 40.0]), "corner");
+    let ws = workspace(
+        dir.path(),
+        &design_spec(&opt, [1200.0, 100.0, 90.0, 80.0, 40.0]),
+        "corner",
+    );
     check_against_workspace(&pts[5], &ws, "segment 40 deg, height 100 mm");
 }
 
@@ -216,9 +260,19 @@ fn platform_radius_sweep_follows_one_over_r() {
     for p in pts {
         let radius = f(&p["parameters"]["platform_radius"], "r");
         let sr = f(&p["sigma_r"], "sigma_r");
-        assert!((sr * radius - first).abs() < 1e-12 * first, "r = {radius}: {}", sr * radius);
-        assert!((f(&p["sigma_r_ratio"], "ratio") - 60.0 / radius).abs() < 1e-12, "r = {radius}");
-        assert!((f(&p["sigma_p"], "p") - sigma_p).abs() < 1e-12 * sigma_p, "r = {radius}");
+        assert!(
+            (sr * radius - first).abs() < 1e-12 * first,
+            "r = {radius}: {}",
+            sr * radius
+        );
+        assert!(
+            (f(&p["sigma_r_ratio"], "ratio") - 60.0 / radius).abs() < 1e-12,
+            "r = {radius}"
+        );
+        assert!(
+            (f(&p["sigma_p"], "p") - sigma_p).abs() < 1e-12 * sigma_p,
+            "r = {radius}"
+        );
         let outside = !(40.0..=150.0).contains(&radius);
         let flagged = p["outside_bounds"] == json!(["platform_radius"]);
         assert_eq!(flagged, outside, "r = {radius}: {}", p["outside_bounds"]);
@@ -275,8 +329,16 @@ fn plot_files_written_and_wrong_kinds_refused() {
     for (params, plot, says) in [
         (vec!["segment_angle=-80:80:5"], "x.png", ".svg"),
         (vec!["segment_angle=-80:80:5"], "x", ".svg"),
-        (vec!["segment_angle=-80:80:5", "frame_radius=1000:2000:3"], "x.svg", "folder"),
-        (vec!["segment_angle=-80:80:5", "frame_radius=1000:2000:3"], "x.png", "folder"),
+        (
+            vec!["segment_angle=-80:80:5", "frame_radius=1000:2000:3"],
+            "x.svg",
+            "folder",
+        ),
+        (
+            vec!["segment_angle=-80:80:5", "frame_radius=1000:2000:3"],
+            "x.png",
+            "folder",
+        ),
     ] {
         let plot = dir.path().join(plot).display().to_string();
         let mut args = vec!["sweep", spec.as_str(), "--out", out.as_str(), "--plot", plot.as_str()];
@@ -300,7 +362,10 @@ fn bad_params_are_refused_naming_the_flag() {
     let spec = spec.display().to_string();
     let out = dir.path().join("refused.json").display().to_string();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["radius=1:2:3"], "frame_radius, frame_height, frame_rotation, platform_radius, segment_angle"),
+        (
+            vec!["radius=1:2:3"],
+            "frame_radius, frame_height, frame_rotation, platform_radius, segment_angle",
+        ),
         (vec!["frame_radius=2000:1000:5"], "LO < HI"),
         (vec!["frame_radius=1000:1000:5"], "LO < HI"),
         (vec!["frame_radius=1000:2000:1"], "at least 2"),
@@ -315,9 +380,16 @@ fn bad_params_are_refused_naming_the_flag() {
         (vec!["frame_radius"], "NAME=LO:HI:N"),
         (vec!["=1:2:3"], "no parameter name"),
         (vec!["frame_radius=1000:2000:10001"], "at most 10000"),
-        (vec!["frame_radius=1000:2000:101", "segment_angle=-10:10:100"], "101 x 100"),
         (
-            vec!["frame_radius=1000:2000:3", "segment_angle=-10:10:3", "frame_height=0:10:2"],
+            vec!["frame_radius=1000:2000:101", "segment_angle=-10:10:100"],
+            "101 x 100",
+        ),
+        (
+            vec![
+                "frame_radius=1000:2000:3",
+                "segment_angle=-10:10:3",
+                "frame_height=0:10:2",
+            ],
             "3 given",
         ),
         (vec!["frame_radius=1000:2000:3", "frame_radius=1000:3000:3"], "twice"),
@@ -335,7 +407,11 @@ fn bad_params_are_refused_naming_the_flag() {
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{}: {err}", show(&args));
         assert!(err.contains("--param"), "{}: {err}", show(&args));
-        assert!(err.contains(params.last().unwrap()) || err.contains(params[0]), "{}: {err}", show(&args));
+        assert!(
+            err.contains(params.last().unwrap()) || err.contains(params[0]),
+            "{}: {err}",
+            show(&args)
+        );
         assert!(err.contains(says), "{}: expected '{says}' in: {err}", show(&args));
         assert!(!Path::new(&out).exists());
     }
@@ -351,13 +427,27 @@ fn bad_params_are_refused_naming_the_flag() {
 fn bad_specs_are_refused() {
     let dir = TempDir::new().unwrap();
     let design = manifest("designs/prototype-mm.json");
-    let o = run(&["sweep".as_ref(), design.as_os_str(), "--param".as_ref(), "frame_radius=1:2:3".as_ref()]);
+    let o = run(&[
+        "sweep".as_ref(),
+        design.as_os_str(),
+        "--param".as_ref(),
+        "frame_radius=1:2:3".as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("family"), "{}", text(&o.stderr));
     let (_, mut opt) = shipped();
     opt["family"]["platform_radius"] = json!({"min": 40, "max": 150, "inti": 80});
     let bad = write_json(dir.path(), "bad.json", &opt);
-    let o = run(&["sweep".as_ref(), bad.as_os_str(), "--param".as_ref(), "frame_radius=1000:2000:3".as_ref()]);
+    let o = run(&[
+        "sweep".as_ref(),
+        bad.as_os_str(),
+        "--param".as_ref(),
+        "frame_radius=1000:2000:3".as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("family.platform_radius"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("family.platform_radius"),
+        "{}",
+        text(&o.stderr)
+    );
 }

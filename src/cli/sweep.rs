@@ -21,7 +21,12 @@ pub(super) struct SweepArgs {
     /// A family parameter and its values: NAME=LO:HI:N, N values from LO to
     /// HI in the parameter's unit (design unit, deg for angles); once for a
     /// line, twice for a map; every other parameter at its init value.
-    #[arg(long = "param", value_name = "NAME=LO:HI:N", allow_hyphen_values = true, required = true)]
+    #[arg(
+        long = "param",
+        value_name = "NAME=LO:HI:N",
+        allow_hyphen_values = true,
+        required = true
+    )]
     params: Vec<String>,
     /// Write the report here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]

@@ -81,7 +81,11 @@ pub fn parse_axis(text: &str) -> Result<AxisRequest, SpecError> {
     if lo >= hi {
         return Err(bad(
             text,
-            format!("LO = {} is not below HI = {}: expected LO < HI", fmt_num(lo), fmt_num(hi)),
+            format!(
+                "LO = {} is not below HI = {}: expected LO < HI",
+                fmt_num(lo),
+                fmt_num(hi)
+            ),
         ));
     }
     Ok(AxisRequest {
@@ -157,7 +161,12 @@ pub fn check_count(requests: &[AxisRequest]) -> Result<(), SpecError> {
 /// The axes of the requests against a family: one or two, each a family
 /// parameter named once, at most [`MAX_SWEEP_POINTS`] designs in all.
 pub fn axes(family: &Family, requests: &[AxisRequest]) -> Result<Vec<Axis>, SpecError> {
-    let given = |rs: &[AxisRequest]| rs.iter().map(|r| format!("'{}'", r.text)).collect::<Vec<_>>().join(", ");
+    let given = |rs: &[AxisRequest]| {
+        rs.iter()
+            .map(|r| format!("'{}'", r.text))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     if requests.is_empty() {
         return Err(SpecError::invalid(
             COMMAND_LINE,
@@ -220,7 +229,10 @@ pub fn axes(family: &Family, requests: &[AxisRequest]) -> Result<Vec<Axis>, Spec
 pub fn check_ranges(spec: &OptimiseSpec, requests: &[AxisRequest]) -> Result<(), SpecError> {
     let mut value = serde_json::to_value(spec).map_err(|e| SpecError::invalid(COMMAND_LINE, FLAG, e.to_string()))?;
     for r in requests {
-        let pointer = format!("/family/{}", r.name.replace('[', "/").replace(']', "").replace('.', "/"));
+        let pointer = format!(
+            "/family/{}",
+            r.name.replace('[', "/").replace(']', "").replace('.', "/")
+        );
         let Some(slot) = value.pointer_mut(&pointer) else {
             return Err(bad(&r.text, format!("no parameter {} in the spec's family", r.name)));
         };
@@ -405,7 +417,10 @@ mod tests {
             ("r=3:2:3", "not below HI"),
         ] {
             let m = message(parse_axis(text).unwrap_err());
-            assert!(m.contains("--param") && m.contains(text) && m.contains(says), "{text}: {m}");
+            assert!(
+                m.contains("--param") && m.contains(text) && m.contains(says),
+                "{text}: {m}"
+            );
         }
     }
 
@@ -422,10 +437,17 @@ mod tests {
         assert_eq!(parameter_unit("segment_angle", Unit::Mm), "deg");
         assert_eq!(parameter_unit("pairs[0].anchor[2]", Unit::M), "m");
         let m = message(axes(&f, &[r("radius=1:2:3")]).unwrap_err());
-        assert!(m.contains("unknown parameter 'radius'") && m.contains("platform_radius, segment_angle"), "{m}");
+        assert!(
+            m.contains("unknown parameter 'radius'") && m.contains("platform_radius, segment_angle"),
+            "{m}"
+        );
         let m = message(axes(&f, &[r("frame_radius=1:2:3"), r("frame_radius=3:4:3")]).unwrap_err());
         assert!(m.contains("twice"), "{m}");
-        let three = [r("frame_radius=1:2:2"), r("frame_height=1:2:2"), r("segment_angle=1:2:2")];
+        let three = [
+            r("frame_radius=1:2:2"),
+            r("frame_height=1:2:2"),
+            r("segment_angle=1:2:2"),
+        ];
         assert!(message(axes(&f, &three).unwrap_err()).contains("3 given"));
         let m = message(axes(&f, &[r("frame_radius=1:2:101"), r("frame_height=1:2:100")]).unwrap_err());
         assert!(m.contains("101 x 100") && m.contains("at most 10000"), "{m}");
@@ -439,7 +461,10 @@ mod tests {
         let r = |t: &str| parse_axis(t).unwrap();
         assert!(check_ranges(&s, &[r("platform_radius=10:300:5"), r("segment_angle=-80:80:5")]).is_ok());
         let m = message(check_ranges(&s, &[r("frame_radius=-10:300:5")]).unwrap_err());
-        assert!(m.contains("'frame_radius=-10:300:5'") && m.contains("family.frame_radius"), "{m}");
+        assert!(
+            m.contains("'frame_radius=-10:300:5'") && m.contains("family.frame_radius"),
+            "{m}"
+        );
         let m = message(check_ranges(&s, &[r("segment_angle=0:400:5")]).unwrap_err());
         assert!(m.contains("family.segment_angle"), "{m}");
     }

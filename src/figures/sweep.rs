@@ -249,6 +249,9 @@ mod tests {
             infeasible_intervals(&xs, &[false, true, false, false, true]),
             vec![(0.0, 0.5), (1.5, 3.5)]
         );
-        assert_eq!(infeasible_intervals(&xs, &[true, true, true, true, false]), vec![(3.5, 4.0)]);
+        assert_eq!(
+            infeasible_intervals(&xs, &[true, true, true, true, false]),
+            vec![(3.5, 4.0)]
+        );
     }
 }

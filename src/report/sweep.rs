@@ -125,7 +125,12 @@ impl SweepPointReport {
         let e = &p.evaluation;
         let t = &e.task;
         SweepPointReport {
-            parameters: NamedValues(axes.iter().map(|a| a.name.clone()).zip(p.values.iter().copied()).collect()),
+            parameters: NamedValues(
+                axes.iter()
+                    .map(|a| a.name.clone())
+                    .zip(p.values.iter().copied())
+                    .collect(),
+            ),
             objective: e.objective,
             sigma_r: t.sigma_r,
             sigma_p: t.sigma_p,
