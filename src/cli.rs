@@ -17,6 +17,7 @@ use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, Spec
 mod export;
 mod html;
 mod pareto;
+mod sweep;
 mod tolerance;
 mod trajectory;
 
@@ -55,6 +56,10 @@ enum Command {
     /// constraints), its knee and the weighted optimum (JSON, optionally an
     /// SVG plot).
     Pareto(pareto::ParetoArgs),
+    /// Parameter study of an optimisation spec: J, sigma_r, sigma_p, the
+    /// margins, clearances and feasibility over a 1-D or 2-D sweep of family
+    /// parameters (JSON, a line plot or heatmaps).
+    Sweep(sweep::SweepArgs),
     /// Direct kinematics: the pose (position and rotation) that six cable
     /// lengths give, by Newton / Levenberg-Marquardt (JSON).
     Dkp(DkpArgs),
@@ -87,7 +92,7 @@ enum Command {
     Export(export::ExportArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
-    /// profile, map, dkp, errors, tolerance, trajectory, pareto) into a folder.
+    /// profile, map, dkp, errors, tolerance, trajectory, pareto, sweep) into a folder.
     Schemas(SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
@@ -344,6 +349,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
             Command::Pareto(a) => pareto::pareto(a).map(|_| 0),
+            Command::Sweep(a) => sweep::sweep(a).map(|_| 0),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),

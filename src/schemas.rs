@@ -1,6 +1,6 @@
 //! JSON Schemas (draft 2020-12) of cspr's input and output formats (the
 //! design spec, points file and optimisation spec; the reports of `cspr
-//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp`, `errors`, `tolerance`, `trajectory` and `pareto`),
+//! optimise`, `analyse`, `workspace`, `profile`, `map`, `dkp`, `errors`, `tolerance`, `trajectory`, `pareto` and `sweep`),
 //! generated from the Rust types with schemars: what `cspr schemas` writes
 //! and what `schemas/` at the top of the repository holds (a test checks the
 //! committed files against these).
@@ -12,6 +12,7 @@ use crate::report::direct::DkReport;
 use crate::report::errors::ErrorReport;
 use crate::report::optimise::OptimiseReport;
 use crate::report::pareto::ParetoReport;
+use crate::report::sweep::SweepReport;
 use crate::report::tolerance::{ToleranceGridReport, ToleranceReport};
 use crate::report::trajectory::TrajectoryReport;
 use crate::report::{AnalyseReport, MapReport, ProfileReport, WorkspaceReport};
@@ -59,5 +60,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ),
         ("trajectory-report.schema.json", pretty(output::<TrajectoryReport>())),
         ("pareto-report.schema.json", pretty(output::<ParetoReport>())),
+        ("sweep-report.schema.json", pretty(output::<SweepReport>())),
     ]
 }

@@ -70,6 +70,7 @@ fn readme_synopses_match_the_command_line() {
         "simulate",
         "optimise",
         "pareto",
+        "sweep",
         "html",
         "export",
         "bench",

@@ -14,6 +14,7 @@ pub mod errors;
 pub mod finite;
 pub mod optimise;
 pub mod pareto;
+pub mod sweep;
 pub mod tolerance;
 pub mod trajectory;
 
