@@ -514,11 +514,28 @@ impl DesignSpec {
                 })?;
                 return Self::from_json(&inner, &format!("{origin}: design"));
             }
+            if top.contains_key("front") && top.contains_key("knee") {
+                return Err(SpecError::invalid(
+                    origin,
+                    "front",
+                    "this is a `cspr pareto` report, not a design: each entry of its \"front\" has a \"design\" \
+                     section (e.g. `jq '.front[K].design' FRONT.json > design.json`, K = its \"knee\" for the knee)",
+                ));
+            }
+            if top.contains_key("axes") && top.contains_key("grid_points") {
+                return Err(SpecError::invalid(
+                    origin,
+                    "axes",
+                    "this is a `cspr sweep` report, not a design: its \"best\" point names the parameters; set \
+                     them in the spec and run `cspr optimise`, or take a design from `cspr optimise` or `cspr \
+                     pareto`",
+                ));
+            }
             if top.contains_key("family") && !top.contains_key("exit_points") {
                 return Err(SpecError::invalid(
                     origin,
                     "family",
-                    "this is an optimisation spec, not a design: run `cspr optimise` on it, then analyse its \
+                    "this is an optimisation spec, not a design: run `cspr optimise` on it, then use its \
                      report (reports/NAME.json), whose \"design\" section is the optimum",
                 ));
             }

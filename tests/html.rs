@@ -376,3 +376,67 @@ fn other_json_and_bad_outputs_are_refused() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("--out"));
 }
+
+/// With `--pareto` the page shows the front of the same spec in its own
+/// section, rendered in the browser; a front of another spec is refused.
+#[test]
+fn a_pareto_front_of_the_same_spec_is_shown() {
+    let dir = TempDir::new().unwrap();
+    let spec = manifest("designs/frame-radius-mm-opt.json");
+    let (report, plain) = report_and_page(dir.path(), &spec, "radius");
+    let front = dir.path().join("front.json");
+    let o = run(&[
+        "pareto".as_ref(),
+        spec.as_os_str(),
+        "--points=4".as_ref(),
+        "--out".as_ref(),
+        front.as_os_str(),
+    ]);
+    assert!(o.status.success(), "pareto: {}", text(&o.stderr));
+    let page = dir.path().join("with-front.html");
+    let o = run(&[
+        "html".as_ref(),
+        report.as_os_str(),
+        "--pareto".as_ref(),
+        front.as_os_str(),
+        "--out".as_ref(),
+        page.as_os_str(),
+    ]);
+    assert!(o.status.success(), "html --pareto: {}", text(&o.stderr));
+    let (with, without) = (
+        std::fs::read_to_string(&page).unwrap(),
+        std::fs::read_to_string(&plain).unwrap(),
+    );
+    assert!(!without.contains("id=\"pareto\""));
+    assert_eq!(with.matches("<svg").count(), without.matches("<svg").count() + 1);
+    let (dom, stderr) = browse(&page, &["--dump-dom"]);
+    assert!(
+        dom.contains("<section id=\"pareto\">") && dom.contains("Pareto front of mean sigma_r"),
+        "{dom:.300}"
+    );
+    assert!(console_lines(&stderr).is_empty(), "{stderr}");
+    // the front of another spec
+    let other = dir.path().join("other.json");
+    let o = run(&[
+        "pareto".as_ref(),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        "--points=2".as_ref(),
+        "--out".as_ref(),
+        other.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(&[
+        "html".as_ref(),
+        report.as_os_str(),
+        "--pareto".as_ref(),
+        other.as_os_str(),
+        "--out".as_ref(),
+        page.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("give the front of the same spec"),
+        "{}",
+        text(&o.stderr)
+    );
+}

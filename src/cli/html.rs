@@ -19,10 +19,16 @@ pub(super) struct HtmlArgs {
     /// Write the page here (atomically): one self-contained HTML file.
     #[arg(long, value_name = "FILE.html")]
     out: PathBuf,
+    /// Also show the front of this `cspr pareto` report (of the same spec).
+    #[arg(long, value_name = "FRONT.json")]
+    pareto: Option<PathBuf>,
 }
 
 pub(super) fn html(args: HtmlArgs) -> Result<(), CliError> {
-    let mut outputs = Outputs::plan(&[args.report.as_path()], &[file("--out", &args.out)])?;
+    let inputs: Vec<&Path> = std::iter::once(args.report.as_path())
+        .chain(args.pareto.as_deref())
+        .collect();
+    let mut outputs = Outputs::plan(&inputs, &[file("--out", &args.out)])?;
     let shown = args.report.display().to_string();
     let text = crate::spec::read_text(&args.report)?;
     let report = html::parse_report(&text).map_err(|e| SpecError::Json {
@@ -30,7 +36,10 @@ pub(super) fn html(args: HtmlArgs) -> Result<(), CliError> {
         message: e.to_string(),
     })?;
     drop(text);
-    let figures = figures(&report, &shown, &args.out)?;
+    let mut figures = figures(&report, &shown, &args.out)?;
+    if let Some(path) = &args.pareto {
+        figures.pareto = Some(pareto_figure(path, &report.name, &args.out)?);
+    }
     let page = html::html(&report, &figures);
     outputs.staging.put(&args.out, page.as_bytes())?;
     outputs.finish("", None)
@@ -130,5 +139,39 @@ fn figures(r: &ReportView, report: &str, out: &Path) -> Result<Figures, CliError
             image: Image::Svg(convergence),
         },
         pareto: None,
+    })
+}
+
+/// The front of a `cspr pareto` report as a figure of the page (a front of
+/// another spec is refused).
+fn pareto_figure(path: &Path, name: &str, out: &Path) -> Result<Figure, CliError> {
+    use crate::figures::pareto::{pareto_plot, FrontView};
+    let shown = path.display().to_string();
+    let bad = |message: String| {
+        CliError::from(SpecError::Json {
+            path: shown.clone(),
+            message,
+        })
+    };
+    let text = crate::spec::read_text(path)?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(format!("not valid JSON: {e}")))?;
+    let view = FrontView::from_json(&v).map_err(|e| bad(format!("not a `cspr pareto` report: {e}")))?;
+    if view.name != name {
+        return Err(bad(format!(
+            "the front is of the spec '{}', the report of '{name}': give the front of the same spec",
+            view.name
+        )));
+    }
+    let svg = pareto_plot(&out.with_extension("").join("pareto.svg"), &view)?;
+    Ok(Figure {
+        title: "Pareto front".into(),
+        caption: format!(
+            "{} sigma_r against {} sigma_p over the task grid (from {shown}): {} non-dominated designs by the \
+             epsilon-constraint method, the knee, the initial design and the weighted optimum.",
+            view.statistic,
+            view.statistic,
+            view.front.len()
+        ),
+        image: Image::Svg(svg),
     })
 }

@@ -80,7 +80,7 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
     .map_err(CliError::Other)?;
     super::ensure_finite(&report)?;
     if let Some(path) = &args.plot {
-        let svg = crate::figures::pareto::pareto_plot(path, &report)?;
+        let svg = crate::figures::pareto::pareto_plot(path, &crate::figures::pareto::FrontView::of(&report))?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
     outputs.finish(&to_json(&report), args.out.as_deref())

@@ -389,7 +389,11 @@ pub fn parse_report(text: &str) -> Result<ReportView, ReportError> {
     };
     let missing: Vec<&str> = OPTIMISE_KEYS.into_iter().filter(|k| !top.contains_key(*k)).collect();
     if !missing.is_empty() || !top["design"].is_object() {
-        let found = if top.contains_key("family") && !top.contains_key("schema_version") {
+        let found = if top.contains_key("front") && top.contains_key("knee") {
+            "found a `cspr pareto` report (give it as --pareto beside its spec's optimise report)".to_string()
+        } else if top.contains_key("axes") && top.contains_key("grid_points") {
+            "found a `cspr sweep` report".to_string()
+        } else if top.contains_key("family") && !top.contains_key("schema_version") {
             "found an optimisation spec (run `cspr optimise` on it first)".to_string()
         } else if let Some(d) = top.get("design").and_then(|d| d.as_str()) {
             format!("found the report of another cspr command (on design \"{d}\")")

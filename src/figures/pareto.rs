@@ -1,33 +1,142 @@
 //! The figure of `cspr pareto`: the front of sigma_r against sigma_p (the
 //! spec's statistic over the task grid), its knee, the initial design and
-//! the weighted optimum.
+//! the weighted optimum. Drawn from a [`FrontView`], made from the report
+//! in memory or read back from its JSON (for `cspr html --pareto`).
 
 use std::path::Path;
+
+use serde_json::Value;
 
 use super::BLUE;
 use crate::plot::{fmt_sig, line_svg, LinePlot, OverlayStyle, PlotError, Series};
 use crate::report::pareto::ParetoReport;
 
+/// What the figure shows of a front.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontView {
+    /// the spec's name
+    pub name: String,
+    /// the length unit's symbol
+    pub unit: String,
+    /// `mean`, `p95` or `max`
+    pub statistic: String,
+    /// (sigma_p, sigma_r) of the front, by sigma_p
+    pub front: Vec<(f64, f64)>,
+    /// index of the knee in `front`
+    pub knee: usize,
+    /// (sigma_p, sigma_r) of the initial design
+    pub initial: (f64, f64),
+    /// (sigma_p, sigma_r) of the weighted optimum
+    pub weighted: (f64, f64),
+    /// points asked for
+    pub points: usize,
+    /// points left out
+    pub dropped: usize,
+}
+
+impl FrontView {
+    /// The view of a report.
+    pub fn of(r: &ParetoReport) -> Self {
+        FrontView {
+            name: r.name.clone(),
+            unit: r.unit.symbol().to_string(),
+            statistic: format!("{:?}", r.statistic).to_lowercase(),
+            front: r.front.iter().map(|e| (e.sigma_p, e.sigma_r)).collect(),
+            knee: r.knee,
+            initial: (r.initial.sigma_p, r.initial.sigma_r),
+            weighted: (r.weighted.sigma_p, r.weighted.sigma_r),
+            points: r.points,
+            dropped: r.dropped,
+        }
+    }
+
+    /// The view of a report's JSON (the error names the key that is missing
+    /// or wrong).
+    pub fn from_json(v: &Value) -> Result<Self, String> {
+        let num = |x: &Value, at: &str| x.as_f64().ok_or_else(|| format!("{at}: expected a number"));
+        let pair = |e: &Value, at: &str| -> Result<(f64, f64), String> {
+            Ok((
+                num(&e["sigma_p"], &format!("{at}.sigma_p"))?,
+                num(&e["sigma_r"], &format!("{at}.sigma_r"))?,
+            ))
+        };
+        let text = |k: &str| {
+            v[k].as_str()
+                .map(str::to_string)
+                .ok_or_else(|| format!("{k}: expected a string"))
+        };
+        let count = |k: &str| {
+            v[k].as_u64()
+                .map(|n| n as usize)
+                .ok_or_else(|| format!("{k}: expected a count"))
+        };
+        let front: Vec<(f64, f64)> = v["front"]
+            .as_array()
+            .ok_or("front: expected the list of a `cspr pareto` report")?
+            .iter()
+            .enumerate()
+            .map(|(k, e)| pair(e, &format!("front[{k}]")))
+            .collect::<Result<_, _>>()?;
+        let knee = count("knee")?;
+        if knee >= front.len() {
+            return Err(format!(
+                "knee: {knee} is not an index of the {} front points",
+                front.len()
+            ));
+        }
+        Ok(FrontView {
+            name: text("name")?,
+            unit: text("unit")?,
+            statistic: text("statistic")?,
+            front,
+            knee,
+            initial: pair(&v["initial"], "initial")?,
+            weighted: pair(&v["weighted"], "weighted")?,
+            points: count("points")?,
+            dropped: count("dropped")?,
+        })
+    }
+}
+
+/// The (sigma_p, sigma_r) extent of a front (1 for a single point, so that
+/// relative comparisons stay finite).
+fn extent(front: &[(f64, f64)]) -> (f64, f64) {
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = front
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        if hi > lo {
+            hi - lo
+        } else {
+            hi.abs().max(1.0)
+        }
+    };
+    (span(|p| p.0), span(|p| p.1))
+}
+
 /// The front as one SVG (`path` names it in errors).
-pub fn pareto_plot(path: &Path, r: &ParetoReport) -> Result<String, PlotError> {
+pub fn pareto_plot(path: &Path, r: &FrontView) -> Result<String, PlotError> {
     line_svg(path, &pareto_panel(r), (900, 700))
 }
 
 /// The panel of [`pareto_plot`].
-pub fn pareto_panel(r: &ParetoReport) -> LinePlot {
-    let u = r.unit.symbol();
-    let stat = format!("{:?}", r.statistic).to_lowercase();
-    let (xs, ys): (Vec<f64>, Vec<f64>) = r.front.iter().map(|e| (e.sigma_p, e.sigma_r)).unzip();
-    let knee = &r.front[r.knee];
-    let at =
-        |e: &crate::report::pareto::FrontEntry| format!("{}, {} rad/{u}", fmt_sig(e.sigma_p, 4), fmt_sig(e.sigma_r, 4));
+pub fn pareto_panel(r: &FrontView) -> LinePlot {
+    let (u, stat) = (&r.unit, &r.statistic);
+    let (xs, ys): (Vec<f64>, Vec<f64>) = r.front.iter().copied().unzip();
+    let knee = r.front[r.knee];
+    let at = |(p, q): (f64, f64)| format!("{}, {} rad/{u}", fmt_sig(p, 4), fmt_sig(q, 4));
     LinePlot {
         title: format!("{}: Pareto front of {stat} sigma_r against {stat} sigma_p", r.name),
         x_label: format!("{stat} sigma_p over the task grid [1]"),
         y_label: format!("{stat} sigma_r over the task grid [rad/{u}]"),
         series: vec![
             Series {
-                label: format!("front ({} non-dominated designs)", r.front.len()),
+                label: format!(
+                    "front ({} non-dominated design{})",
+                    r.front.len(),
+                    if r.front.len() == 1 { "" } else { "s" }
+                ),
                 colour: BLUE,
                 xs: xs.clone(),
                 ys: ys.clone(),
@@ -41,25 +150,33 @@ pub fn pareto_panel(r: &ParetoReport) -> LinePlot {
                 style: OverlayStyle::Dots,
             },
         ],
-        markers: vec![
-            (knee.sigma_p, knee.sigma_r, "knee".into()),
-            (r.initial.sigma_p, r.initial.sigma_r, "initial".into()),
-            (r.weighted.sigma_p, r.weighted.sigma_r, "weighted".into()),
-        ],
+        markers: {
+            // the knee and the weighted optimum are often (nearly) the same design:
+            // one marker when they are within 1 % of the extent
+            let (dp, dr) = extent(&r.front);
+            let same = (knee.0 - r.weighted.0).abs() <= 0.01 * dp && (knee.1 - r.weighted.1).abs() <= 0.01 * dr;
+            let mut m = vec![(r.initial.0, r.initial.1, "initial".into())];
+            if same {
+                m.push((knee.0, knee.1, "knee = weighted optimum".into()));
+            } else {
+                m.push((knee.0, knee.1, "knee".into()));
+                m.push((r.weighted.0, r.weighted.1, "weighted".into()));
+            }
+            m
+        },
         notes: vec![
             format!(
                 "initial design ({}), weighted optimum ({}), knee ({})",
-                at(&r.initial),
-                at(&r.weighted),
+                at(r.initial),
+                at(r.weighted),
                 at(knee)
             ),
             format!(
-                "epsilon-constraint: min sigma_r subject to sigma_p <= eps; {} points asked (and the weighted optimum \
-             of the spec), {} kept{}",
+                "min sigma_r s.t. sigma_p <= eps: {} points asked, {} kept{}",
                 r.points,
                 r.front.len(),
                 if r.dropped > 0 {
-                    format!(" ({} dominated, duplicate or infeasible left out)", r.dropped)
+                    format!(" ({} dominated or duplicate)", r.dropped)
                 } else {
                     String::new()
                 }
