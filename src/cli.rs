@@ -933,6 +933,34 @@ fn ensure_finite<T: serde::Serialize>(report: &T) -> Result<(), CliError> {
     }
 }
 
+/// Check an error bound given by `flag` (`what`: "length error",
+/// "placement error"): > 0 and at most `fraction` of the design size.
+fn check_error_bound(v: f64, flag: &str, what: &str, design: &Design, fraction: f64) -> Result<(), CliError> {
+    let max = fraction * design.scale();
+    if v.is_finite() && v > 0.0 && v <= max {
+        return Ok(());
+    }
+    Err(SpecError::invalid(
+        COMMAND_LINE,
+        flag,
+        format!(
+            "{}: expected a {what} bound > 0 and at most {} {} ({fraction} of the design size)",
+            crate::spec::fmt_num(v),
+            crate::spec::fmt_num(max),
+            design.unit()
+        ),
+    )
+    .into())
+}
+
+/// Check a `--samples` count: at most `max`.
+fn check_samples(n: usize, max: usize) -> Result<(), CliError> {
+    if n <= max {
+        return Ok(());
+    }
+    Err(SpecError::invalid(COMMAND_LINE, "--samples", format!("{n}: expected 0 to {max} samples")).into())
+}
+
 /// Refuse a `--plot` file that is not an SVG (before any work).
 fn svg_plot_path(plot: Option<&Path>, what: &str) -> Result<(), CliError> {
     match plot {
@@ -953,30 +981,14 @@ fn errors(args: ErrorsArgs) -> Result<(), CliError> {
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
     let p = parse_point_arg(&args.point, "--point")?;
-    let max_delta = crate::defaults::MAX_ERROR_BOUND * design.scale();
-    if !(args.delta.is_finite() && args.delta > 0.0 && args.delta <= max_delta) {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--delta",
-            format!(
-                "{}: expected a length error bound > 0 and at most {} {} ({} of the design size)",
-                crate::spec::fmt_num(args.delta),
-                crate::spec::fmt_num(max_delta),
-                design.unit(),
-                crate::defaults::MAX_ERROR_BOUND
-            ),
-        )
-        .into());
-    }
-    let max = crate::defaults::MAX_ERROR_SAMPLES;
-    if args.samples > max {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--samples",
-            format!("{}: expected 0 to {max} samples", args.samples),
-        )
-        .into());
-    }
+    check_error_bound(
+        args.delta,
+        "--delta",
+        "length error",
+        &design,
+        crate::defaults::MAX_ERROR_BOUND,
+    )?;
+    check_samples(args.samples, crate::defaults::MAX_ERROR_SAMPLES)?;
     warn_about_pose(&design, &p, "--point");
     let mut cloud = crate::pose::errors::ErrorCloud::default();
     let keep = args.plot.is_some().then_some(&mut cloud);

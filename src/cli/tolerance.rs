@@ -9,7 +9,7 @@ use super::{file, load_design, resolve_grid, CliError, Outputs};
 use crate::design::Vec3;
 use crate::pose::tolerance::{self, ToleranceOptions};
 use crate::report::to_json;
-use crate::spec::{fmt_num, parse_point_arg, DesignSpec, SpecError, COMMAND_LINE};
+use crate::spec::{parse_point_arg, DesignSpec, SpecError, COMMAND_LINE};
 
 /// The arguments of `cspr tolerance`.
 #[derive(Debug, Args)]
@@ -51,30 +51,14 @@ pub(super) fn tolerance(args: ToleranceArgs) -> Result<(), CliError> {
     let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
     let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
-    let max_e = crate::defaults::MAX_PLACEMENT_ERROR * design.scale();
-    if !(args.placement.is_finite() && args.placement > 0.0 && args.placement <= max_e) {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--placement",
-            format!(
-                "{}: expected a placement error bound > 0 and at most {} {} ({} of the design size)",
-                fmt_num(args.placement),
-                fmt_num(max_e),
-                design.unit(),
-                crate::defaults::MAX_PLACEMENT_ERROR
-            ),
-        )
-        .into());
-    }
-    let max = crate::defaults::MAX_TOLERANCE_SAMPLES;
-    if args.samples > max {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--samples",
-            format!("{}: expected 0 to {max} samples", args.samples),
-        )
-        .into());
-    }
+    super::check_error_bound(
+        args.placement,
+        "--placement",
+        "placement error",
+        &design,
+        crate::defaults::MAX_PLACEMENT_ERROR,
+    )?;
+    super::check_samples(args.samples, crate::defaults::MAX_TOLERANCE_SAMPLES)?;
     let opts = ToleranceOptions::new(args.placement, args.samples, args.seed);
     let text = match &args.point {
         Some(point) => {

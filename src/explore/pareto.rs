@@ -70,20 +70,6 @@ pub enum FrontError {
     Infeasible(&'static str),
 }
 
-/// The search settings of a spec.
-pub fn settings(spec: &OptimiseSpec) -> SolverSettings {
-    let o = &spec.optimiser;
-    SolverSettings {
-        method: o.method,
-        starts: o.starts,
-        max_iterations: o.max_iterations,
-        seed: o.seed,
-        particles: o.particles,
-        tolerance: o.tolerance,
-        warm_starts: Vec::new(),
-    }
-}
-
 /// `a` dominates `b`: no worse in both ratios, better in one (to `tol`
 /// relative).
 pub fn dominates(a: &Evaluation, b: &Evaluation, tol: f64) -> bool {
@@ -128,7 +114,7 @@ pub fn front(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Front, FrontError> {
     assert!(count >= 2, "a front has at least its two ends");
-    let base = settings(spec);
+    let base = SolverSettings::of(spec);
     let family = crate::design::family::Family::from_spec(spec);
     let free_of = |full: &[f64]| -> Vec<f64> { family.free().iter().map(|&i| full[i]).collect() };
     let total = 1 + 2 * 2 + (count - 2);

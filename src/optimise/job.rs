@@ -96,16 +96,7 @@ pub fn run(
     let progress = std::sync::Arc::new(progress);
     let search = progress.clone();
     let objective = Objective::new(spec, origin)?.with_progress(move |n| search(Stage::Search(n)));
-    let o = &spec.optimiser;
-    let settings = SolverSettings {
-        method: o.method,
-        starts: o.starts,
-        max_iterations: o.max_iterations,
-        seed: o.seed,
-        particles: o.particles,
-        tolerance: o.tolerance,
-        warm_starts: Vec::new(),
-    };
+    let settings = SolverSettings::of(spec);
     let outcome = optimise(&objective, &settings, interrupt).map_err(JobError::Failed)?;
     let named = |v: &[f64]| {
         objective

@@ -61,6 +61,22 @@ pub struct SolverSettings {
     pub warm_starts: Vec<Vec<f64>>,
 }
 
+impl SolverSettings {
+    /// The settings of a spec's `optimiser` section (no warm starts).
+    pub fn of(spec: &crate::spec::optimise::OptimiseSpec) -> Self {
+        let o = &spec.optimiser;
+        SolverSettings {
+            method: o.method,
+            starts: o.starts,
+            max_iterations: o.max_iterations,
+            seed: o.seed,
+            particles: o.particles,
+            tolerance: o.tolerance,
+            warm_starts: Vec::new(),
+        }
+    }
+}
+
 /// The bounds of the free parameters, and the maps between the solvers'
 /// coordinates and parameter values.
 #[derive(Debug, Clone)]

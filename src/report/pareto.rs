@@ -132,7 +132,7 @@ impl ParetoReport {
                 sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
             },
             seed: spec.optimiser.seed,
-            solver: crate::explore::pareto::settings(spec),
+            solver: SolverSettings::of(spec),
             statistic: objective.statistic(),
             scales: objective.scales(),
             points,
