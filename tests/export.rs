@@ -550,6 +550,15 @@ fn bad_command_lines_and_inputs_are_refused() {
         assert!(text(&r.stderr).contains(says), "{}: {}", show(&args), text(&r.stderr));
         assert!(!out.exists(), "{}: wrote {o}", show(&args));
     }
+    // a format that does not match the file name is written, with a warning
+    let r = run(&["export", s, "--format", "csv", "--out", o]);
+    assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
+    assert!(
+        text(&r.stderr).contains("writing CSV (--format csv) into a file not named .csv"),
+        "{}",
+        text(&r.stderr)
+    );
+    std::fs::remove_file(&out).unwrap();
     // JSON that is no design and no report: a points file, an optimisation
     // spec, a report of another command
     let points = manifest("designs/prototype-mm.points.json");

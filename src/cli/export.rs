@@ -51,6 +51,18 @@ pub(super) fn export(args: ExportArgs) -> Result<(), CliError> {
         ExportFormat::Scad => crate::export::scad::scad_text(&scene).into_bytes(),
         ExportFormat::Csv => crate::export::csv::cables_csv(&design).into_bytes(),
     };
+    let wanted = match args.format {
+        ExportFormat::Dxf => "dxf",
+        ExportFormat::Scad => "scad",
+        ExportFormat::Csv => "csv",
+    };
+    if args.out.extension().is_none_or(|e| !e.eq_ignore_ascii_case(wanted)) {
+        eprintln!(
+            "warning: --out {}: writing {} (--format {wanted}) into a file not named .{wanted}",
+            args.out.display(),
+            wanted.to_uppercase()
+        );
+    }
     let mut outputs = outputs;
     outputs.staging.put(&args.out, &bytes)?;
     outputs.finish("", None)

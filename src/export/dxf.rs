@@ -118,7 +118,13 @@ fn width(s: &Scene) -> f64 {
 pub fn side_offset(s: &Scene) -> f64 {
     let want = 1.25 * width(s);
     let step = 10f64.powf(want.log10().floor() - 1.0);
-    (want / step).ceil() * step
+    let k = (want / step).ceil();
+    // k / 10^n, not k * 10^-n: 23 / 10 is 2.3, 23 * 0.1 is 2.3000000000000003
+    if step < 1.0 {
+        k / (1.0 / step).round()
+    } else {
+        k * step
+    }
 }
 
 fn entity(layer: &str, specific: EntityType) -> Entity {
@@ -361,5 +367,7 @@ mod tests {
         let s = Scene::new(&d, None);
         let dx = side_offset(&s);
         assert!(dx > width(&s) && dx <= 1.4 * width(&s), "dx {dx}, width {}", width(&s));
+        // two significant digits, printed without rounding noise
+        assert!(crate::spec::fmt_num(dx).len() <= 4, "{dx}");
     }
 }
