@@ -476,6 +476,14 @@ fn file<'a>(flag: &'a str, path: &'a Path) -> crate::io::Output<'a> {
     }
 }
 
+/// The file outputs among optional (flag, path) pairs.
+fn optional_files<'a>(flags: &[(&'a str, &'a Option<PathBuf>)]) -> Vec<crate::io::Output<'a>> {
+    flags
+        .iter()
+        .filter_map(|&(f, p)| p.as_deref().map(|p| file(f, p)))
+        .collect()
+}
+
 /// Load and validate a design spec file (warning on stderr when its size is
 /// implausible for its unit).
 pub fn load_design(path: &Path) -> Result<Design, CliError> {
@@ -647,10 +655,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         args.n.as_deref(),
         &origin,
     )?;
-    let outs: Vec<_> = [("--out", &args.out), ("--grid-out", &args.grid_out)]
-        .into_iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
-        .collect();
+    let outs = optional_files(&[("--out", &args.out), ("--grid-out", &args.grid_out)]);
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     if args.grid_out.is_some() && grid.len() > MAX_GRID_OUT_POINTS {
         return Err(SpecError::invalid(
@@ -707,10 +712,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
     svg_plot_path(args.plot.as_deref(), "profiles")?;
-    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
-        .into_iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
-        .collect();
+    let outs = optional_files(&[("--out", &args.out), ("--plot", &args.plot)]);
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
     let (x, y) = (coordinate_flag(args.x, "--x")?, coordinate_flag(args.y, "--y")?);
@@ -974,10 +976,7 @@ fn svg_plot_path(plot: Option<&Path>, what: &str) -> Result<(), CliError> {
 
 fn errors(args: ErrorsArgs) -> Result<(), CliError> {
     svg_plot_path(args.plot.as_deref(), "error clouds")?;
-    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
-        .into_iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
-        .collect();
+    let outs = optional_files(&[("--out", &args.out), ("--plot", &args.plot)]);
     let mut outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
     let design = load_design(&args.design)?;
     let p = parse_point_arg(&args.point, "--point")?;

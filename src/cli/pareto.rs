@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{file, CliError, Outputs};
+use super::{CliError, Outputs};
 use crate::report::to_json;
 use crate::spec::{SpecError, COMMAND_LINE};
 
@@ -44,10 +44,7 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
-        .into_iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
-        .collect();
+    let outs = super::optional_files(&[("--out", &args.out), ("--plot", &args.plot)]);
     let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;

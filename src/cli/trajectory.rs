@@ -109,10 +109,7 @@ fn read_log(path: &Path) -> Result<String, CliError> {
 
 pub(super) fn trajectory(args: TrajectoryArgs) -> Result<i32, CliError> {
     super::svg_plot_path(args.plot.as_deref(), "trajectories")?;
-    let outs: Vec<_> = [("--out", &args.out), ("--plot", &args.plot)]
-        .into_iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| file(f, p)))
-        .collect();
+    let outs = super::optional_files(&[("--out", &args.out), ("--plot", &args.plot)]);
     let mut outputs = Outputs::plan(&[args.design.as_path(), args.log.as_path()], &outs)?;
     let design = load_design(&args.design)?;
     let text = read_log(&args.log)?;
