@@ -115,6 +115,19 @@ pub const MAX_ERROR_SAMPLES: usize = 10_000_000;
 /// few per cent the first-order model says little.
 pub const MAX_PLACEMENT_ERROR: f64 = 0.05;
 
+/// Largest `robustness.placement_error` of an optimisation spec, times the
+/// smallest segment half-length its family allows (the first-order model's
+/// relative error grows like E / segment).
+pub const MAX_ROBUST_PLACEMENT_RATIO: f64 = 0.1;
+
+/// Smallest `robustness.max_rotation`, rad: far below any measurable tilt,
+/// and it keeps the bound's relative excess (the penalty) finite.
+pub const MIN_ROTATION_BOUND: f64 = 1e-9;
+
+/// Uniform random placements (besides the 64 vertices) of the nonlinear
+/// check of a robust optimum at its worst grid point.
+pub const ROBUSTNESS_CHECK_SAMPLES: usize = 2000;
+
 /// Most random placements per pose of `cspr tolerance --samples`.
 pub const MAX_TOLERANCE_SAMPLES: usize = 1_000_000;
 

@@ -362,8 +362,13 @@ fn violations(kind: Kind, d: &Value) -> Vec<String> {
                     v.push(format!("objective.weights.{k}"));
                 }
             }
-            if weight("sigma_r") + weight("sigma_p") <= 0.0 {
+            let robustness = d.get("robustness").filter(|r| !r.is_null());
+            let robust_weight = robustness.and_then(|r| r.get("weight")).map_or(0.0, |x| f(x).unwrap());
+            if weight("sigma_r") + weight("sigma_p") <= 0.0 && robust_weight <= 0.0 {
                 v.push("objective.weights".into());
+            }
+            if let Some(r) = robustness {
+                robustness_rules(r, &d["family"], &mut v);
             }
             let c = &d["constraints"];
             if c.get("min_tension_margin")
@@ -399,6 +404,39 @@ fn violations(kind: Kind, d: &Value) -> Vec<String> {
         }
     }
     v
+}
+
+/// The `robustness` section (README, "Robust designs"): E > 0 and at most
+/// MAX_ROBUST_PLACEMENT_RATIO times the smallest segment half-length the
+/// family allows, weight >= 0, max_rotation in [1e-9, pi], and a weight > 0 or
+/// a max_rotation.
+fn robustness_rules(r: &Value, fam: &Value, v: &mut Vec<String>) {
+    let lowest = |p: &Value| param(p).iter().map(|(_, x)| *x).fold(f64::INFINITY, f64::min);
+    let smallest = if fam["kind"] == "symmetric" {
+        lowest(&fam["platform_radius"])
+    } else {
+        fam["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| lowest(&p["half_length"]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let e = f(&r["placement_error"]).unwrap();
+    if !(e > 0.0 && e <= cspr::defaults::MAX_ROBUST_PLACEMENT_RATIO * smallest) {
+        v.push("robustness.placement_error".into());
+    }
+    let weight = r.get("weight").map_or(0.0, |x| f(x).unwrap());
+    if weight < 0.0 {
+        v.push("robustness.weight".into());
+    }
+    match r.get("max_rotation").filter(|x| !x.is_null()).map(|x| f(x).unwrap()) {
+        Some(m) if !(cspr::defaults::MIN_ROTATION_BOUND..=std::f64::consts::PI).contains(&m) => {
+            v.push("robustness.max_rotation".into())
+        }
+        None if weight == 0.0 => v.push("robustness".into()),
+        _ => {}
+    }
 }
 
 /// `{"min": [x, y, z], "max": [x, y, z]}` with min < max on every axis.

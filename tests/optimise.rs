@@ -201,6 +201,126 @@ fn frame_radius_optimum_matches_a_dense_scan() {
     assert!((num(&r, "objective.initial.objective") - 1.0).abs() < 1e-12);
 }
 
+/// The first-order worst platform rotation under placement errors up to E
+/// (2 E |J_r W|_(inf,2), W = diag(|e_i|_1)) at every point, written out
+/// here from J_r of the reference path and a brute-force sign enumeration,
+/// its maximum over the points (None where a point is singular).
+fn max_tolerance_rotation(a: [Vec3; 6], b: [Vec3; 6], points: &[Vec3], e: f64) -> Option<f64> {
+    let d = Design::new("", Unit::Mm, a, b, 1.0, 9.81, Tolerances::default()).ok()?;
+    let mut worst = 0.0f64;
+    for p in points {
+        let jr = evaluate(&d, p).jacobian.j_r?;
+        let w = nalgebra::Matrix3x6::from_fn(|r, c| {
+            let l = a[c] - p - b[c];
+            jr[(r, c)] * 2.0 * (l.x.abs() + l.y.abs() + l.z.abs()) / l.norm()
+        });
+        let mut most = 0.0f64;
+        for bits in 0u32..64 {
+            let s = nalgebra::Vector6::from_fn(|i, _| if bits >> i & 1 == 1 { -1.0 } else { 1.0 });
+            most = most.max((w * s).norm());
+        }
+        worst = worst.max(e * most);
+    }
+    Some(worst)
+}
+
+/// A robust optimum with a known answer: minimise sigma_p alone over the
+/// frame radius with the worst-case tolerance rotation bounded. Below the
+/// sigma_p optimum sigma_p falls and the tolerance rotation rises with R, so
+/// the robust optimum is the R where the rotation meets its bound, found
+/// here by bisection of an independent computation. The nominal optimum
+/// breaks the bound; the report's nonlinear check agrees with first order.
+#[test]
+fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = symmetric_spec(json!({
+        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0
+    }));
+    spec["objective"]["weights"] = json!({"sigma_r": 0.0, "sigma_p": 1.0});
+    let nominal = optimise_ok(dir.path(), &spec, "nominal");
+    let r_p = param(&nominal, "frame_radius");
+    assert_eq!(nominal["robustness"], Value::Null);
+    let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [7, 7, 9]);
+    let e = 0.5;
+    let t = |radius: f64| {
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        max_tolerance_rotation(a, b, &points, e).unwrap()
+    };
+    let sp = |radius: f64| {
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        mean_sigmas(a, b, &points).unwrap().1
+    };
+    // the premise: sigma_p falls up to r_p, and the rotation rises from its
+    // smallest value (at r_t) on, so on [r_t, r_p] the bound meets it once
+    // and every R above that crossing breaks it
+    let scan: Vec<(f64, f64)> = (600..=2400).step_by(10).map(|k| (k as f64, t(k as f64))).collect();
+    let r_t = scan.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap().0;
+    assert!(
+        r_t < r_p - 100.0,
+        "the rotation is smallest at {r_t} mm, sigma_p at {r_p} mm"
+    );
+    assert!(
+        scan.windows(2).all(|w| w[0].0 < r_t || w[1].1 > w[0].1),
+        "not rising above {r_t} mm"
+    );
+    let steps: Vec<f64> = (0..=20).map(|k| r_t + (r_p - r_t) * k as f64 / 20.0).collect();
+    assert!(
+        steps.windows(2).all(|w| sp(w[1]) < sp(w[0])),
+        "sigma_p not falling on [{r_t}, {r_p}]"
+    );
+    let bound = t(r_t + 0.6 * (r_p - r_t));
+    let (mut lo, mut hi) = (r_t, r_p);
+    while hi - lo > 1e-7 {
+        let mid = 0.5 * (lo + hi);
+        if t(mid) > bound {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let r_star = lo;
+    assert!(t(r_p) > bound * 1.01, "the nominal optimum meets the bound anyway");
+    spec["robustness"] = json!({"placement_error": e, "max_rotation": bound});
+    let robust = optimise_ok(dir.path(), &spec, "robust");
+    let got = param(&robust, "frame_radius");
+    assert!(
+        (got - r_star).abs() < 0.05,
+        "robust R = {got} mm, bisection R = {r_star} mm"
+    );
+    let reported = num(&robust, "objective.optimum.tolerance_rotation");
+    assert!((reported - t(got)).abs() <= 1e-9 * reported, "{reported} vs {}", t(got));
+    assert!(
+        reported <= bound && reported > bound * (1.0 - 1e-4),
+        "{reported} vs bound {bound}"
+    );
+    assert_eq!(robust["constraints"]["robustness"]["holds"], true);
+    assert_eq!(robust["initial_constraints"]["robustness"]["holds"], false);
+    assert_eq!(num(&robust, "objective.initial.tolerance_rotation_ratio"), 1.0);
+    // the report's nonlinear check at the worst grid point
+    for design in ["optimum", "initial"] {
+        let c = &robust["robustness"][design];
+        let ratio = num(c, "ratio");
+        assert!((ratio - 1.0).abs() < 0.02, "{design}: {c:#}");
+        assert_eq!(
+            num(c, "first_order"),
+            num(c, "rotation"),
+            "{design}: the max is at a grid point"
+        );
+    }
+    assert_eq!(robust["robustness"]["settings"]["rotation"], "worst-case");
+    // the same bound as a term: with the rotation weighted instead, the
+    // optimum moves from the nominal one towards smaller frames
+    spec["robustness"] = json!({"placement_error": e, "weight": 1.0});
+    let weighted = optimise_ok(dir.path(), &spec, "weighted");
+    let r_w = param(&weighted, "frame_radius");
+    assert!(r_w < r_p - 10.0, "weighted robust R = {r_w} mm, nominal {r_p} mm");
+    let j = num(&weighted, "objective.optimum.objective");
+    let terms = 0.5
+        * (num(&weighted, "objective.optimum.sigma_p_ratio")
+            + num(&weighted, "objective.optimum.tolerance_rotation_ratio"));
+    assert!((j - terms).abs() < 1e-12, "{j} vs {terms}");
+}
+
 /// The azimuth (deg, in (-180, 180]) of the tangent at vertex k of the
 /// anchor triangle with its first vertex at 90 deg.
 fn tangent_azimuth(k: usize) -> f64 {
@@ -900,6 +1020,81 @@ fn bad_specs_are_rejected_with_the_field_named() {
             hall.clone(),
             |s| s["family"]["pairs"][2]["elevation"] = json!(95),
             &["family.pairs[2].elevation", "95"],
+        ),
+        (
+            "robustness: misspelt key",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "max_rot": 0.01}),
+            &["robustness", "unknown field `max_rot`"],
+        ),
+        (
+            "robustness: no placement error",
+            good.clone(),
+            |s| s["robustness"] = json!({"max_rotation": 0.01}),
+            &["robustness", "missing field `placement_error`"],
+        ),
+        (
+            "robustness: zero placement error",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0, "max_rotation": 0.01}),
+            &["robustness.placement_error", "0 mm", "> 0"],
+        ),
+        (
+            "robustness: placement error against the platform",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 5, "max_rotation": 0.01}),
+            &["robustness.placement_error", "5 mm", "40 mm", "4 mm"],
+        ),
+        (
+            "robustness: unknown rotation",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "rotation": "worst", "max_rotation": 0.01}),
+            &["robustness.rotation", "worst-case", "rms"],
+        ),
+        (
+            "robustness: unknown statistic",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "statistic": "median", "weight": 1}),
+            &["robustness.statistic", "median"],
+        ),
+        (
+            "robustness: negative weight",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "weight": -1}),
+            &["robustness.weight", "-1"],
+        ),
+        (
+            "robustness: zero bound",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "max_rotation": 0}),
+            &["robustness.max_rotation", "0 rad", "1e-9"],
+        ),
+        (
+            "robustness: bound above pi",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5, "max_rotation": 4}),
+            &["robustness.max_rotation", "4 rad", "pi"],
+        ),
+        (
+            "robustness: neither weight nor bound",
+            good.clone(),
+            |s| s["robustness"] = json!({"placement_error": 0.5}),
+            &["robustness", "would change nothing"],
+        ),
+        (
+            "robustness: not an object",
+            good.clone(),
+            |s| s["robustness"] = json!([0.5, "worst-case"]),
+            &["robustness"],
+        ),
+        (
+            "robustness: all weights 0",
+            good.clone(),
+            |s| {
+                s["objective"]["weights"] = json!({"sigma_r": 0, "sigma_p": 0});
+                s["robustness"] = json!({"placement_error": 0.5, "max_rotation": 0.1});
+            },
+            &["objective.weights", "robustness.weight"],
         ),
     ];
     for (what, base, edit, needles) in cases {

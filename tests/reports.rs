@@ -528,7 +528,7 @@ const PROFILE_POINT: [&str; 11] = [
     "det_m_sup",
     "pi_a",
 ];
-const OPTIMISE: [&str; 31] = [
+const OPTIMISE: [&str; 32] = [
     "schema_version",
     "tool",
     "name",
@@ -556,6 +556,7 @@ const OPTIMISE: [&str; 31] = [
     "constraints",
     "initial_constraints",
     "clarabel_check",
+    "robustness",
     "best_start",
     "trace",
     "units",

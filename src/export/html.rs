@@ -247,6 +247,10 @@ pub struct ReportView {
     pub initial_constraints: Ordered<Option<ConstraintView>>,
     /// the optimum's tension margins by the Clarabel LP
     pub clarabel_check: Tree,
+    /// the placement-tolerance rotation of both designs (absent or null
+    /// without a `robustness` section)
+    #[serde(default)]
+    pub robustness: Option<Tree>,
     /// the start whose result was taken
     pub best_start: usize,
     /// every start
@@ -583,6 +587,7 @@ pub fn html(r: &ReportView, figures: &Figures) -> String {
     header(&mut h, r);
     parameters(&mut h, r);
     metrics(&mut h, r);
+    robustness(&mut h, r);
     constraints(&mut h, r);
     starts(&mut h, r);
     let f = figures;
@@ -743,6 +748,42 @@ fn metrics(h: &mut String, r: &ReportView) {
         escape(units.get("tension").map_or("", |s| s.as_str())),
         value(c.at("unsolved"))
     );
+}
+
+/// The robustness section: the spec's settings, both designs' statistics
+/// and their nonlinear checks.
+fn robustness(h: &mut String, r: &ReportView) {
+    let Some(t) = r.robustness.as_ref().filter(|t| !matches!(t, Tree::Null)) else {
+        return;
+    };
+    let s = |k: &str| value(t.at(&format!("settings.{k}")));
+    let _ = write!(
+        h,
+        "<section id=\"robustness\">\n<h2>Robustness</h2>\n<p>Placement errors up to {} {} on every coordinate \
+         of every exit and attachment point, nominal cable lengths: the first-order {} platform rotation, its {} over \
+         the task grid (weight {}, bound {} rad).</p>\n<table>\n<thead><tr><th></th><th>initial</th><th>optimum</th>\
+         <th>unit</th></tr></thead>\n<tbody>\n",
+        s("placement_error"),
+        escape(r.unit.symbol()),
+        s("rotation"),
+        s("statistic"),
+        s("weight"),
+        s("max_rotation"),
+    );
+    for (key, label, unit) in [
+        ("rotation", "statistic over the grid (first order)", "rad"),
+        ("first_order", "at the worst grid point, first order", "rad"),
+        ("nonlinear", "there by the direct kinematics", "rad"),
+        ("ratio", "nonlinear / first order", "1"),
+    ] {
+        let _ = writeln!(
+            h,
+            "<tr><td>{label}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{unit}</td></tr>",
+            value(t.at(&format!("initial.{key}"))),
+            value(t.at(&format!("optimum.{key}"))),
+        );
+    }
+    h.push_str("</tbody>\n</table>\n</section>\n");
 }
 
 fn constraints(h: &mut String, r: &ReportView) {

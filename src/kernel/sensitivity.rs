@@ -16,6 +16,12 @@
 //! choices of |u_1 +- u_2 +- u_3|^2; J_r s = sum (s_i - s_j) r_k, so sigma_r is
 //! twice the largest |r_1 +- r_2 +- r_3|. The last two signs are folded in
 //! closed form by [`max_signed_sum_sq`].
+//!
+//! The tolerance indices come from the same fold: a placement error acts as
+//! the length error g_i = e_i.(da_i - db_i), |g_i| <= 2 E |e_i|_1, and both
+//! cables of a pair share e_k, so J_r W has the pair columns +-|e_k|_1 r_k:
+//! replacing rho_k by |l_k|_1 in sigma_r's vectors gives |J_r W|_(inf,2);
+//! |J_r|_F^2 = 2 sum |r_k|^2 is the fold's own sum of squares.
 
 use super::lanes::{Lane, V3};
 
@@ -71,6 +77,27 @@ pub(crate) struct KernelOut<T> {
     /// |pi_A| / (|d_12||d_34||d_56|) (eq. 7b), dimensionless, in [0, 1]: the
     /// clearance from quadric Sigma (0 where a cable has zero length)
     pub pi_a_ratio: T,
+    /// 2 |J_r W|_(inf,2), W = diag(|e_i|_1): the first-order worst rotation
+    /// per unit placement bound E of the tolerance model
+    /// ([`crate::pose::tolerance`]), rad per design unit (+inf where sigma_r
+    /// is; NaN unless asked for)
+    pub tolerance_worst: T,
+    /// sqrt(2/3) |J_r|_F: the first-order root-mean-square rotation per unit
+    /// E over uniform placements, rad per design unit (+inf where sigma_r
+    /// is; NaN unless asked for)
+    pub tolerance_rms: T,
+}
+
+/// |v|_1 = |v_x| + |v_y| + |v_z|.
+#[inline(always)]
+fn norm1<T: Lane>(v: V3<T>) -> T {
+    v.x.abs() + v.y.abs() + v.z.abs()
+}
+
+/// |v_1|^2 + |v_2|^2 + |v_3|^2.
+#[inline(always)]
+fn sum_sq<T: Lane>(v: &[V3<T>; 3]) -> T {
+    v[0].dot(v[0]) + v[1].dot(v[1]) + v[2].dot(v[2])
 }
 
 /// The clearances of [`KernelOut`] from |det L|, |pi_A~| (both times
@@ -183,12 +210,7 @@ fn lambdas<T: Lane>(l: &[V3<T>; 3]) -> ([V3<T>; 3], T) {
 
 #[inline(always)]
 fn sigma_r_from<T: Lane>(v: &[V3<T>; 3]) -> T {
-    max_signed_sum_sq(
-        v[0].dot(v[0]) + v[1].dot(v[1]) + v[2].dot(v[2]),
-        v[0].dot(v[1]),
-        v[0].dot(v[2]),
-        v[1].dot(v[2]),
-    )
+    max_signed_sum_sq(sum_sq(v), v[0].dot(v[1]), v[0].dot(v[2]), v[1].dot(v[2]))
 }
 
 /// sigma_p, sigma_r of a general design, unnormalised.
@@ -204,7 +226,7 @@ fn sigma_r_from<T: Lane>(v: &[V3<T>; 3]) -> T {
 /// with two 3 x 3 adjugates and no 6 x 6 algebra.
 #[inline(always)]
 pub(crate) fn general<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
-    general_with_columns(k, p).0
+    general_with_columns(k, p, false).0
 }
 
 /// J_p of one register of poses by pairs: for pair k the columns are
@@ -224,7 +246,11 @@ pub(crate) struct PairColumns<T> {
 /// [`general`] together with the columns of J_p (for tensions, eq. 2 with
 /// J = M^-T: tau = J_p^T f for a zero-moment wrench).
 #[inline(always)]
-pub(crate) fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
+pub(crate) fn general_with_columns<T: Lane>(
+    k: &KernelDesign,
+    p: V3<T>,
+    tolerance: bool,
+) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l); // adj(L) rows, det L
                                     // D~ = [d_k x l_k] and its adjugate
@@ -294,7 +320,23 @@ pub(crate) fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (Kern
     let sigma_p = root(best) * inv;
     let v = [adj_d[0].scale(rho[0]), adj_d[1].scale(rho[1]), adj_d[2].scale(rho[2])];
     // 2 / size: sigma_r per design unit
-    let sigma_r = p.x.splat_like(2.0 * k.inv_size) * root(sigma_r_from(&v)) * (dl_c * inv);
+    let to_unit = p.x.splat_like(2.0 * k.inv_size);
+    let sigma_r = to_unit * root(sigma_r_from(&v)) * (dl_c * inv);
+    let (tolerance_worst, tolerance_rms) = if tolerance {
+        // the columns of pair k weighted by |e_k|_1 = |l_k|_1 / rho_k
+        let w = [
+            adj_d[0].scale(norm1(l[0])),
+            adj_d[1].scale(norm1(l[1])),
+            adj_d[2].scale(norm1(l[2])),
+        ];
+        (
+            two * (to_unit * root(sigma_r_from(&w)) * (dl_c * inv)),
+            to_unit * root(sum_sq(&v) * p.x.splat_like(1.0 / 3.0)) * (dl_c * inv),
+        )
+    } else {
+        let nan = p.x.splat_like(f64::NAN);
+        (nan, nan)
+    };
     let inf = p.x.splat_like(f64::INFINITY);
     let zero = p.x.splat_like(0.0);
     let (det_m_sup, pi_a_ratio) = clearances(k, det_l, det_d, rho3, short);
@@ -305,6 +347,8 @@ pub(crate) fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (Kern
         constraint,
         det_m_sup,
         pi_a_ratio,
+        tolerance_worst: constraint.select_le(zero, inf, tolerance_worst),
+        tolerance_rms: constraint.select_le(zero, inf, tolerance_rms),
     };
     let columns = PairColumns {
         same: [u[0][0], u[1][0], u[2][0]],
@@ -319,12 +363,16 @@ pub(crate) fn general_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (Kern
 /// design (eqs. 15, 17, 18), unnormalised.
 #[inline(always)]
 pub(crate) fn midpoint<T: Lane>(k: &KernelDesign, p: V3<T>) -> KernelOut<T> {
-    midpoint_with_columns(k, p).0
+    midpoint_with_columns(k, p, false).0
 }
 
 /// [`midpoint`] together with the columns of J_p = M_sup^-T S / 2 (15a).
 #[inline(always)]
-pub(crate) fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (KernelOut<T>, PairColumns<T>) {
+pub(crate) fn midpoint_with_columns<T: Lane>(
+    k: &KernelDesign,
+    p: V3<T>,
+    tolerance: bool,
+) -> (KernelOut<T>, PairColumns<T>) {
     let (l, rho) = cables(k, &p);
     let (lam, det_l) = lambdas(&l);
     let h = [lam[0].scale(rho[0]), lam[1].scale(rho[1]), lam[2].scale(rho[2])];
@@ -346,6 +394,23 @@ pub(crate) fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (Ker
     let da = det_a.abs().max(p.x.splat_like(k.tol_constraint_pi_a / 8.0) * rho3);
     let (sigma_p, sigma_r) = roots_over(sigma_r_from(&h), dl, sigma_r_from(&v), da);
     let sigma_r = sigma_r * p.x.splat_like(k.inv_size); // per design unit
+    let (tolerance_worst, tolerance_rms) = if tolerance {
+        // the columns of pair k weighted by |e_k|_1 = |l_k|_1 / rho_k
+        let w = [
+            q[0].scale(norm1(l[0])),
+            q[1].scale(norm1(l[1])),
+            q[2].scale(norm1(l[2])),
+        ];
+        let third = p.x.splat_like(1.0 / 3.0);
+        let (worst, rms) = roots_over(sigma_r_from(&w), da, sum_sq(&v) * third, da);
+        (
+            worst * p.x.splat_like(2.0 * k.inv_size),
+            rms * p.x.splat_like(k.inv_size),
+        )
+    } else {
+        let nan = p.x.splat_like(f64::NAN);
+        (nan, nan)
+    };
     let short = rho[0].min(rho[1]).min(rho[2]) - p.x.splat_like(k.zero_length);
     let actuation = (det_l.abs() - p.x.splat_like(k.tol_actuation) * rho3).min(short);
     // pi_A = 8 det A' (Appendix)
@@ -360,6 +425,8 @@ pub(crate) fn midpoint_with_columns<T: Lane>(k: &KernelDesign, p: V3<T>) -> (Ker
         constraint,
         det_m_sup,
         pi_a_ratio,
+        tolerance_worst: constraint.select_le(zero, inf, tolerance_worst),
+        tolerance_rms: constraint.select_le(zero, inf, tolerance_rms),
     };
     let z = V3 {
         x: zero,

@@ -32,6 +32,8 @@ pub struct WorkspaceKernel {
     acceleration: [f64; 3],
     t_min: f64,
     t_max: f64,
+    /// also compute the tolerance indices (else they are NaN)
+    tolerance: bool,
 }
 
 /// One grid point's results. Margins are meaningless where `singular.any()`.
@@ -90,10 +92,14 @@ pub(crate) struct Columns<'a> {
     pub det_m_sup: &'a mut [f64],
     /// |pi_A| / (|d_12||d_34||d_56|)
     pub pi_a_ratio: &'a mut [f64],
+    /// 2 |J_r W|_(inf,2)
+    pub tolerance_worst: &'a mut [f64],
+    /// sqrt(2/3) |J_r|_F
+    pub tolerance_rms: &'a mut [f64],
 }
 
 /// How many columns [`Columns`] has (the kernel's outputs per point).
-const OUTPUTS: usize = 8;
+const OUTPUTS: usize = 10;
 
 impl<'a> Columns<'a> {
     /// The columns in kernel order (the order of [`WorkspaceKernel::lanes`]).
@@ -107,12 +113,14 @@ impl<'a> Columns<'a> {
             self.margin,
             self.det_m_sup,
             self.pi_a_ratio,
+            self.tolerance_worst,
+            self.tolerance_rms,
         ]
     }
 
     /// The first `mid` points' columns and the rest's.
     fn split_at(self, mid: usize) -> (Self, Self) {
-        let [a, b, c, d, e, f, g, h] = self.into_array().map(|col| col.split_at_mut(mid));
+        let [a, b, c, d, e, f, g, h, i, j] = self.into_array().map(|col| col.split_at_mut(mid));
         (
             Columns {
                 sigma_p: a.0,
@@ -123,6 +131,8 @@ impl<'a> Columns<'a> {
                 margin: f.0,
                 det_m_sup: g.0,
                 pi_a_ratio: h.0,
+                tolerance_worst: i.0,
+                tolerance_rms: j.0,
             },
             Columns {
                 sigma_p: a.1,
@@ -133,6 +143,8 @@ impl<'a> Columns<'a> {
                 margin: f.1,
                 det_m_sup: g.1,
                 pi_a_ratio: h.1,
+                tolerance_worst: i.1,
+                tolerance_rms: j.1,
             },
         )
     }
@@ -147,6 +159,8 @@ impl<'a> Columns<'a> {
             self.margin.len(),
             self.det_m_sup.len(),
             self.pi_a_ratio.len(),
+            self.tolerance_worst.len(),
+            self.tolerance_rms.len(),
         ];
         assert!(
             lens.iter().all(|&l| l == n),
@@ -166,7 +180,8 @@ impl ColumnBuffer {
     /// Room for `n` points.
     pub fn with_len(n: usize) -> Self {
         ColumnBuffer {
-            cols: std::array::from_fn(|_| vec![0.0; n]),
+            // the tolerance columns are NaN until a kernel writes them
+            cols: std::array::from_fn(|k| vec![if k < 8 { 0.0 } else { f64::NAN }; n]),
         }
     }
 
@@ -177,7 +192,7 @@ impl ColumnBuffer {
 
     /// The first `n` entries of every column, for the kernel to write.
     pub fn columns(&mut self, n: usize) -> Columns<'_> {
-        let [a, b, c, d, e, f, g, h] = &mut self.cols;
+        let [a, b, c, d, e, f, g, h, i, j] = &mut self.cols;
         Columns {
             sigma_p: &mut a[..n],
             sigma_r: &mut b[..n],
@@ -187,6 +202,8 @@ impl ColumnBuffer {
             margin: &mut f[..n],
             det_m_sup: &mut g[..n],
             pi_a_ratio: &mut h[..n],
+            tolerance_worst: &mut i[..n],
+            tolerance_rms: &mut j[..n],
         }
     }
 
@@ -207,6 +224,16 @@ impl ColumnBuffer {
             pi_a_ratio: c[7][i],
         }
     }
+
+    /// Point `i`'s tolerance indices: 2 |J_r W|_(inf,2), the first-order
+    /// worst rotation per unit placement bound E, and sqrt(2/3) |J_r|_F, the
+    /// RMS one over uniform placements (both rad per design unit, +inf where
+    /// sigma_r is). Written only by a kernel built
+    /// [`WorkspaceKernel::with_tolerance`]; NaN in a fresh buffer.
+    #[inline]
+    pub fn tolerance(&self, i: usize) -> (f64, f64) {
+        (self.cols[8][i], self.cols[9][i])
+    }
 }
 
 impl WorkspaceKernel {
@@ -225,6 +252,24 @@ impl WorkspaceKernel {
             acceleration: req.wrench.acceleration,
             t_min: req.limits.min,
             t_max: req.limits.max,
+            tolerance: false,
+        }
+    }
+
+    /// The same kernel computing the tolerance indices too (two more output
+    /// columns; without them the batch entry leaves those columns alone).
+    pub fn with_tolerance(mut self) -> Self {
+        self.tolerance = true;
+        self
+    }
+
+    /// How many of the [`OUTPUTS`] columns a batch writes.
+    #[inline(always)]
+    fn stored(&self) -> usize {
+        if self.tolerance {
+            OUTPUTS
+        } else {
+            OUTPUTS - 2
         }
     }
 
@@ -232,9 +277,9 @@ impl WorkspaceKernel {
     #[inline(always)]
     fn lanes<T: Lane>(&self, p: V3<T>) -> [T; OUTPUTS] {
         let (o, c) = if self.midpoint {
-            midpoint_with_columns(&self.consts, p)
+            midpoint_with_columns(&self.consts, p, self.tolerance)
         } else {
-            general_with_columns(&self.consts, p)
+            general_with_columns(&self.consts, p, self.tolerance)
         };
         let (sew, margin) = self.margins(&c, p.x);
         [
@@ -246,6 +291,8 @@ impl WorkspaceKernel {
             margin,
             o.det_m_sup,
             o.pi_a_ratio,
+            o.tolerance_worst,
+            o.tolerance_rms,
         ]
     }
 
@@ -405,7 +452,7 @@ impl BatchOp for PointsOp<'_> {
                 },
             };
             let r = self.kernel.lanes(p);
-            for (col, v) in o.iter_mut().zip(r) {
+            for (col, v) in o.iter_mut().zip(r).take(self.kernel.stored()) {
                 col[i] = v;
             }
         }
@@ -414,8 +461,8 @@ impl BatchOp for PointsOp<'_> {
 
 /// Store one register of every output at register index `r` of the heads.
 #[inline(always)]
-fn store_full<S: pulp::Simd>(heads: &mut [&mut [S::f64s]; OUTPUTS], r: usize, v: &[Lanes<S>; OUTPUTS]) {
-    for k in 0..OUTPUTS {
+fn store_full<S: pulp::Simd>(heads: &mut [&mut [S::f64s]; OUTPUTS], r: usize, v: &[Lanes<S>; OUTPUTS], count: usize) {
+    for k in 0..count {
         heads[k][r] = v[k].v;
     }
 }
@@ -425,7 +472,7 @@ impl pulp::WithSimd for PointsOp<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let [c0, c1, c2, c3, c4, c5, c6, c7] = self.out.into_array();
+        let [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9] = self.out.into_array();
         let (h0, t0) = S::as_mut_simd_f64s(c0);
         let (h1, t1) = S::as_mut_simd_f64s(c1);
         let (h2, t2) = S::as_mut_simd_f64s(c2);
@@ -434,9 +481,12 @@ impl pulp::WithSimd for PointsOp<'_> {
         let (h5, t5) = S::as_mut_simd_f64s(c5);
         let (h6, t6) = S::as_mut_simd_f64s(c6);
         let (h7, t7) = S::as_mut_simd_f64s(c7);
-        let mut heads = [h0, h1, h2, h3, h4, h5, h6, h7];
-        let tails = [t0, t1, t2, t3, t4, t5, t6, t7];
+        let (h8, t8) = S::as_mut_simd_f64s(c8);
+        let (h9, t9) = S::as_mut_simd_f64s(c9);
+        let mut heads = [h0, h1, h2, h3, h4, h5, h6, h7, h8, h9];
+        let tails = [t0, t1, t2, t3, t4, t5, t6, t7, t8, t9];
         let lanes = |v| Lanes { simd, v };
+        let count = self.kernel.stored();
         // the tail point (partial register), if any
         let tail = match self.input {
             Points::Row { xs, y, z } => {
@@ -444,7 +494,7 @@ impl pulp::WithSimd for PointsOp<'_> {
                 let (y, z) = (lanes(simd.splat_f64s(y)), lanes(simd.splat_f64s(z)));
                 for (r, &x) in xh.iter().enumerate() {
                     let v = self.kernel.lanes(V3 { x: lanes(x), y, z });
-                    store_full(&mut heads, r, &v);
+                    store_full(&mut heads, r, &v, count);
                 }
                 (!xt.is_empty()).then(|| V3 {
                     x: lanes(simd.partial_load_f64s(xt)),
@@ -463,7 +513,7 @@ impl pulp::WithSimd for PointsOp<'_> {
                         z: lanes(zh[r]),
                     };
                     let v = self.kernel.lanes(p);
-                    store_full(&mut heads, r, &v);
+                    store_full(&mut heads, r, &v, count);
                 }
                 (!xt.is_empty()).then(|| V3 {
                     x: lanes(simd.partial_load_f64s(xt)),
@@ -474,7 +524,7 @@ impl pulp::WithSimd for PointsOp<'_> {
         };
         if let Some(p) = tail {
             let v = self.kernel.lanes(p);
-            for (t, x) in tails.into_iter().zip(v) {
+            for (t, x) in tails.into_iter().zip(v).take(count) {
                 simd.partial_store_f64s(t, x.v);
             }
         }
@@ -503,8 +553,17 @@ mod tests {
     }
 
     /// Every field of a point, bit for bit (NaN included).
-    fn bits(p: &PointResult) -> ([u64; 6], SingularFlags) {
-        let f = [p.sigma_p, p.sigma_r, p.min_tension, p.margin, p.det_m_sup, p.pi_a_ratio];
+    fn bits((p, t): &(PointResult, (f64, f64))) -> ([u64; 8], SingularFlags) {
+        let f = [
+            p.sigma_p,
+            p.sigma_r,
+            p.min_tension,
+            p.margin,
+            p.det_m_sup,
+            p.pi_a_ratio,
+            t.0,
+            t.1,
+        ];
         (f.map(f64::to_bits), p.singular)
     }
 
@@ -525,7 +584,7 @@ mod tests {
         req.limits = TensionLimits { min: 0.5, max: 25.0 };
         req.wrench.payload = [0.0, 2.0];
         req.wrench.acceleration = [0.5, 0.4, 1.0];
-        let k = WorkspaceKernel::new(&d, &req);
+        let k = WorkspaceKernel::new(&d, &req).with_tolerance();
         let n = 2 * CHUNK + 37;
         let z_pi = d.a_star()[0].z;
         let xs: Vec<f64> = (0..n).map(|i| -0.9 + 1.8 * i as f64 / (n - 1) as f64).collect();
@@ -541,10 +600,10 @@ mod tests {
                     "the row as a list",
                 ),
             ];
-            let run = |exec: Exec, points: Points<'_>| -> Vec<PointResult> {
+            let run = |exec: Exec, points: Points<'_>| -> Vec<(PointResult, (f64, f64))> {
                 let mut buf = ColumnBuffer::with_len(points.len());
                 k.eval_batch(exec, points, buf.columns(points.len()));
-                (0..points.len()).map(|i| buf.point(i)).collect()
+                (0..points.len()).map(|i| (buf.point(i), buf.tolerance(i))).collect()
             };
             let portable = run(Exec::serial_at(SimdLevel::Portable), inputs[0].0);
             let slanted = Points::List(Positions::new(&xs, &ys, &zs));
@@ -570,7 +629,7 @@ mod tests {
                     .iter()
                     .zip(&slanted_parallel)
                     .all(|(a, b)| bits(a) == bits(b)));
-                for (a, b) in serial
+                for ((a, ta), (b, tb)) in serial
                     .iter()
                     .zip(&portable)
                     .chain(slanted_serial.iter().zip(&slanted_portable))
@@ -578,7 +637,10 @@ mod tests {
                     assert_eq!(a.singular, b.singular, "{level:?}");
                     let close = |u: f64, v: f64| u == v || (u - v).abs() <= 1e-9 * (1.0 + v.abs());
                     assert!(
-                        close(a.sigma_p, b.sigma_p) && close(a.sigma_r, b.sigma_r),
+                        close(a.sigma_p, b.sigma_p)
+                            && close(a.sigma_r, b.sigma_r)
+                            && close(ta.0, tb.0)
+                            && close(ta.1, tb.1),
                         "{level:?} {a:?} {b:?}"
                     );
                     if !a.singular.any() {
@@ -595,9 +657,58 @@ mod tests {
             let singular = portable
                 .iter()
                 .chain(&slanted_portable)
-                .filter(|p| p.singular.any())
+                .filter(|(p, _)| p.singular.any())
                 .count();
             assert!(singular > 0 && singular < 2 * n, "{singular} singular points");
+        }
+    }
+
+    /// The tolerance indices against the reference path: 2 |J_r W|_(inf,2)
+    /// by the tolerance module's own sign enumeration over the full J_r, and
+    /// sqrt(2/3) |J_r|_F from J_r's entries, on a midpoint and a general
+    /// design, at every SIMD level; +inf exactly where sigma_r is.
+    #[test]
+    fn tolerance_indices_match_reference_path() {
+        for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
+            let d = reference_design(offset);
+            let k = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(&d)).with_tolerance();
+            let z_pi = d.a_star()[0].z;
+            let xs: Vec<f64> = (0..29).map(|i| -0.7 + 0.05 * i as f64).collect();
+            let mut checked = 0;
+            for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
+                for (y, z) in [(0.1, -0.3), (-0.25, -0.9), (0.0, z_pi)] {
+                    let mut buf = ColumnBuffer::with_len(xs.len());
+                    let row = Points::Row { xs: &xs, y, z };
+                    k.eval_batch(Exec::serial_at(level), row, buf.columns(xs.len()));
+                    // without the tolerance indices: the same points, and
+                    // the tolerance columns left as they were
+                    let mut plain = ColumnBuffer::with_len(xs.len());
+                    let bare = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(&d));
+                    bare.eval_batch(Exec::serial_at(level), row, plain.columns(xs.len()));
+                    for (i, &x) in xs.iter().enumerate() {
+                        assert_eq!(format!("{:?}", plain.point(i)), format!("{:?}", buf.point(i)));
+                        assert!(plain.tolerance(i).0.is_nan() && plain.tolerance(i).1.is_nan());
+                        let p = Vec3::new(x, y, z);
+                        let got = buf.point(i);
+                        let (worst, rms_got) = buf.tolerance(i);
+                        assert_eq!(worst.is_infinite(), got.sigma_r.is_infinite());
+                        assert_eq!(rms_got.is_infinite(), got.sigma_r.is_infinite());
+                        let Ok(first) = crate::pose::tolerance::first_order(&d, &p, 1.0) else {
+                            continue;
+                        };
+                        let jr = evaluate(&d, &p).jacobian.j_r.unwrap();
+                        let rms = (2.0f64 / 3.0).sqrt() * jr.norm();
+                        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b;
+                        assert!(close(worst, first.rotation_sensitivity), "{worst} {first:?}");
+                        assert!(close(rms_got, rms), "{rms_got} {rms}");
+                        // between the bounds of |J_r W| by sigma_r: 1 <= |e|_1 <= sqrt 3
+                        assert!(worst >= 2.0 * got.sigma_r * (1.0 - 1e-12));
+                        assert!(worst <= 2.0 * 3f64.sqrt() * got.sigma_r * (1.0 + 1e-12));
+                        checked += 1;
+                    }
+                }
+            }
+            assert!(checked > 150, "{checked}");
         }
     }
 

@@ -7,7 +7,9 @@
 //! set, the wrench-feasibility margin (>= min_tension_margin, N); without,
 //! the smallest tension (all cables taut: > 0, and >= min_tension_margin when
 //! that is positive). Every exit point must lie inside the installation space
-//! when one is given; every parameter within its bounds.
+//! when one is given; every parameter within its bounds; and, with a
+//! `robustness` section's `max_rotation`, the statistic of the
+//! placement-tolerance rotation at or below it.
 
 use serde::Serialize;
 
@@ -48,6 +50,9 @@ pub struct ConstraintsReport {
     pub installation_space: Option<ConstraintRow>,
     /// largest distance of a free parameter outside its bounds
     pub parameter_bounds: ConstraintRow,
+    /// the robustness statistic of the placement-tolerance rotation (null
+    /// without a `robustness.max_rotation`)
+    pub robustness: Option<ConstraintRow>,
 }
 
 impl ConstraintsReport {
@@ -60,6 +65,7 @@ impl ConstraintsReport {
             ("min_tension_margin", Some(&self.min_tension_margin)),
             ("installation_space", self.installation_space.as_ref()),
             ("parameter_bounds", Some(&self.parameter_bounds)),
+            ("robustness", self.robustness.as_ref()),
         ]
         .into_iter()
         .filter(|(_, r)| r.is_some_and(|r| !r.holds))
@@ -97,6 +103,8 @@ pub struct Holds {
     pub min_tension_margin: bool,
     /// every exit point inside the installation space (true without one)
     pub installation_space: bool,
+    /// the robustness statistic at or below max_rotation (true without one)
+    pub robustness: bool,
 }
 
 impl Holds {
@@ -116,6 +124,10 @@ impl Holds {
                 explicit,
             ),
             installation_space: installation_excess.is_none_or(|e| e <= 0.0),
+            robustness: match (t.tolerance_rotation, c.tolerance.and_then(|t| t.max_rotation)) {
+                (Some(v), Some(bound)) => v <= bound,
+                _ => true,
+            },
         }
     }
 
@@ -126,6 +138,7 @@ impl Holds {
             && self.min_pi_a_ratio
             && self.min_tension_margin
             && self.installation_space
+            && self.robustness
     }
 }
 
@@ -219,5 +232,26 @@ pub fn report(
             "parameter units".into(),
             bounds_excess <= 0.0,
         ),
+        robustness: c.tolerance.and_then(|tc| {
+            let bound = tc.max_rotation?;
+            Some(row(
+                format!(
+                    "the {} over the task grid of the first-order {} platform rotation under placement errors up \
+                     to {} {} (nominal cable lengths)",
+                    tc.statistic.name(),
+                    match tc.measure {
+                        crate::workspace::evaluator::ToleranceMeasure::WorstCase => "worst-case",
+                        crate::workspace::evaluator::ToleranceMeasure::Rms => "root-mean-square",
+                    },
+                    crate::spec::fmt_num(tc.placement),
+                    unit.symbol()
+                ),
+                t.tolerance_rotation,
+                bound,
+                "<=",
+                "rad".into(),
+                holds.robustness,
+            ))
+        }),
     }
 }

@@ -19,8 +19,8 @@ use crate::optimise::objective::{Evaluation, Objective};
 use crate::optimise::solvers::{SolverSettings, CONVERGED};
 use crate::optimise::{optimise, Outcome};
 use crate::report::optimise::{
-    ClarabelCheck, FreeParameter, NamedValues, ObjectiveReport, ObjectiveTerms, OptimiseReport, SpecInfo, ToolInfo,
-    SCHEMA_VERSION,
+    ClarabelCheck, FreeParameter, NamedValues, ObjectiveReport, ObjectiveTerms, OptimiseReport, RobustnessReport,
+    SpecInfo, ToolInfo, SCHEMA_VERSION,
 };
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
 use crate::spec::optimise::OptimiseSpec;
@@ -226,6 +226,35 @@ fn constraints_of(objective: &Objective, e: &Evaluation, bounds_excess: f64) -> 
     )
 }
 
+/// The robustness section of the report: both designs' statistics, each
+/// checked nonlinearly at its worst grid point (seeded by the spec's seed).
+pub fn robustness_of(
+    spec: &OptimiseSpec,
+    objective: &Objective,
+    outcome: &Outcome,
+    design: &Design,
+    initial: &Design,
+) -> Option<RobustnessReport> {
+    let settings = spec.robustness.clone()?;
+    let t = objective.criteria().tolerance?;
+    let check = |d: &Design, e: &Evaluation| {
+        crate::workspace::robustness::check(
+            d,
+            objective.requirement(),
+            objective.grid(),
+            &t,
+            e.task.tolerance_rotation.unwrap_or(f64::INFINITY),
+            crate::defaults::ROBUSTNESS_CHECK_SAMPLES,
+            spec.optimiser.seed,
+        )
+    };
+    Some(RobustnessReport {
+        settings,
+        optimum: check(design, &outcome.best_evaluation),
+        initial: check(initial, &outcome.initial_evaluation),
+    })
+}
+
 #[allow(clippy::too_many_arguments)]
 fn assemble(
     spec: &OptimiseSpec,
@@ -316,6 +345,7 @@ fn assemble(
         constraints,
         initial_constraints: constraints_of(objective, &outcome.initial_evaluation, 0.0),
         clarabel_check: clarabel,
+        robustness: robustness_of(spec, objective, outcome, design, initial),
         best_start: outcome.best_start,
         trace: outcome.starts.clone(),
         units: WorkspaceUnits::for_unit(spec.unit),

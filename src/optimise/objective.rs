@@ -2,10 +2,12 @@
 //! constraints, shared by `cspr optimise` and the exploration commands.
 //!
 //! cost = J + PENALTY_WEIGHT x V, where
-//! - J = (w_r S_r / s_r + w_p S_p / s_p) / (w_r + w_p), S the chosen statistic
-//!   of sigma_r and sigma_p over ALL task grid points and s its value at the
-//!   initial design (so J = 1 there): the two indices have different units
-//!   and are never added raw;
+//! - J = (w_r S_r / s_r + w_p S_p / s_p + w_t S_t / s_t) / (w_r + w_p + w_t),
+//!   S the chosen statistic of sigma_r and sigma_p over ALL task grid points
+//!   and s its value at the initial design (so J = 1 there): the two indices
+//!   have different units and are never added raw. S_t, with the spec's
+//!   `robustness` section, is its statistic of the placement-tolerance
+//!   rotation (rad) and w_t its weight (else 0);
 //! - V >= 0 the constraint violation, dimensionless and graded (0 exactly
 //!   when every constraint holds), see [`Violation`].
 //!
@@ -25,7 +27,9 @@ use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
-use crate::workspace::evaluator::{FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch};
+use crate::workspace::evaluator::{
+    FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch, ToleranceCriterion,
+};
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::requirement::Requirement;
@@ -44,6 +48,12 @@ pub struct Scales {
     /// how s_r was found: as `sigma_p_source`, the fallback being
     /// `"fallback: 1 / largest |b_i|"`
     pub sigma_r_source: &'static str,
+    /// s_t: the robustness statistic at the initial design, rad (null
+    /// without a `robustness` section)
+    pub tolerance_rotation: Option<f64>,
+    /// how s_t was found: as `sigma_p_source`, the fallback being
+    /// `"fallback: 2 E s_r"` (null without a `robustness` section)
+    pub tolerance_rotation_source: Option<&'static str>,
 }
 
 /// The constraint violation of one design, term by term (all dimensionless,
@@ -63,12 +73,20 @@ pub struct Violation {
     /// how far the farthest exit point is outside the installation space
     /// shrunk by the back-off, in design sizes
     pub installation_space: f64,
+    /// max(0, S_t (1 + back-off) / max_rotation - 1): the robustness
+    /// statistic's relative excess over its bound (0 without one)
+    pub robustness: f64,
 }
 
 impl Violation {
     /// The sum of the terms.
     pub fn total(&self) -> f64 {
-        self.singular + self.det_m_sup + self.pi_a_ratio + self.tension_margin + self.installation_space
+        self.singular
+            + self.det_m_sup
+            + self.pi_a_ratio
+            + self.tension_margin
+            + self.installation_space
+            + self.robustness
     }
 }
 
@@ -83,6 +101,8 @@ pub struct Evaluation {
     pub sigma_r_ratio: f64,
     /// S_p / s_p
     pub sigma_p_ratio: f64,
+    /// S_t / s_t (None without a `robustness` section)
+    pub tolerance_ratio: Option<f64>,
     /// V, by term
     pub violation: Violation,
     /// the task grid's numbers
@@ -98,7 +118,8 @@ pub struct Evaluation {
 /// the other (the epsilon-constraint method of Pareto fronts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Goal {
-    /// J = (w_r S_r / s_r + w_p S_p / s_p) / (w_r + w_p), the spec's weights
+    /// J = (w_r S_r / s_r + w_p S_p / s_p + w_t S_t / s_t) / (w_r + w_p +
+    /// w_t), the spec's weights
     Weighted,
     /// J = S_r / s_r, with S_p / s_p <= the bound as one more constraint
     /// (infinite: no bound)
@@ -110,7 +131,7 @@ pub enum Goal {
 impl Goal {
     /// J of the index ratios, and how far the bounded ratio is over its bound
     /// (relative, >= 0; aimed [`CONSTRAINT_BACKOFF`] inside it).
-    fn terms(&self, weights: [f64; 2], sigma_r_ratio: f64, sigma_p_ratio: f64) -> (f64, f64, bool) {
+    fn terms(&self, weights: [f64; 3], sigma_r_ratio: f64, sigma_p_ratio: f64, t_ratio: f64) -> (f64, f64, bool) {
         let over = |ratio: f64, bound: f64| {
             if bound.is_finite() {
                 ((ratio * (1.0 + CONSTRAINT_BACKOFF) / bound) - 1.0).max(0.0)
@@ -120,8 +141,13 @@ impl Goal {
         };
         match *self {
             Goal::Weighted => {
-                let [wr, wp] = weights;
-                ((wr * sigma_r_ratio + wp * sigma_p_ratio) / (wr + wp), 0.0, true)
+                let [wr, wp, wt] = weights;
+                let t = if wt > 0.0 { wt * t_ratio } else { 0.0 };
+                (
+                    (wr * sigma_r_ratio + wp * sigma_p_ratio + t) / (wr + wp + wt),
+                    0.0,
+                    true,
+                )
             }
             Goal::RotationWithPositionBound(b) => (sigma_r_ratio, over(sigma_p_ratio, b), sigma_p_ratio <= b),
             Goal::PositionWithRotationBound(b) => (sigma_p_ratio, over(sigma_r_ratio, b), sigma_r_ratio <= b),
@@ -138,7 +164,8 @@ pub struct Objective {
     /// `criteria` with every bound moved inside by [`CONSTRAINT_BACKOFF`]:
     /// what the penalty measures against
     aim: TaskCriteria,
-    weights: [f64; 2],
+    /// w_r, w_p, w_t
+    weights: [f64; 3],
     goal: Goal,
     scales: Scales,
     installation: Option<(Vec3, Vec3)>,
@@ -174,7 +201,7 @@ impl Objective {
         let grid = Grid::from(checked.workspace);
         let task = TaskGrid::new(grid);
         let statistic = spec.objective.statistic;
-        let kernel = WorkspaceKernel::new(&initial, &requirement);
+        let kernel = WorkspaceKernel::new(&initial, &requirement).with_tolerance();
         let (sp, sr) = task.index_statistics(&kernel, statistic);
         let platform = initial.b().iter().map(|b| b.norm()).fold(0.0, f64::max);
         let source = |s: &Option<FiniteStatistic>, fallback| match s {
@@ -182,12 +209,28 @@ impl Objective {
             Some(_) => "initial design, finite points",
             None => fallback,
         };
+        let sigma_r_scale = sr.map_or(1.0 / platform, |s| s.value);
+        // the robustness criterion, capped like the indices once its scale is known
+        let tolerance = spec.robustness.as_ref().map(|r| ToleranceCriterion {
+            placement: r.placement_error,
+            measure: r.rotation,
+            statistic: r.statistic,
+            cap: f64::INFINITY,
+            max_rotation: r.max_rotation,
+        });
+        let st = tolerance.map(|t| (task.tolerance_statistic(&kernel, &t), 2.0 * t.placement * sigma_r_scale));
         let scales = Scales {
             sigma_p: sp.map_or(1.0, |s| s.value),
-            sigma_r: sr.map_or(1.0 / platform, |s| s.value),
+            sigma_r: sigma_r_scale,
             sigma_p_source: source(&sp, "fallback: 1"),
             sigma_r_source: source(&sr, "fallback: 1 / largest |b_i|"),
+            tolerance_rotation: st.map(|(s, fallback)| s.map_or(fallback, |s| s.value)),
+            tolerance_rotation_source: st.map(|(s, _)| source(&s, "fallback: 2 E s_r")),
         };
+        let tolerance = tolerance.map(|t| ToleranceCriterion {
+            cap: SIGMA_CAP * scales.tolerance_rotation.unwrap_or(1.0),
+            ..t
+        });
         let c = &spec.constraints;
         let criteria = TaskCriteria {
             statistic,
@@ -197,6 +240,7 @@ impl Objective {
             min_pi_a_ratio: c.min_pi_a_ratio,
             min_margin: c.min_tension_margin,
             margin_scale: initial.weight(),
+            tolerance,
         };
         let aim = TaskCriteria {
             min_det_m_sup: criteria.min_det_m_sup * (1.0 + CONSTRAINT_BACKOFF),
@@ -215,8 +259,9 @@ impl Objective {
             // only their ratio matters: scaled to at most 1, so that no finite
             // weight can overflow the objective
             weights: {
-                let most = w.sigma_r.max(w.sigma_p);
-                [w.sigma_r / most, w.sigma_p / most]
+                let wt = spec.robustness.as_ref().map_or(0.0, |r| r.weight);
+                let most = w.sigma_r.max(w.sigma_p).max(wt);
+                [w.sigma_r / most, w.sigma_p / most, wt / most]
             },
             goal: Goal::Weighted,
             scales,
@@ -306,7 +351,10 @@ impl Objective {
             // anyway, it is as bad as a design singular everywhere
             Err(_) => return self.invalid(),
         };
-        let kernel = WorkspaceKernel::new(&design, &self.requirement);
+        let mut kernel = WorkspaceKernel::new(&design, &self.requirement);
+        if self.criteria.tolerance.is_some() {
+            kernel = kernel.with_tolerance();
+        }
         let cell = self.scratch.get_or(|| RefCell::new(self.task.scratch()));
         let mut scratch = cell.borrow_mut();
         let task = match self.tension_solver {
@@ -347,7 +395,23 @@ impl Objective {
     fn assemble(&self, task: TaskMetrics, excess: Option<f64>, size: f64) -> Evaluation {
         let sigma_r_ratio = task.sigma_r / self.scales.sigma_r;
         let sigma_p_ratio = task.sigma_p / self.scales.sigma_p;
-        let (objective, over_bound, within_bound) = self.goal.terms(self.weights, sigma_r_ratio, sigma_p_ratio);
+        let tolerance_ratio = task
+            .tolerance_rotation
+            .zip(self.scales.tolerance_rotation)
+            .map(|(t, s)| t / s);
+        let (objective, over_bound, within_bound) = self.goal.terms(
+            self.weights,
+            sigma_r_ratio,
+            sigma_p_ratio,
+            tolerance_ratio.unwrap_or(0.0),
+        );
+        let robustness = match (
+            task.tolerance_rotation,
+            self.criteria.tolerance.and_then(|t| t.max_rotation),
+        ) {
+            (Some(t), Some(bound)) => (t * (1.0 + CONSTRAINT_BACKOFF) / bound - 1.0).max(0.0),
+            _ => 0.0,
+        };
         let c = &self.aim;
         let n = task.points as f64;
         let shortfall = |min: f64, bound: f64, sum: f64| {
@@ -368,6 +432,7 @@ impl Objective {
             pi_a_ratio: shortfall(task.min_pi_a_ratio, c.min_pi_a_ratio, task.pi_shortfall),
             tension_margin: margin_worst + task.margin_shortfall / n,
             installation_space: excess.map_or(0.0, |e| (e / size + CONSTRAINT_BACKOFF).max(0.0)),
+            robustness,
         };
         let feasible = within_bound
             && crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
@@ -376,6 +441,7 @@ impl Objective {
             objective,
             sigma_r_ratio,
             sigma_p_ratio,
+            tolerance_ratio,
             violation,
             task,
             installation_excess: excess,
@@ -399,6 +465,7 @@ impl Objective {
             det_shortfall: self.task.len() as f64,
             pi_shortfall: self.task.len() as f64,
             margin_shortfall: 0.0,
+            tolerance_rotation: self.criteria.tolerance.map(|t| t.cap),
         };
         self.assemble(task, None, 1.0)
     }
@@ -483,6 +550,39 @@ mod tests {
         let radial = at(&o, [1700.0, 150.0, 90.0]);
         assert_eq!(radial.task.singular, radial.task.points);
         assert!(!radial.feasible && radial.violation.singular == 1.0);
+    }
+
+    /// The robustness term: J = 1 at the initial design with it weighted
+    /// alone (both index weights 0), its ratio there 1 and its scale the
+    /// initial statistic; its bound graded: the tighter, the larger the
+    /// penalty, none once the bound is met; the worst-case rotation is at
+    /// least twice sigma_r's statistic times E and at most 2 sqrt(3) times.
+    #[test]
+    fn robustness_term_and_bound() {
+        let o = objective(
+            r#", "objective": {"statistic": "max", "weights": {"sigma_r": 0, "sigma_p": 0}},
+               "robustness": {"placement_error": 0.5, "weight": 2.0}"#,
+        );
+        let e = at(&o, [1700.0, 150.0, 0.0]);
+        assert_eq!((e.objective, e.tolerance_ratio), (1.0, Some(1.0)));
+        let (t, sr) = (o.scales().tolerance_rotation.unwrap(), o.scales().sigma_r);
+        assert_eq!(o.scales().tolerance_rotation_source, Some("initial design, all points"));
+        assert!(t >= 2.0 * 0.5 * sr && t <= 2.0 * 3f64.sqrt() * 0.5 * sr, "{t} {sr}");
+        let other = at(&o, [1300.0, 150.0, 0.0]);
+        assert_eq!(other.objective, other.tolerance_ratio.unwrap());
+        let mut last = 0.0;
+        for fraction in [1.01, 0.99, 0.9, 0.7] {
+            let o = objective(&format!(
+                r#", "robustness": {{"placement_error": 0.5, "max_rotation": {}}}"#,
+                fraction * t
+            ));
+            let e = at(&o, [1700.0, 150.0, 0.0]);
+            assert_eq!(e.feasible, fraction > 1.0, "{fraction}");
+            assert!(e.violation.robustness >= last, "{fraction}: {e:?}");
+            assert_eq!(e.objective, 1.0, "a bound alone leaves J as it was");
+            last = e.violation.robustness;
+        }
+        assert!(last > 0.4, "{last}");
     }
 
     /// The installation space: the farther an exit point is outside, the

@@ -9,9 +9,10 @@ use crate::optimise::constraints::ConstraintsReport;
 use crate::optimise::objective::{Evaluation, Scales, Violation};
 use crate::optimise::solvers::{SolverSettings, StartRecord};
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
-use crate::spec::optimise::{TensionSolverSpec, WeightsSpec};
+use crate::spec::optimise::{RobustnessSpec, TensionSolverSpec, WeightsSpec};
 use crate::spec::{DesignSpec, Unit};
 use crate::workspace::evaluator::Statistic;
+use crate::workspace::robustness::RobustnessCheck;
 
 /// Version of the report format, bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -77,6 +78,10 @@ pub struct OptimiseReport {
     pub initial_constraints: ConstraintsReport,
     /// the optimum's tension margins recomputed by the Clarabel LP
     pub clarabel_check: ClarabelCheck,
+    /// the placement-tolerance rotation of both designs, first order and
+    /// checked nonlinearly at the worst grid point (null without a
+    /// `robustness` section)
+    pub robustness: Option<RobustnessReport>,
     /// the start whose result was taken
     pub best_start: usize,
     /// every start: where it began and ended, and its best cost after each iteration
@@ -184,9 +189,10 @@ pub struct ObjectiveReport {
 pub struct ObjectiveTerms {
     /// what the solvers minimise: objective + penalty_weight x violation
     pub cost: f64,
-    /// (w_r sigma_r_ratio + w_p sigma_p_ratio) / (w_r + w_p): 1 at the
-    /// initial design where its indices are finite at every grid point (the
-    /// scales' sources say "all points"), more where it is singular somewhere
+    /// (w_r sigma_r_ratio + w_p sigma_p_ratio + w_t tolerance_rotation_ratio)
+    /// / (w_r + w_p + w_t): 1 at the initial design where its indices are
+    /// finite at every grid point (the scales' sources say "all points"),
+    /// more where it is singular somewhere
     pub objective: f64,
     /// the statistic of sigma_r over all grid points, rad per unit (capped
     /// at SIGMA_CAP scales where infinite)
@@ -197,6 +203,11 @@ pub struct ObjectiveTerms {
     pub sigma_r_ratio: f64,
     /// sigma_p / its scale
     pub sigma_p_ratio: f64,
+    /// the `robustness` statistic of the first-order placement-tolerance
+    /// rotation over all grid points, rad (null without the section)
+    pub tolerance_rotation: Option<f64>,
+    /// tolerance_rotation / its scale
+    pub tolerance_rotation_ratio: Option<f64>,
     /// the constraint violation by term
     pub violation: Violation,
 }
@@ -211,9 +222,22 @@ impl ObjectiveTerms {
             sigma_p: e.task.sigma_p,
             sigma_r_ratio: e.sigma_r_ratio,
             sigma_p_ratio: e.sigma_p_ratio,
+            tolerance_rotation: e.task.tolerance_rotation,
+            tolerance_rotation_ratio: e.tolerance_ratio,
             violation: e.violation,
         }
     }
+}
+
+/// The `robustness` section's rotation at both designs.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct RobustnessReport {
+    /// the spec's section, defaults filled in
+    pub settings: RobustnessSpec,
+    /// at the optimum
+    pub optimum: RobustnessCheck,
+    /// at the initial design
+    pub initial: RobustnessCheck,
 }
 
 /// The optimum's tension margins by the Clarabel LP over the task grid.

@@ -82,7 +82,9 @@ pub struct SweepPointReport {
     /// the swept parameters' values (every other parameter is at its
     /// initial value, `initial_parameters`)
     pub parameters: NamedValues,
-    /// J = (w_r sigma_r_ratio + w_p sigma_p_ratio) / (w_r + w_p)
+    /// J = (w_r sigma_r_ratio + w_p sigma_p_ratio + w_t tolerance_rotation
+    /// / scales.tolerance_rotation) / (w_r + w_p + w_t), w_t the
+    /// `robustness` weight (0 without the section)
     pub objective: f64,
     /// the statistic of sigma_r over all task grid points (each capped at
     /// SIGMA_CAP x its scale, reached only at singular points), rad/unit
@@ -93,6 +95,9 @@ pub struct SweepPointReport {
     pub sigma_r_ratio: f64,
     /// sigma_p / scales.sigma_p
     pub sigma_p_ratio: f64,
+    /// the `robustness` statistic of the first-order placement-tolerance
+    /// rotation over all task grid points, rad (null without the section)
+    pub tolerance_rotation: Option<f64>,
     /// smallest tension margin over the non-singular grid points, N (null
     /// when every point is singular)
     pub min_tension_margin: Option<f64>,
@@ -136,6 +141,7 @@ impl SweepPointReport {
             sigma_p: t.sigma_p,
             sigma_r_ratio: e.sigma_r_ratio,
             sigma_p_ratio: e.sigma_p_ratio,
+            tolerance_rotation: e.task.tolerance_rotation,
             min_tension_margin: (t.points > t.singular && t.min_margin.is_finite()).then_some(t.min_margin),
             min_det_m_sup: t.min_det_m_sup,
             min_pi_a_ratio: t.min_pi_a_ratio,

@@ -19,8 +19,9 @@ use super::{
 };
 use crate::defaults::{
     MAX_OPTIMISER_ITERATIONS, MAX_OPTIMISER_PARTICLES, MAX_OPTIMISER_STARTS, MAX_TASK_GRID_POINTS, MIN_PAIR_RATIO,
+    MIN_ROTATION_BOUND,
 };
-use crate::workspace::evaluator::Statistic;
+use crate::workspace::evaluator::{Statistic, ToleranceMeasure};
 use crate::workspace::requirement::Requirement;
 
 /// One family parameter: a number (fixed) or `{"min", "max", "init"}` (free,
@@ -283,6 +284,43 @@ fn one() -> f64 {
     1.0
 }
 
+/// `"robustness"`: the platform rotation that fabrication errors cause at
+/// the nominal cable lengths (the first-order tolerance model of
+/// `cspr tolerance`), as a term of J, a constraint, or both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessSpec {
+    /// E: every coordinate of every exit point a_i and attachment point b_i
+    /// may be off by up to this, design unit (> 0, at most a tenth of the
+    /// smallest segment half-length the family allows)
+    pub placement_error: f64,
+    /// per pose, over the placements: `worst-case` (the first-order worst
+    /// rotation 2 E |J_r W|_(inf,2), W = diag(|e_i|_1); default) or `rms`
+    /// (the first-order root mean square over uniform placements,
+    /// E sqrt(2/3) |J_r|_F)
+    #[serde(default = "default_measure")]
+    pub rotation: ToleranceMeasure,
+    /// over all task grid points: `mean`, `p95` or `max` (default max)
+    #[serde(default = "max_statistic")]
+    pub statistic: Statistic,
+    /// weight of the term (its statistic over its value at the initial
+    /// design) in J beside `objective.weights` (>= 0; default 0: a
+    /// constraint only)
+    #[serde(default)]
+    pub weight: f64,
+    /// the statistic must stay at or below this, rad (optional; 1e-9 to pi)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rotation: Option<f64>,
+}
+
+fn default_measure() -> ToleranceMeasure {
+    ToleranceMeasure::WorstCase
+}
+
+fn max_statistic() -> Statistic {
+    Statistic::Max
+}
+
 /// How tension margins are computed during the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -433,6 +471,9 @@ pub struct OptimiseSpec {
     /// How the search runs (optional).
     #[serde(default)]
     pub optimiser: OptimiserSpec,
+    /// Fabrication tolerance in the objective (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessSpec>,
 }
 
 /// An optimisation spec checked by [`OptimiseSpec::validate`]: the values of
@@ -462,6 +503,7 @@ const OBJECT_SECTIONS: &[&str] = &[
     "objective.weights",
     "constraints",
     "optimiser",
+    "robustness",
 ];
 
 impl OptimiseSpec {
@@ -568,11 +610,15 @@ impl OptimiseSpec {
                 ));
             }
         }
-        if w.sigma_r + w.sigma_p <= 0.0 {
+        if let Some(r) = &self.robustness {
+            self.validate_robustness(r, origin)?;
+        }
+        let robust_weight = self.robustness.as_ref().map_or(0.0, |r| r.weight);
+        if w.sigma_r + w.sigma_p <= 0.0 && robust_weight <= 0.0 {
             return Err(SpecError::invalid(
                 origin,
                 "objective.weights",
-                "both weights are 0: give sigma_r or sigma_p a weight > 0",
+                "both weights are 0: give sigma_r or sigma_p (or robustness.weight) a weight > 0",
             ));
         }
         let c = &self.constraints;
@@ -643,6 +689,70 @@ impl OptimiseSpec {
             requirement: shared.requirement,
             installation_space,
         })
+    }
+
+    fn validate_robustness(&self, r: &RobustnessSpec, origin: &str) -> Result<(), SpecError> {
+        let u = self.unit;
+        let e = r.placement_error;
+        if !(e.is_finite() && e > 0.0) {
+            return Err(SpecError::invalid(
+                origin,
+                "robustness.placement_error",
+                format!("{} {u}: expected a placement error > 0", fmt_num(e)),
+            ));
+        }
+        // the first-order model holds for errors small against the segments
+        // (the platform's size): its relative error grows like E / size
+        let smallest = self
+            .family
+            .parameters()
+            .iter()
+            .filter(|(n, _)| param_range(n).segment)
+            .map(|(_, p)| p.lowest())
+            .fold(f64::INFINITY, f64::min);
+        let ratio = crate::defaults::MAX_ROBUST_PLACEMENT_RATIO;
+        if smallest.is_finite() && e > ratio * smallest {
+            return Err(SpecError::invalid(
+                origin,
+                "robustness.placement_error",
+                format!(
+                    "{} {u} is not small against the platform: the family allows segment half-lengths down to \
+                     {} {u}, and the first-order tolerance model needs errors of at most {ratio} of that ({} {u})",
+                    fmt_num(e),
+                    fmt_num(smallest),
+                    fmt_num(ratio * smallest)
+                ),
+            ));
+        }
+        if !(r.weight.is_finite() && r.weight >= 0.0) {
+            return Err(SpecError::invalid(
+                origin,
+                "robustness.weight",
+                format!("{}: expected a finite weight >= 0", fmt_num(r.weight)),
+            ));
+        }
+        match r.max_rotation {
+            Some(m) if !(m.is_finite() && (MIN_ROTATION_BOUND..=std::f64::consts::PI).contains(&m)) => {
+                return Err(SpecError::invalid(
+                    origin,
+                    "robustness.max_rotation",
+                    format!(
+                        "{} rad: expected a rotation angle from {MIN_ROTATION_BOUND:e} to pi rad",
+                        fmt_num(m)
+                    ),
+                ))
+            }
+            None if r.weight == 0.0 => {
+                return Err(SpecError::invalid(
+                    origin,
+                    "robustness",
+                    "has neither a weight > 0 nor a max_rotation, so it would change nothing: give \"weight\" (a term \
+                     of the objective), \"max_rotation\" (rad, a constraint) or both",
+                ))
+            }
+            _ => {}
+        }
+        Ok(())
     }
 
     fn validate_family(&self, origin: &str) -> Result<(), SpecError> {

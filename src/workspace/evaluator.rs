@@ -42,6 +42,54 @@ impl Statistic {
     }
 }
 
+/// The per-pose rotation of the tolerance model ([`crate::pose::tolerance`],
+/// first order) under placement errors of every coordinate of every a_i and
+/// b_i up to E.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum ToleranceMeasure {
+    /// the worst placement: 2 E |J_r W|_(inf,2), W = diag(|e_i|_1)
+    WorstCase,
+    /// the root mean square over uniform placements: E sqrt(2/3) |J_r|_F
+    Rms,
+}
+
+impl ToleranceMeasure {
+    /// The name used in specs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ToleranceMeasure::WorstCase => "worst-case",
+            ToleranceMeasure::Rms => "rms",
+        }
+    }
+
+    /// The per-unit-E index of this measure from the kernel's pair
+    /// (2 |J_r W|_(inf,2), sqrt(2/3) |J_r|_F).
+    #[inline]
+    pub fn pick(self, (worst, rms): (f64, f64)) -> f64 {
+        match self {
+            ToleranceMeasure::WorstCase => worst,
+            ToleranceMeasure::Rms => rms,
+        }
+    }
+}
+
+/// The placement-tolerance rotation over the task grid (the `robustness`
+/// section of an optimisation spec).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToleranceCriterion {
+    /// E, design unit (> 0)
+    pub placement: f64,
+    /// the per-pose rotation
+    pub measure: ToleranceMeasure,
+    /// its reduction over the grid
+    pub statistic: Statistic,
+    /// per-pose values above this (singular points included) count as this, rad
+    pub cap: f64,
+    /// the statistic must be at most this, rad (None: no constraint)
+    pub max_rotation: Option<f64>,
+}
+
 /// What the task asks of every grid point, and how values are capped for the
 /// statistics (an index is infinite at a singular point).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +108,9 @@ pub struct TaskCriteria {
     pub min_margin: f64,
     /// the force that makes a margin shortfall dimensionless, N (> 0)
     pub margin_scale: f64,
+    /// the placement-tolerance rotation, when the task asks for it (the
+    /// kernel must then be built [`WorkspaceKernel::with_tolerance`])
+    pub tolerance: Option<ToleranceCriterion>,
 }
 
 /// One design over the task grid. Counts are exact; `sigma_*` use capped
@@ -92,6 +143,9 @@ pub struct TaskMetrics {
     /// sum over non-singular points of max(0, min_margin - margin) /
     /// margin_scale, plus 1 per unsolved point
     pub margin_shortfall: f64,
+    /// the tolerance criterion's statistic of the per-pose rotation (E times
+    /// the index, each capped at its `cap`), rad; None when not asked for
+    pub tolerance_rotation: Option<f64>,
 }
 
 /// The grid of a task, laid out for repeated evaluation.
@@ -110,6 +164,7 @@ pub struct TaskScratch {
     cols: ColumnBuffer,
     values_p: Vec<f64>,
     values_r: Vec<f64>,
+    values_t: Vec<f64>,
 }
 
 /// A per-point tension-margin solver replacing the kernel's closed form
@@ -158,6 +213,7 @@ impl TaskGrid {
             cols: ColumnBuffer::with_len(BATCH.min(self.len())),
             values_p: Vec::with_capacity(self.len()),
             values_r: Vec::with_capacity(self.len()),
+            values_t: Vec::with_capacity(self.len()),
         }
     }
 
@@ -176,8 +232,10 @@ impl TaskGrid {
             *scratch = self.scratch();
         }
         let keep = c.statistic == Statistic::P95;
+        let keep_t = c.tolerance.is_some_and(|t| t.statistic == Statistic::P95);
         scratch.values_p.clear();
         scratch.values_r.clear();
+        scratch.values_t.clear();
         let mut m = TaskMetrics {
             points: n,
             singular: 0,
@@ -191,8 +249,10 @@ impl TaskGrid {
             det_shortfall: 0.0,
             pi_shortfall: 0.0,
             margin_shortfall: 0.0,
+            tolerance_rotation: None,
         };
         let (mut sum_p, mut sum_r, mut max_p, mut max_r) = (0.0, 0.0, 0.0f64, 0.0f64);
+        let (mut sum_t, mut max_t) = (0.0, 0.0f64);
         let inv_det = if c.min_det_m_sup > 0.0 {
             1.0 / c.min_det_m_sup
         } else {
@@ -225,6 +285,14 @@ impl TaskGrid {
                 if keep {
                     scratch.values_p.push(sp);
                     scratch.values_r.push(sr);
+                }
+                if let Some(t) = &c.tolerance {
+                    let v = (t.placement * t.measure.pick(scratch.cols.tolerance(i))).min(t.cap);
+                    sum_t += v;
+                    max_t = max_t.max(v);
+                    if keep_t {
+                        scratch.values_t.push(v);
+                    }
                 }
                 m.min_det_m_sup = m.min_det_m_sup.min(r.det_m_sup);
                 m.min_pi_a_ratio = m.min_pi_a_ratio.min(r.pi_a_ratio);
@@ -266,6 +334,11 @@ impl TaskGrid {
                 (p95(&mut scratch.values_p), p95(&mut scratch.values_r))
             }
         };
+        m.tolerance_rotation = c.tolerance.map(|t| match t.statistic {
+            Statistic::Mean => sum_t / n as f64,
+            Statistic::Max => max_t,
+            Statistic::P95 => stats(&mut scratch.values_t).map_or(0.0, |s| s.p95),
+        });
         m
     }
 }
@@ -301,6 +374,46 @@ impl TaskGrid {
     }
 }
 
+impl TaskGrid {
+    /// The statistic of E times the tolerance index over the points where it
+    /// is finite (None where it is finite nowhere); `kernel` must be built
+    /// [`WorkspaceKernel::with_tolerance`]. The scale of an objective's
+    /// robustness term. Allocates; run once.
+    pub fn tolerance_statistic(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<FiniteStatistic> {
+        let n = self.len();
+        let mut cols = ColumnBuffer::with_len(n);
+        let pos = Positions::new(&self.x, &self.y, &self.z);
+        kernel.eval_batch(Exec::serial_at(self.level), Points::List(pos), cols.columns(n));
+        let mut v: Vec<f64> = (0..n)
+            .map(|i| t.placement * t.measure.pick(cols.tolerance(i)))
+            .filter(|v| v.is_finite())
+            .collect();
+        let all_points = v.len() == n;
+        stats(&mut v).map(|s| FiniteStatistic {
+            value: s.get(t.statistic),
+            all_points,
+        })
+    }
+
+    /// The grid point of the largest tolerance index and E times that index
+    /// (None where it is finite nowhere); `kernel` must be built
+    /// [`WorkspaceKernel::with_tolerance`].
+    pub fn worst_tolerance_point(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<(Vec3, f64)> {
+        let n = self.len();
+        let mut cols = ColumnBuffer::with_len(n);
+        let pos = Positions::new(&self.x, &self.y, &self.z);
+        kernel.eval_batch(Exec::serial_at(self.level), Points::List(pos), cols.columns(n));
+        let mut best: Option<(usize, f64)> = None;
+        for i in 0..n {
+            let v = t.placement * t.measure.pick(cols.tolerance(i));
+            if v.is_finite() && best.is_none_or(|(_, b)| v > b) {
+                best = Some((i, v));
+            }
+        }
+        best.map(|(i, v)| (Vec3::new(self.x[i], self.y[i], self.z[i]), v))
+    }
+}
+
 /// A statistic over the points where an index is finite.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FiniteStatistic {
@@ -325,6 +438,7 @@ mod tests {
             min_pi_a_ratio: 0.05,
             min_margin: 2.0,
             margin_scale: 9.81,
+            tolerance: None,
         }
     }
 
@@ -392,6 +506,76 @@ mod tests {
             assert!((m.min_det_m_sup - min_det).abs() < 1e-12 && (m.min_pi_a_ratio - min_pi).abs() < 1e-12);
             assert!(close(m.det_shortfall, det_s) && close(m.pi_shortfall, pi_s), "{m:?}");
             assert!(close(m.margin_shortfall, margin_s), "{} {margin_s}", m.margin_shortfall);
+        }
+        // the tolerance rotation, every measure and statistic, against the
+        // brute-force norm of 2 J_r W over all 64 sign vectors (and the
+        // Frobenius norm of J_r) of the reference path, capped where J_r is
+        // infinite; a kernel with the tolerance indices changes nothing else
+        let tol_kernel = WorkspaceKernel::new(&design, &req).with_tolerance();
+        let plain = task.evaluate(&kernel, &criteria(Statistic::Mean), &mut scratch, None);
+        assert_eq!(plain.tolerance_rotation, None);
+        let e = 0.004;
+        for measure in [ToleranceMeasure::WorstCase, ToleranceMeasure::Rms] {
+            let (mut brute, mut raw) = (Vec::new(), Vec::new());
+            for i in 0..grid.len() {
+                let p = grid.point(i);
+                let r = evaluate(&design, &p);
+                let v = match r.jacobian.j_r {
+                    Some(jr) if !r.singular.constraint => {
+                        let (a, b) = (design.a(), design.b());
+                        let w = nalgebra::Matrix3x6::from_fn(|row, c| {
+                            jr[(row, c)] * 2.0 * (a[c] - p - b[c]).normalize().abs().sum()
+                        });
+                        match measure {
+                            ToleranceMeasure::WorstCase => crate::norms::norm_inf2_brute_force(&w),
+                            ToleranceMeasure::Rms => (2.0f64 / 3.0).sqrt() * jr.norm(),
+                        }
+                    }
+                    _ => f64::INFINITY,
+                };
+                brute.push((e * v).min(0.5));
+                raw.push(e * v);
+            }
+            assert!(brute.contains(&0.5) && brute.iter().any(|&v| v < 0.5));
+            for statistic in [Statistic::Mean, Statistic::P95, Statistic::Max] {
+                let tolerance = ToleranceCriterion {
+                    placement: e,
+                    measure,
+                    statistic,
+                    cap: 0.5,
+                    max_rotation: None,
+                };
+                let c = TaskCriteria {
+                    tolerance: Some(tolerance),
+                    ..criteria(Statistic::Mean)
+                };
+                let m = task.evaluate(&tol_kernel, &c, &mut scratch, None);
+                let mut v = brute.clone();
+                let st = stats(&mut v).unwrap();
+                let want = match statistic {
+                    Statistic::Mean => st.mean,
+                    Statistic::P95 => st.p95,
+                    Statistic::Max => st.max,
+                };
+                let got = m.tolerance_rotation.unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-9 * want,
+                    "{measure:?} {statistic:?}: {got} {want}"
+                );
+                assert_eq!(
+                    TaskMetrics {
+                        tolerance_rotation: None,
+                        ..m
+                    },
+                    plain
+                );
+                // the worst point: the largest finite value, uncapped
+                let (at, worst) = task.worst_tolerance_point(&tol_kernel, &tolerance).unwrap();
+                let most = raw.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+                assert!((worst - most).abs() <= 1e-9 * most, "{worst} {most} {at:?}");
+                let r = evaluate(&design, &at);
+                assert!(!r.singular.constraint);
+            }
         }
         // an override replaces the margins; None counts as unsolved
         let c = criteria(Statistic::Mean);

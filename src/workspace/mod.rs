@@ -8,4 +8,5 @@ pub mod grid;
 pub mod map;
 pub mod profile;
 pub mod requirement;
+pub mod robustness;
 pub mod summary;
