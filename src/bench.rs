@@ -78,6 +78,10 @@ pub struct BenchReport {
     pub objective_evaluations_per_second: f64,
     /// the same on one thread
     pub objective_evaluations_per_second_1_thread: f64,
+    /// all threads, the default spec with a `robustness` section (E = 0.5
+    /// mm, worst-case rotation, max over the grid, weight 1): the kernel's
+    /// tolerance indices on top
+    pub objective_evaluations_per_second_robust: f64,
     /// direct-kinematics solves (six lengths -> position and rotation,
     /// from the translational guess), all threads
     pub dkp_solves_per_second: f64,
@@ -185,12 +189,22 @@ fn fma_peak(level: SimdLevel) -> f64 {
 pub const DEFAULT_SPEC: &str = include_str!("../designs/prototype-mm-opt.json");
 
 /// Objective evaluations per second of the default spec on `n / 50` designs
-/// (all threads, then one).
-fn objective_rates(n: usize) -> (f64, f64) {
+/// (all threads, then one), with the `robustness` section when `robust` (then
+/// all threads only: the second figure is 0).
+fn objective_rates(n: usize, robust: bool) -> (f64, f64) {
     use crate::optimise::objective::Objective;
     use crate::optimise::solvers::{start_points, Bounds};
-    let spec =
+    let mut spec =
         crate::spec::optimise::OptimiseSpec::from_json(DEFAULT_SPEC, "default spec").expect("the default spec parses");
+    if robust {
+        spec.robustness = Some(crate::spec::optimise::RobustnessSpec {
+            placement_error: 0.5,
+            rotation: crate::workspace::evaluator::ToleranceMeasure::WorstCase,
+            statistic: crate::workspace::evaluator::Statistic::Max,
+            weight: 1.0,
+            max_rotation: None,
+        });
+    }
     let objective = Objective::new(&spec, "default spec").expect("the default spec is valid");
     let family = objective.family();
     let init: Vec<f64> = family
@@ -204,6 +218,9 @@ fn objective_rates(n: usize) -> (f64, f64) {
             std::hint::black_box(objective.cost(x));
         })
     });
+    if robust {
+        return (all, 0.0);
+    }
     let few = &designs[..(designs.len() / 2).max(32)];
     let one = rate(few.len(), || {
         for x in few {
@@ -311,7 +328,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
     stage("direct kinematics");
     let (dkp, dkp_1) = dkp_rates(&general, n);
     stage("optimiser objective");
-    let (objective, objective_1) = objective_rates(n);
+    let (objective, objective_1) = objective_rates(n, false);
+    let (robust, _) = objective_rates(n, true);
     stage("FMA peak");
     let lanes = lanes_at(level);
     let fma = fma_peak(level);
@@ -325,6 +343,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         closed_form_lu_poses_per_second: lu,
         objective_evaluations_per_second: objective,
         objective_evaluations_per_second_1_thread: objective_1,
+        objective_evaluations_per_second_robust: robust,
         dkp_solves_per_second: dkp,
         dkp_solves_per_second_1_thread: dkp_1,
         threads: rayon::current_num_threads(),

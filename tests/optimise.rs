@@ -308,6 +308,23 @@ fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
         );
     }
     assert_eq!(robust["robustness"]["settings"]["rotation"], "worst-case");
+    // a sweep names the bound as what fails above r_star, and nothing below
+    let spec_path = write_json(dir.path(), "robust.spec.json", &spec);
+    let sweep = dir.path().join("sweep.json");
+    let axis = format!("frame_radius={}:{}:2", r_star - 20.0, r_star + 20.0);
+    let o = run(&[
+        OsStr::new("sweep"),
+        spec_path.as_os_str(),
+        OsStr::new("--param"),
+        OsStr::new(&axis),
+        OsStr::new("--out"),
+        sweep.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let s = read_json(&sweep);
+    assert_eq!(s["points"][0]["failing"], json!([]), "{:#}", s["points"][0]);
+    assert_eq!(s["points"][1]["failing"], json!(["robustness"]), "{:#}", s["points"][1]);
+    assert!(num(&s, "points.1.tolerance_rotation") > bound);
     // the same bound as a term: with the rotation weighted instead, the
     // optimum moves from the nominal one towards smaller frames
     spec["robustness"] = json!({"placement_error": e, "weight": 1.0});

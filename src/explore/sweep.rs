@@ -274,7 +274,8 @@ pub struct SweepPoint {
 impl SweepPoint {
     /// The names of the constraints that fail, in the order of the optimise
     /// report's `constraints` (`non_singular`, `min_det_m_sup`,
-    /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`).
+    /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`,
+    /// `robustness`).
     pub fn failing(&self) -> Vec<&'static str> {
         failing(&self.holds)
     }
@@ -288,6 +289,7 @@ pub fn failing(h: &Holds) -> Vec<&'static str> {
         ("min_pi_a_ratio", h.min_pi_a_ratio),
         ("min_tension_margin", h.min_tension_margin),
         ("installation_space", h.installation_space),
+        ("robustness", h.robustness),
     ]
     .into_iter()
     .filter(|(_, holds)| !holds)

@@ -263,6 +263,11 @@ impl WorkspaceKernel {
         self
     }
 
+    /// True when built [`WorkspaceKernel::with_tolerance`].
+    pub fn computes_tolerance(&self) -> bool {
+        self.tolerance
+    }
+
     /// How many of the [`OUTPUTS`] columns a batch writes.
     #[inline(always)]
     fn stored(&self) -> usize {

@@ -73,8 +73,8 @@ pub struct Violation {
     /// how far the farthest exit point is outside the installation space
     /// shrunk by the back-off, in design sizes
     pub installation_space: f64,
-    /// max(0, S_t (1 + back-off) / max_rotation - 1): the robustness
-    /// statistic's relative excess over its bound (0 without one)
+    /// max(0, ln(S_t (1 + back-off) / max_rotation)): the robustness
+    /// statistic's excess over its bound on a log scale (0 without one)
     pub robustness: f64,
 }
 
@@ -227,8 +227,9 @@ impl Objective {
             tolerance_rotation: st.map(|(s, fallback)| s.map_or(fallback, |s| s.value)),
             tolerance_rotation_source: st.map(|(s, _)| source(&s, "fallback: 2 E s_r")),
         };
+        // a capped (singular) point must break any bound
         let tolerance = tolerance.map(|t| ToleranceCriterion {
-            cap: SIGMA_CAP * scales.tolerance_rotation.unwrap_or(1.0),
+            cap: (SIGMA_CAP * scales.tolerance_rotation.unwrap_or(1.0)).max(2.0 * t.max_rotation.unwrap_or(0.0)),
             ..t
         });
         let c = &spec.constraints;
@@ -405,11 +406,14 @@ impl Objective {
             sigma_p_ratio,
             tolerance_ratio.unwrap_or(0.0),
         );
+        // graded on a log scale: the slope of the other terms at the bound,
+        // but of order 1 however far the bound is out of reach, so that an
+        // unreachable bound does not swamp the other constraints
         let robustness = match (
             task.tolerance_rotation,
             self.criteria.tolerance.and_then(|t| t.max_rotation),
         ) {
-            (Some(t), Some(bound)) => (t * (1.0 + CONSTRAINT_BACKOFF) / bound - 1.0).max(0.0),
+            (Some(t), Some(bound)) => (t * (1.0 + CONSTRAINT_BACKOFF) / bound).ln().max(0.0),
             _ => 0.0,
         };
         let c = &self.aim;
@@ -555,7 +559,7 @@ mod tests {
     /// The robustness term: J = 1 at the initial design with it weighted
     /// alone (both index weights 0), its ratio there 1 and its scale the
     /// initial statistic; its bound graded: the tighter, the larger the
-    /// penalty, none once the bound is met; the worst-case rotation is at
+    /// penalty (ln of the excess), none once the bound is met; the worst-case rotation is at
     /// least twice sigma_r's statistic times E and at most 2 sqrt(3) times.
     #[test]
     fn robustness_term_and_bound() {
@@ -582,7 +586,8 @@ mod tests {
             assert_eq!(e.objective, 1.0, "a bound alone leaves J as it was");
             last = e.violation.robustness;
         }
-        assert!(last > 0.4, "{last}");
+        // the log grading: ln(1 / 0.7) at the tightest bound
+        assert!((last - (1.0f64 / 0.7).ln()).abs() < 1e-5, "{last}");
     }
 
     /// The installation space: the farther an exit point is outside, the

@@ -117,7 +117,8 @@ pub struct SweepPointReport {
     /// search, with the spec's tension solver)
     pub feasible: bool,
     /// the constraints that fail: `non_singular`, `min_det_m_sup`,
-    /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`
+    /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`,
+    /// `robustness`
     pub failing: Vec<&'static str>,
     /// the swept parameters whose value lies outside their spec bounds
     /// (`cspr optimise` would not go there; not counted as infeasible)

@@ -231,6 +231,10 @@ impl TaskGrid {
         if scratch.cols.len() < BATCH.min(n) {
             *scratch = self.scratch();
         }
+        assert!(
+            c.tolerance.is_none() || kernel.computes_tolerance(),
+            "a tolerance criterion needs a kernel built with_tolerance"
+        );
         let keep = c.statistic == Statistic::P95;
         let keep_t = c.tolerance.is_some_and(|t| t.statistic == Statistic::P95);
         scratch.values_p.clear();
@@ -380,6 +384,10 @@ impl TaskGrid {
     /// [`WorkspaceKernel::with_tolerance`]. The scale of an objective's
     /// robustness term. Allocates; run once.
     pub fn tolerance_statistic(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<FiniteStatistic> {
+        assert!(
+            kernel.computes_tolerance(),
+            "the tolerance statistic needs a kernel built with_tolerance"
+        );
         let n = self.len();
         let mut cols = ColumnBuffer::with_len(n);
         let pos = Positions::new(&self.x, &self.y, &self.z);
@@ -399,6 +407,10 @@ impl TaskGrid {
     /// (None where it is finite nowhere); `kernel` must be built
     /// [`WorkspaceKernel::with_tolerance`].
     pub fn worst_tolerance_point(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<(Vec3, f64)> {
+        assert!(
+            kernel.computes_tolerance(),
+            "the worst tolerance point needs a kernel built with_tolerance"
+        );
         let n = self.len();
         let mut cols = ColumnBuffer::with_len(n);
         let pos = Positions::new(&self.x, &self.y, &self.z);
