@@ -319,12 +319,16 @@ fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
         OsStr::new(&axis),
         OsStr::new("--out"),
         sweep.as_os_str(),
+        OsStr::new("--plot"),
+        dir.path().join("sweep.svg").as_os_str(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = read_json(&sweep);
     assert_eq!(s["points"][0]["failing"], json!([]), "{:#}", s["points"][0]);
     assert_eq!(s["points"][1]["failing"], json!(["robustness"]), "{:#}", s["points"][1]);
     assert!(num(&s, "points.1.tolerance_rotation") > bound);
+    let svg = std::fs::read_to_string(dir.path().join("sweep.svg")).unwrap();
+    assert!(svg.contains("tolerance rotation /") && svg.contains("(robustness)"));
     // the same bound as a term: with the rotation weighted instead, the
     // optimum moves from the nominal one towards smaller frames
     spec["robustness"] = json!({"placement_error": e, "weight": 1.0});

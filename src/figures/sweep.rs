@@ -13,6 +13,7 @@ const ORANGE: (u8, u8, u8) = (255, 127, 14);
 const GREEN: (u8, u8, u8) = (44, 160, 44);
 const RED: (u8, u8, u8) = (214, 39, 40);
 const GREY: (u8, u8, u8) = (90, 90, 90);
+const PURPLE: (u8, u8, u8) = (148, 103, 189);
 /// Shade of the infeasible intervals.
 const INFEASIBLE_SHADE: (u8, u8, u8) = (245, 205, 205);
 
@@ -44,7 +45,8 @@ pub fn infeasible_intervals(xs: &[f64], feasible: &[bool]) -> Vec<(f64, f64)> {
 }
 
 /// A 1-D sweep's figure (SVG; `path` names it in errors): J with both
-/// normalised indices (log scale), the smallest tension margin against its
+/// normalised indices (log scale; with a `robustness` section its rotation
+/// too), the smallest tension margin against its
 /// bound, and both clearances against theirs, each panel with the
 /// infeasible designs shaded and the initial design marked.
 pub fn sweep_line_plot(path: &Path, r: &SweepReport) -> Result<String, PlotError> {
@@ -130,6 +132,18 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
         ],
         true,
     );
+    // with a robustness section: its statistic over its initial value
+    if let Some(s) = r.scales.tolerance_rotation {
+        objective.series.push(series(
+            &format!("tolerance rotation / {} rad (robustness)", crate::plot::fmt_sig(s, 4)),
+            PURPLE,
+            r.points
+                .iter()
+                .map(|p| p.tolerance_rotation.map_or(f64::NAN, |t| t / s))
+                .collect(),
+            OverlayStyle::Solid,
+        ));
+    }
     objective.markers = markers;
     let margin = panel(
         "smallest tension margin over the task grid".into(),
