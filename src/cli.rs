@@ -1123,9 +1123,13 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
             o.initial.objective, o.initial.cost
         )
     };
+    let tolerance = match (o.optimum.tolerance_rotation, o.optimum.tolerance_rotation_ratio) {
+        (Some(t), Some(ratio)) => format!(", tolerance rotation x {ratio:.4} ({} rad)", crate::plot::fmt_sig(t, 4)),
+        _ => String::new(),
+    };
     eprintln!(
-        "{}: objective {:.6} (initial design {initial}); sigma_r x {:.4}, sigma_p x {:.4}; {}{}; {} evaluations, \
-         search {:.2} s, run {:.2} s -> {}",
+        "{}: objective {:.6} (initial design {initial}); sigma_r x {:.4}, sigma_p x {:.4}{tolerance}; {}{}; {} \
+         evaluations, search {:.2} s, run {:.2} s -> {}",
         report.name,
         o.optimum.objective,
         o.optimum.sigma_r_ratio,
@@ -1144,6 +1148,9 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
             report.solver.max_iterations
         );
     }
+    if let Some(r) = &report.robustness {
+        warn_about_robustness(r, report.unit);
+    }
     if report.interrupted {
         return Ok(EXIT_INTERRUPTED);
     }
@@ -1157,9 +1164,69 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
              the report)",
             failing.join(", ")
         );
+        if report
+            .robustness
+            .as_ref()
+            .is_some_and(|r| r.settings.max_rotation.is_some())
+            && !failing.contains(&"robustness")
+        {
+            eprintln!(
+                "note: the constraints compete in the search, so a robustness.max_rotation the family cannot meet \
+                 together with the others can show as another constraint failing; try the spec with a looser \
+                 bound (or none) to see which"
+            );
+        }
         return Ok(EXIT_INFEASIBLE);
     }
     Ok(0)
+}
+
+/// Warnings about a robustness section's result: a bound that holds to first
+/// order but not by the direct kinematics at the worst grid point; a
+/// first-order model off by more than 10 % there (the placement error is not
+/// small for this design) or with unconverged solves; a bound so large it
+/// looks like degrees.
+fn warn_about_robustness(r: &crate::report::optimise::RobustnessReport, unit: crate::spec::Unit) {
+    use crate::plot::fmt_sig;
+    let c = &r.optimum;
+    if let (Some(bound), Some(nonlinear)) = (r.settings.max_rotation, c.nonlinear) {
+        if c.rotation <= bound
+            && nonlinear > bound
+            && r.settings.statistic == crate::workspace::evaluator::Statistic::Max
+        {
+            eprintln!(
+                "warning: the robustness bound {} rad holds to first order ({} rad), but the direct kinematics at \
+                 the worst grid point gives {} rad (ratio {}): lower max_rotation by that ratio if the bound must \
+                 hold for the built robot",
+                fmt_sig(bound, 4),
+                fmt_sig(c.rotation, 6),
+                fmt_sig(nonlinear, 6),
+                c.ratio.map_or("n/a".into(), |x| fmt_sig(x, 4))
+            );
+        }
+    }
+    for (which, c) in [("optimum", &r.optimum), ("initial design", &r.initial)] {
+        let off = c.ratio.is_some_and(|x| (x - 1.0).abs() > 0.1);
+        if off || c.unconverged > 0 {
+            eprintln!(
+                "warning: at the {which}'s worst grid point the first-order tolerance model is {} (nonlinear / \
+                 first order = {}, {} of {} solves unconverged): placement_error = {} {unit} is not small for this \
+                 design; check with cspr tolerance, or use a smaller one",
+                if off { "off by more than 10 %" } else { "uncertain" },
+                c.ratio.map_or("n/a".into(), |x| fmt_sig(x, 4)),
+                c.unconverged,
+                c.samples + 64,
+                fmt_sig(r.settings.placement_error, 6),
+            );
+        }
+    }
+    if let Some(bound) = r.settings.max_rotation.filter(|&b| b > 0.5) {
+        eprintln!(
+            "note: robustness.max_rotation = {} rad is {} deg: the bound is in rad",
+            fmt_sig(bound, 4),
+            fmt_sig(bound.to_degrees(), 4)
+        );
+    }
 }
 
 /// A stderr spinner with a message, on a terminal only.

@@ -281,7 +281,14 @@ fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
     let r_star = lo;
     assert!(t(r_p) > bound * 1.01, "the nominal optimum meets the bound anyway");
     spec["robustness"] = json!({"placement_error": e, "max_rotation": bound});
-    let robust = optimise_ok(dir.path(), &spec, "robust");
+    let (o, robust) = optimise(dir.path(), &spec, "robust", &["--no-plots"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(robust["feasible"], true);
+    // first order at the bound: the direct kinematics is a little above it
+    let err = text(&o.stderr);
+    let above = num(&robust, "robustness.optimum.nonlinear") > bound;
+    assert_eq!(err.contains("holds to first order"), above, "{err}");
+    assert!(err.contains("tolerance rotation x"), "{err}");
     let got = param(&robust, "frame_radius");
     assert!(
         (got - r_star).abs() < 0.05,

@@ -255,9 +255,11 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
             "sigma_p",
             "sigma_p_ratio",
             "sigma_r",
-            "sigma_r_ratio"
+            "sigma_r_ratio",
+            "tolerance_rotation"
         ]
     );
+    assert_eq!(r["front"][0]["tolerance_rotation"], Value::Null);
     let (_, again) = pareto(dir.path(), &spec(), &["--points=4", "--threads=1"]);
     assert_eq!(again["front"], r["front"]);
     assert_eq!(again["weighted"], r["weighted"]);

@@ -761,20 +761,25 @@ fn robustness(h: &mut String, r: &ReportView) {
         h,
         "<section id=\"robustness\">\n<h2>Robustness</h2>\n<p>Placement errors up to {} {} on every coordinate \
          of every exit and attachment point, nominal cable lengths: the first-order {} platform rotation, its {} over \
-         the task grid (weight {}, bound {} rad).</p>\n<table>\n<thead><tr><th></th><th>initial</th><th>optimum</th>\
+         the task grid (weight {}, {}).</p>\n<table>\n<thead><tr><th></th><th>initial</th><th>optimum</th>\
          <th>unit</th></tr></thead>\n<tbody>\n",
         s("placement_error"),
         escape(r.unit.symbol()),
         s("rotation"),
         s("statistic"),
         s("weight"),
-        s("max_rotation"),
+        match t.at("settings.max_rotation") {
+            None | Some(Tree::Null) => "no bound".to_string(),
+            b => format!("bound {} rad", value(b)),
+        },
     );
     for (key, label, unit) in [
         ("rotation", "statistic over the grid (first order)", "rad"),
-        ("first_order", "at the worst grid point, first order", "rad"),
+        ("worst_at", "the worst grid point", r.unit.symbol()),
+        ("first_order", "there, first order", "rad"),
         ("nonlinear", "there by the direct kinematics", "rad"),
         ("ratio", "nonlinear / first order", "1"),
+        ("unconverged", "direct-kinematics solves unconverged", "solves"),
     ] {
         let _ = writeln!(
             h,

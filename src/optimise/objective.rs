@@ -126,12 +126,22 @@ pub enum Goal {
     RotationWithPositionBound(f64),
     /// J = S_p / s_p, with S_r / s_r <= the bound as one more constraint
     PositionWithRotationBound(f64),
+    /// J = -(smallest tension margin) / (m g): the largest margin (the end
+    /// of a Pareto front's third axis)
+    MaxMargin,
 }
 
 impl Goal {
     /// J of the index ratios, and how far the bounded ratio is over its bound
     /// (relative, >= 0; aimed [`CONSTRAINT_BACKOFF`] inside it).
-    fn terms(&self, weights: [f64; 3], sigma_r_ratio: f64, sigma_p_ratio: f64, t_ratio: f64) -> (f64, f64, bool) {
+    fn terms(
+        &self,
+        weights: [f64; 3],
+        sigma_r_ratio: f64,
+        sigma_p_ratio: f64,
+        t_ratio: f64,
+        margin_ratio: f64,
+    ) -> (f64, f64, bool) {
         let over = |ratio: f64, bound: f64| {
             if bound.is_finite() {
                 ((ratio * (1.0 + CONSTRAINT_BACKOFF) / bound) - 1.0).max(0.0)
@@ -151,6 +161,7 @@ impl Goal {
             }
             Goal::RotationWithPositionBound(b) => (sigma_r_ratio, over(sigma_p_ratio, b), sigma_p_ratio <= b),
             Goal::PositionWithRotationBound(b) => (sigma_p_ratio, over(sigma_r_ratio, b), sigma_r_ratio <= b),
+            Goal::MaxMargin => (-margin_ratio, 0.0, true),
         }
     }
 }
@@ -281,6 +292,17 @@ impl Objective {
         self
     }
 
+    /// The same objective with the tension margin bound raised to `floor`
+    /// N where that is above the spec's (the levels of a Pareto front's
+    /// third axis).
+    pub fn with_margin_floor(mut self, floor: f64) -> Self {
+        if floor > self.criteria.min_margin {
+            self.criteria.min_margin = floor;
+            self.aim.min_margin = floor + CONSTRAINT_BACKOFF * self.criteria.margin_scale;
+        }
+        self
+    }
+
     /// What J is.
     pub fn goal(&self) -> Goal {
         self.goal
@@ -400,11 +422,17 @@ impl Objective {
             .tolerance_rotation
             .zip(self.scales.tolerance_rotation)
             .map(|(t, s)| t / s);
+        let margin_ratio = if task.min_margin.is_finite() {
+            task.min_margin / self.criteria.margin_scale
+        } else {
+            0.0
+        };
         let (objective, over_bound, within_bound) = self.goal.terms(
             self.weights,
             sigma_r_ratio,
             sigma_p_ratio,
             tolerance_ratio.unwrap_or(0.0),
+            margin_ratio,
         );
         // graded on a log scale: the slope of the other terms at the bound,
         // but of order 1 however far the bound is out of reach, so that an

@@ -35,6 +35,9 @@ pub struct FrontEntry {
     /// the bound on sigma_p_ratio this point was optimised under (null: an
     /// end, or not a front point)
     pub bound: Option<f64>,
+    /// the `robustness` statistic of the first-order placement-tolerance
+    /// rotation over all task grid points, rad (null without the section)
+    pub tolerance_rotation: Option<f64>,
     /// every constraint holds
     pub feasible: bool,
     /// the workspace summary over the task grid (`cspr workspace` on `design`
@@ -117,6 +120,7 @@ impl ParetoReport {
                 sigma_p_ratio: e.sigma_p_ratio,
                 sigma_r_ratio: e.sigma_r_ratio,
                 bound,
+                tolerance_rotation: e.task.tolerance_rotation,
                 feasible: e.feasible,
                 metrics: metrics(&d, objective.requirement(), objective.grid()),
                 design: design_spec(spec, &d),

@@ -379,24 +379,31 @@ impl TaskGrid {
 }
 
 impl TaskGrid {
-    /// The statistic of E times the tolerance index over the points where it
-    /// is finite (None where it is finite nowhere); `kernel` must be built
-    /// [`WorkspaceKernel::with_tolerance`]. The scale of an objective's
-    /// robustness term. Allocates; run once.
-    pub fn tolerance_statistic(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<FiniteStatistic> {
+    /// E times the tolerance index of `t` at every point, in grid order
+    /// (+inf where sigma_r is); `kernel` must be built
+    /// [`WorkspaceKernel::with_tolerance`]. Allocates; run once.
+    fn tolerance_rotations(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Vec<f64> {
         assert!(
             kernel.computes_tolerance(),
-            "the tolerance statistic needs a kernel built with_tolerance"
+            "the tolerance rotations need a kernel built with_tolerance"
         );
         let n = self.len();
         let mut cols = ColumnBuffer::with_len(n);
         let pos = Positions::new(&self.x, &self.y, &self.z);
         kernel.eval_batch(Exec::serial_at(self.level), Points::List(pos), cols.columns(n));
-        let mut v: Vec<f64> = (0..n)
+        (0..n)
             .map(|i| t.placement * t.measure.pick(cols.tolerance(i)))
-            .filter(|v| v.is_finite())
-            .collect();
-        let all_points = v.len() == n;
+            .collect()
+    }
+
+    /// The statistic of E times the tolerance index over the points where it
+    /// is finite (None where it is finite nowhere): the scale of an
+    /// objective's robustness term; `kernel` must be built
+    /// [`WorkspaceKernel::with_tolerance`]. Allocates; run once.
+    pub fn tolerance_statistic(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<FiniteStatistic> {
+        let mut v = self.tolerance_rotations(kernel, t);
+        v.retain(|v| v.is_finite());
+        let all_points = v.len() == self.len();
         stats(&mut v).map(|s| FiniteStatistic {
             value: s.get(t.statistic),
             all_points,
@@ -407,17 +414,9 @@ impl TaskGrid {
     /// (None where it is finite nowhere); `kernel` must be built
     /// [`WorkspaceKernel::with_tolerance`].
     pub fn worst_tolerance_point(&self, kernel: &WorkspaceKernel, t: &ToleranceCriterion) -> Option<(Vec3, f64)> {
-        assert!(
-            kernel.computes_tolerance(),
-            "the worst tolerance point needs a kernel built with_tolerance"
-        );
-        let n = self.len();
-        let mut cols = ColumnBuffer::with_len(n);
-        let pos = Positions::new(&self.x, &self.y, &self.z);
-        kernel.eval_batch(Exec::serial_at(self.level), Points::List(pos), cols.columns(n));
+        let v = self.tolerance_rotations(kernel, t);
         let mut best: Option<(usize, f64)> = None;
-        for i in 0..n {
-            let v = t.placement * t.measure.pick(cols.tolerance(i));
+        for (i, &v) in v.iter().enumerate() {
             if v.is_finite() && best.is_none_or(|(_, b)| v > b) {
                 best = Some((i, v));
             }
