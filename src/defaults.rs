@@ -124,6 +124,9 @@ pub const MAX_ROBUST_PLACEMENT_RATIO: f64 = 0.1;
 /// and it keeps the bound's relative excess (the penalty) finite.
 pub const MIN_ROTATION_BOUND: f64 = 1e-9;
 
+/// Most margin levels of a Pareto front's third axis (`pareto.levels`).
+pub const MAX_MARGIN_LEVELS: usize = 10;
+
 /// Uniform random placements (besides the 64 vertices) of the nonlinear
 /// check of a robust optimum at its worst grid point.
 pub const ROBUSTNESS_CHECK_SAMPLES: usize = 2000;

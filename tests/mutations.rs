@@ -370,6 +370,12 @@ fn violations(kind: Kind, d: &Value) -> Vec<String> {
             if let Some(r) = robustness {
                 robustness_rules(r, &d["family"], &mut v);
             }
+            if let Some(p) = d.get("pareto").filter(|p| !p.is_null()) {
+                let levels = p.get("levels").map_or(Some(3), Value::as_u64);
+                if !levels.is_some_and(|l| (2..=cspr::defaults::MAX_MARGIN_LEVELS as u64).contains(&l)) {
+                    v.push("pareto.levels".into());
+                }
+            }
             let c = &d["constraints"];
             if c.get("min_tension_margin")
                 .is_some_and(|x| !(TENSION.0..=TENSION.1).contains(&f(x).unwrap()))

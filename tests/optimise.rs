@@ -1116,6 +1116,30 @@ fn bad_specs_are_rejected_with_the_field_named() {
             &["robustness"],
         ),
         (
+            "pareto: unknown axis",
+            good.clone(),
+            |s| s["pareto"] = json!({"third_axis": "sew_volume"}),
+            &["pareto.third_axis", "sew_volume", "min_tension_margin"],
+        ),
+        (
+            "pareto: no axis",
+            good.clone(),
+            |s| s["pareto"] = json!({"levels": 3}),
+            &["pareto", "missing field `third_axis`"],
+        ),
+        (
+            "pareto: one level",
+            good.clone(),
+            |s| s["pareto"] = json!({"third_axis": "min_tension_margin", "levels": 1}),
+            &["pareto.levels", "1", "2 to 10"],
+        ),
+        (
+            "pareto: misspelt key",
+            good.clone(),
+            |s| s["pareto"] = json!({"third_axis": "min_tension_margin", "level": 4}),
+            &["pareto", "unknown field `level`"],
+        ),
+        (
             "robustness: all weights 0",
             good.clone(),
             |s| {

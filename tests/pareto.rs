@@ -235,6 +235,7 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
         "dropped",
         "weighted",
         "initial",
+        "third_axis",
         "interrupted",
         "evaluations",
         "elapsed_s",
@@ -250,7 +251,10 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
             "bound",
             "design",
             "feasible",
+            "largest_margin",
+            "margin_floor",
             "metrics",
+            "min_tension_margin",
             "parameters",
             "sigma_p",
             "sigma_p_ratio",
@@ -260,6 +264,7 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
         ]
     );
     assert_eq!(r["front"][0]["tolerance_rotation"], Value::Null);
+    assert_eq!(r["third_axis"], Value::Null);
     let (_, again) = pareto(dir.path(), &spec(), &["--points=4", "--threads=1"]);
     assert_eq!(again["front"], r["front"]);
     assert_eq!(again["weighted"], r["weighted"]);
@@ -276,4 +281,107 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
     let o = run(&["pareto", design_only.to_str().unwrap()]);
     assert_ne!(o.status.code(), Some(0));
     assert!(text(&o.stderr).contains("family"), "{}", text(&o.stderr));
+}
+
+/// The smallest tension under gravity over the task grid at frame radius R,
+/// by the reference path (the margin without tension limits or a wrench
+/// set); None when a point is singular.
+fn min_tension(radius: f64, points: &[Vec3]) -> Option<f64> {
+    let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 20.0);
+    let d = Design::new("", Unit::Mm, a, b, 1.2, 9.81, Tolerances::default()).ok()?;
+    let mut least = f64::INFINITY;
+    for p in points {
+        for t in evaluate(&d, p).tensions? {
+            least = least.min(t);
+        }
+    }
+    Some(least)
+}
+
+/// The third axis: with `"pareto": {"third_axis": "min_tension_margin"}`
+/// the front gains margin levels and the largest-margin design. Here the
+/// margin rises with R (a scan by the reference path says so), so the
+/// largest margin is at the upper bound, R = 3000 mm, and equals the
+/// reference path's there; every entry meets its level's bound, and no
+/// entry dominates another in the three objectives.
+#[test]
+fn a_margin_axis_adds_levels_and_stays_non_dominated() {
+    let dir = TempDir::new().unwrap();
+    let mut s = spec();
+    s["pareto"] = json!({"third_axis": "min_tension_margin", "levels": 3});
+    let (o, r) = pareto(
+        dir.path(),
+        &s,
+        &["--points=5", "--plot", dir.path().join("f.svg").to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let points = grid_points(BOX.0, BOX.1, BOX.2);
+    let scan: Vec<f64> = (6..=30)
+        .map(|k| min_tension(100.0 * k as f64, &points).unwrap())
+        .collect();
+    assert!(scan.windows(2).all(|w| w[1] > w[0]), "{scan:?}");
+    let axis = &r["third_axis"];
+    assert_eq!(
+        axis["settings"],
+        json!({"third_axis": "min_tension_margin", "levels": 3})
+    );
+    let largest = num(&axis["largest_margin"], "largest_margin");
+    let want = min_tension(3000.0, &points).unwrap();
+    assert!((largest - want).abs() <= 1e-9 * want, "{largest} vs {want}");
+    let floors: Vec<f64> = axis["margin_floors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| num(f, "floor"))
+        .collect();
+    assert_eq!(floors.len(), 2);
+    assert!(floors[0] < floors[1] && floors[1] < largest, "{floors:?}");
+    let front = r["front"].as_array().unwrap();
+    let widest: Vec<&Value> = front.iter().filter(|e| e["largest_margin"] == true).collect();
+    assert_eq!(widest.len(), 1);
+    assert!((num(&widest[0]["parameters"]["frame_radius"], "R") - 3000.0).abs() < 1e-6);
+    let mut levels_seen = std::collections::BTreeSet::new();
+    let obj = |e: &Value| {
+        (
+            num(&e["sigma_p"], "sigma_p"),
+            num(&e["sigma_r"], "sigma_r"),
+            num(&e["min_tension_margin"], "margin"),
+        )
+    };
+    for e in front {
+        assert_eq!(e["feasible"], true);
+        if let Some(f) = e["margin_floor"].as_f64() {
+            assert!(num(&e["min_tension_margin"], "margin") >= f, "{e:#}");
+            levels_seen.insert(floors.iter().position(|&x| x == f).expect("a floor of the report"));
+        }
+        // the margin is the reference path's smallest tension at that R
+        let radius = num(&e["parameters"]["frame_radius"], "R");
+        let m = min_tension(radius, &points).unwrap();
+        assert!(
+            (obj(e).2 - m).abs() <= 1e-9 * m.abs().max(1.0),
+            "R = {radius}: {} vs {m}",
+            obj(e).2
+        );
+    }
+    assert_eq!(levels_seen.len(), 2, "every raised level has a point on the front");
+    for a in front {
+        for b in front {
+            let (pa, ra, ma) = obj(a);
+            let (pb, rb, mb) = obj(b);
+            // to 1e-9 (relative for the indices, of the weight m g for margins)
+            let (tol, weight) = (1e-9, 1.2 * 9.81);
+            let no_worse = pa <= pb * (1.0 + tol) && ra <= rb * (1.0 + tol) && ma >= mb - tol * weight;
+            let better = pa < pb * (1.0 - tol) || ra < rb * (1.0 - tol) || ma > mb + tol * weight;
+            assert!(!(no_worse && better), "{a:#} dominates {b:#}");
+        }
+    }
+    // sorted by sigma_p; the knee is a point of the spec's own level
+    assert!(front.windows(2).all(|w| obj(&w[0]).0 <= obj(&w[1]).0));
+    let knee = &front[r["knee"].as_u64().unwrap() as usize];
+    assert!(knee["margin_floor"].is_null() && knee["largest_margin"] == false);
+    let svg = std::fs::read_to_string(dir.path().join("f.svg")).unwrap();
+    assert!(
+        svg.contains("largest tension margin") && svg.contains("margin &gt;= "),
+        "legend"
+    );
 }

@@ -32,6 +32,11 @@ pub struct FrontPoint {
     /// the bound on S_p / s_p it was optimised under (None: an end's first
     /// stage had none)
     pub bound: Option<f64>,
+    /// the raised tension margin bound it was optimised under, N (None: the
+    /// spec's own)
+    pub margin_floor: Option<f64>,
+    /// the design of the largest-margin search (the third axis's end)
+    pub largest_margin: bool,
     /// objective evaluations its search took
     pub evaluations: u64,
 }
@@ -54,6 +59,11 @@ pub struct Front {
     pub evaluations: u64,
     /// the search was interrupted (the front may be incomplete)
     pub interrupted: bool,
+    /// the raised margin bounds of the third axis's levels, N (empty without one)
+    pub margin_floors: Vec<f64>,
+    /// the largest smallest tension margin the family reaches, N (None
+    /// without a third axis, or when it is no larger than the front's)
+    pub largest_margin: Option<f64>,
 }
 
 /// Why a front could not be computed.
@@ -104,8 +114,110 @@ pub fn knee(points: &[(f64, f64)]) -> usize {
         .0
 }
 
+/// The searches of a front: each also starts from the optima found before
+/// it (warm starts), counts its evaluations and reports progress.
+struct Searches<'a> {
+    spec: &'a OptimiseSpec,
+    origin: &'a str,
+    base: SolverSettings,
+    family: crate::design::family::Family,
+    interrupt: &'a AtomicBool,
+    progress: &'a (dyn Fn(usize, usize) + Sync),
+    total: usize,
+    done: usize,
+    evaluations: u64,
+    interrupted: bool,
+    found: Vec<Vec<f64>>,
+}
+
+impl Searches<'_> {
+    /// One search for `goal` with the tension margin bound raised to
+    /// `floor` (None: the spec's).
+    fn run(&mut self, goal: Goal, bound: Option<f64>, floor: Option<f64>) -> Result<FrontPoint, FrontError> {
+        let mut objective = Objective::new(self.spec, self.origin)?.with_goal(goal);
+        if let Some(f) = floor {
+            objective = objective.with_margin_floor(f);
+        }
+        let settings = SolverSettings {
+            warm_starts: self.found.clone(),
+            ..self.base.clone()
+        };
+        let o: Outcome = optimise(&objective, &settings, self.interrupt).map_err(FrontError::Failed)?;
+        self.done += 1;
+        (self.progress)(self.done, self.total);
+        self.evaluations += o.evaluations;
+        self.interrupted |= o.interrupted;
+        let free: Vec<f64> = self.family.free().iter().map(|&i| o.best[i]).collect();
+        if !self.found.contains(&free) {
+            self.found.push(free);
+        }
+        Ok(FrontPoint {
+            parameters: o.best,
+            evaluation: o.best_evaluation,
+            bound,
+            margin_floor: floor,
+            largest_margin: goal == Goal::MaxMargin,
+            evaluations: o.evaluations,
+        })
+    }
+
+    /// The candidates of one sigma_r / sigma_p front (ends refined, then
+    /// `count - 2` interior points) with the margin bound at `floor`; None
+    /// when an end has no feasible design (`which` names it).
+    fn level(&mut self, count: usize, floor: Option<f64>) -> Result<Result<Vec<FrontPoint>, &'static str>, FrontError> {
+        // the ends: one index alone, then the other under the first's optimum
+        let p_first = self.run(Goal::PositionWithRotationBound(f64::INFINITY), None, floor)?;
+        if !p_first.evaluation.feasible {
+            return Ok(Err("sigma_p"));
+        }
+        let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
+        let p_end = self.run(Goal::RotationWithPositionBound(p_end_bound), Some(p_end_bound), floor)?;
+        let r_first = self.run(Goal::RotationWithPositionBound(f64::INFINITY), None, floor)?;
+        if !r_first.evaluation.feasible {
+            return Ok(Err("sigma_r"));
+        }
+        let r_bound = r_first.evaluation.sigma_r_ratio * (1.0 + END_TOLERANCE);
+        let r_end = self.run(Goal::PositionWithRotationBound(r_bound), None, floor)?;
+        // keep the better of each stage pair (the refinement may not improve)
+        let better = |a: FrontPoint, b: FrontPoint| {
+            if b.evaluation.feasible && (!a.evaluation.feasible || !dominates(&a.evaluation, &b.evaluation, 0.0)) {
+                b
+            } else {
+                a
+            }
+        };
+        let (lo_end, hi_end) = (better(p_first, p_end), better(r_first, r_end));
+        let (p_lo, p_hi) = (lo_end.evaluation.sigma_p_ratio, hi_end.evaluation.sigma_p_ratio);
+        let mut all = vec![lo_end];
+        for k in 1..count - 1 {
+            let eps = p_lo + (p_hi - p_lo) * k as f64 / (count - 1) as f64;
+            all.push(self.run(Goal::RotationWithPositionBound(eps), Some(eps), floor)?);
+        }
+        all.push(hi_end);
+        Ok(Ok(all))
+    }
+}
+
+/// `a` dominates `b` in sigma_p, sigma_r (lower is better) and the
+/// smallest tension margin (higher is better; compared in units of the
+/// weight m g `scale`, to `tol`).
+pub fn dominates_with_margin(a: &Evaluation, b: &Evaluation, tol: f64, scale: f64) -> bool {
+    let (am, bm) = (a.task.min_margin / scale, b.task.min_margin / scale);
+    let ge = am >= bm - tol;
+    let gt = am > bm + tol;
+    let (ap, ar, bp, br) = (a.sigma_p_ratio, a.sigma_r_ratio, b.sigma_p_ratio, b.sigma_r_ratio);
+    let le = |x: f64, y: f64| x <= y * (1.0 + tol);
+    let lt = |x: f64, y: f64| x < y * (1.0 - tol);
+    le(ap, bp) && le(ar, br) && ge && (lt(ap, bp) || lt(ar, br) || gt)
+}
+
 /// Compute the front of `spec` with `count` points (ends included, at least
-/// 2). `progress` hears the number of optimisations done, of all.
+/// 2) per margin level. With the spec's `pareto.third_axis` the front has
+/// `pareto.levels` levels: the sigma_r / sigma_p front with the spec's
+/// margin bound, then with the bound raised evenly towards the largest
+/// margin the family reaches (a search of its own, whose design competes
+/// too), all merged into the non-dominated set in three objectives.
+/// `progress` hears the number of optimisations done, of all.
 pub fn front(
     spec: &OptimiseSpec,
     origin: &str,
@@ -114,71 +226,60 @@ pub fn front(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Front, FrontError> {
     assert!(count >= 2, "a front has at least its two ends");
-    let base = SolverSettings::of(spec);
-    let family = crate::design::family::Family::from_spec(spec);
-    let free_of = |full: &[f64]| -> Vec<f64> { family.free().iter().map(|&i| full[i]).collect() };
-    let total = 1 + 2 * 2 + (count - 2);
-    let mut done = 0;
-    let mut evaluations = 0;
-    let mut interrupted = false;
-    // every search also starts from the optima found before it (warm starts)
-    let mut found: Vec<Vec<f64>> = Vec::new();
-    let mut run = |goal: Goal, bound: Option<f64>| -> Result<FrontPoint, FrontError> {
-        let objective = Objective::new(spec, origin)?.with_goal(goal);
-        let settings = SolverSettings {
-            warm_starts: found.clone(),
-            ..base.clone()
-        };
-        let o: Outcome = optimise(&objective, &settings, interrupt).map_err(FrontError::Failed)?;
-        done += 1;
-        progress(done, total);
-        evaluations += o.evaluations;
-        interrupted |= o.interrupted;
-        let free = free_of(&o.best);
-        if !found.contains(&free) {
-            found.push(free);
-        }
-        Ok(FrontPoint {
-            parameters: o.best,
-            evaluation: o.best_evaluation,
-            bound,
-            evaluations: o.evaluations,
-        })
+    let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
+    let per_level = 2 * 2 + (count - 2);
+    let mut s = Searches {
+        spec,
+        origin,
+        base: SolverSettings::of(spec),
+        family: crate::design::family::Family::from_spec(spec),
+        interrupt,
+        progress,
+        total: 1 + per_level * levels + usize::from(levels > 1),
+        done: 0,
+        evaluations: 0,
+        interrupted: false,
+        found: Vec::new(),
     };
-    let weighted = run(Goal::Weighted, None)?;
-    // the ends: one index alone, then the other under the first's optimum
-    let p_first = run(Goal::PositionWithRotationBound(f64::INFINITY), None)?;
-    if !p_first.evaluation.feasible {
-        return Err(FrontError::Infeasible("sigma_p"));
-    }
-    let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
-    let p_end = run(Goal::RotationWithPositionBound(p_end_bound), Some(p_end_bound))?;
-    let r_first = run(Goal::RotationWithPositionBound(f64::INFINITY), None)?;
-    if !r_first.evaluation.feasible {
-        return Err(FrontError::Infeasible("sigma_r"));
-    }
-    let r_bound = r_first.evaluation.sigma_r_ratio * (1.0 + END_TOLERANCE);
-    let r_end = run(Goal::PositionWithRotationBound(r_bound), None)?;
-    // keep the better of each stage pair (the refinement may not improve)
-    let better = |a: FrontPoint, b: FrontPoint| {
-        if b.evaluation.feasible && (!a.evaluation.feasible || !dominates(&a.evaluation, &b.evaluation, 0.0)) {
-            b
-        } else {
-            a
+    let weighted = s.run(Goal::Weighted, None, None)?;
+    let mut all = s.level(count, None)?.map_err(FrontError::Infeasible)?;
+    let mut margin_floors = Vec::new();
+    let mut largest_margin = None;
+    if levels > 1 {
+        let widest = s.run(Goal::MaxMargin, None, None)?;
+        let lowest = all
+            .iter()
+            .filter(|a| a.evaluation.feasible)
+            .map(|a| a.evaluation.task.min_margin)
+            .fold(f64::INFINITY, f64::min);
+        let top = widest.evaluation.task.min_margin;
+        if widest.evaluation.feasible && top > lowest {
+            largest_margin = Some(top);
+            for l in 1..levels {
+                // strictly inside (lowest, top): the top level would be the
+                // widest design alone
+                let floor = lowest + (top - lowest) * l as f64 / levels as f64;
+                margin_floors.push(floor);
+                if let Ok(points) = s.level(count, Some(floor))? {
+                    all.extend(points);
+                }
+            }
         }
-    };
-    let (lo_end, hi_end) = (better(p_first, p_end), better(r_first, r_end));
-    let (p_lo, p_hi) = (lo_end.evaluation.sigma_p_ratio, hi_end.evaluation.sigma_p_ratio);
-    let mut all = vec![lo_end];
-    for k in 1..count - 1 {
-        let eps = p_lo + (p_hi - p_lo) * k as f64 / (count - 1) as f64;
-        all.push(run(Goal::RotationWithPositionBound(eps), Some(eps))?);
+        all.push(widest);
     }
-    all.push(hi_end);
     // the weighted optimum competes too: a search that missed a design it
     // dominates is corrected by it
     all.push(weighted.clone());
-    let initial = Objective::new(spec, origin)?.evaluate(&family.initial());
+    let initial = Objective::new(spec, origin)?.evaluate(&s.family.initial());
+    let scale = initial_weight(spec, origin)?;
+    let third = levels > 1;
+    let beats = |a: &Evaluation, b: &Evaluation, tol: f64| {
+        if third {
+            dominates_with_margin(a, b, tol, scale)
+        } else {
+            dominates(a, b, tol)
+        }
+    };
     // the non-dominated feasible points, by S_p (ties: the lower S_r first)
     let candidates = all.len();
     let mut points: Vec<FrontPoint> = all
@@ -186,7 +287,7 @@ pub fn front(
         .filter(|a| a.evaluation.feasible)
         .filter(|a| {
             !all.iter()
-                .any(|b| b.evaluation.feasible && dominates(&b.evaluation, &a.evaluation, 1e-9))
+                .any(|b| b.evaluation.feasible && beats(&b.evaluation, &a.evaluation, 1e-9))
         })
         .cloned()
         .collect();
@@ -195,6 +296,7 @@ pub fn front(
         ea.sigma_p_ratio
             .total_cmp(&eb.sigma_p_ratio)
             .then(ea.sigma_r_ratio.total_cmp(&eb.sigma_r_ratio))
+            .then(eb.task.min_margin.total_cmp(&ea.task.min_margin))
     });
     // equal points (bounds that found the same design, to the optimiser's
     // resolution) appear once
@@ -202,20 +304,34 @@ pub fn front(
         let (ea, eb) = (&a.evaluation, &b.evaluation);
         (ea.sigma_p_ratio - eb.sigma_p_ratio).abs() <= DUPLICATE * ea.sigma_p_ratio
             && (ea.sigma_r_ratio - eb.sigma_r_ratio).abs() <= DUPLICATE * ea.sigma_r_ratio
+            && (!third || (ea.task.min_margin - eb.task.min_margin).abs() <= DUPLICATE * scale)
     });
-    let coords: Vec<(f64, f64)> = points
-        .iter()
-        .map(|q| (q.evaluation.sigma_p_ratio, q.evaluation.sigma_r_ratio))
+    // the knee of the spec's own level (of every point without a third axis)
+    let own: Vec<usize> = (0..points.len())
+        .filter(|&k| points[k].margin_floor.is_none() && !points[k].largest_margin)
         .collect();
+    let coords: Vec<(f64, f64)> = own
+        .iter()
+        .map(|&k| (points[k].evaluation.sigma_p_ratio, points[k].evaluation.sigma_r_ratio))
+        .collect();
+    let knee = own.get(knee(&coords)).copied().unwrap_or(0);
     Ok(Front {
         dropped: candidates - points.len(),
-        knee: knee(&coords),
+        knee,
         points,
         weighted,
         initial,
-        evaluations,
-        interrupted,
+        evaluations: s.evaluations,
+        interrupted: s.interrupted,
+        margin_floors,
+        largest_margin,
     })
+}
+
+/// m g of the spec's initial design, N (the margin scale).
+fn initial_weight(spec: &OptimiseSpec, origin: &str) -> Result<f64, FrontError> {
+    let family = crate::design::family::Family::from_spec(spec);
+    Ok(crate::design::family::check_initial(&family, origin)?.weight())
 }
 
 #[cfg(test)]

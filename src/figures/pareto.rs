@@ -22,6 +22,10 @@ pub struct FrontView {
     pub statistic: String,
     /// (sigma_p, sigma_r) of the front, by sigma_p
     pub front: Vec<(f64, f64)>,
+    /// with a third axis, the margin level of each front point: the raised
+    /// margin bound (N) or None for the spec's own, and whether it is the
+    /// largest-margin design (empty without a third axis)
+    pub levels: Vec<(Option<f64>, bool)>,
     /// index of the knee in `front`
     pub knee: usize,
     /// (sigma_p, sigma_r) of the initial design
@@ -42,6 +46,11 @@ impl FrontView {
             unit: r.unit.symbol().to_string(),
             statistic: format!("{:?}", r.statistic).to_lowercase(),
             front: r.front.iter().map(|e| (e.sigma_p, e.sigma_r)).collect(),
+            levels: if r.third_axis.is_some() {
+                r.front.iter().map(|e| (e.margin_floor, e.largest_margin)).collect()
+            } else {
+                Vec::new()
+            },
             knee: r.knee,
             initial: (r.initial.sigma_p, r.initial.sigma_r),
             weighted: (r.weighted.sigma_p, r.weighted.sigma_r),
@@ -77,6 +86,21 @@ impl FrontView {
             .enumerate()
             .map(|(k, e)| pair(e, &format!("front[{k}]")))
             .collect::<Result<_, _>>()?;
+        let levels = if v["third_axis"].is_object() {
+            v["front"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|e| {
+                    (
+                        e["margin_floor"].as_f64(),
+                        e["largest_margin"].as_bool().unwrap_or(false),
+                    )
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let knee = count("knee")?;
         if knee >= front.len() {
             return Err(format!(
@@ -89,6 +113,7 @@ impl FrontView {
             unit: text("unit")?,
             statistic: text("statistic")?,
             front,
+            levels,
             knee,
             initial: pair(&v["initial"], "initial")?,
             weighted: pair(&v["weighted"], "weighted")?,
@@ -115,6 +140,68 @@ fn extent(front: &[(f64, f64)]) -> (f64, f64) {
     (span(|p| p.0), span(|p| p.1))
 }
 
+/// With a third axis: one line per margin level (the spec's bound, then
+/// each raised one, by sigma_p) and the largest-margin design as dots.
+fn level_series(r: &FrontView) -> Vec<Series> {
+    const COLOURS: [(u8, u8, u8); 5] = [BLUE, (255, 127, 14), (44, 160, 44), (148, 103, 189), (140, 86, 75)];
+    let mut floors: Vec<Option<f64>> = Vec::new();
+    for (f, largest) in &r.levels {
+        if !largest && !floors.contains(f) {
+            floors.push(*f);
+        }
+    }
+    floors.sort_by(|a, b| {
+        a.unwrap_or(f64::NEG_INFINITY)
+            .total_cmp(&b.unwrap_or(f64::NEG_INFINITY))
+    });
+    let mut out = Vec::new();
+    for (k, floor) in floors.iter().enumerate() {
+        let (xs, ys): (Vec<f64>, Vec<f64>) = r
+            .front
+            .iter()
+            .zip(&r.levels)
+            .filter(|(_, (f, largest))| !largest && f == floor)
+            .map(|(p, _)| *p)
+            .unzip();
+        let label = match floor {
+            None => format!("front, the spec's margin bound ({} designs)", xs.len()),
+            Some(f) => format!("margin >= {} N ({} designs)", fmt_sig(*f, 4), xs.len()),
+        };
+        let colour = COLOURS[k % COLOURS.len()];
+        out.push(Series {
+            label,
+            colour,
+            xs: xs.clone(),
+            ys: ys.clone(),
+            style: OverlayStyle::Solid,
+        });
+        out.push(Series {
+            label: String::new(),
+            colour,
+            xs,
+            ys,
+            style: OverlayStyle::Dots,
+        });
+    }
+    let (xs, ys): (Vec<f64>, Vec<f64>) = r
+        .front
+        .iter()
+        .zip(&r.levels)
+        .filter(|(_, (_, largest))| *largest)
+        .map(|(p, _)| *p)
+        .unzip();
+    if !xs.is_empty() {
+        out.push(Series {
+            label: "largest tension margin".into(),
+            colour: (214, 39, 40),
+            xs,
+            ys,
+            style: OverlayStyle::Dots,
+        });
+    }
+    out
+}
+
 /// The front as one SVG (`path` names it in errors).
 pub fn pareto_plot(path: &Path, r: &FrontView) -> Result<String, PlotError> {
     line_svg(path, &pareto_panel(r), (900, 700))
@@ -130,26 +217,30 @@ pub fn pareto_panel(r: &FrontView) -> LinePlot {
         title: format!("{}: Pareto front of {stat} sigma_r against {stat} sigma_p", r.name),
         x_label: format!("{stat} sigma_p over the task grid [1]"),
         y_label: format!("{stat} sigma_r over the task grid [rad/{u}]"),
-        series: vec![
-            Series {
-                label: format!(
-                    "front ({} non-dominated design{})",
-                    r.front.len(),
-                    if r.front.len() == 1 { "" } else { "s" }
-                ),
-                colour: BLUE,
-                xs: xs.clone(),
-                ys: ys.clone(),
-                style: OverlayStyle::Solid,
-            },
-            Series {
-                label: "front designs".into(),
-                colour: BLUE,
-                xs,
-                ys,
-                style: OverlayStyle::Dots,
-            },
-        ],
+        series: if r.levels.is_empty() {
+            vec![
+                Series {
+                    label: format!(
+                        "front ({} non-dominated design{})",
+                        r.front.len(),
+                        if r.front.len() == 1 { "" } else { "s" }
+                    ),
+                    colour: BLUE,
+                    xs: xs.clone(),
+                    ys: ys.clone(),
+                    style: OverlayStyle::Solid,
+                },
+                Series {
+                    label: "front designs".into(),
+                    colour: BLUE,
+                    xs,
+                    ys,
+                    style: OverlayStyle::Dots,
+                },
+            ]
+        } else {
+            level_series(r)
+        },
         markers: {
             // the knee and the weighted optimum are often (nearly) the same design:
             // one marker when they are within 1 % of the extent
@@ -172,8 +263,13 @@ pub fn pareto_panel(r: &FrontView) -> LinePlot {
                 at(knee)
             ),
             format!(
-                "min sigma_r s.t. sigma_p <= eps: {} points asked, {} kept{}",
+                "min sigma_r s.t. sigma_p <= eps: {} points asked{}, {} kept{}",
                 r.points,
+                if r.levels.is_empty() {
+                    String::new()
+                } else {
+                    " per margin level, and the largest margin".to_string()
+                },
                 r.front.len(),
                 if r.dropped > 0 {
                     format!(" ({} dominated or duplicate)", r.dropped)

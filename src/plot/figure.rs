@@ -81,7 +81,8 @@ pub struct Heatmap<'a> {
 /// One curve of a line plot.
 #[derive(Debug, Clone)]
 pub struct Series {
-    /// Legend text.
+    /// Legend text (empty: no legend entry, e.g. the dots of a line already
+    /// in the legend).
     pub label: String,
     /// Line colour (RGB).
     pub colour: (u8, u8, u8),

@@ -113,6 +113,7 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
     let mut entries: Vec<LegendEntry> = plot
         .series
         .iter()
+        .filter(|s| !s.label.is_empty())
         .map(|s| LegendEntry {
             swatch: Swatch::Line(rgb(s.colour), s.style),
             text: s.label.clone(),

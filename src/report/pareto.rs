@@ -13,7 +13,7 @@ use crate::optimise::objective::{Objective, Scales};
 use crate::optimise::solvers::SolverSettings;
 use crate::report::optimise::{NamedValues, SpecInfo, ToolInfo};
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
-use crate::spec::optimise::OptimiseSpec;
+use crate::spec::optimise::{OptimiseSpec, ParetoSpec};
 use crate::spec::{DesignSpec, Unit};
 use crate::workspace::evaluator::Statistic;
 
@@ -38,6 +38,15 @@ pub struct FrontEntry {
     /// the `robustness` statistic of the first-order placement-tolerance
     /// rotation over all task grid points, rad (null without the section)
     pub tolerance_rotation: Option<f64>,
+    /// the smallest tension margin over the non-singular task grid points,
+    /// N (the third axis with `pareto.third_axis`; null when every point is
+    /// singular)
+    pub min_tension_margin: Option<f64>,
+    /// the raised margin bound this point was optimised under, N (null: the
+    /// spec's own `constraints.min_tension_margin`)
+    pub margin_floor: Option<f64>,
+    /// the design of the largest-margin search (the third axis's end)
+    pub largest_margin: bool,
     /// every constraint holds
     pub feasible: bool,
     /// the workspace summary over the task grid (`cspr workspace` on `design`
@@ -79,6 +88,8 @@ pub struct ParetoReport {
     pub weighted: FrontEntry,
     /// the initial design
     pub initial: FrontEntry,
+    /// the third axis (null without the spec's `pareto` section)
+    pub third_axis: Option<ThirdAxisReport>,
     /// a search was interrupted: the front may be incomplete
     pub interrupted: bool,
     /// objective evaluations of every search
@@ -87,6 +98,18 @@ pub struct ParetoReport {
     pub elapsed_s: f64,
     /// units of the reported quantities
     pub units: WorkspaceUnits,
+}
+
+/// The third axis of a front.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct ThirdAxisReport {
+    /// the spec's `pareto` section, defaults filled in
+    pub settings: ParetoSpec,
+    /// the raised margin bounds of the levels above the spec's own, N
+    pub margin_floors: Vec<f64>,
+    /// the largest smallest tension margin the family reaches, N (null when
+    /// no feasible design exceeds the two-index front's margins)
+    pub largest_margin: Option<f64>,
 }
 
 impl ParetoReport {
@@ -102,7 +125,11 @@ impl ParetoReport {
         elapsed_s: f64,
     ) -> Result<Self, String> {
         let family = objective.family();
-        let entry = |full: &[f64], e: &crate::optimise::objective::Evaluation, bound: Option<f64>| {
+        let entry = |full: &[f64],
+                     e: &crate::optimise::objective::Evaluation,
+                     bound: Option<f64>,
+                     floor: Option<f64>,
+                     largest_margin: bool| {
             let d = objective
                 .design(full, &spec.name)
                 .map_err(|e| format!("internal error: a front design is not valid: {e}"))?;
@@ -121,12 +148,15 @@ impl ParetoReport {
                 sigma_r_ratio: e.sigma_r_ratio,
                 bound,
                 tolerance_rotation: e.task.tolerance_rotation,
+                min_tension_margin: (e.task.min_margin.is_finite()).then_some(e.task.min_margin),
+                margin_floor: floor,
+                largest_margin,
                 feasible: e.feasible,
                 metrics: metrics(&d, objective.requirement(), objective.grid()),
                 design: design_spec(spec, &d),
             })
         };
-        let point = |q: &FrontPoint| entry(&q.parameters, &q.evaluation, q.bound);
+        let point = |q: &FrontPoint| entry(&q.parameters, &q.evaluation, q.bound, q.margin_floor, q.largest_margin);
         Ok(ParetoReport {
             tool: ToolInfo::this(),
             name: spec.name.clone(),
@@ -144,7 +174,12 @@ impl ParetoReport {
             knee: front.knee,
             dropped: front.dropped,
             weighted: point(&front.weighted)?,
-            initial: entry(&family.initial(), &front.initial, None)?,
+            initial: entry(&family.initial(), &front.initial, None, None, false)?,
+            third_axis: spec.pareto.clone().map(|settings| ThirdAxisReport {
+                settings,
+                margin_floors: front.margin_floors.clone(),
+                largest_margin: front.largest_margin,
+            }),
             interrupted: front.interrupted,
             evaluations: front.evaluations,
             elapsed_s,

@@ -321,6 +321,34 @@ fn max_statistic() -> Statistic {
     Statistic::Max
 }
 
+/// `"pareto"`: what `cspr pareto` adds to its two indices (`cspr optimise`
+/// ignores it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoSpec {
+    /// the third axis: `min_tension_margin`, the smallest tension margin over
+    /// the task grid (N), maximised
+    pub third_axis: ThirdAxis,
+    /// margin levels of the front, the spec's own bound included (2 to 10;
+    /// default 3): each level is a sigma_r / sigma_p front with the margin
+    /// bound raised, evenly between the two-index front's smallest margin and
+    /// the largest the family reaches
+    #[serde(default = "default_levels")]
+    pub levels: usize,
+}
+
+fn default_levels() -> usize {
+    3
+}
+
+/// A third axis of a Pareto front.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ThirdAxis {
+    /// the smallest tension margin over the task grid, N (larger is better)
+    MinTensionMargin,
+}
+
 /// How tension margins are computed during the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -474,6 +502,9 @@ pub struct OptimiseSpec {
     /// Fabrication tolerance in the objective (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robustness: Option<RobustnessSpec>,
+    /// A third axis for `cspr pareto` (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<ParetoSpec>,
 }
 
 /// An optimisation spec checked by [`OptimiseSpec::validate`]: the values of
@@ -504,6 +535,7 @@ const OBJECT_SECTIONS: &[&str] = &[
     "constraints",
     "optimiser",
     "robustness",
+    "pareto",
 ];
 
 impl OptimiseSpec {
@@ -612,6 +644,16 @@ impl OptimiseSpec {
         }
         if let Some(r) = &self.robustness {
             self.validate_robustness(r, origin)?;
+        }
+        if let Some(p) = &self.pareto {
+            let most = crate::defaults::MAX_MARGIN_LEVELS;
+            if !(2..=most).contains(&p.levels) {
+                return Err(SpecError::invalid(
+                    origin,
+                    "pareto.levels",
+                    format!("{}: expected 2 to {most} margin levels", p.levels),
+                ));
+            }
         }
         let robust_weight = self.robustness.as_ref().map_or(0.0, |r| r.weight);
         if w.sigma_r + w.sigma_p <= 0.0 && robust_weight <= 0.0 {
