@@ -336,6 +336,56 @@ fn a_margin_axis_adds_levels_and_stays_non_dominated() {
         .collect();
     assert_eq!(floors.len(), 2);
     assert!(floors[0] < floors[1] && floors[1] < largest, "{floors:?}");
+    // evenly spaced up to the largest margin: lowest + (largest - lowest) l / 3
+    let step = floors[1] - floors[0];
+    assert!(
+        (largest - floors[1] - step).abs() <= 1e-9 * largest,
+        "{floors:?} {largest}"
+    );
+    // each raised level's design is known: above the sigma_p optimum both
+    // indices rise with R, so the best design under floor f is the smallest
+    // R whose margin reaches f (bisection on the reference path)
+    for &f in &floors {
+        let (mut lo, mut hi) = (1200.0, 3000.0);
+        assert!(min_tension(lo, &points).unwrap() < f);
+        while hi - lo > 1e-6 {
+            let mid = 0.5 * (lo + hi);
+            if min_tension(mid, &points).unwrap() >= f {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let at: Vec<f64> = r["front"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["margin_floor"].as_f64() == Some(f))
+            .map(|e| num(&e["parameters"]["frame_radius"], "R"))
+            .collect();
+        assert_eq!(at.len(), 1, "floor {f}: {at:?}");
+        assert!(
+            (at[0] - hi).abs() < 0.05,
+            "floor {f}: R = {} mm, bisection {hi} mm",
+            at[0]
+        );
+    }
+    // the first level is the two-index front of the same spec: each of its
+    // designs is on the three-axis front
+    let (o, plain) = pareto(dir.path(), &spec(), &["--points=5"]);
+    assert_eq!(o.status.code(), Some(0));
+    for e in plain["front"].as_array().unwrap() {
+        let radius = num(&e["parameters"]["frame_radius"], "R");
+        assert!(
+            r["front"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|x| (num(&x["parameters"]["frame_radius"], "R") - radius).abs() < 1e-6
+                    && x["margin_floor"].is_null()),
+            "R = {radius} mm of the two-index front is missing"
+        );
+    }
     let front = r["front"].as_array().unwrap();
     let widest: Vec<&Value> = front.iter().filter(|e| e["largest_margin"] == true).collect();
     assert_eq!(widest.len(), 1);

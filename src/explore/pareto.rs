@@ -37,6 +37,10 @@ pub struct FrontPoint {
     pub margin_floor: Option<f64>,
     /// the design of the largest-margin search (the third axis's end)
     pub largest_margin: bool,
+    /// the lowest level whose searches found this design: -inf for the
+    /// spec's own margin bound, the floor of a raised one, +inf for the
+    /// largest-margin search alone
+    pub level: f64,
     /// objective evaluations its search took
     pub evaluations: u64,
 }
@@ -157,6 +161,11 @@ impl Searches<'_> {
             bound,
             margin_floor: floor,
             largest_margin: goal == Goal::MaxMargin,
+            level: match (goal, floor) {
+                (Goal::MaxMargin, _) => f64::INFINITY,
+                (_, Some(f)) => f,
+                (_, None) => f64::NEG_INFINITY,
+            },
             evaluations: o.evaluations,
         })
     }
@@ -167,13 +176,19 @@ impl Searches<'_> {
     fn level(&mut self, count: usize, floor: Option<f64>) -> Result<Result<Vec<FrontPoint>, &'static str>, FrontError> {
         // the ends: one index alone, then the other under the first's optimum
         let p_first = self.run(Goal::PositionWithRotationBound(f64::INFINITY), None, floor)?;
+        let skip = |s: &mut Self, searches: usize| {
+            s.done += searches;
+            (s.progress)(s.done, s.total);
+        };
         if !p_first.evaluation.feasible {
+            skip(self, 2 + count);
             return Ok(Err("sigma_p"));
         }
         let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
         let p_end = self.run(Goal::RotationWithPositionBound(p_end_bound), Some(p_end_bound), floor)?;
         let r_first = self.run(Goal::RotationWithPositionBound(f64::INFINITY), None, floor)?;
         if !r_first.evaluation.feasible {
+            skip(self, count);
             return Ok(Err("sigma_r"));
         }
         let r_bound = r_first.evaluation.sigma_r_ratio * (1.0 + END_TOLERANCE);
@@ -245,26 +260,42 @@ pub fn front(
     let mut all = s.level(count, None)?.map_err(FrontError::Infeasible)?;
     let mut margin_floors = Vec::new();
     let mut largest_margin = None;
-    if levels > 1 {
+    if levels > 1 && !s.interrupted {
         let widest = s.run(Goal::MaxMargin, None, None)?;
-        let lowest = all
-            .iter()
-            .filter(|a| a.evaluation.feasible)
-            .map(|a| a.evaluation.task.min_margin)
-            .fold(f64::INFINITY, f64::min);
-        let top = widest.evaluation.task.min_margin;
-        if widest.evaluation.feasible && top > lowest {
+        let feasible_margins = || {
+            all.iter()
+                .chain(std::iter::once(&weighted))
+                .filter(|a| a.evaluation.feasible)
+                .map(|a| a.evaluation.task.min_margin)
+        };
+        let lowest = feasible_margins().fold(f64::INFINITY, f64::min);
+        // the search's design, or (should it end infeasible) the widest
+        // feasible design found before it
+        let top = if widest.evaluation.feasible {
+            widest.evaluation.task.min_margin
+        } else {
+            feasible_margins().fold(f64::NEG_INFINITY, f64::max)
+        };
+        let mut skipped = levels - 1;
+        if top > lowest {
             largest_margin = Some(top);
             for l in 1..levels {
+                if s.interrupted {
+                    break;
+                }
+                skipped -= 1;
                 // strictly inside (lowest, top): the top level would be the
                 // widest design alone
                 let floor = lowest + (top - lowest) * l as f64 / levels as f64;
-                margin_floors.push(floor);
+                // a level whose ends have no feasible design adds nothing
                 if let Ok(points) = s.level(count, Some(floor))? {
+                    margin_floors.push(floor);
                     all.extend(points);
                 }
             }
         }
+        // the progress total counted every level
+        s.done += skipped * per_level;
         all.push(widest);
     }
     // the weighted optimum competes too: a search that missed a design it
@@ -280,8 +311,15 @@ pub fn front(
             dominates(a, b, tol)
         }
     };
-    // the non-dominated feasible points, by S_p (ties: the lower S_r first)
+    // one design found by several searches (to the optimiser's resolution:
+    // every free parameter within 1e-5 of its range) counts once, as the
+    // copy with the lower sigma ratios, and as a point of the lowest level
+    // that found it
     let candidates = all.len();
+    if third {
+        dedup_searches(&mut all, &s.family);
+    }
+    // the non-dominated feasible points, by S_p (ties: the lower S_r first)
     let mut points: Vec<FrontPoint> = all
         .iter()
         .filter(|a| a.evaluation.feasible)
@@ -308,7 +346,7 @@ pub fn front(
     });
     // the knee of the spec's own level (of every point without a third axis)
     let own: Vec<usize> = (0..points.len())
-        .filter(|&k| points[k].margin_floor.is_none() && !points[k].largest_margin)
+        .filter(|&k| points[k].level == f64::NEG_INFINITY)
         .collect();
     let coords: Vec<(f64, f64)> = own
         .iter()
@@ -327,6 +365,46 @@ pub fn front(
         largest_margin,
     })
 }
+
+/// Merge the feasible candidates that are one design to the optimiser's
+/// resolution (see [`front`]).
+fn dedup_searches(all: &mut Vec<FrontPoint>, family: &crate::design::family::Family) {
+    let ranges: Vec<(usize, f64)> = family
+        .free()
+        .iter()
+        .zip(family.free_bounds())
+        .map(|(&i, (lo, hi))| (i, hi - lo))
+        .collect();
+    let same = |a: &FrontPoint, b: &FrontPoint| {
+        ranges
+            .iter()
+            .all(|&(i, w)| (a.parameters[i] - b.parameters[i]).abs() <= SAME_DESIGN * w)
+    };
+    let mut k = 0;
+    while k < all.len() {
+        let twin = (0..k).find(|&j| all[j].evaluation.feasible && all[k].evaluation.feasible && same(&all[j], &all[k]));
+        match twin {
+            Some(j) => {
+                let drop = all.remove(k);
+                let keep = &mut all[j];
+                let sum = |p: &FrontPoint| p.evaluation.sigma_p_ratio + p.evaluation.sigma_r_ratio;
+                let level = keep.level.min(drop.level);
+                let largest = keep.largest_margin || drop.largest_margin;
+                if sum(&drop) < sum(keep) {
+                    *keep = drop;
+                }
+                keep.level = level;
+                keep.margin_floor = level.is_finite().then_some(level);
+                keep.largest_margin = largest;
+            }
+            None => k += 1,
+        }
+    }
+}
+
+/// Two searches' designs with every free parameter this close (relative to
+/// its range) are one design.
+pub const SAME_DESIGN: f64 = 1e-5;
 
 /// m g of the spec's initial design, N (the margin scale).
 fn initial_weight(spec: &OptimiseSpec, origin: &str) -> Result<f64, FrontError> {

@@ -42,10 +42,12 @@ pub struct FrontEntry {
     /// N (the third axis with `pareto.third_axis`; null when every point is
     /// singular)
     pub min_tension_margin: Option<f64>,
-    /// the raised margin bound this point was optimised under, N (null: the
-    /// spec's own `constraints.min_tension_margin`)
+    /// the raised margin bound of the lowest level that found this design,
+    /// N (null: the spec's own `constraints.min_tension_margin`, or the
+    /// largest-margin search alone)
     pub margin_floor: Option<f64>,
-    /// the design of the largest-margin search (the third axis's end)
+    /// the design of the largest-margin search (the third axis's end; also
+    /// when a level found the same design)
     pub largest_margin: bool,
     /// every constraint holds
     pub feasible: bool,
@@ -105,10 +107,13 @@ pub struct ParetoReport {
 pub struct ThirdAxisReport {
     /// the spec's `pareto` section, defaults filled in
     pub settings: ParetoSpec,
-    /// the raised margin bounds of the levels above the spec's own, N
+    /// the raised margin bounds of the levels above the spec's own that found
+    /// feasible designs, N
     pub margin_floors: Vec<f64>,
-    /// the largest smallest tension margin the family reaches, N (null when
-    /// no feasible design exceeds the two-index front's margins)
+    /// the largest smallest tension margin found, N: the largest-margin
+    /// search's (or, should it end infeasible, the widest feasible design
+    /// found before it); null when it does not exceed the first level's
+    /// margins
     pub largest_margin: Option<f64>,
 }
 
