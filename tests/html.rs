@@ -440,3 +440,32 @@ fn a_pareto_front_of_the_same_spec_is_shown() {
         text(&o.stderr)
     );
 }
+
+/// A report with a `robustness` section shows it (settings, both designs'
+/// first-order and nonlinear rotations, the worst point) in the browser; a
+/// report without has no such section.
+#[test]
+fn the_robustness_section_is_shown() {
+    let dir = TempDir::new().unwrap();
+    let (report, page) = report_and_page(
+        dir.path(),
+        &manifest("designs/frame-radius-robust-mm-opt.json"),
+        "robust",
+    );
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let (dom, stderr) = browse(&page, &["--dump-dom"]);
+    assert!(console_lines(&stderr).is_empty(), "{stderr}");
+    assert!(dom.contains("<section id=\"robustness\">"), "{dom:.300}");
+    assert!(dom.contains("Placement errors up to 0.5 mm") && dom.contains("bound 0.05 rad"));
+    for design in ["initial", "optimum"] {
+        for key in ["rotation", "first_order", "nonlinear", "ratio"] {
+            let v = shown(&r["robustness"][design][key]);
+            assert!(
+                dom.contains(&format!("<td class=\"n\">{v}</td>")),
+                "{design}.{key} = {v}"
+            );
+        }
+    }
+    let (_, plain) = report_and_page(dir.path(), &manifest("designs/frame-radius-mm-opt.json"), "plain");
+    assert!(!std::fs::read_to_string(&plain).unwrap().contains("id=\"robustness\""));
+}
