@@ -80,5 +80,21 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
         let svg = crate::figures::pareto::pareto_plot(path, &crate::figures::pareto::FrontView::of(&report))?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    let levels = report.third_axis.as_ref().map_or(String::new(), |t| {
+        format!(", {} margin levels", t.margin_floors.len() + 1)
+    });
+    eprintln!(
+        "{}: front of {} non-dominated design{} ({} left out{levels}), {} evaluations in {:.2} s -> {}",
+        report.name,
+        report.front.len(),
+        if report.front.len() == 1 { "" } else { "s" },
+        report.dropped,
+        report.evaluations,
+        report.elapsed_s,
+        args.out
+            .as_ref()
+            .map_or("stdout".to_string(), |p| p.display().to_string())
+    );
+    Ok(())
 }
