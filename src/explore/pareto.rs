@@ -301,8 +301,10 @@ pub fn front(
     // the weighted optimum competes too: a search that missed a design it
     // dominates is corrected by it
     all.push(weighted.clone());
-    let initial = Objective::new(spec, origin)?.evaluate(&s.family.initial());
-    let scale = initial_weight(spec, origin)?;
+    let objective = Objective::new(spec, origin)?;
+    let initial = objective.evaluate(&s.family.initial());
+    // margins compare in units of the initial design's weight m g
+    let scale = objective.criteria().margin_scale;
     let third = levels > 1;
     let beats = |a: &Evaluation, b: &Evaluation, tol: f64| {
         if third {
@@ -405,12 +407,6 @@ fn dedup_searches(all: &mut Vec<FrontPoint>, family: &crate::design::family::Fam
 /// Two searches' designs with every free parameter this close (relative to
 /// its range) are one design.
 pub const SAME_DESIGN: f64 = 1e-5;
-
-/// m g of the spec's initial design, N (the margin scale).
-fn initial_weight(spec: &OptimiseSpec, origin: &str) -> Result<f64, FrontError> {
-    let family = crate::design::family::Family::from_spec(spec);
-    Ok(crate::design::family::check_initial(&family, origin)?.weight())
-}
 
 #[cfg(test)]
 mod tests {
