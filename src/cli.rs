@@ -672,7 +672,15 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let level = crate::kernel::detected_level();
     let clarabel = args.tension_solver == SolverChoice::Clarabel;
     let (fast, lp) = crate::defaults::PROGRESS_MIN_POINTS;
-    let bar = progress_bar(grid.len() as u64, if clarabel { lp } else { fast } as u64);
+    let min_total = if clarabel { lp } else { fast };
+    let bar = progress_bar(grid.len() as u64, min_total as u64);
+    if bar.is_none() && grid.len() >= min_total {
+        log_stage(&format!(
+            "workspace: evaluating {} grid points ({} tension margins)",
+            grid.len(),
+            if clarabel { "Clarabel LP" } else { "closed-form" }
+        ));
+    }
     let progress = |done: u64| {
         if let Some(b) = &bar {
             b.set_position(done);
@@ -1070,15 +1078,26 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     signals.graceful.store(true, Ordering::SeqCst);
     let interrupt = &signals.interrupt;
     let bar = spinner();
+    if bar.is_none() {
+        log_stage(&format!(
+            "search: {} start(s), at most {} iterations each, over {} task grid points",
+            spec.optimiser.starts,
+            spec.optimiser.max_iterations,
+            spec.workspace.points_per_axis.iter().product::<usize>()
+        ));
+    }
     let progress = {
         let bar = bar.clone();
-        move |stage: Stage| {
-            if let Some(b) = &bar {
-                b.set_message(match stage {
-                    Stage::Search(n) => format!("search: {n} evaluations"),
-                    Stage::Recheck(done, total) => format!("Clarabel recheck of the optimum: {done} of {total} points"),
-                });
+        let recheck_logged = std::sync::Once::new();
+        move |stage: Stage| match (&bar, stage) {
+            (Some(b), Stage::Search(n)) => b.set_message(format!("search: {n} evaluations")),
+            (Some(b), Stage::Recheck(done, total)) => {
+                b.set_message(format!("Clarabel recheck of the optimum: {done} of {total} points"))
             }
+            (None, Stage::Recheck(_, total)) => {
+                recheck_logged.call_once(|| log_stage(&format!("Clarabel recheck of the optimum: {total} points")))
+            }
+            (None, Stage::Search(_)) => {}
         }
     };
     let job = job::run(&spec, &text, &origin, interrupt, progress).map_err(|e| match e {
@@ -1230,6 +1249,15 @@ fn warn_about_robustness(r: &crate::report::optimise::RobustnessReport, unit: cr
 }
 
 /// A stderr spinner with a message, on a terminal only.
+/// One line on stderr as a long stage begins, where stderr is no terminal
+/// (a log file, a batch job, CI) and so shows no progress bar.
+fn log_stage(line: &str) {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        eprintln!("{line}");
+    }
+}
+
 fn spinner() -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;
     if !std::io::stderr().is_terminal() {

@@ -251,3 +251,84 @@ fn errors_rejects_bad_bounds_and_singular_poses() {
         assert!(out.stdout.is_empty());
     }
 }
+
+/// The solver's convergence test is relative to the design's size: the same
+/// robot in m, in mm, and enlarged to 100 m in mm (where an absolute
+/// tolerance would sit below the residual's rounding floor) converges alike
+/// (same status at every pose, no unconverged solve), with the residual
+/// within the tolerance times the size, the pose found to 1e-9 of the size,
+/// and the tolerance analysis's rotations (dimensionless) the same in all
+/// three.
+#[test]
+fn convergence_does_not_depend_on_the_unit_or_the_size() {
+    use cspr::defaults::{Tolerances, DK_TOLERANCE};
+    use cspr::design::Design;
+    use cspr::pose::tolerance::{analyse_tolerance, ToleranceOptions};
+    use cspr::spec::Unit;
+    let m = design("tests/cases/reference-m/design.json");
+    let copy = |unit: Unit, k: f64| {
+        Design::new(
+            "scaled",
+            unit,
+            m.a().map(|v| v * k),
+            m.b().map(|v| v * k),
+            m.mass(),
+            m.gravity(),
+            Tolerances::default(),
+        )
+        .unwrap()
+    };
+    let designs = [
+        ("m", m.clone(), 1.0),
+        ("mm", copy(Unit::Mm, 1e3), 1e3),
+        ("100 m in mm", copy(Unit::Mm, 1e5 / m.scale()), 1e5 / m.scale()),
+    ];
+    assert!((designs[2].1.scale() - 1e5).abs() < 1e-6, "a 100 m robot");
+    // poses in m (of the m design), translated and rotated
+    let poses: Vec<(Vec3, Vec3)> = (0..40)
+        .map(|k| {
+            let t = k as f64;
+            (
+                Vec3::new(
+                    0.3 * (0.7 * t).sin(),
+                    0.25 * (1.3 * t).cos(),
+                    -0.9 - 0.4 * (0.4 * t).sin(),
+                ),
+                Vec3::new(0.04 * (1.7 * t).sin(), 0.03 * (0.6 * t).cos(), 0.06 * (0.9 * t).sin()),
+            )
+        })
+        .collect();
+    let opts = DkOptions::default();
+    let mut statuses: Vec<Vec<String>> = Vec::new();
+    for (name, d, k) in &designs {
+        let mut st = Vec::new();
+        for (p, phi) in &poses {
+            let p = p * *k;
+            let l = direct::lengths(d, &p, &Rotation3::new(*phi));
+            let s = direct::solve(d, &l, &direct::translational_guess(d, &l), &opts);
+            assert!(s.converged(), "{name}: {s:?}");
+            assert!(
+                s.residual <= DK_TOLERANCE * d.scale(),
+                "{name}: residual {:e}",
+                s.residual
+            );
+            assert!((s.position - p).norm() <= 1e-9 * d.scale(), "{name}: {s:?} vs {p:?}");
+            st.push(format!("{:?}", s.status));
+        }
+        statuses.push(st);
+    }
+    assert_eq!(statuses[0], statuses[1], "m vs mm");
+    assert_eq!(statuses[0], statuses[2], "m vs 100 m in mm");
+    // the tolerance analysis: 64 vertices + 100 random placements, E = 1e-4
+    // of the size, every solve converged, the same rotations
+    let mut worst = Vec::new();
+    for (name, d, k) in &designs {
+        let a = analyse_tolerance(d, &(poses[0].0 * *k), &ToleranceOptions::new(1e-4 * d.scale(), 100, 3)).unwrap();
+        let (solved, unconverged) = a.solves();
+        assert_eq!((solved, unconverged), (164, 0), "{name}: solves");
+        worst.push(a.worst_rotation_error().unwrap());
+    }
+    for w in &worst[1..] {
+        assert!((w - worst[0]).abs() <= 1e-6 * worst[0], "rotations differ: {worst:?}");
+    }
+}

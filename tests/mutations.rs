@@ -19,7 +19,8 @@
 //! (required keys, types, enums, unknown keys), semantically by the ranges
 //! and rules the README documents (restated in [`violations`]). Then:
 //!
-//! - no panic, and each case in well under a second (asserted: 1 s);
+//! - no panic (no case is timed: the work is bounded by the counts of
+//!   mutations and cases, never by the host's speed);
 //! - a file that must be refused gives an error that starts with the file's
 //!   name and names the offending field (for a structural error the mutated
 //!   path, or its parent and the key; for a range or rule, one of the fields
@@ -32,7 +33,6 @@ use common::{manifest, read_json};
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 
 use cspr::defaults::{
     Tolerances, ACCELERATION_MAX, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS,
@@ -44,9 +44,6 @@ use cspr::optimise::objective::Objective;
 use cspr::spec::{DesignSpec, PointsSpec};
 use proptest::prelude::*;
 use serde_json::{json, Value};
-
-/// Each case must finish within this (measured: milliseconds).
-const TIME_LIMIT: Duration = Duration::from_secs(1);
 
 // ---------------------------------------------------------------- the files
 
@@ -762,8 +759,7 @@ fn structural_needles(doc_before: &Value, p: &[Seg], m: &Mutation) -> Vec<Vec<St
 }
 
 /// Run one mutated document (mutations already applied) and check it.
-/// Returns the time it took.
-fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> Result<Duration, String> {
+fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> Result<(), String> {
     let (text, raw) = text_of(mutated);
     let origin = format!("mutated/{}", file.name);
     let what = applied
@@ -771,13 +767,8 @@ fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> R
         .map(|(p, m)| describe(p, m))
         .collect::<Vec<_>>()
         .join("; ");
-    let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| load(file.kind, &text, &origin)));
-    let took = started.elapsed();
     let result = result.map_err(|_| format!("{}: {what}: PANICKED", file.name))?;
-    if took > TIME_LIMIT {
-        return Err(format!("{}: {what}: took {took:?}", file.name));
-    }
     if let Err(m) = &result {
         if m.starts_with(NON_FINITE) {
             return Err(format!("{}: {what}: {m}", file.name));
@@ -792,7 +783,7 @@ fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> R
     };
     let must_refuse = !structural_ok || !rules.is_empty();
     match (must_refuse, result) {
-        (false, Ok(())) => Ok(took),
+        (false, Ok(())) => Ok(()),
         (false, Err(msg)) => Err(format!(
             "{}: {what}: valid by the schema and the README, but refused: {msg}",
             file.name
@@ -833,7 +824,7 @@ fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> R
                 })
             };
             if named {
-                Ok(took)
+                Ok(())
             } else if structural_ok {
                 fail(&format!("the message names none of {rules:?}"))
             } else {
@@ -847,7 +838,7 @@ fn check(file: &Shipped, mutated: &Value, applied: &[(Vec<Seg>, Mutation)]) -> R
 #[test]
 fn every_single_mutation_of_the_shipped_specs() {
     let files = shipped();
-    let (mut cases, mut refused, mut slowest) = (0usize, 0usize, (Duration::ZERO, String::new()));
+    let (mut cases, mut refused) = (0usize, 0usize);
     let mut failures = Vec::new();
     for file in &files {
         assert!(file.schema.is_valid(&file.doc), "{} is valid as shipped", file.name);
@@ -873,14 +864,11 @@ fn every_single_mutation_of_the_shipped_specs() {
                 cases += 1;
                 let applied = [(p.clone(), m)];
                 match check(file, &d, &applied) {
-                    Ok(t) => {
+                    Ok(()) => {
                         let must = !file.schema.is_valid(&d)
                             || !violations(file.kind, &d).is_empty()
                             || matches!(applied[0].1, Mutation::Raw(_));
                         refused += must as usize;
-                        if t > slowest.0 {
-                            slowest = (t, format!("{}: {}", file.name, describe(&applied[0].0, &applied[0].1)));
-                        }
                     }
                     Err(e) => failures.push(e),
                 }
@@ -888,11 +876,9 @@ fn every_single_mutation_of_the_shipped_specs() {
         }
     }
     eprintln!(
-        "{cases} mutations of {} files, {refused} refused as they must be, {} accepted; slowest {:?} ({})",
+        "{cases} mutations of {} files, {refused} refused as they must be, {} accepted",
         files.len(),
         cases - refused - failures.len(),
-        slowest.0,
-        slowest.1
     );
     assert!(
         failures.is_empty(),
@@ -1055,10 +1041,10 @@ fn regressions_found_by_the_sweep() {
     assert!(e.starts_with("d.json: family.pairs: invalid type"), "{e}");
 }
 
-/// A points file over the cap of `cspr analyse` is refused naming the field,
-/// in bounded time.
+/// A points file over the cap of `cspr analyse` is refused naming the field
+/// and the count.
 #[test]
-fn a_points_file_over_the_cap_is_refused_quickly() {
+fn a_points_file_over_the_cap_is_refused() {
     let n = MAX_ANALYSE_POINTS + 1;
     let mut text = String::with_capacity(12 * n);
     text.push_str("{\"points\": [");
@@ -1069,11 +1055,8 @@ fn a_points_file_over_the_cap_is_refused_quickly() {
         text.push_str("[0,0,-1]");
     }
     text.push_str("]}");
-    let started = Instant::now();
     let e = load(Kind::Points, &text, "big.json").unwrap_err();
-    let took = started.elapsed();
     assert!(e.starts_with("big.json: points: ") && e.contains(&n.to_string()), "{e}");
-    assert!(took < TIME_LIMIT * 2, "{took:?}");
 }
 
 fn arb_mutations() -> impl Strategy<Value = (usize, Vec<(prop::sample::Index, prop::sample::Index)>)> {

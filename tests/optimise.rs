@@ -308,6 +308,13 @@ fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
         let c = &robust["robustness"][design];
         let ratio = num(c, "ratio");
         assert!((ratio - 1.0).abs() < 0.02, "{design}: {c:#}");
+        // the ratio is nonlinear over first order (not its inverse, which
+        // the 2 % window above would accept as well)
+        assert_eq!(
+            ratio,
+            num(c, "nonlinear") / num(c, "first_order"),
+            "{design}: ratio = nonlinear / first_order"
+        );
         assert_eq!(
             num(c, "first_order"),
             num(c, "rotation"),
@@ -772,31 +779,25 @@ fn an_infeasible_task_is_reported_as_such() {
     assert!(num(&r, "objective.optimum.cost") > num(&r, "objective.optimum.objective"));
 }
 
-/// Start `cspr optimise` on a spec, send SIGINT after `delay`, and return
-/// the exit code, stderr and the report.
+/// Start `cspr optimise` on a spec, send SIGINT once its stderr shows the
+/// line of the stage `at` (the search, or the recheck), and return the exit
+/// code, stderr and the report. No delay is guessed: the signal arrives in
+/// that stage however busy the machine is.
 #[cfg(unix)]
-fn interrupted(dir: &Path, spec: &Value, name: &str, delay_ms: u64) -> (Option<i32>, String, Value) {
+fn interrupted(dir: &Path, spec: &Value, name: &str, at: &str) -> (Option<i32>, String, Value) {
     let spec_path = write_json(dir, &format!("{name}.spec.json"), spec);
     let out = dir.join(format!("{name}.json"));
-    let child = Command::new(BIN)
-        .args([
-            OsStr::new("optimise"),
-            spec_path.as_os_str(),
-            OsStr::new("--no-plots"),
-            OsStr::new("--out"),
-            out.as_os_str(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-    let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let o = child.wait_with_output().unwrap();
-    (o.status.code(), text(&o.stderr), read_json(&out))
+    let mut child = common::Watched::spawn(&[
+        OsStr::new("optimise"),
+        spec_path.as_os_str(),
+        OsStr::new("--no-plots"),
+        OsStr::new("--out"),
+        out.as_os_str(),
+    ]);
+    child.wait_for(at);
+    child.signal("-INT");
+    let (code, stderr) = child.finish();
+    (code, stderr, read_json(&out))
 }
 
 /// Ctrl-C stops the search and still writes the best design so far, marked
@@ -810,7 +811,7 @@ fn interrupt_writes_the_best_design_so_far() {
     spec["workspace"]["points_per_axis"] = json!([40, 40, 40]);
     spec["optimiser"]["max_iterations"] = json!(1_000_000);
     spec["optimiser"]["tolerance"] = json!(0.0);
-    let (code, stderr, r) = interrupted(dir.path(), &spec, "long", 1500);
+    let (code, stderr, r) = interrupted(dir.path(), &spec, "long", "search: ");
     assert_eq!(code, Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
     assert_eq!(r["interrupted"], true);
@@ -833,7 +834,9 @@ fn interrupt_writes_the_best_design_so_far() {
 
 /// Ctrl-C after the search, during the (slow) Clarabel recheck of a large
 /// grid, stops the recheck: the report is written, interrupted, with the
-/// recheck marked incomplete.
+/// recheck marked incomplete; and an optimum whose every closed-form
+/// constraint holds is still not called feasible, since its recheck did not
+/// finish (with the margin bound at 0 this design meets every constraint).
 #[cfg(unix)]
 #[test]
 fn interrupt_during_the_recheck_is_honoured() {
@@ -842,12 +845,18 @@ fn interrupt_during_the_recheck_is_honoured() {
     spec["workspace"]["points_per_axis"] = json!([60, 60, 60]);
     spec["optimiser"]["starts"] = json!(1);
     spec["optimiser"]["max_iterations"] = json!(2);
-    let (code, stderr, r) = interrupted(dir.path(), &spec, "recheck", 2500);
+    spec["constraints"]["min_tension_margin"] = json!(0.0);
+    let (code, stderr, r) = interrupted(dir.path(), &spec, "recheck", "Clarabel recheck of the optimum: ");
     assert_eq!(code, Some(130), "{stderr}");
     assert_eq!(r["interrupted"], true);
     assert_eq!(r["trace"][0]["termination"], "maximum iterations reached");
     assert_eq!(r["clarabel_check"]["complete"], false);
     assert!(r["clarabel_check"]["holds"].is_null());
+    let constraints = r["constraints"].as_object().unwrap();
+    for (k, c) in constraints {
+        assert!(c.is_null() || c["holds"] == true, "{k} must hold here: {c}");
+    }
+    assert!(constraints.values().filter(|c| !c.is_null()).count() >= 5);
     assert_eq!(r["feasible"], false, "an unchecked optimum is not reported feasible");
 }
 

@@ -209,29 +209,21 @@ fn interrupt_leaves_no_temporary_files() {
     let dir = TempDir::new().unwrap();
     let d = design_in(dir.path());
     let csv = dir.path().join("big.csv");
-    let child = Command::new(BIN)
-        .args([
-            OsStr::new("workspace"),
-            d.as_os_str(),
-            OsStr::new("--n"),
-            OsStr::new("300,300,200"),
-            OsStr::new("--tension-solver"),
-            OsStr::new("clarabel"),
-            OsStr::new("--grid-out"),
-            csv.as_os_str(),
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1200));
-    assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let mut child = common::Watched::spawn(&[
+        OsStr::new("workspace"),
+        d.as_os_str(),
+        OsStr::new("--n"),
+        OsStr::new("300,300,200"),
+        OsStr::new("--tension-solver"),
+        OsStr::new("clarabel"),
+        OsStr::new("--grid-out"),
+        csv.as_os_str(),
+    ]);
+    // the signal arrives during the evaluation, however busy the machine
+    child.wait_for("workspace: evaluating");
+    child.signal("-INT");
+    let (code, stderr) = child.finish();
+    assert_eq!(code, Some(130), "{stderr}");
     assert_eq!(listing(dir.path()), vec!["d.json".to_string()], "left behind");
 }
 

@@ -352,3 +352,56 @@ fn assemble(
         plots: None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `feasible` needs every constraint and a complete recheck that holds:
+    /// the same optimum, every closed-form constraint holding, is feasible
+    /// with a recheck that holds, and not with one that fails or did not
+    /// finish.
+    #[test]
+    fn feasible_needs_the_clarabel_recheck() {
+        let text = include_str!("../../designs/prototype-mm-opt.json");
+        let mut spec = parse_spec(text, "p.json", None).unwrap();
+        spec.workspace.points_per_axis = vec![3, 3, 3];
+        spec.optimiser.starts = 1;
+        spec.optimiser.max_iterations = 5;
+        spec.constraints.min_tension_margin = 0.0;
+        let objective = Objective::new(&spec, "p.json").unwrap();
+        let settings = SolverSettings::of(&spec);
+        let outcome = optimise(&objective, &settings, &AtomicBool::new(false)).unwrap();
+        let design = objective.design(&outcome.best, "p").unwrap();
+        let initial = objective.design(&outcome.initial, "p").unwrap();
+        let stop = AtomicBool::new(false);
+        let real = clarabel_check(
+            &design,
+            objective.requirement(),
+            objective.grid(),
+            0.0,
+            &stop,
+            &|_, _| {},
+        );
+        assert_eq!(real.holds, Some(true), "{real:?}");
+        let report = |check: ClarabelCheck| {
+            assemble(
+                &spec, text, "p.json", &objective, &settings, &outcome, &design, &initial, check,
+            )
+        };
+        let r = report(real.clone());
+        assert!(r.constraints.all_hold(), "the fixture meets every constraint");
+        assert!(r.feasible);
+        let failed = ClarabelCheck {
+            holds: Some(false),
+            ..real.clone()
+        };
+        assert!(!report(failed).feasible, "the recheck failed");
+        let incomplete = ClarabelCheck {
+            complete: false,
+            holds: None,
+            ..real
+        };
+        assert!(!report(incomplete).feasible, "the recheck did not finish");
+    }
+}

@@ -113,6 +113,11 @@ mod tests {
             let c = check(&design, &req, &grid, &t, 0.0, samples, 5);
             let ratio = c.ratio.unwrap();
             assert!((ratio - 1.0).abs() < tolerance, "{measure:?}: {c:?}");
+            assert_eq!(
+                ratio,
+                c.nonlinear.unwrap() / c.first_order.unwrap(),
+                "nonlinear / first order"
+            );
             assert_eq!(c.unconverged, 0);
             // the worst point is a grid point and its value the largest
             let at = Vec3::from(c.worst_at.unwrap());

@@ -106,3 +106,90 @@ pub fn grid_points(min: [f64; 3], max: [f64; 3], n: [usize; 3]) -> Vec<Vec3> {
     }
     out
 }
+
+/// How long a child may go without printing the line a test waits for
+/// before the test calls it hung: a guard against a real hang only, far
+/// above any run on a loaded machine (no test asserts on speed).
+pub const HANG_GUARD: std::time::Duration = std::time::Duration::from_secs(600);
+
+/// A running cspr whose stderr is read line by line on a thread, so that a
+/// test can act when the child reaches a stage (the line it logs there)
+/// instead of after a guessed delay.
+pub struct Watched {
+    pub child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Watched {
+    /// Start cspr with `args`, stdout discarded, stderr watched.
+    pub fn spawn<S: AsRef<OsStr>>(args: &[S]) -> Self {
+        use std::io::BufRead;
+        let mut child = Command::new(BIN)
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"));
+        let stderr = child.stderr.take().unwrap();
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Watched {
+            child,
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Block until a stderr line contains `needle`; panics (with what was
+    /// printed) when the child ends first, or prints nothing new for
+    /// [`HANG_GUARD`].
+    pub fn wait_for(&mut self, needle: &str) {
+        use std::sync::mpsc::RecvTimeoutError;
+        loop {
+            match self.lines.recv_timeout(HANG_GUARD) {
+                Ok(line) => {
+                    let hit = line.contains(needle);
+                    self.seen.push(line);
+                    if hit {
+                        return;
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    panic!(
+                        "cspr ended before printing {needle:?}; stderr:\n{}",
+                        self.seen.join("\n")
+                    )
+                }
+                Err(RecvTimeoutError::Timeout) => panic!(
+                    "cspr printed nothing for {HANG_GUARD:?} while the test waited for {needle:?} (hung?); \
+                     stderr:\n{}",
+                    self.seen.join("\n")
+                ),
+            }
+        }
+    }
+
+    /// Send `signal` (e.g. "-INT") to the child.
+    pub fn signal(&self, signal: &str) {
+        let killed = Command::new("kill")
+            .args([signal, &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success(), "kill {signal} failed");
+    }
+
+    /// Wait for the child to end: its exit code and its whole stderr.
+    pub fn finish(mut self) -> (Option<i32>, String) {
+        let status = self.child.wait().unwrap();
+        self.seen.extend(self.lines.iter());
+        (status.code(), self.seen.join("\n"))
+    }
+}
