@@ -161,6 +161,28 @@ fn the_front_of_a_one_parameter_family_matches_a_dense_scan() {
             assert!(!(pa <= pb && ra <= rb && (pa < pb || ra < rb)), "{a} dominates {b}");
         }
     }
+    // the epsilon grid: each interior point was optimised under a bound
+    // p_lo + (p_hi - p_lo) k / (N - 1), k = 1 .. N - 2, on the sigma_p ratio
+    // (the ends' ratios; N the points asked for), and meets it
+    let n = r["points"].as_u64().unwrap() as usize;
+    assert_eq!(n, 7);
+    let ratio = |e: &Value| num(&e["sigma_p_ratio"], "sigma_p_ratio");
+    let (p_lo, p_hi) = (ratio(first), ratio(last));
+    let grid: Vec<f64> = (1..n - 1)
+        .map(|k| p_lo + (p_hi - p_lo) * k as f64 / (n - 1) as f64)
+        .collect();
+    // (the ends and the weighted optimum, also on this front, have none)
+    let interior: Vec<&Value> = front.iter().filter(|e| !e["bound"].is_null()).collect();
+    assert_eq!(interior.len(), n - 2, "every interior search is on this front");
+    assert!(
+        first["bound"].is_null() && last["bound"].is_null(),
+        "the ends have no eps"
+    );
+    for (e, want) in interior.iter().zip(&grid) {
+        let bound = num(&e["bound"], "bound");
+        assert_eq!(bound, *want, "an interior bound off the epsilon grid {grid:?}: {e}");
+        assert!(ratio(e) <= bound * (1.0 + 1e-12), "the bound is not met: {e}");
+    }
     let knee = r["knee"].as_u64().unwrap() as usize;
     assert!(
         knee > 0 && knee + 1 < front.len(),
@@ -281,6 +303,70 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
     let o = run(&["pareto", design_only.to_str().unwrap()]);
     assert_ne!(o.status.code(), Some(0));
     assert!(text(&o.stderr).contains("family"), "{}", text(&o.stderr));
+}
+
+/// (mean sigma_p, mean sigma_r) at frame radius R and segment angle s (deg),
+/// by the reference path; None when a point is singular or outside the SEW.
+fn means_at(radius: f64, angle: f64, points: &[Vec3]) -> Option<(f64, f64)> {
+    let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, angle);
+    let d = Design::new("", Unit::Mm, a, b, 1.2, 9.81, Tolerances::default()).ok()?;
+    let (mut sp, mut sr) = (0.0, 0.0);
+    for p in points {
+        let r = evaluate(&d, p);
+        if !r.in_sew {
+            return None;
+        }
+        sp += r.position_indices?.sigma;
+        sr += r.rotation_indices?.sigma;
+    }
+    Some((sp / points.len() as f64, sr / points.len() as f64))
+}
+
+/// Two free parameters where sigma_p ignores one (a midpoint design's
+/// sigma_p does not depend on the segments, so not on the segment angle):
+/// the sigma_p-alone optimum leaves the angle wherever the search put it,
+/// and only the lexicographic refinement (then sigma_r, under sigma_p's
+/// optimum) makes the sigma_p end non-dominated. Checked against a scan by
+/// the reference path: the end's sigma_p is the smallest there is, and its
+/// sigma_r the smallest at that sigma_p.
+#[test]
+fn the_sigma_p_end_is_refined_when_sigma_p_ignores_a_parameter() {
+    let dir = TempDir::new().unwrap();
+    let mut s = spec();
+    s["family"]["segment_angle"] = json!({"min": -80.0, "max": 80.0, "init": 50.0});
+    let (o, r) = pareto(dir.path(), &s, &["--points=3"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let points = grid_points(BOX.0, BOX.1, BOX.2);
+    // the premise: sigma_p does not see the segment angle
+    let (p1, _) = means_at(1500.0, 50.0, &points).unwrap();
+    let (p2, _) = means_at(1500.0, -10.0, &points).unwrap();
+    assert!(
+        (p1 - p2).abs() <= 1e-12 * p1,
+        "sigma_p depends on the angle: {p1} vs {p2}"
+    );
+    let sp = |radius: f64| means_at(radius, 0.0, &points).map_or(f64::INFINITY, |m| m.0);
+    let (r_p, min_p) = minimum(&sp, 600.0, 3000.0);
+    // the smallest sigma_r at R_p: scan the angle in 0.01 deg, then refine
+    let sr = |angle: f64| means_at(r_p, angle / 100.0, &points).map_or(f64::INFINITY, |m| m.1);
+    let (best_angle, min_r) = minimum(&sr, -8000.0, 8000.0);
+    let end = &r["front"][0];
+    let (p, q) = (num(&end["sigma_p"], "sigma_p"), num(&end["sigma_r"], "sigma_r"));
+    eprintln!(
+        "scan: min sigma_p {min_p} at R = {r_p}, then min sigma_r {min_r} at s = {} deg; end: {p}, {q} at {}",
+        best_angle / 100.0,
+        end["parameters"]
+    );
+    let tol = 2.0 * cspr::explore::pareto::END_TOLERANCE;
+    assert!(
+        p <= min_p * (1.0 + tol),
+        "the end's sigma_p {p} is not the smallest, {min_p}"
+    );
+    // not weakly dominated: no design as good in sigma_p is better in sigma_r
+    // (the end may gain a little more within its 1e-6 slack on sigma_p)
+    assert!(
+        q <= min_r * (1.0 + 1e-6),
+        "the sigma_p end is dominated: sigma_r {q} where {min_r} is reached at the same sigma_p"
+    );
 }
 
 /// The smallest tension under gravity over the task grid at frame radius R,

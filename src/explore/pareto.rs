@@ -29,8 +29,9 @@ pub struct FrontPoint {
     pub parameters: Vec<f64>,
     /// its evaluation (ratios to the initial design's statistics)
     pub evaluation: Evaluation,
-    /// the bound on S_p / s_p it was optimised under (None: an end's first
-    /// stage had none)
+    /// the bound on S_p / s_p of an interior point, the eps it was optimised
+    /// under (None: an end, whose refinement bound is its own index's
+    /// optimum, or the weighted optimum)
     pub bound: Option<f64>,
     /// the raised tension margin bound it was optimised under, N (None: the
     /// spec's own)
@@ -185,7 +186,7 @@ impl Searches<'_> {
             return Ok(Err("sigma_p"));
         }
         let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
-        let p_end = self.run(Goal::RotationWithPositionBound(p_end_bound), Some(p_end_bound), floor)?;
+        let p_end = self.run(Goal::RotationWithPositionBound(p_end_bound), None, floor)?;
         let r_first = self.run(Goal::RotationWithPositionBound(f64::INFINITY), None, floor)?;
         if !r_first.evaluation.feasible {
             skip(self, count);

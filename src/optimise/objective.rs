@@ -133,7 +133,13 @@ pub enum Goal {
 
 impl Goal {
     /// J of the index ratios, and how far the bounded ratio is over its bound
-    /// (relative, >= 0; aimed [`CONSTRAINT_BACKOFF`] inside it).
+    /// (aimed [`CONSTRAINT_BACKOFF`] inside it): the square root of the
+    /// relative excess, >= 0. A lower-order penalty, exact where the plain
+    /// excess is not: at the end of a Pareto front the bound sits at the
+    /// bounded index's minimum, where the excess grows only quadratically
+    /// with the parameters, so an L1 penalty of it lets the search cross the
+    /// bound to lower the other index (seen: 3e-6 over, the refined end then
+    /// infeasible and dropped); its square root grows linearly there.
     fn terms(
         &self,
         weights: [f64; 3],
@@ -144,7 +150,7 @@ impl Goal {
     ) -> (f64, f64, bool) {
         let over = |ratio: f64, bound: f64| {
             if bound.is_finite() {
-                ((ratio * (1.0 + CONSTRAINT_BACKOFF) / bound) - 1.0).max(0.0)
+                ((ratio * (1.0 + CONSTRAINT_BACKOFF) / bound) - 1.0).max(0.0).sqrt()
             } else {
                 0.0
             }
