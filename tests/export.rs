@@ -498,6 +498,11 @@ fn scad_variables_are_the_points_and_openscad_renders_it() {
             e.p
         );
         assert!(t.contains(&format!("unit = \"{}\";", e.unit)));
+        // each cable runs from its exit point to the platform's B_i = P + b_i
+        assert!(
+            t.contains("for (i = [0:5]) cable(A[i], P + b[i], cable_radius);"),
+            "the cables' ends: {t}"
+        );
         assert!(t.contains(&format!("every length below is in {}", e.unit)));
         match e.task_box {
             Some((lo, hi)) => {
@@ -527,7 +532,71 @@ fn scad_variables_are_the_points_and_openscad_renders_it() {
         assert!(!log.contains("WARNING") && !log.contains("ERROR"), "openscad: {log}");
         let stl_text = std::fs::read_to_string(&stl).unwrap();
         assert!(stl_text.starts_with("solid") && stl_text.matches("facet normal").count() > 100);
+        let e = Expected::of(&read_json(input));
+        let t = std::fs::read_to_string(&scad).unwrap();
+        let radius: f64 = t
+            .split("\ncable_radius = ")
+            .nth(1)
+            .and_then(|rest| rest.split(';').next())
+            .and_then(|v| v.parse().ok())
+            .expect("a cable_radius variable");
+        cables_cross_a_plane_where_they_must(&stl_text, &e, radius);
     }
+}
+
+/// The triangles of an ASCII STL.
+fn stl_triangles(stl: &str) -> Vec<[P3; 3]> {
+    let vertices: Vec<P3> = stl
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("vertex "))
+        .map(|v| {
+            let c: Vec<f64> = v.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    assert_eq!(vertices.len() % 3, 0);
+    vertices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()
+}
+
+/// The rendered cables, cut by the horizontal plane halfway between the
+/// lowest exit point and the highest attachment point B_i = P + b_i: every
+/// point of the cut lies on the section of one cable A_i B_i (an ellipse of
+/// semi-axes r and r / cos(tilt) about where the segment meets the plane),
+/// and each of the six cables is cut. A cable drawn to another end (b_i
+/// without P, say) is cut elsewhere or not at all.
+fn cables_cross_a_plane_where_they_must(stl: &str, e: &Expected, radius: f64) {
+    let top = e.a.iter().map(|a| a[2]).fold(f64::INFINITY, f64::min);
+    let bottom = (0..6).map(|i| e.attachment(i)[2]).fold(f64::NEG_INFINITY, f64::max);
+    assert!(top - bottom > 10.0 * radius, "no room between frame and platform");
+    let z = 0.5 * (top + bottom);
+    // where each cable's axis meets the plane, and how far its section reaches
+    let crossings: Vec<([f64; 2], f64)> = (0..6)
+        .map(|i| {
+            let (a, b) = (e.a[i], e.attachment(i));
+            let t = (a[2] - z) / (a[2] - b[2]);
+            let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let cos = d[2].abs() / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            ([a[0] + t * d[0], a[1] + t * d[1]], 1.01 * radius / cos)
+        })
+        .collect();
+    let mut cut = [0usize; 6];
+    for tri in stl_triangles(stl) {
+        for (p, q) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+            if (p[2] - z) * (q[2] - z) >= 0.0 {
+                continue;
+            }
+            let s = (z - p[2]) / (q[2] - p[2]);
+            let x = [p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])];
+            let near = crossings
+                .iter()
+                .position(|(c, reach)| ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() <= *reach);
+            match near {
+                Some(i) => cut[i] += 1,
+                None => panic!("the model crosses z = {z} at {x:?}, on no cable: {crossings:?}"),
+            }
+        }
+    }
+    assert!(cut.iter().all(|&n| n >= 8), "cables cut at z = {z}: {cut:?} edge crossings");
 }
 
 // ---------------------------------------------------------------- rejections
