@@ -596,7 +596,10 @@ fn cables_cross_a_plane_where_they_must(stl: &str, e: &Expected, radius: f64) {
             }
         }
     }
-    assert!(cut.iter().all(|&n| n >= 8), "cables cut at z = {z}: {cut:?} edge crossings");
+    assert!(
+        cut.iter().all(|&n| n >= 8),
+        "cables cut at z = {z}: {cut:?} edge crossings"
+    );
 }
 
 // ---------------------------------------------------------------- rejections

@@ -1,8 +1,10 @@
 //! The output layer (issue 9, item 28): what the reports say, not only what
 //! the numerics compute.
 //!
-//! - Every report of `analyse`, `workspace`, `profile`, `map` and `optimise`,
-//!   made by the binary, has exactly the keys of its published schema in
+//! - Every report kind (`analyse`, `workspace`, `profile`, `map`,
+//!   `optimise`, `dkp`, `errors`, `tolerance` at a point and over a grid,
+//!   `trajectory`, `sweep`, `pareto`), in m and in mm, made by the binary,
+//!   has exactly the keys of its published schema in
 //!   `schemas/` (checked strictly: no key missing, none extra, at every
 //!   level), and each schema's keys are the ones the README documents (the
 //!   lists below are written from the README, not from the code).
@@ -79,6 +81,60 @@ const REFERENCE: &str = "tests/cases/reference-m/design.json";
 const GENERAL: &str = "tests/cases/general-m/design.json";
 
 // ------------------------------------------------- the reports to check
+
+/// An optimisation spec of a symmetric family with every length divided by
+/// `k` (mm -> m with k = 1000): the same robot in another unit.
+fn opt_spec_in(spec: &Value, unit: &str, k: f64) -> Value {
+    let mut s = spec.clone();
+    s["unit"] = json!(unit);
+    let scale = |v: &mut Value| match v {
+        Value::Number(n) => *v = json!(n.as_f64().unwrap() / k),
+        Value::Object(o) => {
+            for (_, x) in o.iter_mut() {
+                *x = json!(x.as_f64().unwrap() / k);
+            }
+        }
+        other => panic!("not a length: {other}"),
+    };
+    assert_eq!(s["family"]["kind"], "symmetric");
+    for key in ["frame_radius", "frame_height", "platform_radius"] {
+        scale(&mut s["family"][key]);
+    }
+    for corner in ["min", "max"] {
+        for x in s["workspace"]["box"][corner].as_array_mut().unwrap() {
+            *x = json!(x.as_f64().unwrap() / k);
+        }
+        if let Some(room) = s.get_mut("installation_space") {
+            for x in room[corner].as_array_mut().unwrap() {
+                *x = json!(x.as_f64().unwrap() / k);
+            }
+        }
+    }
+    s
+}
+
+/// `cspr sweep` of the frame radius over [lo, hi] (3 values) and `cspr
+/// pareto` (3 points) of an optimisation spec.
+fn explore(dir: &Path, spec: &Value, stem: &str, lo: f64, hi: f64) -> (Value, Value) {
+    let path = write_json(dir, &format!("{stem}.json"), spec);
+    let sweep = run_json(&[
+        "sweep".to_string(),
+        path.display().to_string(),
+        format!("--param=frame_radius={lo}:{hi}:3"),
+    ]);
+    let front = dir.join(format!("{stem}.front.json"));
+    run_code(
+        &[
+            "pareto".as_ref(),
+            path.as_os_str(),
+            "--points=3".as_ref(),
+            "--out".as_ref(),
+            front.as_os_str(),
+        ],
+        0,
+    );
+    (sweep, read_json(&front))
+}
 
 /// One report made by the binary: which command, the design unit, the JSON.
 struct Made {
@@ -278,8 +334,19 @@ fn make_reports(dir: &Path) -> Vec<Made> {
         );
         push("optimise", spec, unit, read_json(&report));
     }
+    // the exploration commands, on one spec in mm and the same robot in m
+    let mm = read_json(&manifest(FRONT_SPEC));
+    for (spec, unit, k) in [(mm.clone(), "mm", 1.0), (opt_spec_in(&mm, "m", 1000.0), "m", 1000.0)] {
+        let (sweep, front) = explore(dir, &spec, &format!("front-{unit}"), 800.0 / k, 1600.0 / k);
+        push("sweep", FRONT_SPEC, unit, sweep);
+        push("pareto", FRONT_SPEC, unit, front);
+    }
     out
 }
+
+/// The optimisation spec the exploration reports are made from (one free
+/// parameter, the frame radius; a real sigma_r / sigma_p trade-off).
+const FRONT_SPEC: &str = "designs/frame-radius-mm-opt.json";
 
 // ------------------------------------------------ 1. keys against schemas
 
@@ -761,6 +828,8 @@ fn every_report_has_exactly_the_keys_of_its_published_schema() {
         "tolerance",
         "tolerance-grid",
         "trajectory",
+        "sweep",
+        "pareto",
     ] {
         assert!(reports.iter().any(|m| m.kind == kind), "no {kind} report made");
         let published = read_json(&schema_file(kind));
@@ -797,7 +866,7 @@ fn documented_units(kind: &str, u: &str) -> Value {
             "pi_a": format!("{u}^3"),
             "tension": "N",
         }),
-        "workspace" | "optimise" => json!({
+        "workspace" | "optimise" | "pareto" => json!({
             "length": u,
             "volume": format!("{u}^3"),
             "sigma_p": "1 (dimensionless)",
@@ -807,6 +876,15 @@ fn documented_units(kind: &str, u: &str) -> Value {
             "acceleration": "m/s^2",
         }),
         "dkp" => json!({"length": u, "rotation": "rad"}),
+        "sweep" => json!({
+            "parameters": "per axis (axes[k].unit): the design unit for lengths, deg for angles",
+            "objective": "1 (dimensionless, 1 at the initial design)",
+            "sigma_r": format!("rad/{u}"),
+            "sigma_p": "1 (unit/unit, dimensionless)",
+            "tension_margin": "N",
+            "clearance": "1 (dimensionless, 0 to 1)",
+            "length": u,
+        }),
         "tolerance" | "tolerance-grid" => json!({
             "length": u,
             "rotation": "rad",
@@ -859,6 +937,8 @@ fn every_report_states_the_documented_units() {
         "tolerance",
         "tolerance-grid",
         "trajectory",
+        "sweep",
+        "pareto",
     ] {
         for unit in ["m", "mm"] {
             assert!(seen.contains(&(kind, unit)), "no {kind} report in {unit}");
@@ -1011,6 +1091,77 @@ fn unit_strings_agree_with_the_numbers() {
                 &format!("{key}.{stat}"),
                 &wm["units"],
                 &wmm["units"],
+            );
+        }
+    }
+    // the exploration commands on one optimisation spec in mm and in m: a
+    // sweep evaluates the same designs; a front's searches run the same
+    // steps in both (to rounding, hence compared to 1e-6: a unit wrong by
+    // 1000^k still shows)
+    let mm = read_json(&manifest(FRONT_SPEC));
+    let (sm, fm) = explore(dir.path(), &opt_spec_in(&mm, "m", 1000.0), "x-m", 0.8, 1.6);
+    let (smm, fmm) = explore(dir.path(), &mm, "x-mm", 800.0, 1600.0);
+    let (us_m, us_mm) = (&sm["units"], &smm["units"]);
+    assert_eq!(sm["points"].as_array().unwrap().len(), 3);
+    for i in 0..3 {
+        for (key, unit_key) in [
+            ("objective", "objective"),
+            ("sigma_r", "sigma_r"),
+            ("sigma_p", "sigma_p"),
+            ("min_tension_margin", "tension_margin"),
+            ("min_det_m_sup", "clearance"),
+            ("min_pi_a_ratio", "clearance"),
+        ] {
+            let (a, b) = (&sm["points"][i][key], &smm["points"][i][key]);
+            ratio_check(unit_key, a, b, &format!("sweep points[{i}].{key}"), us_m, us_mm);
+        }
+    }
+    let axis_units = |r: &Value| json!({"length": r["axes"][0]["unit"]});
+    let (am, amm) = (axis_units(&sm), axis_units(&smm));
+    ratio_check(
+        "length",
+        &sm["axes"][0]["values"],
+        &smm["axes"][0]["values"],
+        "sweep axis",
+        &am,
+        &amm,
+    );
+    let (fu_m, fu_mm) = (&fm["units"], &fmm["units"]);
+    let (front_m, front_mm) = (fm["front"].as_array().unwrap(), fmm["front"].as_array().unwrap());
+    assert_eq!(front_m.len(), front_mm.len(), "the same front in m and mm");
+    assert!(front_m.len() >= 3);
+    for (e_m, e_mm) in front_m.iter().zip(front_mm) {
+        for (key, unit_key, v_m, v_mm) in [
+            ("sigma_r", "sigma_r", &e_m["sigma_r"], &e_mm["sigma_r"]),
+            ("sigma_p", "sigma_p", &e_m["sigma_p"], &e_mm["sigma_p"]),
+            (
+                "metrics.sigma_r.mean",
+                "sigma_r",
+                &e_m["metrics"]["sigma_r"]["mean"],
+                &e_mm["metrics"]["sigma_r"]["mean"],
+            ),
+            (
+                "metrics.sew_volume",
+                "volume",
+                &e_m["metrics"]["sew_volume"],
+                &e_mm["metrics"]["sew_volume"],
+            ),
+            (
+                "frame_radius",
+                "length",
+                &e_m["parameters"]["frame_radius"],
+                &e_mm["parameters"]["frame_radius"],
+            ),
+        ] {
+            let k = length_power(fu_m[unit_key].as_str().unwrap(), "m");
+            assert_eq!(k, length_power(fu_mm[unit_key].as_str().unwrap(), "mm"), "pareto {key}");
+            let (x, y) = (num(v_m, key), num(v_mm, key));
+            close(
+                y,
+                x * 1000f64.powi(k),
+                1e-6,
+                y.abs(),
+                &format!("pareto {key} (x 1000^{k})"),
             );
         }
     }
