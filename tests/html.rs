@@ -113,6 +113,275 @@ fn metric_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, Value)>) {
     }
 }
 
+/// The metric rows with a position, as (row path, path of the position):
+/// `X` with a sibling `X_at`, and `X.value` of an object with `position`.
+fn metric_positions(v: &Value, prefix: &str, out: &mut Vec<(String, String)>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    let o = v.as_object().unwrap();
+    for (k, x) in o {
+        if k.ends_with("_at") || k == "position" {
+            continue;
+        }
+        match x {
+            Value::Object(inner) if inner.contains_key("position") => {
+                out.push((join(&format!("{k}.value")), join(&format!("{k}.position"))))
+            }
+            Value::Object(_) => metric_positions(x, &join(k), out),
+            _ if o.contains_key(&format!("{k}_at")) => out.push((join(k), join(&format!("{k}_at")))),
+            _ => {}
+        }
+    }
+}
+
+/// A dotted path as a JSON pointer.
+fn pointer(path: &str) -> String {
+    path.split('.').map(|p| format!("/{p}")).collect()
+}
+
+/// The text of an HTML fragment: tags dropped, entities decoded.
+fn cell_text(html: &str) -> String {
+    let mut out = String::new();
+    let mut in_tag = false;
+    for ch in html.chars() {
+        match ch {
+            '<' => in_tag = true,
+            '>' => in_tag = false,
+            c if !in_tag => out.push(c),
+            _ => {}
+        }
+    }
+    out.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&#39;", "'")
+        .replace("&nbsp;", " ")
+        .replace("&amp;", "&")
+}
+
+/// The body rows of the table in `<section id="ID">` of a DOM, as cell texts.
+fn table_rows(dom: &str, id: &str) -> Vec<Vec<String>> {
+    let head = format!("<section id=\"{id}\">");
+    let start = dom.find(&head).unwrap_or_else(|| panic!("no section {id}"));
+    let section = &dom[start..start + dom[start..].find("</section>").unwrap()];
+    let body = &section[section.find("<tbody>").unwrap_or_else(|| panic!("{id}: no table"))..];
+    let body = &body[..body.find("</tbody>").unwrap()];
+    body.split("<tr>")
+        .skip(1)
+        .map(|row| {
+            row.split("<td")
+                .skip(1)
+                .map(|c| cell_text(&c[c.find('>').unwrap() + 1..c.find("</td>").unwrap()]))
+                .collect()
+        })
+        .collect()
+}
+
+/// A report value as the page writes it in a cell: null "n/a", booleans
+/// yes / no, a position "(x, y, z)", strings as they are.
+fn cell(v: Option<&Value>) -> String {
+    match v {
+        None | Some(Value::Null) => "n/a".into(),
+        Some(Value::Bool(b)) => if *b { "yes" } else { "no" }.into(),
+        Some(Value::String(s)) => s.clone(),
+        Some(Value::Array(a)) => format!("({})", a.iter().map(|x| cell(Some(x))).collect::<Vec<_>>().join(", ")),
+        Some(n) => shown(n),
+    }
+}
+
+/// The unit column of a metric row, from the report's `units` (the
+/// README's table of the workspace summary: counts in points, fractions and
+/// clearances dimensionless).
+fn metric_unit(path: &str, units: &Value) -> String {
+    let u = |k: &str| units[k].as_str().unwrap().to_string();
+    match path.split('.').next().unwrap() {
+        "sigma_p" | "worst_sigma_p" => u("sigma_p"),
+        "sigma_r" | "worst_sigma_r" => u("sigma_r"),
+        "sew_volume" => u("volume"),
+        "min_tension_margin" => u("tension"),
+        "sew_fraction" | "min_det_m_sup" | "min_pi_a_ratio" => "1".into(),
+        "points" | "in_sew" | "wrench_feasible" | "unsolved" | "singular" => "points".into(),
+        other => panic!("a metric the README gives no unit: {other}"),
+    }
+}
+
+/// Rows keyed by their first cell; every key once.
+fn keyed(rows: Vec<Vec<String>>, id: &str) -> std::collections::BTreeMap<String, Vec<String>> {
+    let n = rows.len();
+    let map: std::collections::BTreeMap<String, Vec<String>> = rows.into_iter().map(|r| (r[0].clone(), r)).collect();
+    assert_eq!(map.len(), n, "{id}: a row twice");
+    map
+}
+
+/// The rows of table `id` are `want`: row by row, then none extra.
+fn same_rows(dom: &str, id: &str, want: &std::collections::BTreeMap<String, Vec<String>>) {
+    let got = keyed(table_rows(dom, id), id);
+    for (key, row) in want {
+        assert_eq!(
+            got.get(key),
+            Some(row),
+            "table {id}, row {key}: the page (left) vs the report (right)"
+        );
+    }
+    let extra: Vec<&String> = got.keys().filter(|k| !want.contains_key(*k)).collect();
+    assert!(extra.is_empty(), "table {id}: rows the report has not: {extra:?}");
+}
+
+/// Every cell of every table of the page against the report field it
+/// stands for: parameters, metrics (initial, optimum, unit, where at the
+/// optimum), robustness, constraints and starts; no row missing, none extra.
+fn every_table_cell_is_its_report_field(dom: &str, r: &Value) {
+    type Rows = std::collections::BTreeMap<String, Vec<String>>;
+    let unit = r["unit"].as_str().unwrap();
+    // parameters
+    let mut want = Rows::new();
+    for (name, v) in r["parameters"].as_object().unwrap() {
+        let free = r["free_parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == *name);
+        let last = name.rsplit('.').next().unwrap();
+        let deg = ["rotation", "angle", "azimuth", "elevation"]
+            .iter()
+            .any(|w| last.contains(w));
+        let bound = |k: &str| free.map_or("fixed".to_string(), |p| cell(Some(&p[k])));
+        let at_bound = free.and_then(|p| p["at_bound"].as_str()).unwrap_or("").to_string();
+        let row = vec![
+            name.clone(),
+            cell(r["initial_parameters"].get(name)),
+            cell(Some(v)),
+            if deg { "deg".into() } else { unit.to_string() },
+            bound("min"),
+            bound("max"),
+            at_bound,
+        ];
+        want.insert(name.clone(), row);
+    }
+    same_rows(dom, "parameters", &want);
+    // metrics: the objective's terms, then every metric of the summary
+    let mut want = Rows::new();
+    for key in [
+        "objective",
+        "cost",
+        "sigma_r",
+        "sigma_p",
+        "sigma_r_ratio",
+        "sigma_p_ratio",
+    ] {
+        let path = format!("objective.{key}");
+        let u = if key == "sigma_r" {
+            r["units"]["sigma_r"].as_str().unwrap().to_string()
+        } else {
+            "1".into()
+        };
+        let row = vec![
+            path.clone(),
+            cell(r["objective"]["initial"].get(key)),
+            cell(r["objective"]["optimum"].get(key)),
+            u,
+            String::new(),
+        ];
+        want.insert(path, row);
+    }
+    let mut leaves = Vec::new();
+    metric_leaves(&r["metrics"], "", &mut leaves);
+    let mut positions = Vec::new();
+    metric_positions(&r["metrics"], "", &mut positions);
+    for (path, v) in &leaves {
+        let at = positions.iter().find(|(p, _)| p == path).map(|(_, at)| at);
+        let row = vec![
+            path.clone(),
+            cell(r["initial_metrics"].pointer(&pointer(path))),
+            cell(Some(v)),
+            metric_unit(path, &r["units"]),
+            at.map_or(String::new(), |at| cell(r["metrics"].pointer(&pointer(at)))),
+        ];
+        want.insert(path.clone(), row);
+    }
+    same_rows(dom, "metrics", &want);
+    // robustness (only with the spec's section)
+    if !r["robustness"].is_null() {
+        let mut want = Rows::new();
+        for (key, label, u) in [
+            ("rotation", "statistic over the grid (first order)", "rad"),
+            ("worst_at", "the worst grid point", unit),
+            ("first_order", "there, first order", "rad"),
+            ("nonlinear", "there by the direct kinematics", "rad"),
+            ("ratio", "nonlinear / first order", "1"),
+            ("unconverged", "direct-kinematics solves unconverged", "solves"),
+        ] {
+            let row = vec![
+                label.to_string(),
+                cell(r["robustness"]["initial"].get(key)),
+                cell(r["robustness"]["optimum"].get(key)),
+                u.to_string(),
+            ];
+            want.insert(label.to_string(), row);
+        }
+        same_rows(dom, "robustness", &want);
+    } else {
+        assert!(!dom.contains("id=\"robustness\""));
+    }
+    // constraints
+    let mut want = Rows::new();
+    for (name, c) in r["constraints"].as_object().unwrap() {
+        let row = if c.is_null() {
+            vec![name.clone(), "not set in the spec".into()]
+        } else {
+            let initial = &r["initial_constraints"][name];
+            vec![
+                name.clone(),
+                format!(
+                    "{}: value {} {}",
+                    c["description"].as_str().unwrap(),
+                    c["relation"].as_str().unwrap(),
+                    cell(Some(&c["bound"]))
+                ),
+                cell(initial.get("value")),
+                cell(Some(&c["value"])),
+                c["unit"].as_str().unwrap().to_string(),
+                cell(initial.get("holds")),
+                cell(Some(&c["holds"])),
+            ]
+        };
+        want.insert(name.clone(), row);
+    }
+    same_rows(dom, "constraints", &want);
+    // starts
+    let best = r["best_start"].as_u64().unwrap();
+    let list = |v: &Value| {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| shown(x))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut want = Rows::new();
+    for s in r["trace"].as_array().unwrap() {
+        let k = s["start"].as_u64().unwrap();
+        let first = format!("{k}{}", if k == best { " (best)" } else { "" });
+        let row = vec![
+            first.clone(),
+            list(&s["initial"]),
+            list(&s["best"]),
+            cell(Some(&s["cost"])),
+            cell(Some(&s["iterations"])),
+            cell(Some(&s["restarts"])),
+            cell(Some(&s["evaluations"])),
+            s["termination"].as_str().unwrap().to_string(),
+        ];
+        want.insert(first, row);
+    }
+    same_rows(dom, "starts", &want);
+}
+
 /// Decode standard base64 (independent of the encoder under test).
 fn unbase64(s: &str) -> Vec<u8> {
     let val = |c: u8| match c {
@@ -182,42 +451,20 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
         assert!(dom.contains(&format!("id=\"{id}\"")), "no section {id}");
     }
     assert!(!dom.contains("id=\"pareto\""), "a Pareto section without a front");
-    // every metric, initial and optimum, in its row
-    let mut leaves = Vec::new();
-    metric_leaves(&r["metrics"], "", &mut leaves);
-    assert!(leaves.len() >= 15, "{leaves:?}");
-    for (path, v) in &leaves {
-        let mut at = String::new();
-        for part in path.split('.') {
-            at.push('/');
-            at.push_str(part);
-        }
-        let initial = r["initial_metrics"].pointer(&at).unwrap();
-        let row = format!(
-            "<td><code>{path}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td>",
-            shown(initial),
-            shown(v)
-        );
-        assert!(dom.contains(&row), "no row {row}");
-    }
-    for key in ["objective", "sigma_r", "sigma_p"] {
-        assert!(dom.contains(&shown(&r["objective"]["optimum"][key])), "objective.{key}");
-    }
-    // every parameter, every constraint, every start
-    for (k, v) in r["parameters"].as_object().unwrap() {
-        assert!(dom.contains(&format!("<td><code>{k}</code></td>")), "parameter {k}");
-        assert!(dom.contains(&shown(v)), "value of {k}");
-    }
-    for k in r["constraints"].as_object().unwrap().keys() {
-        assert!(dom.contains(&format!("<td><code>{k}</code></td>")), "constraint {k}");
-    }
-    let best = r["best_start"].as_u64().unwrap();
-    for s in r["trace"].as_array().unwrap() {
-        let k = s["start"].as_u64().unwrap();
-        let mark = if k == best { " (best)" } else { "" };
-        assert!(dom.contains(&format!("<tr><td>{k}{mark}</td>")), "start {k}");
-        assert!(dom.contains(&shown(&s["cost"])), "cost of start {k}");
-    }
+    // every cell of every table is the report field it stands for
+    every_table_cell_is_its_report_field(&dom, &r);
+    // the fixture tells initial from optimum in the "where" column too
+    let mut positions = Vec::new();
+    metric_positions(&r["metrics"], "", &mut positions);
+    assert!(
+        positions
+            .iter()
+            .any(
+                |(path, at)| r["initial_metrics"].pointer(&pointer(at)) != r["metrics"].pointer(&pointer(at))
+                    && !path.is_empty()
+            ),
+        "every position of the fixture's optimum is the initial design's: {positions:?}"
+    );
     assert!(dom.contains(r["spec"]["sha256"].as_str().unwrap()));
     // three inline SVGs (layout, profile, convergence), two PNG maps: the
     // very bytes `cspr optimise` wrote beside the report
@@ -456,6 +703,7 @@ fn the_robustness_section_is_shown() {
     let (dom, stderr) = browse(&page, &["--dump-dom"]);
     assert!(console_lines(&stderr).is_empty(), "{stderr}");
     assert!(dom.contains("<section id=\"robustness\">"), "{dom:.300}");
+    every_table_cell_is_its_report_field(&dom, &r);
     assert!(dom.contains("Placement errors up to 0.5 mm") && dom.contains("bound 0.05 rad"));
     for design in ["initial", "optimum"] {
         for key in ["rotation", "first_order", "nonlinear", "ratio"] {
