@@ -17,7 +17,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build browser run optimise analyse workspace plots examples schemas test tools openscad lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build browser run optimise analyse workspace plots examples schemas test test-full mutants injected tools openscad lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -92,6 +92,23 @@ examples: plots
 # `browser` and `openscad` install them when missing).
 test: lint browser openscad
 	$(CARGO) test --release --locked
+
+# Everything `make test` runs, then the heavier tests marked #[ignore] (none
+# of them is needed for a landing; each names what it adds).
+test-full: test
+	$(CARGO) test --release --locked -- --ignored
+
+# The mutation pass: cargo-mutants (installed when missing) on the functions
+# the current work touches, each with its tests, in a worktree of HEAD
+# (tests/mutation-pass lists the groups; results in target/mutants-out/).
+# Slow: about a minute per mutant on 2 cores. Not part of `make test`.
+mutants:
+	tests/mutation-pass
+
+# The recorded bugs of tests/injected/*.patch, each applied and its tests
+# expected to fail (src/ must be committed; every patch is taken back).
+injected:
+	tests/injected/replay
 
 # rustfmt and clippy are rustup components, not crates: add them when missing
 tools:
