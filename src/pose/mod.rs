@@ -11,6 +11,7 @@ pub mod coupled;
 pub mod direct;
 pub mod errors;
 pub mod indices;
+pub mod interference;
 pub mod jacobian;
 pub mod midpoint;
 pub mod simulate;

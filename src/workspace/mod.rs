@@ -5,6 +5,7 @@ pub mod coupled;
 pub mod evaluator;
 pub mod feasibility;
 pub mod grid;
+pub mod interference;
 pub mod map;
 pub mod profile;
 pub mod requirement;

@@ -1,0 +1,385 @@
+//! Where two cables cross, over a whole region of positions of P (a task
+//! box, a map's slice, a profile's line): decided exactly, not at sampled
+//! poses, so a crossing between the points of a grid is found too.
+//!
+//! Cables i and j (u = a_i - b_i, v = a_j - b_j, c = b_j - b_i) meet when
+//! p + b_i + t (u - p) = p + b_j + s (v - p) for some s, t in [0, 1], that is
+//! (t - s) p = t u - s v - c. Their lines are coplanar only on the plane
+//! n.p = n.u, n = c x (u - v) (the signed volume det[u - p, v - p, c] is
+//! linear in p; Perreault and Gosselin, J. Mechanisms Robotics 2010). On it
+//! the parameters (t, s) of the square map projectively onto the plane, and
+//! the two triangles of the square either side of its diagonal become two
+//! closed convex cones (derived in docs/paper-notes.md):
+//!
+//! - t > s: apex a_i - b_j, spanned by -c and u - v - c;
+//! - s > t: apex a_j - b_i, spanned by c and v - u + c.
+//!
+//! A pair crosses somewhere in a convex region iff the region's section by
+//! the plane meets one of the cones: clip the section polygon by the cones'
+//! half-planes. When n = 0 (c parallel to u - v, as for the tangential
+//! symmetric family, or the two cables of one parallelogram) the lines are
+//! coplanar at every pose: with u - v = kappa c they meet at t = s = 1/kappa
+//! at every pose when kappa >= 1, and otherwise only where both lie on the
+//! line p = u + gamma c (collinear: a 1-D overlap test).
+
+use crate::design::{Design, Vec3};
+use crate::pose::interference::CABLE_PAIRS;
+
+/// Relative size of n (to |c| |u - v|) below which a pair is taken as
+/// degenerate (n = 0): the cables' directions then differ by less than this
+/// angle from the plane through both, so they pass within about this
+/// fraction of their length of each other.
+pub const DEGENERATE: f64 = 1e-9;
+
+/// A set of positions of P: a convex region given by its vertices and edges
+/// (a box, a rectangle, a segment, a point).
+#[derive(Debug, Clone)]
+pub struct Region {
+    /// the vertices, design unit
+    pub vertices: Vec<Vec3>,
+    /// the edges, as indices into `vertices`
+    pub edges: Vec<(usize, usize)>,
+}
+
+impl Region {
+    /// The axis-aligned box [lo, hi] (degenerate boxes, flat or a point, too).
+    pub fn cuboid(lo: Vec3, hi: Vec3) -> Self {
+        let vertices: Vec<Vec3> = (0..8)
+            .map(|k| {
+                Vec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+            .collect();
+        let mut edges = Vec::new();
+        for k in 0..8 {
+            for bit in [1, 2, 4] {
+                if k & bit == 0 {
+                    edges.push((k, k | bit));
+                }
+            }
+        }
+        Region { vertices, edges }
+    }
+
+    /// The segment [p, q] (a profile's line).
+    pub fn segment(p: Vec3, q: Vec3) -> Self {
+        Region {
+            vertices: vec![p, q],
+            edges: vec![(0, 1)],
+        }
+    }
+
+    /// The horizontal rectangle [x0, x1] x [y0, y1] at height z (a map's slice).
+    pub fn rectangle(x: [f64; 2], y: [f64; 2], z: f64) -> Self {
+        Region {
+            vertices: vec![
+                Vec3::new(x[0], y[0], z),
+                Vec3::new(x[1], y[0], z),
+                Vec3::new(x[1], y[1], z),
+                Vec3::new(x[0], y[1], z),
+            ],
+            edges: vec![(0, 1), (1, 2), (2, 3), (3, 0)],
+        }
+    }
+
+    /// The largest distance of a vertex from the origin (a length scale).
+    fn reach(&self) -> f64 {
+        self.vertices.iter().map(|v| v.norm()).fold(0.0, f64::max)
+    }
+}
+
+/// Where a pair of cables crosses within a region.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Crossing {
+    /// nowhere in the region
+    Nowhere,
+    /// at every position (a degenerate pair: the same attachment point, or
+    /// the lines coplanar everywhere and meeting at one fraction t = s)
+    Everywhere,
+    /// on the convex pieces listed (each a polygon, segment or point of the
+    /// crossing plane, or of the collinearity line), design unit
+    At(Vec<Vec<Vec3>>),
+}
+
+impl Crossing {
+    /// True unless nowhere.
+    pub fn somewhere(&self) -> bool {
+        !matches!(self, Crossing::Nowhere)
+    }
+}
+
+/// The geometry of one pair, as the derivation above names it.
+#[derive(Debug, Clone, Copy)]
+struct PairGeometry {
+    u: Vec3,
+    v: Vec3,
+    c: Vec3,
+    n: Vec3,
+}
+
+impl PairGeometry {
+    fn of(design: &Design, i: usize, j: usize) -> Self {
+        let (a, b) = (design.a(), design.b());
+        let (u, v, c) = (a[i] - b[i], a[j] - b[j], b[j] - b[i]);
+        PairGeometry {
+            u,
+            v,
+            c,
+            n: c.cross(&(u - v)),
+        }
+    }
+}
+
+/// Where cables i and j cross within `region`.
+pub fn pair_crossing(design: &Design, i: usize, j: usize, region: &Region) -> Crossing {
+    let g = PairGeometry::of(design, i, j);
+    let scale = design.scale().max(region.reach());
+    let w = g.u - g.v;
+    if g.c.norm() <= 1e-12 * scale {
+        // one attachment point for both: they touch there at every pose
+        return Crossing::Everywhere;
+    }
+    // (u - v of one parallelogram is rounding noise: measured against the
+    // size, not against itself)
+    if g.n.norm() <= DEGENERATE * g.c.norm() * w.norm().max(scale) {
+        return degenerate(&g, region, scale);
+    }
+    let offset = g.n.dot(&g.u);
+    let section = section(region, &g.n, offset, scale);
+    if section.is_empty() {
+        return Crossing::Nowhere;
+    }
+    let cones = [(g.u - g.c, -g.c, w - g.c), (g.v + g.c, g.c, -w + g.c)];
+    let pieces: Vec<Vec<Vec3>> = cones
+        .iter()
+        .map(|&(apex, g1, g2)| clip_to_cone(&section, &g.n, apex, g1, g2))
+        .filter(|p| !p.is_empty())
+        .collect();
+    if pieces.is_empty() {
+        Crossing::Nowhere
+    } else {
+        Crossing::At(pieces)
+    }
+}
+
+/// The pairs (0-based, i < j) that cross somewhere in `region`, in
+/// [`CABLE_PAIRS`] order.
+pub fn crossing_pairs(design: &Design, region: &Region) -> Vec<(usize, usize)> {
+    CABLE_PAIRS
+        .iter()
+        .copied()
+        .filter(|&(i, j)| pair_crossing(design, i, j, region).somewhere())
+        .collect()
+}
+
+/// n = 0: u - v = kappa c. They meet at t = s = 1 / kappa at every pose when
+/// kappa >= 1; otherwise only on the line p = u + gamma c, where both cables
+/// lie along c and meet when their 1-D extents overlap.
+fn degenerate(g: &PairGeometry, region: &Region, scale: f64) -> Crossing {
+    let cc = g.c.dot(&g.c);
+    let kappa = (g.u - g.v).dot(&g.c) / cc;
+    if kappa >= 1.0 - DEGENERATE {
+        return Crossing::Everywhere;
+    }
+    // the line u + gamma c within the region (one interval of gamma)
+    let Some((g0, g1)) = line_interval(region, &g.u, &g.c, scale) else {
+        return Crossing::Nowhere;
+    };
+    // overlap of [min(0, -gamma), max(0, -gamma)] and
+    // [min(1, 1 - kappa - gamma), max(1, 1 - kappa - gamma)] (units of |c|):
+    // min(hi) - max(lo) is concave in gamma, so its largest value over
+    // [g0, g1] is at an end or a breakpoint (gamma = 0 or -kappa)
+    let overlap = |gamma: f64| {
+        let (lo_i, hi_i) = ((-gamma).min(0.0), (-gamma).max(0.0));
+        let e = 1.0 - kappa - gamma;
+        let (lo_j, hi_j) = (e.min(1.0), e.max(1.0));
+        hi_i.min(hi_j) - lo_i.max(lo_j)
+    };
+    let mut at = Vec::new();
+    for gamma in [g0, g1, 0.0, -kappa] {
+        if gamma >= g0 && gamma <= g1 && overlap(gamma) >= 0.0 {
+            at.push(g.u + g.c * gamma);
+        }
+    }
+    if at.is_empty() {
+        Crossing::Nowhere
+    } else {
+        Crossing::At(vec![at])
+    }
+}
+
+/// The interval of gamma where u + gamma c lies in the region (None when the
+/// line misses it). The region's points are affine combinations of its
+/// vertices; for the axis-aligned regions used here its hull is the box of
+/// its vertices intersected with its own affine span, so the interval is the
+/// box's (slab method), kept when the line lies in the span.
+fn line_interval(region: &Region, u: &Vec3, c: &Vec3, scale: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
+    for v in &region.vertices {
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    let tol = 1e-12 * scale;
+    let (mut g0, mut g1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for k in 0..3 {
+        if c[k] == 0.0 {
+            if u[k] < lo[k] - tol || u[k] > hi[k] + tol {
+                return None;
+            }
+        } else {
+            let (a, b) = ((lo[k] - u[k]) / c[k], (hi[k] - u[k]) / c[k]);
+            g0 = g0.max(a.min(b));
+            g1 = g1.min(a.max(b));
+        }
+    }
+    (g0 <= g1).then_some((g0, g1))
+}
+
+/// The section of a convex region by the plane n.x = offset: the points
+/// where its edges cross the plane (both ends of an edge in it), ordered
+/// around their centroid; empty when the plane misses the region.
+fn section(region: &Region, n: &Vec3, offset: f64, scale: f64) -> Vec<Vec3> {
+    let side: Vec<f64> = region.vertices.iter().map(|v| n.dot(v) - offset).collect();
+    let mut points: Vec<Vec3> = Vec::new();
+    let mut add = |p: Vec3, points: &mut Vec<Vec3>| {
+        if !points.iter().any(|q| (q - p).norm() <= 1e-12 * scale) {
+            points.push(p);
+        }
+    };
+    for &(a, b) in &region.edges {
+        let (fa, fb) = (side[a], side[b]);
+        let (pa, pb) = (region.vertices[a], region.vertices[b]);
+        if fa == 0.0 {
+            add(pa, &mut points);
+        }
+        if fb == 0.0 {
+            add(pb, &mut points);
+        }
+        if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
+            add(pa + (pb - pa) * (fa / (fa - fb)), &mut points);
+        }
+    }
+    order_in_plane(points, n)
+}
+
+/// Points of one plane (normal n) in order around their centroid.
+fn order_in_plane(mut points: Vec<Vec3>, n: &Vec3) -> Vec<Vec3> {
+    if points.len() < 3 {
+        return points;
+    }
+    let centre = points.iter().sum::<Vec3>() / points.len() as f64;
+    let e1 = if n.x.abs() < 0.9 * n.norm() {
+        n.cross(&Vec3::x()).normalize()
+    } else {
+        n.cross(&Vec3::y()).normalize()
+    };
+    let e2 = n.normalize().cross(&e1);
+    let angle = |p: &Vec3| {
+        let d = p - centre;
+        d.dot(&e2).atan2(d.dot(&e1))
+    };
+    points.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
+    points
+}
+
+/// The part of the convex polygon `poly` (points of the plane with normal
+/// n) inside the closed cone apex + alpha g1 + beta g2, alpha, beta >= 0
+/// (g1, g2 independent, in the plane): clipped by the cone's two half-planes
+/// (Sutherland-Hodgman; polygons of one or two points are clipped as such).
+fn clip_to_cone(poly: &[Vec3], n: &Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> Vec<Vec3> {
+    // x is on g2's side of the line apex + R g1 when ((x - apex) x g1).n has
+    // the sign of (g2 x g1).n; likewise for the other edge
+    let s1 = g2.cross(&g1).dot(n).signum();
+    let s2 = g1.cross(&g2).dot(n).signum();
+    let h1 = move |x: &Vec3| (x - apex).cross(&g1).dot(n) * s1;
+    let h2 = move |x: &Vec3| (x - apex).cross(&g2).dot(n) * s2;
+    let once = clip(poly, &h1);
+    clip(&once, &h2)
+}
+
+/// The part of a convex polygon where the affine function h >= 0.
+fn clip(poly: &[Vec3], h: &dyn Fn(&Vec3) -> f64) -> Vec<Vec3> {
+    match poly.len() {
+        0 => Vec::new(),
+        1 => poly.iter().copied().filter(|p| h(p) >= 0.0).collect(),
+        _ => {
+            let mut out = Vec::new();
+            let m = poly.len();
+            // a segment is a polygon of two points: its edge is walked both ways
+            for k in 0..m {
+                let (p, q) = (poly[k], poly[(k + 1) % m]);
+                let (hp, hq) = (h(&p), h(&q));
+                if hp >= 0.0 {
+                    out.push(p);
+                }
+                if (hp < 0.0 && hq > 0.0) || (hp > 0.0 && hq < 0.0) {
+                    out.push(p + (q - p) * (hp / (hp - hq)));
+                }
+            }
+            // the walk back along a segment repeats its points
+            out.dedup_by(|a, b| a == b);
+            if out.len() > 1 && out.first() == out.last() {
+                out.pop();
+            }
+            out
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::interference::cable_distance;
+
+    #[test]
+    fn a_box_has_eight_vertices_and_twelve_edges() {
+        let r = Region::cuboid(Vec3::new(-1.0, -2.0, -3.0), Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!((r.vertices.len(), r.edges.len()), (8, 12));
+        for &(a, b) in &r.edges {
+            // each edge moves along one axis
+            let d = r.vertices[b] - r.vertices[a];
+            assert_eq!(d.iter().filter(|x| **x != 0.0).count(), 1);
+        }
+    }
+
+    /// A plane through a box: the section is a convex polygon of the plane.
+    #[test]
+    fn sections_lie_in_the_plane_and_in_the_box() {
+        let r = Region::cuboid(Vec3::repeat(-1.0), Vec3::repeat(1.0));
+        let n = Vec3::new(0.3, -0.5, 0.8);
+        let s = section(&r, &n, 0.2, 1.0);
+        assert!(s.len() >= 3 && s.len() <= 6, "{s:?}");
+        for p in &s {
+            assert!((n.dot(p) - 0.2).abs() < 1e-12);
+            assert!(p.iter().all(|x| x.abs() <= 1.0 + 1e-12));
+        }
+        assert!(section(&r, &n, 5.0, 1.0).is_empty());
+        // a plane through one corner only
+        let corner = section(&r, &Vec3::new(1.0, 1.0, 1.0), 3.0, 1.0);
+        assert_eq!(corner, vec![Vec3::repeat(1.0)]);
+    }
+
+    /// Every crossing piece found is a crossing: at its points the two
+    /// cables are (to rounding) at distance 0.
+    #[test]
+    fn crossing_pieces_are_crossings() {
+        let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let r = Region::cuboid(Vec3::new(-2.0, -2.0, -3.0), Vec3::new(2.0, 2.0, 1.0));
+        let mut found = 0;
+        for &(i, j) in &CABLE_PAIRS {
+            if let Crossing::At(pieces) = pair_crossing(&d, i, j, &r) {
+                for piece in pieces {
+                    for p in &piece {
+                        found += 1;
+                        let dist = cable_distance(&d, p, i, j);
+                        assert!(dist <= 1e-9 * d.scale(), "cables {i} {j} at {p:?}: {dist}");
+                    }
+                }
+            }
+        }
+        assert!(found > 0, "a box this large holds crossings of this design");
+    }
+}

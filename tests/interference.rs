@@ -1,0 +1,210 @@
+//! Cable-cable interference (issue 16) through the library: the exact
+//! whole-region crossing check against the paper-free geometry of the
+//! tangential symmetric family, against a dense independent search of each
+//! pair's distance over a box, and on a crossing that lies between the
+//! points of a grid.
+
+mod common;
+use common::{grid_points, symmetric_points};
+
+use cspr::defaults::Tolerances;
+use cspr::design::{Design, Vec3};
+use cspr::pose::interference::{cable_distance, segment_distance, CABLE_PAIRS};
+use cspr::spec::Unit;
+use cspr::workspace::interference::{crossing_pairs, pair_crossing, Crossing, Region};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+
+fn design(a: [Vec3; 6], b: [Vec3; 6], unit: Unit) -> Design {
+    Design::new("test", unit, a, b, 1.2, 9.81, Tolerances::default()).unwrap()
+}
+
+/// With tangential segments and every exit and attachment point in two
+/// horizontal planes, b_1 - b_4 and a_1 - a_4 are antiparallel: cables 1 and
+/// 4 (and 2-5, 3-6) are the diagonals of a trapezoid at every pose and meet
+/// at the fraction t = r / (R sqrt 3) of both, whatever the position.
+#[test]
+fn tangential_symmetric_cables_cross_at_every_pose() {
+    let (radius, r) = (1652.3, 150.0);
+    let (a, b) = symmetric_points(radius, 0.0, 90.0, r, 0.0);
+    let d = design(a, b, Unit::Mm);
+    let task = Region::cuboid(Vec3::new(-250.0, -250.0, -1300.0), Vec3::new(250.0, 250.0, -500.0));
+    let crossing = crossing_pairs(&d, &task);
+    assert_eq!(crossing, vec![(0, 3), (1, 4), (2, 5)], "cables 1-4, 2-5, 3-6 (1-based)");
+    for &(i, j) in &crossing {
+        assert_eq!(pair_crossing(&d, i, j, &task), Crossing::Everywhere);
+    }
+    let t_star = r / (radius * 3f64.sqrt());
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+    for _ in 0..50 {
+        let p = Vec3::new(
+            rng.random_range(-250.0..250.0),
+            rng.random_range(-250.0..250.0),
+            rng.random_range(-1300.0..-500.0),
+        );
+        for &(i, j) in &crossing {
+            let (s, t, dist) = segment_distance(&(p + b[i]), &a[i], &(p + b[j]), &a[j]);
+            assert!(dist <= 1e-9 * radius, "{i}-{j} at {p:?}: {dist}");
+            assert!(
+                (s - t_star).abs() < 1e-9 && (t - t_star).abs() < 1e-9,
+                "{s}, {t} vs {t_star}"
+            );
+        }
+    }
+    // 30 deg off tangential (the published prototype's layout): no pair
+    // crosses in the box
+    let (a, b) = symmetric_points(radius, 0.0, 90.0, r, 30.0);
+    assert_eq!(crossing_pairs(&design(a, b, Unit::Mm), &task), vec![]);
+}
+
+/// The smallest distance of cables i and j over the box, by an independent
+/// search: a 15^3 grid, then a pattern search from the 12 best points (the
+/// distance is continuous in p; where the cables cross it falls to 0).
+fn searched_minimum(d: &Design, i: usize, j: usize, lo: Vec3, hi: Vec3) -> (f64, Vec3) {
+    let n = 15;
+    let pts = grid_points(lo.into(), hi.into(), [n, n, n]);
+    let mut scored: Vec<(f64, Vec3)> = pts.iter().map(|p| (cable_distance(d, p, i, j), *p)).collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let clamp = |p: Vec3| p.sup(&lo).inf(&hi);
+    scored
+        .iter()
+        .take(12)
+        .map(|&(mut best, mut p)| {
+            let mut h = (hi - lo) / (n - 1) as f64;
+            let axes = [Vec3::x(), Vec3::y(), Vec3::z()];
+            for _ in 0..20_000 {
+                if h.norm() <= 1e-13 * d.scale() {
+                    break;
+                }
+                let mut moved = false;
+                for e in axes {
+                    for sign in [1.0, -1.0] {
+                        let q = clamp(p + e.component_mul(&h) * sign);
+                        let v = cable_distance(d, &q, i, j);
+                        if v < best {
+                            (best, p, moved) = (v, q, true);
+                        }
+                    }
+                }
+                if !moved {
+                    h *= 0.5;
+                }
+            }
+            (best, p)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+}
+
+/// Every pair of several general (non-midpoint, asymmetric) designs: the
+/// exact check says a pair crosses in the box exactly when an independent
+/// search finds the pair's distance falling to 0 there.
+#[test]
+fn the_exact_check_agrees_with_a_dense_search() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let mut crossing_seen = 0;
+    let mut clear_seen = 0;
+    for case in 0..6 {
+        // a frame of three pairs around the z axis, each with its own
+        // height, segment direction and length; P off every segment's middle
+        let mut a = [Vec3::zeros(); 6];
+        let mut b = [Vec3::zeros(); 6];
+        for k in 0..3 {
+            let th = (90.0 + 120.0 * k as f64 + rng.random_range(-20.0..20.0)).to_radians();
+            let anchor = Vec3::new(th.cos(), th.sin(), rng.random_range(-0.2..0.2)) * rng.random_range(0.8..1.3);
+            let az = rng.random_range(0.0..360.0f64).to_radians();
+            let el = rng.random_range(-40.0..40.0f64).to_radians();
+            let u = Vec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * rng.random_range(0.05..0.4);
+            let offset = Vec3::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+            );
+            b[2 * k] = offset + u;
+            b[2 * k + 1] = offset - u;
+            a[2 * k] = anchor + b[2 * k];
+            a[2 * k + 1] = anchor + b[2 * k + 1];
+        }
+        let d = design(a, b, Unit::M);
+        let (lo, hi) = (Vec3::new(-0.6, -0.6, -1.8), Vec3::new(0.6, 0.6, -0.2));
+        let region = Region::cuboid(lo, hi);
+        let results: Vec<(usize, usize, bool, f64, Vec3)> = CABLE_PAIRS
+            .par_iter()
+            .map(|&(i, j)| {
+                let exact = pair_crossing(&d, i, j, &region).somewhere();
+                let (m, at) = searched_minimum(&d, i, j, lo, hi);
+                (i, j, exact, m, at)
+            })
+            .collect();
+        for (i, j, exact, m, at) in results {
+            if exact {
+                crossing_seen += 1;
+                assert!(
+                    m <= 1e-7 * d.scale(),
+                    "case {case}: {i}-{j} cross by the exact check, searched {m:e}"
+                );
+            } else {
+                clear_seen += 1;
+                assert!(
+                    m > 1e-7 * d.scale(),
+                    "case {case}: {i}-{j} meet at {at:?} (distance {m:e}) where the exact check sees none"
+                );
+            }
+        }
+    }
+    assert!(
+        crossing_seen >= 3 && clear_seen >= 30,
+        "{crossing_seen} crossing, {clear_seen} clear"
+    );
+}
+
+/// A crossing that no grid point sees: a small box around a point where two
+/// cables cross, whose 9^3 grid points all keep the two apart (the crossing
+/// set is a plane region between the grid's points). The exact check finds
+/// it; the grid's smallest distance is positive.
+#[test]
+fn a_crossing_between_grid_points_is_found() {
+    let design_file = common::manifest("tests/cases/general-m/design.json");
+    let d = cspr::cli::load_design(&design_file).unwrap();
+    let big = Region::cuboid(Vec3::new(-1.5, -1.5, -2.5), Vec3::new(1.5, 1.5, 0.5));
+    // a point of some pair's crossing set, below the exit points
+    let lowest = d.a().iter().map(|a| a.z).fold(f64::INFINITY, f64::min);
+    let (i, j, centre) = CABLE_PAIRS
+        .iter()
+        .find_map(|&(i, j)| match pair_crossing(&d, i, j, &big) {
+            Crossing::At(pieces) => pieces.iter().find_map(|piece| {
+                let c = piece.iter().sum::<Vec3>() / piece.len() as f64;
+                (piece.len() >= 3 && c.z < lowest - 0.3).then_some((i, j, c))
+            }),
+            _ => None,
+        })
+        .expect("the general design has a crossing below its frame");
+    assert!(cable_distance(&d, &centre, i, j) < 1e-9);
+    // a box of side 0.1 m whose corner nearest the crossing plane
+    // n.p = n.u (n = c x (u - v), the issue's formula) lies just off it, by
+    // half the distance at which the corner's grid neighbours lie on the
+    // other side: the plane cuts off a corner of the box that holds no grid
+    // point, and there the cables cross
+    let (a, b) = (d.a(), d.b());
+    let (u, v, c) = (a[i] - b[i], a[j] - b[j], b[j] - b[i]);
+    let n = c.cross(&(u - v)).normalize();
+    let side = 0.1;
+    let eps = 0.5 * side / 8.0 * n.abs().min();
+    let corner = centre - n * eps;
+    let lo = Vec3::from_fn(|k, _| if n[k] > 0.0 { corner[k] } else { corner[k] - side });
+    let hi = lo + Vec3::repeat(side);
+    let grid = grid_points(lo.into(), hi.into(), [9, 9, 9]);
+    let least = grid
+        .iter()
+        .map(|p| cable_distance(&d, p, i, j))
+        .fold(f64::INFINITY, f64::min);
+    assert!(least > 1e-5, "a grid point lies on the crossing: {least:e}");
+    let crossing = crossing_pairs(&d, &Region::cuboid(lo, hi));
+    assert!(crossing.contains(&(i, j)), "{crossing:?} lacks {i}-{j}");
+    eprintln!(
+        "cables {}-{} cross inside a cell: every grid point at least {least:.3e} m apart",
+        i + 1,
+        j + 1
+    );
+}
