@@ -410,6 +410,18 @@ impl<T: Lane> V3<T> {
     }
 }
 
+impl<T: Lane> Add for V3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
 impl<T: Lane> Sub for V3<T> {
     type Output = Self;
     #[inline(always)]

@@ -13,6 +13,7 @@
 //! batch entry are internal.
 
 pub(crate) mod batch;
+pub(crate) mod interference;
 pub(crate) mod lanes;
 pub(crate) mod sensitivity;
 pub(crate) mod workspace;

@@ -136,16 +136,21 @@ pub(crate) fn max_signed_sum_sq<T: Lane>(n: T, a: T, b: T, c: T) -> T {
 // functions that LLVM may leave un-inlined, compiled without the caller's
 // target features.
 
+/// l_k = A*_k - p, in design sizes: one FMA per coordinate.
 #[inline(always)]
-fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
-    // l_k = A*_k - p, in design sizes: one FMA per coordinate
+pub(crate) fn cable_vectors<T: Lane>(k: &KernelDesign, p: &V3<T>) -> [V3<T>; 3] {
     let s = p.x.splat_like(-k.inv_size);
     let cable = |a: [f64; 3]| V3 {
         x: p.x.mul_add(s, p.x.splat_like(a[0])),
         y: p.y.mul_add(s, p.x.splat_like(a[1])),
         z: p.z.mul_add(s, p.x.splat_like(a[2])),
     };
-    let l = [cable(k.a_star[0]), cable(k.a_star[1]), cable(k.a_star[2])];
+    [cable(k.a_star[0]), cable(k.a_star[1]), cable(k.a_star[2])]
+}
+
+#[inline(always)]
+fn cables<T: Lane>(k: &KernelDesign, p: &V3<T>) -> ([V3<T>; 3], [T; 3]) {
+    let l = cable_vectors(k, p);
     let rho = [length(l[0]), length(l[1]), length(l[2])];
     (l, rho)
 }

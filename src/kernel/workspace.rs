@@ -13,8 +13,9 @@
 use rayon::prelude::*;
 
 use super::batch::{run_at, BatchOp, Exec, Positions, SensitivityKernel, CHUNK};
+use super::interference::{min_cable_distance_sq, CableConsts};
 use super::lanes::{Lane, Lanes, V3};
-use super::sensitivity::{general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
+use super::sensitivity::{cable_vectors, general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::design::Design;
 use crate::pose::SingularFlags;
 use crate::workspace::requirement::Requirement;
@@ -34,6 +35,10 @@ pub struct WorkspaceKernel {
     t_max: f64,
     /// also compute the tolerance indices (else they are NaN)
     tolerance: bool,
+    /// also compute the smallest cable-cable distance (else it is NaN)
+    interference: bool,
+    /// the cable-distance kernel's constants
+    cables: CableConsts,
 }
 
 /// One grid point's results. Margins are meaningless where `singular.any()`.
@@ -92,6 +97,8 @@ pub(crate) struct Columns<'a> {
     pub det_m_sup: &'a mut [f64],
     /// |pi_A| / (|d_12||d_34||d_56|)
     pub pi_a_ratio: &'a mut [f64],
+    /// the smallest cable-cable distance
+    pub cable_distance: &'a mut [f64],
     /// 2 |J_r W|_(inf,2)
     pub tolerance_worst: &'a mut [f64],
     /// sqrt(2/3) |J_r|_F
@@ -99,7 +106,11 @@ pub(crate) struct Columns<'a> {
 }
 
 /// How many columns [`Columns`] has (the kernel's outputs per point).
-const OUTPUTS: usize = 10;
+const OUTPUTS: usize = 11;
+
+/// The columns written by every kernel; the optional ones (cable distance,
+/// tolerance indices) follow in [`Columns`] order.
+const ALWAYS: usize = 8;
 
 impl<'a> Columns<'a> {
     /// The columns in kernel order (the order of [`WorkspaceKernel::lanes`]).
@@ -113,6 +124,7 @@ impl<'a> Columns<'a> {
             self.margin,
             self.det_m_sup,
             self.pi_a_ratio,
+            self.cable_distance,
             self.tolerance_worst,
             self.tolerance_rms,
         ]
@@ -120,7 +132,7 @@ impl<'a> Columns<'a> {
 
     /// The first `mid` points' columns and the rest's.
     fn split_at(self, mid: usize) -> (Self, Self) {
-        let [a, b, c, d, e, f, g, h, i, j] = self.into_array().map(|col| col.split_at_mut(mid));
+        let [a, b, c, d, e, f, g, h, x, i, j] = self.into_array().map(|col| col.split_at_mut(mid));
         (
             Columns {
                 sigma_p: a.0,
@@ -131,6 +143,7 @@ impl<'a> Columns<'a> {
                 margin: f.0,
                 det_m_sup: g.0,
                 pi_a_ratio: h.0,
+                cable_distance: x.0,
                 tolerance_worst: i.0,
                 tolerance_rms: j.0,
             },
@@ -143,6 +156,7 @@ impl<'a> Columns<'a> {
                 margin: f.1,
                 det_m_sup: g.1,
                 pi_a_ratio: h.1,
+                cable_distance: x.1,
                 tolerance_worst: i.1,
                 tolerance_rms: j.1,
             },
@@ -159,6 +173,7 @@ impl<'a> Columns<'a> {
             self.margin.len(),
             self.det_m_sup.len(),
             self.pi_a_ratio.len(),
+            self.cable_distance.len(),
             self.tolerance_worst.len(),
             self.tolerance_rms.len(),
         ];
@@ -180,8 +195,8 @@ impl ColumnBuffer {
     /// Room for `n` points.
     pub fn with_len(n: usize) -> Self {
         ColumnBuffer {
-            // the tolerance columns are NaN until a kernel writes them
-            cols: std::array::from_fn(|k| vec![if k < 8 { 0.0 } else { f64::NAN }; n]),
+            // the optional columns are NaN until a kernel writes them
+            cols: std::array::from_fn(|k| vec![if k < ALWAYS { 0.0 } else { f64::NAN }; n]),
         }
     }
 
@@ -192,7 +207,7 @@ impl ColumnBuffer {
 
     /// The first `n` entries of every column, for the kernel to write.
     pub fn columns(&mut self, n: usize) -> Columns<'_> {
-        let [a, b, c, d, e, f, g, h, i, j] = &mut self.cols;
+        let [a, b, c, d, e, f, g, h, x, i, j] = &mut self.cols;
         Columns {
             sigma_p: &mut a[..n],
             sigma_r: &mut b[..n],
@@ -202,6 +217,7 @@ impl ColumnBuffer {
             margin: &mut f[..n],
             det_m_sup: &mut g[..n],
             pi_a_ratio: &mut h[..n],
+            cable_distance: &mut x[..n],
             tolerance_worst: &mut i[..n],
             tolerance_rms: &mut j[..n],
         }
@@ -225,6 +241,14 @@ impl ColumnBuffer {
         }
     }
 
+    /// Point `i`'s smallest distance between two of the six cables, design
+    /// unit. Written only by a kernel built
+    /// [`WorkspaceKernel::with_interference`]; NaN in a fresh buffer.
+    #[inline]
+    pub fn cable_distance(&self, i: usize) -> f64 {
+        self.cols[8][i]
+    }
+
     /// Point `i`'s tolerance indices: 2 |J_r W|_(inf,2), the first-order
     /// worst rotation per unit placement bound E, and sqrt(2/3) |J_r|_F, the
     /// RMS one over uniform placements (both rad per design unit, +inf where
@@ -232,7 +256,7 @@ impl ColumnBuffer {
     /// [`WorkspaceKernel::with_tolerance`]; NaN in a fresh buffer.
     #[inline]
     pub fn tolerance(&self, i: usize) -> (f64, f64) {
-        (self.cols[8][i], self.cols[9][i])
+        (self.cols[9][i], self.cols[10][i])
     }
 }
 
@@ -253,6 +277,8 @@ impl WorkspaceKernel {
             t_min: req.limits.min,
             t_max: req.limits.max,
             tolerance: false,
+            interference: false,
+            cables: CableConsts::new(&design.b().map(|b| (b * s.consts().inv_size).into())),
         }
     }
 
@@ -268,14 +294,27 @@ impl WorkspaceKernel {
         self.tolerance
     }
 
-    /// How many of the [`OUTPUTS`] columns a batch writes.
+    /// The same kernel computing the smallest distance between two cables
+    /// too (one more output column; without it the batch entry leaves that
+    /// column alone).
+    pub fn with_interference(mut self) -> Self {
+        self.interference = true;
+        self
+    }
+
+    /// True when built [`WorkspaceKernel::with_interference`].
+    pub fn computes_interference(&self) -> bool {
+        self.interference
+    }
+
+    /// Which of the [`OUTPUTS`] columns a batch writes.
     #[inline(always)]
-    fn stored(&self) -> usize {
-        if self.tolerance {
-            OUTPUTS
-        } else {
-            OUTPUTS - 2
-        }
+    fn stored(&self) -> [bool; OUTPUTS] {
+        let mut out = [true; OUTPUTS];
+        out[ALWAYS] = self.interference;
+        out[ALWAYS + 1] = self.tolerance;
+        out[ALWAYS + 2] = self.tolerance;
+        out
     }
 
     /// Every output of one register of poses, in [`Columns`] order.
@@ -287,6 +326,12 @@ impl WorkspaceKernel {
             general_with_columns(&self.consts, p, self.tolerance)
         };
         let (sew, margin) = self.margins(&c, p.x);
+        let cable_distance = if self.interference {
+            let l = cable_vectors(&self.consts, &p);
+            min_cable_distance_sq(&self.cables, &l).sqrt() * p.x.splat_like(1.0 / self.consts.inv_size)
+        } else {
+            p.x.splat_like(f64::NAN)
+        };
         [
             o.sigma_p,
             o.sigma_r,
@@ -296,6 +341,7 @@ impl WorkspaceKernel {
             margin,
             o.det_m_sup,
             o.pi_a_ratio,
+            cable_distance,
             o.tolerance_worst,
             o.tolerance_rms,
         ]
@@ -457,18 +503,28 @@ impl BatchOp for PointsOp<'_> {
                 },
             };
             let r = self.kernel.lanes(p);
-            for (col, v) in o.iter_mut().zip(r).take(self.kernel.stored()) {
-                col[i] = v;
+            for ((col, v), keep) in o.iter_mut().zip(r).zip(self.kernel.stored()) {
+                if keep {
+                    col[i] = v;
+                }
             }
         }
     }
 }
 
-/// Store one register of every output at register index `r` of the heads.
+/// Store one register of every output the kernel writes (`keep`) at
+/// register index `r` of the heads.
 #[inline(always)]
-fn store_full<S: pulp::Simd>(heads: &mut [&mut [S::f64s]; OUTPUTS], r: usize, v: &[Lanes<S>; OUTPUTS], count: usize) {
-    for k in 0..count {
-        heads[k][r] = v[k].v;
+fn store_full<S: pulp::Simd>(
+    heads: &mut [&mut [S::f64s]; OUTPUTS],
+    r: usize,
+    v: &[Lanes<S>; OUTPUTS],
+    keep: &[bool; OUTPUTS],
+) {
+    for k in 0..OUTPUTS {
+        if keep[k] {
+            heads[k][r] = v[k].v;
+        }
     }
 }
 
@@ -477,7 +533,7 @@ impl pulp::WithSimd for PointsOp<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9] = self.out.into_array();
+        let [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10] = self.out.into_array();
         let (h0, t0) = S::as_mut_simd_f64s(c0);
         let (h1, t1) = S::as_mut_simd_f64s(c1);
         let (h2, t2) = S::as_mut_simd_f64s(c2);
@@ -488,10 +544,11 @@ impl pulp::WithSimd for PointsOp<'_> {
         let (h7, t7) = S::as_mut_simd_f64s(c7);
         let (h8, t8) = S::as_mut_simd_f64s(c8);
         let (h9, t9) = S::as_mut_simd_f64s(c9);
-        let mut heads = [h0, h1, h2, h3, h4, h5, h6, h7, h8, h9];
-        let tails = [t0, t1, t2, t3, t4, t5, t6, t7, t8, t9];
+        let (h10, t10) = S::as_mut_simd_f64s(c10);
+        let mut heads = [h0, h1, h2, h3, h4, h5, h6, h7, h8, h9, h10];
+        let tails = [t0, t1, t2, t3, t4, t5, t6, t7, t8, t9, t10];
         let lanes = |v| Lanes { simd, v };
-        let count = self.kernel.stored();
+        let keep = self.kernel.stored();
         // the tail point (partial register), if any
         let tail = match self.input {
             Points::Row { xs, y, z } => {
@@ -499,7 +556,7 @@ impl pulp::WithSimd for PointsOp<'_> {
                 let (y, z) = (lanes(simd.splat_f64s(y)), lanes(simd.splat_f64s(z)));
                 for (r, &x) in xh.iter().enumerate() {
                     let v = self.kernel.lanes(V3 { x: lanes(x), y, z });
-                    store_full(&mut heads, r, &v, count);
+                    store_full(&mut heads, r, &v, &keep);
                 }
                 (!xt.is_empty()).then(|| V3 {
                     x: lanes(simd.partial_load_f64s(xt)),
@@ -518,7 +575,7 @@ impl pulp::WithSimd for PointsOp<'_> {
                         z: lanes(zh[r]),
                     };
                     let v = self.kernel.lanes(p);
-                    store_full(&mut heads, r, &v, count);
+                    store_full(&mut heads, r, &v, &keep);
                 }
                 (!xt.is_empty()).then(|| V3 {
                     x: lanes(simd.partial_load_f64s(xt)),
@@ -529,8 +586,10 @@ impl pulp::WithSimd for PointsOp<'_> {
         };
         if let Some(p) = tail {
             let v = self.kernel.lanes(p);
-            for (t, x) in tails.into_iter().zip(v).take(count) {
-                simd.partial_store_f64s(t, x.v);
+            for ((t, x), keep) in tails.into_iter().zip(v).zip(keep) {
+                if keep {
+                    simd.partial_store_f64s(t, x.v);
+                }
             }
         }
     }
@@ -558,7 +617,7 @@ mod tests {
     }
 
     /// Every field of a point, bit for bit (NaN included).
-    fn bits((p, t): &(PointResult, (f64, f64))) -> ([u64; 8], SingularFlags) {
+    fn bits((p, t): &(PointResult, (f64, f64, f64))) -> ([u64; 9], SingularFlags) {
         let f = [
             p.sigma_p,
             p.sigma_r,
@@ -568,6 +627,7 @@ mod tests {
             p.pi_a_ratio,
             t.0,
             t.1,
+            t.2,
         ];
         (f.map(f64::to_bits), p.singular)
     }
@@ -589,7 +649,7 @@ mod tests {
         req.limits = TensionLimits { min: 0.5, max: 25.0 };
         req.wrench.payload = [0.0, 2.0];
         req.wrench.acceleration = [0.5, 0.4, 1.0];
-        let k = WorkspaceKernel::new(&d, &req).with_tolerance();
+        let k = WorkspaceKernel::new(&d, &req).with_tolerance().with_interference();
         let n = 2 * CHUNK + 37;
         let z_pi = d.a_star()[0].z;
         let xs: Vec<f64> = (0..n).map(|i| -0.9 + 1.8 * i as f64 / (n - 1) as f64).collect();
@@ -605,10 +665,16 @@ mod tests {
                     "the row as a list",
                 ),
             ];
-            let run = |exec: Exec, points: Points<'_>| -> Vec<(PointResult, (f64, f64))> {
+            // the point, then its tolerance indices and cable distance
+            let run = |exec: Exec, points: Points<'_>| -> Vec<(PointResult, (f64, f64, f64))> {
                 let mut buf = ColumnBuffer::with_len(points.len());
                 k.eval_batch(exec, points, buf.columns(points.len()));
-                (0..points.len()).map(|i| (buf.point(i), buf.tolerance(i))).collect()
+                (0..points.len())
+                    .map(|i| {
+                        let t = buf.tolerance(i);
+                        (buf.point(i), (t.0, t.1, buf.cable_distance(i)))
+                    })
+                    .collect()
             };
             let portable = run(Exec::serial_at(SimdLevel::Portable), inputs[0].0);
             let slanted = Points::List(Positions::new(&xs, &ys, &zs));
@@ -644,6 +710,7 @@ mod tests {
                     assert!(
                         close(a.sigma_p, b.sigma_p)
                             && close(a.sigma_r, b.sigma_r)
+                            && (ta.2 - tb.2).abs() <= 1e-12
                             && close(ta.0, tb.0)
                             && close(ta.1, tb.1),
                         "{level:?} {a:?} {b:?}"
@@ -714,6 +781,44 @@ mod tests {
                 }
             }
             assert!(checked > 150, "{checked}");
+        }
+    }
+
+    /// The smallest cable distance against the reference path (all 15
+    /// segment pairs, each cable from its own points) at every SIMD level,
+    /// on a midpoint and a general design, singular poses included; a kernel
+    /// built without it leaves the column NaN and every other one as it was.
+    #[test]
+    fn cable_distance_matches_reference_path() {
+        for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
+            let d = reference_design(offset);
+            let req = Requirement::static_equilibrium(&d);
+            let (plain, k) = (
+                WorkspaceKernel::new(&d, &req),
+                WorkspaceKernel::new(&d, &req).with_interference(),
+            );
+            let xs: Vec<f64> = (0..41).map(|i| -1.0 + 0.05 * i as f64).collect();
+            let mut close = 0;
+            for level in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Portable] {
+                for (y, z) in [(0.1, -0.3), (-0.45, -1.1), (0.0, d.a_star()[0].z), (0.3, 0.4)] {
+                    let row = Points::Row { xs: &xs, y, z };
+                    let (mut with, mut without) = (ColumnBuffer::with_len(xs.len()), ColumnBuffer::with_len(xs.len()));
+                    k.eval_batch(Exec::serial_at(level), row, with.columns(xs.len()));
+                    plain.eval_batch(Exec::serial_at(level), row, without.columns(xs.len()));
+                    for (i, &x) in xs.iter().enumerate() {
+                        let want = crate::pose::interference::cable_clearance(&d, &Vec3::new(x, y, z)).distance;
+                        let got = with.cable_distance(i);
+                        assert!(
+                            (got - want).abs() <= 1e-9 * d.scale(),
+                            "{level:?} {x} {y} {z}: {got} vs {want}"
+                        );
+                        close += (want < 0.02) as usize;
+                        assert!(without.cable_distance(i).is_nan());
+                        assert_eq!(format!("{:?}", without.point(i)), format!("{:?}", with.point(i)));
+                    }
+                }
+            }
+            assert!(close > 0, "no close approach checked");
         }
     }
 

@@ -244,7 +244,7 @@ fn line_interval(region: &Region, u: &Vec3, c: &Vec3, scale: f64) -> Option<(f64
 fn section(region: &Region, n: &Vec3, offset: f64, scale: f64) -> Vec<Vec3> {
     let side: Vec<f64> = region.vertices.iter().map(|v| n.dot(v) - offset).collect();
     let mut points: Vec<Vec3> = Vec::new();
-    let mut add = |p: Vec3, points: &mut Vec<Vec3>| {
+    let add = |p: Vec3, points: &mut Vec<Vec3>| {
         if !points.iter().any(|q| (q - p).norm() <= 1e-12 * scale) {
             points.push(p);
         }
