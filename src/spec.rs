@@ -94,6 +94,10 @@ pub struct DesignSpec {
     /// The wrenches the cables must be able to supply (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wrench_set: Option<WrenchSetSpec>,
+    /// Cable diameter, design unit (>= 0; 0 when omitted): two cables whose
+    /// axes come closer than this touch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cable_diameter: Option<f64>,
 }
 
 /// `"workspace": {"box": {"min": [x,y,z], "max": [x,y,z]}, "points_per_axis": [nx, ny, nz]}`
@@ -567,6 +571,10 @@ impl DesignSpec {
             None => GRAVITY,
         };
         let workspace = self.workspace.as_ref().map(|w| w.validate(origin)).transpose()?;
+        let cable_diameter = match self.cable_diameter {
+            Some(d) => check_length(d, "cable_diameter", origin)?,
+            None => 0.0,
+        };
         let limits = self.tension_limits.as_ref().map(|t| t.validate(origin)).transpose()?;
         let wrench = self
             .wrench_set
@@ -582,6 +590,7 @@ impl DesignSpec {
             gravity,
             workspace,
             requirement: Requirement::from_sections(mass, gravity, limits, wrench),
+            cable_diameter,
         })
     }
 }
@@ -607,6 +616,8 @@ pub struct CheckedSpec {
     /// the `tension_limits` and `wrench_set` sections (no limits and
     /// gravity alone where they are omitted)
     pub requirement: Requirement,
+    /// the cable diameter, design unit (0 when omitted)
+    pub cable_diameter: f64,
 }
 
 impl PointsSpec {
@@ -650,6 +661,23 @@ impl PointsSpec {
 /// [`crate::design::Design::new`].
 pub fn check_mass(kg: f64) -> Result<f64, String> {
     in_range(kg, "kg", MASS)
+}
+
+/// A length that may be 0 (a cable diameter, a distance bound): finite,
+/// 0 to [`MAX_COORDINATE`] in the design unit; else an error naming `field`.
+pub fn check_length(v: f64, field: &str, origin: &str) -> Result<f64, SpecError> {
+    if v.is_finite() && (0.0..=MAX_COORDINATE).contains(&v) {
+        Ok(v)
+    } else {
+        Err(SpecError::invalid(
+            origin,
+            field,
+            format!(
+                "{}: expected a length from 0 to {MAX_COORDINATE:e} in the design unit",
+                fmt_num(v)
+            ),
+        ))
+    }
 }
 
 /// Gravity in m/s^2 within [`GRAVITY_RANGE`], or what is wrong with it (as

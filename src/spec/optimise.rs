@@ -378,6 +378,10 @@ pub struct ConstraintsSpec {
     /// final design is rechecked with Clarabel either way)
     #[serde(default = "default_tension_solver")]
     pub tension_solver: TensionSolverSpec,
+    /// smallest distance between the axes of any two cables at every task
+    /// grid point, design unit (>= 0; default `cable_diameter`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_cable_distance: Option<f64>,
 }
 
 impl Default for ConstraintsSpec {
@@ -387,6 +391,7 @@ impl Default for ConstraintsSpec {
             min_det_m_sup: default_clearance(),
             min_pi_a_ratio: default_clearance(),
             tension_solver: default_tension_solver(),
+            min_cable_distance: None,
         }
     }
 }
@@ -490,6 +495,10 @@ pub struct OptimiseSpec {
     /// A box (the room) every exit point must stay inside (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub installation_space: Option<BoxSpec>,
+    /// Cable diameter, design unit (>= 0; 0 when omitted): the default of
+    /// `constraints.min_cable_distance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cable_diameter: Option<f64>,
     /// What is minimised (optional).
     #[serde(default)]
     pub objective: ObjectiveSpec,
@@ -519,6 +528,11 @@ pub struct CheckedOptimiseSpec {
     pub requirement: Requirement,
     /// the installation space's (min, max) corners, design unit, if given
     pub installation_space: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// the cable diameter, design unit (0 when omitted)
+    pub cable_diameter: f64,
+    /// the smallest cable-cable distance at every task grid point, design
+    /// unit (`constraints.min_cable_distance`, else the cable diameter)
+    pub min_cable_distance: f64,
 }
 
 /// The sections that must be JSON objects (serde's derived readers would
@@ -592,6 +606,7 @@ impl OptimiseSpec {
             workspace: Some(self.workspace.clone()),
             tension_limits: self.tension_limits.clone(),
             wrench_set: self.wrench_set.clone(),
+            cable_diameter: self.cable_diameter,
         }
     }
 
@@ -689,6 +704,10 @@ impl OptimiseSpec {
                 ));
             }
         }
+        let min_cable_distance = match c.min_cable_distance {
+            Some(d) => crate::spec::check_length(d, "constraints.min_cable_distance", origin)?,
+            None => shared.cable_diameter,
+        };
         let o = &self.optimiser;
         let count = |v: usize, field: &str, max: usize| {
             if (1..=max).contains(&v) {
@@ -730,6 +749,8 @@ impl OptimiseSpec {
             workspace: grid,
             requirement: shared.requirement,
             installation_space,
+            cable_diameter: shared.cable_diameter,
+            min_cable_distance,
         })
     }
 

@@ -31,6 +31,39 @@ use crate::pose::interference::CABLE_PAIRS;
 /// fraction of their length of each other.
 pub const DEGENERATE: f64 = 1e-9;
 
+/// Most points a section or a clipped section holds: a plane meets a box's
+/// 12 edges in at most 6 points, each clip adds at most one.
+const MAX_POLY: usize = 16;
+
+/// A convex polygon (or segment, or point) of at most [`MAX_POLY`] points,
+/// on the stack: the check of a pair allocates nothing.
+#[derive(Debug, Clone, Copy)]
+struct Poly {
+    pts: [Vec3; MAX_POLY],
+    len: usize,
+}
+
+impl Poly {
+    fn new() -> Self {
+        Poly {
+            pts: [Vec3::zeros(); MAX_POLY],
+            len: 0,
+        }
+    }
+    fn push(&mut self, p: Vec3) {
+        if self.len < MAX_POLY {
+            self.pts[self.len] = p;
+            self.len += 1;
+        }
+    }
+    fn points(&self) -> &[Vec3] {
+        &self.pts[..self.len]
+    }
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
 /// A set of positions of P: a convex region given by its vertices and edges
 /// (a box, a rectangle, a segment, a point).
 #[derive(Debug, Clone)]
@@ -133,30 +166,45 @@ impl PairGeometry {
     }
 }
 
+/// Which case of the derivation a pair is.
+enum Case {
+    /// one attachment point for both: they touch there at every pose
+    Shared,
+    /// n = 0
+    Degenerate,
+    /// n != 0: the crossing plane and its cones
+    General,
+}
+
+impl PairGeometry {
+    /// The case, with the length scale of its tolerances.
+    fn case(&self, design: &Design, region: &Region) -> (Case, f64) {
+        let scale = design.scale().max(region.reach());
+        let case = if self.c.norm() <= 1e-12 * scale {
+            Case::Shared
+        } else if self.n.norm() <= DEGENERATE * self.c.norm() * (self.u - self.v).norm().max(scale) {
+            // (u - v of one parallelogram is rounding noise: measured
+            // against the size, not against itself)
+            Case::Degenerate
+        } else {
+            Case::General
+        };
+        (case, scale)
+    }
+}
+
 /// Where cables i and j cross within `region`.
 pub fn pair_crossing(design: &Design, i: usize, j: usize, region: &Region) -> Crossing {
     let g = PairGeometry::of(design, i, j);
-    let scale = design.scale().max(region.reach());
-    let w = g.u - g.v;
-    if g.c.norm() <= 1e-12 * scale {
-        // one attachment point for both: they touch there at every pose
-        return Crossing::Everywhere;
-    }
-    // (u - v of one parallelogram is rounding noise: measured against the
-    // size, not against itself)
-    if g.n.norm() <= DEGENERATE * g.c.norm() * w.norm().max(scale) {
-        return degenerate(&g, region, scale);
-    }
-    let offset = g.n.dot(&g.u);
-    let section = section(region, &g.n, offset, scale);
-    if section.is_empty() {
-        return Crossing::Nowhere;
-    }
-    let cones = [(g.u - g.c, -g.c, w - g.c), (g.v + g.c, g.c, -w + g.c)];
-    let pieces: Vec<Vec<Vec3>> = cones
+    let scale = match g.case(design, region) {
+        (Case::Shared, _) => return Crossing::Everywhere,
+        (Case::Degenerate, scale) => return degenerate(&g, region, scale),
+        (Case::General, scale) => scale,
+    };
+    let pieces: Vec<Vec<Vec3>> = cone_pieces(&g, region, scale)
         .iter()
-        .map(|&(apex, g1, g2)| clip_to_cone(&section, &g.n, apex, g1, g2))
         .filter(|p| !p.is_empty())
+        .map(|p| p.points().to_vec())
         .collect();
     if pieces.is_empty() {
         Crossing::Nowhere
@@ -165,14 +213,56 @@ pub fn pair_crossing(design: &Design, i: usize, j: usize, region: &Region) -> Cr
     }
 }
 
+/// Whether cables i and j cross somewhere in `region`: [`pair_crossing`]
+/// without its pieces, allocation-free (the optimiser runs it for every
+/// pair of every design it evaluates).
+pub fn pair_crosses(design: &Design, i: usize, j: usize, region: &Region) -> bool {
+    let g = PairGeometry::of(design, i, j);
+    match g.case(design, region) {
+        (Case::Shared, _) => true,
+        (Case::Degenerate, scale) => degenerate(&g, region, scale).somewhere(),
+        (Case::General, scale) => cone_pieces(&g, region, scale).iter().any(|p| !p.is_empty()),
+    }
+}
+
+/// The pairs that cross somewhere in `region`, as a bit mask over
+/// [`CABLE_PAIRS`] (bit k: pair k); allocation-free.
+pub fn crossing_mask(design: &Design, region: &Region) -> u16 {
+    let mut mask = 0;
+    for (k, &(i, j)) in CABLE_PAIRS.iter().enumerate() {
+        if pair_crosses(design, i, j, region) {
+            mask |= 1 << k;
+        }
+    }
+    mask
+}
+
+/// The pairs of a mask of [`crossing_mask`], in [`CABLE_PAIRS`] order.
+pub fn pairs_of(mask: u16) -> Vec<(usize, usize)> {
+    (0..CABLE_PAIRS.len())
+        .filter(|k| mask & (1 << k) != 0)
+        .map(|k| CABLE_PAIRS[k])
+        .collect()
+}
+
+/// The general case (n != 0): the region's section by the crossing plane,
+/// clipped by each of the two cones.
+fn cone_pieces(g: &PairGeometry, region: &Region, scale: f64) -> [Poly; 2] {
+    let w = g.u - g.v;
+    let section = section(region, &g.n, g.n.dot(&g.u), scale);
+    if section.is_empty() {
+        return [Poly::new(), Poly::new()];
+    }
+    [
+        clip_to_cone(&section, &g.n, g.u - g.c, -g.c, w - g.c),
+        clip_to_cone(&section, &g.n, g.v + g.c, g.c, -w + g.c),
+    ]
+}
+
 /// The pairs (0-based, i < j) that cross somewhere in `region`, in
 /// [`CABLE_PAIRS`] order.
 pub fn crossing_pairs(design: &Design, region: &Region) -> Vec<(usize, usize)> {
-    CABLE_PAIRS
-        .iter()
-        .copied()
-        .filter(|&(i, j)| pair_crossing(design, i, j, region).somewhere())
-        .collect()
+    pairs_of(crossing_mask(design, region))
 }
 
 /// n = 0: u - v = kappa c. They meet at t = s = 1 / kappa at every pose when
@@ -241,16 +331,16 @@ fn line_interval(region: &Region, u: &Vec3, c: &Vec3, scale: f64) -> Option<(f64
 /// The section of a convex region by the plane n.x = offset: the points
 /// where its edges cross the plane (both ends of an edge in it), ordered
 /// around their centroid; empty when the plane misses the region.
-fn section(region: &Region, n: &Vec3, offset: f64, scale: f64) -> Vec<Vec3> {
-    let side: Vec<f64> = region.vertices.iter().map(|v| n.dot(v) - offset).collect();
-    let mut points: Vec<Vec3> = Vec::new();
-    let add = |p: Vec3, points: &mut Vec<Vec3>| {
-        if !points.iter().any(|q| (q - p).norm() <= 1e-12 * scale) {
+fn section(region: &Region, n: &Vec3, offset: f64, scale: f64) -> Poly {
+    let mut points = Poly::new();
+    let add = |p: Vec3, points: &mut Poly| {
+        if !points.points().iter().any(|q| (q - p).norm() <= 1e-12 * scale) {
             points.push(p);
         }
     };
+    let side = |k: usize| n.dot(&region.vertices[k]) - offset;
     for &(a, b) in &region.edges {
-        let (fa, fb) = (side[a], side[b]);
+        let (fa, fb) = (side(a), side(b));
         let (pa, pb) = (region.vertices[a], region.vertices[b]);
         if fa == 0.0 {
             add(pa, &mut points);
@@ -266,11 +356,11 @@ fn section(region: &Region, n: &Vec3, offset: f64, scale: f64) -> Vec<Vec3> {
 }
 
 /// Points of one plane (normal n) in order around their centroid.
-fn order_in_plane(mut points: Vec<Vec3>, n: &Vec3) -> Vec<Vec3> {
-    if points.len() < 3 {
+fn order_in_plane(mut points: Poly, n: &Vec3) -> Poly {
+    if points.len < 3 {
         return points;
     }
-    let centre = points.iter().sum::<Vec3>() / points.len() as f64;
+    let centre = points.points().iter().sum::<Vec3>() / points.len as f64;
     let e1 = if n.x.abs() < 0.9 * n.norm() {
         n.cross(&Vec3::x()).normalize()
     } else {
@@ -281,7 +371,7 @@ fn order_in_plane(mut points: Vec<Vec3>, n: &Vec3) -> Vec<Vec3> {
         let d = p - centre;
         d.dot(&e2).atan2(d.dot(&e1))
     };
-    points.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
+    points.pts[..points.len].sort_by(|a, b| angle(a).total_cmp(&angle(b)));
     points
 }
 
@@ -289,7 +379,7 @@ fn order_in_plane(mut points: Vec<Vec3>, n: &Vec3) -> Vec<Vec3> {
 /// n) inside the closed cone apex + alpha g1 + beta g2, alpha, beta >= 0
 /// (g1, g2 independent, in the plane): clipped by the cone's two half-planes
 /// (Sutherland-Hodgman; polygons of one or two points are clipped as such).
-fn clip_to_cone(poly: &[Vec3], n: &Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> Vec<Vec3> {
+fn clip_to_cone(poly: &Poly, n: &Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> Poly {
     // x is on g2's side of the line apex + R g1 when ((x - apex) x g1).n has
     // the sign of (g2 x g1).n; likewise for the other edge
     let s1 = g2.cross(&g1).dot(n).signum();
@@ -301,32 +391,35 @@ fn clip_to_cone(poly: &[Vec3], n: &Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> Vec<
 }
 
 /// The part of a convex polygon where the affine function h >= 0.
-fn clip(poly: &[Vec3], h: &dyn Fn(&Vec3) -> f64) -> Vec<Vec3> {
-    match poly.len() {
-        0 => Vec::new(),
-        1 => poly.iter().copied().filter(|p| h(p) >= 0.0).collect(),
-        _ => {
-            let mut out = Vec::new();
-            let m = poly.len();
-            // a segment is a polygon of two points: its edge is walked both ways
-            for k in 0..m {
-                let (p, q) = (poly[k], poly[(k + 1) % m]);
-                let (hp, hq) = (h(&p), h(&q));
-                if hp >= 0.0 {
-                    out.push(p);
-                }
-                if (hp < 0.0 && hq > 0.0) || (hp > 0.0 && hq < 0.0) {
-                    out.push(p + (q - p) * (hp / (hp - hq)));
-                }
+fn clip(poly: &Poly, h: &dyn Fn(&Vec3) -> f64) -> Poly {
+    let pts = poly.points();
+    let mut out = Poly::new();
+    let m = pts.len();
+    if m == 1 {
+        if h(&pts[0]) >= 0.0 {
+            out.push(pts[0]);
+        }
+        return out;
+    }
+    // a segment is a polygon of two points: its edge is walked both ways
+    for k in 0..m {
+        let (p, q) = (pts[k], pts[(k + 1) % m]);
+        let (hp, hq) = (h(&p), h(&q));
+        if hp >= 0.0 && out.points().last() != Some(&p) {
+            out.push(p);
+        }
+        if (hp < 0.0 && hq > 0.0) || (hp > 0.0 && hq < 0.0) {
+            let x = p + (q - p) * (hp / (hp - hq));
+            if out.points().last() != Some(&x) {
+                out.push(x);
             }
-            // the walk back along a segment repeats its points
-            out.dedup_by(|a, b| a == b);
-            if out.len() > 1 && out.first() == out.last() {
-                out.pop();
-            }
-            out
         }
     }
+    // the walk back along a segment repeats its first point
+    if out.len > 1 && out.pts[0] == out.pts[out.len - 1] {
+        out.len -= 1;
+    }
+    out
 }
 
 #[cfg(test)]
@@ -351,15 +444,15 @@ mod tests {
         let r = Region::cuboid(Vec3::repeat(-1.0), Vec3::repeat(1.0));
         let n = Vec3::new(0.3, -0.5, 0.8);
         let s = section(&r, &n, 0.2, 1.0);
-        assert!(s.len() >= 3 && s.len() <= 6, "{s:?}");
-        for p in &s {
+        assert!(s.len >= 3 && s.len <= 6, "{s:?}");
+        for p in s.points() {
             assert!((n.dot(p) - 0.2).abs() < 1e-12);
             assert!(p.iter().all(|x| x.abs() <= 1.0 + 1e-12));
         }
         assert!(section(&r, &n, 5.0, 1.0).is_empty());
         // a plane through one corner only
         let corner = section(&r, &Vec3::new(1.0, 1.0, 1.0), 3.0, 1.0);
-        assert_eq!(corner, vec![Vec3::repeat(1.0)]);
+        assert_eq!(corner.points(), [Vec3::repeat(1.0)]);
     }
 
     /// Every crossing piece found is a crossing: at its points the two
