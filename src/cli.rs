@@ -668,7 +668,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    let kernel = WorkspaceKernel::new(&design, &req);
+    let kernel = WorkspaceKernel::new(&design, &req).with_interference();
     let level = crate::kernel::detected_level();
     let clarabel = args.tension_solver == SolverChoice::Clarabel;
     let (fast, lp) = crate::defaults::PROGRESS_MIN_POINTS;

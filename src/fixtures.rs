@@ -32,18 +32,35 @@ pub fn bench_grid() -> Grid {
 }
 
 /// The reference geometry; `offset` moves P off the segment midpoints
-/// (b_i -> b_i - offset), making the design general.
+/// (b_i -> b_i - offset), making the design general. Its segments are
+/// tangential, so cables 1-4, 2-5 and 3-6 cross at every pose (see
+/// [`crate::workspace::interference`]): the numerics of the paper's
+/// formulas do not mind, a design check does ([`clear_design`]).
 pub fn reference_design(offset: Vec3) -> Design {
+    design_with_segments(offset, 0.0)
+}
+
+/// The reference geometry with every segment turned 30 deg off tangential
+/// (towards the radial direction, as in the published prototype), so that
+/// no two cables cross below the exit points; `offset` as in
+/// [`reference_design`].
+pub fn clear_design(offset: Vec3) -> Design {
+    design_with_segments(offset, 30f64.to_radians())
+}
+
+fn design_with_segments(offset: Vec3, angle: f64) -> Design {
     let mut a = [Vec3::zeros(); 6];
     let mut b = [Vec3::zeros(); 6];
     for k in 0..3 {
         let th = std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI * k as f64 / 3.0;
         let centre = Vec3::new(th.cos(), th.sin(), 0.0);
-        let tangent = Vec3::new(-th.sin(), th.cos(), 0.0) * 0.1;
-        b[2 * k] = tangent - offset;
-        b[2 * k + 1] = -tangent - offset;
-        a[2 * k] = centre + tangent;
-        a[2 * k + 1] = centre - tangent;
+        let tangential = Vec3::new(-th.sin(), th.cos(), 0.0);
+        let radial = Vec3::new(th.cos(), th.sin(), 0.0);
+        let segment = (tangential * angle.cos() + radial * angle.sin()) * 0.1;
+        b[2 * k] = segment - offset;
+        b[2 * k + 1] = -segment - offset;
+        a[2 * k] = centre + segment;
+        a[2 * k + 1] = centre - segment;
     }
     Design::new("bench", Unit::M, a, b, 1.0, 9.81, Tolerances::default()).expect("built-in design is valid")
 }

@@ -394,7 +394,7 @@ mod tests {
     fn spec() -> OptimiseSpec {
         let text = r#"{"name": "t", "unit": "mm", "mass": 1.0,
             "family": {"kind": "symmetric", "frame_radius": 1200,
-                       "platform_radius": {"min": 40, "max": 150, "init": 80}, "segment_angle": 0},
+                       "platform_radius": {"min": 40, "max": 150, "init": 80}, "segment_angle": 30},
             "workspace": {"box": {"min": [-150, -150, -1400], "max": [150, 150, -600]}, "points_per_axis": [4, 4, 4]}}"#;
         OptimiseSpec::from_json(text, "t.json").unwrap()
     }

@@ -59,6 +59,9 @@ pub struct PointResult {
     /// |pi_A| / (|d_12||d_34||d_56|) (eq. 7b): the clearance from quadric
     /// Sigma, dimensionless, in [0, 1]
     pub pi_a_ratio: f64,
+    /// the smallest distance between two of the six cables, design unit
+    /// (+inf unless the kernel is built [`WorkspaceKernel::with_interference`])
+    pub cable_distance: f64,
 }
 
 impl PointResult {
@@ -195,8 +198,18 @@ impl ColumnBuffer {
     /// Room for `n` points.
     pub fn with_len(n: usize) -> Self {
         ColumnBuffer {
-            // the optional columns are NaN until a kernel writes them
-            cols: std::array::from_fn(|k| vec![if k < ALWAYS { 0.0 } else { f64::NAN }; n]),
+            // the optional columns until a kernel writes them: no cable
+            // distance (+inf), tolerance indices NaN
+            cols: std::array::from_fn(|k| {
+                vec![
+                    match k {
+                        _ if k < ALWAYS => 0.0,
+                        ALWAYS => f64::INFINITY,
+                        _ => f64::NAN,
+                    };
+                    n
+                ]
+            }),
         }
     }
 
@@ -238,15 +251,8 @@ impl ColumnBuffer {
             margin: c[5][i],
             det_m_sup: c[6][i],
             pi_a_ratio: c[7][i],
+            cable_distance: c[ALWAYS][i],
         }
-    }
-
-    /// Point `i`'s smallest distance between two of the six cables, design
-    /// unit. Written only by a kernel built
-    /// [`WorkspaceKernel::with_interference`]; NaN in a fresh buffer.
-    #[inline]
-    pub fn cable_distance(&self, i: usize) -> f64 {
-        self.cols[8][i]
     }
 
     /// Point `i`'s tolerance indices: 2 |J_r W|_(inf,2), the first-order
@@ -330,7 +336,7 @@ impl WorkspaceKernel {
             let l = cable_vectors(&self.consts, &p);
             min_cable_distance_sq(&self.cables, &l).sqrt() * p.x.splat_like(1.0 / self.consts.inv_size)
         } else {
-            p.x.splat_like(f64::NAN)
+            p.x.splat_like(f64::INFINITY)
         };
         [
             o.sigma_p,
@@ -397,6 +403,7 @@ impl WorkspaceKernel {
             margin: r[5],
             det_m_sup: r[6],
             pi_a_ratio: r[7],
+            cable_distance: r[ALWAYS],
         }
     }
 
@@ -672,7 +679,7 @@ mod tests {
                 (0..points.len())
                     .map(|i| {
                         let t = buf.tolerance(i);
-                        (buf.point(i), (t.0, t.1, buf.cable_distance(i)))
+                        (buf.point(i), (t.0, t.1, buf.point(i).cable_distance))
                     })
                     .collect()
             };
@@ -787,7 +794,7 @@ mod tests {
     /// The smallest cable distance against the reference path (all 15
     /// segment pairs, each cable from its own points) at every SIMD level,
     /// on a midpoint and a general design, singular poses included; a kernel
-    /// built without it leaves the column NaN and every other one as it was.
+    /// built without it leaves the column at +inf and every other one as it was.
     #[test]
     fn cable_distance_matches_reference_path() {
         for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
@@ -807,14 +814,19 @@ mod tests {
                     plain.eval_batch(Exec::serial_at(level), row, without.columns(xs.len()));
                     for (i, &x) in xs.iter().enumerate() {
                         let want = crate::pose::interference::cable_clearance(&d, &Vec3::new(x, y, z)).distance;
-                        let got = with.cable_distance(i);
+                        let got = with.point(i).cable_distance;
                         assert!(
                             (got - want).abs() <= 1e-9 * d.scale(),
                             "{level:?} {x} {y} {z}: {got} vs {want}"
                         );
                         close += (want < 0.02) as usize;
-                        assert!(without.cable_distance(i).is_nan());
-                        assert_eq!(format!("{:?}", without.point(i)), format!("{:?}", with.point(i)));
+                        let bare = without.point(i);
+                        assert_eq!(bare.cable_distance, f64::INFINITY);
+                        let same = PointResult {
+                            cable_distance: got,
+                            ..bare
+                        };
+                        assert_eq!(format!("{same:?}"), format!("{:?}", with.point(i)));
                     }
                 }
             }

@@ -53,6 +53,12 @@ pub struct ConstraintsReport {
     /// the robustness statistic of the placement-tolerance rotation (null
     /// without a `robustness.max_rotation`)
     pub robustness: Option<ConstraintRow>,
+    /// smallest distance between the axes of two cables over the grid (the
+    /// bound `constraints.min_cable_distance`, 0 without one)
+    pub cable_distance: ConstraintRow,
+    /// pairs of cables that cross somewhere in the task box, by the exact
+    /// whole-box check (always on)
+    pub cable_crossings: ConstraintRow,
 }
 
 impl ConstraintsReport {
@@ -66,6 +72,8 @@ impl ConstraintsReport {
             ("installation_space", self.installation_space.as_ref()),
             ("parameter_bounds", Some(&self.parameter_bounds)),
             ("robustness", self.robustness.as_ref()),
+            ("cable_distance", Some(&self.cable_distance)),
+            ("cable_crossings", Some(&self.cable_crossings)),
         ]
         .into_iter()
         .filter(|(_, r)| r.is_some_and(|r| !r.holds))
@@ -105,6 +113,11 @@ pub struct Holds {
     pub installation_space: bool,
     /// the robustness statistic at or below max_rotation (true without one)
     pub robustness: bool,
+    /// the two closest cables at least min_cable_distance apart everywhere
+    /// (true without a bound)
+    pub cable_distance: bool,
+    /// no two cables cross anywhere in the task box
+    pub cable_crossings: bool,
 }
 
 impl Holds {
@@ -128,6 +141,8 @@ impl Holds {
                 (Some(v), Some(bound)) => v <= bound,
                 _ => true,
             },
+            cable_distance: c.min_cable_distance <= 0.0 || t.min_cable_distance >= c.min_cable_distance,
+            cable_crossings: t.crossings == 0,
         }
     }
 
@@ -139,6 +154,8 @@ impl Holds {
             && self.min_tension_margin
             && self.installation_space
             && self.robustness
+            && self.cable_distance
+            && self.cable_crossings
     }
 }
 
@@ -253,5 +270,34 @@ pub fn report(
                 holds.robustness,
             ))
         }),
+        cable_distance: row(
+            "the two closest cables (axis to axis) at every grid point: at least the cable diameter, or \
+             constraints.min_cable_distance"
+                .into(),
+            t.min_cable_distance.is_finite().then_some(t.min_cable_distance),
+            c.min_cable_distance,
+            ">=",
+            unit.symbol().into(),
+            holds.cable_distance,
+        ),
+        cable_crossings: row(
+            if t.crossings == 0 {
+                "no two cables cross anywhere in the task box (exact check, not sampled)".into()
+            } else {
+                format!(
+                    "no two cables cross anywhere in the task box (exact check, not sampled); crossing: {}",
+                    crate::workspace::interference::pairs_of(t.crossings)
+                        .iter()
+                        .map(|(i, j)| format!("cables {}-{}", i + 1, j + 1))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            },
+            Some(t.crossings.count_ones() as f64),
+            0.0,
+            "<=",
+            "pairs".into(),
+            holds.cable_crossings,
+        ),
     }
 }

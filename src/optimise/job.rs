@@ -97,7 +97,11 @@ pub fn run(
     let search = progress.clone();
     let objective = Objective::new(spec, origin)?.with_progress(move |n| search(Stage::Search(n)));
     let settings = SolverSettings::of(spec);
-    let outcome = optimise(&objective, &settings, interrupt).map_err(JobError::Failed)?;
+    let mut outcome = optimise(&objective, &settings, interrupt).map_err(JobError::Failed)?;
+    // both designs again with their cable distances, for the report (the
+    // search computes them only when the spec bounds them)
+    outcome.best_evaluation = objective.evaluate_reported(&outcome.best);
+    outcome.initial_evaluation = objective.evaluate_reported(&outcome.initial);
     let named = |v: &[f64]| {
         objective
             .design(v, &spec.name)
@@ -135,9 +139,9 @@ pub fn design_spec(spec: &OptimiseSpec, d: &Design) -> DesignSpec {
 
 /// The `cspr workspace` summary of a design over the task grid.
 pub fn metrics(design: &Design, req: &Requirement, grid: &Grid) -> WorkspaceMetrics {
-    let kernel = WorkspaceKernel::new(design, req);
+    let kernel = WorkspaceKernel::new(design, req).with_interference();
     let s = summarise(&kernel, grid, detected_level(), None, &|_| {});
-    WorkspaceMetrics::new(grid, &s, req.explicit)
+    WorkspaceMetrics::new(design, grid, &s, req.explicit)
 }
 
 /// The design's margins by the Clarabel LP at every non-singular grid

@@ -32,6 +32,7 @@ use crate::workspace::evaluator::{
 };
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
+use crate::workspace::interference::{crossing_mask, Region};
 use crate::workspace::requirement::Requirement;
 
 /// The scales that make the two terms of J dimensionless.
@@ -76,6 +77,11 @@ pub struct Violation {
     /// max(0, ln(S_t (1 + back-off) / max_rotation)): the robustness
     /// statistic's excess over its bound on a log scale (0 without one)
     pub robustness: f64,
+    /// the same as `det_m_sup` for the smallest cable-cable distance (0
+    /// without a bound)
+    pub cable_distance: f64,
+    /// 1 per pair of cables that cross somewhere in the task box
+    pub cable_crossings: f64,
 }
 
 impl Violation {
@@ -87,6 +93,8 @@ impl Violation {
             + self.tension_margin
             + self.installation_space
             + self.robustness
+            + self.cable_distance
+            + self.cable_crossings
     }
 }
 
@@ -187,6 +195,10 @@ pub struct Objective {
     scales: Scales,
     installation: Option<(Vec3, Vec3)>,
     tension_solver: TensionSolverSpec,
+    /// the task box, for the exact crossing check of every design
+    task_box: Region,
+    /// compute the cable distances even without a bound on them (to report)
+    distances: bool,
     scratch: ThreadLocal<RefCell<TaskScratch>>,
     evaluations: AtomicU64,
     progress: Option<Box<dyn Fn(u64) + Send + Sync>>,
@@ -259,10 +271,12 @@ impl Objective {
             min_margin: c.min_tension_margin,
             margin_scale: initial.weight(),
             tolerance,
+            min_cable_distance: checked.min_cable_distance,
         };
         let aim = TaskCriteria {
             min_det_m_sup: criteria.min_det_m_sup * (1.0 + CONSTRAINT_BACKOFF),
             min_pi_a_ratio: criteria.min_pi_a_ratio * (1.0 + CONSTRAINT_BACKOFF),
+            min_cable_distance: criteria.min_cable_distance * (1.0 + CONSTRAINT_BACKOFF),
             min_margin: criteria.min_margin + CONSTRAINT_BACKOFF * criteria.margin_scale,
             ..criteria
         };
@@ -285,6 +299,8 @@ impl Objective {
             scales,
             installation,
             tension_solver: c.tension_solver,
+            task_box: Region::cuboid(grid.min.into(), grid.max.into()),
+            distances: false,
             scratch: ThreadLocal::new(),
             evaluations: AtomicU64::new(0),
             progress: None,
@@ -306,6 +322,14 @@ impl Objective {
             self.criteria.min_margin = floor;
             self.aim.min_margin = floor + CONSTRAINT_BACKOFF * self.criteria.margin_scale;
         }
+        self
+    }
+
+    /// The same objective computing the smallest cable distance over the
+    /// grid at every evaluation, bound or none (for reports of it; slower
+    /// where the spec sets no bound).
+    pub fn with_cable_distances(mut self) -> Self {
+        self.distances = true;
         self
     }
 
@@ -368,6 +392,17 @@ impl Objective {
 
     /// Evaluate the design at a full parameter vector.
     pub fn evaluate(&self, full: &[f64]) -> Evaluation {
+        self.evaluate_as(full, self.distances)
+    }
+
+    /// [`Objective::evaluate`] with the smallest cable distance computed
+    /// whether or not the spec bounds it (for a report: the cost is the
+    /// same).
+    pub fn evaluate_reported(&self, full: &[f64]) -> Evaluation {
+        self.evaluate_as(full, true)
+    }
+
+    fn evaluate_as(&self, full: &[f64], distances: bool) -> Evaluation {
         let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(p) = &self.progress {
             if n.is_multiple_of(64) {
@@ -384,6 +419,9 @@ impl Objective {
         if self.criteria.tolerance.is_some() {
             kernel = kernel.with_tolerance();
         }
+        if distances || self.criteria.min_cable_distance > 0.0 {
+            kernel = kernel.with_interference();
+        }
         let cell = self.scratch.get_or(|| RefCell::new(self.task.scratch()));
         let mut scratch = cell.borrow_mut();
         let task = match self.tension_solver {
@@ -395,6 +433,10 @@ impl Objective {
                 let mut margin = |p: &Vec3| margin_at(&mut lp, &design, p).ok();
                 self.task.evaluate(&kernel, &self.aim, &mut scratch, Some(&mut margin))
             }
+        };
+        let task = TaskMetrics {
+            crossings: crossing_mask(&design, &self.task_box),
+            ..task
         };
         let excess = self.installation_excess(&design);
         self.assemble(task, excess, design.scale())
@@ -471,6 +513,8 @@ impl Objective {
             tension_margin: margin_worst + task.margin_shortfall / n,
             installation_space: excess.map_or(0.0, |e| (e / size + CONSTRAINT_BACKOFF).max(0.0)),
             robustness,
+            cable_distance: shortfall(task.min_cable_distance, c.min_cable_distance, task.cable_shortfall),
+            cable_crossings: task.crossings.count_ones() as f64,
         };
         let feasible = within_bound
             && crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
@@ -504,6 +548,9 @@ impl Objective {
             pi_shortfall: self.task.len() as f64,
             margin_shortfall: 0.0,
             tolerance_rotation: self.criteria.tolerance.map(|t| t.cap),
+            min_cable_distance: 0.0,
+            cable_shortfall: self.task.len() as f64,
+            crossings: 0,
         };
         self.assemble(task, None, 1.0)
     }
@@ -518,14 +565,16 @@ impl Objective {
 mod tests {
     use super::*;
 
-    /// The shipped default spec's task with every family parameter free.
+    /// The shipped default spec's task with every family parameter free, the
+    /// segments 30 deg off tangential at the initial design (tangential ones
+    /// make cables 1-4, 2-5, 3-6 cross).
     fn objective(extra: &str) -> Objective {
         let text = format!(
             r#"{{"name": "t", "unit": "mm", "mass": 1.2,
                 "family": {{"kind": "symmetric",
                     "frame_radius": {{"min": 500, "max": 3000, "init": 1700}},
                     "platform_radius": {{"min": 40, "max": 150, "init": 150}},
-                    "segment_angle": {{"min": -90, "max": 90, "init": 0}}}},
+                    "segment_angle": {{"min": -90, "max": 90, "init": 30}}}},
                 "workspace": {{"box": {{"min": [-250, -250, -1300], "max": [250, 250, -500]}},
                                "points_per_axis": [6, 6, 6]}},
                 "tension_limits": {{"min": 1.0, "max": 60.0}},
@@ -549,7 +598,7 @@ mod tests {
     fn objective_is_one_at_the_initial_design() {
         for stat in ["mean", "p95", "max"] {
             let o = objective(&format!(r#", "objective": {{"statistic": "{stat}"}}"#));
-            let e = at(&o, [1700.0, 150.0, 0.0]);
+            let e = at(&o, [1700.0, 150.0, 30.0]);
             assert_eq!(e.objective, 1.0, "{stat}");
             assert!(
                 e.feasible && e.violation.total() == 0.0 && e.cost == 1.0,
@@ -571,7 +620,7 @@ mod tests {
         let mut last = f64::NEG_INFINITY;
         let mut terms = Vec::new();
         for radius in [1700.0, 1500.0, 1300.0, 1100.0, 900.0, 700.0, 600.0, 500.0] {
-            let e = at(&o, [radius, 150.0, 0.0]);
+            let e = at(&o, [radius, 150.0, 30.0]);
             assert!(e.cost.is_finite());
             assert!(e.cost > last, "R = {radius}: cost {} after {last}", e.cost);
             last = e.cost;
@@ -601,12 +650,12 @@ mod tests {
             r#", "objective": {"statistic": "max", "weights": {"sigma_r": 0, "sigma_p": 0}},
                "robustness": {"placement_error": 0.5, "weight": 2.0}"#,
         );
-        let e = at(&o, [1700.0, 150.0, 0.0]);
+        let e = at(&o, [1700.0, 150.0, 30.0]);
         assert_eq!((e.objective, e.tolerance_ratio), (1.0, Some(1.0)));
         let (t, sr) = (o.scales().tolerance_rotation.unwrap(), o.scales().sigma_r);
         assert_eq!(o.scales().tolerance_rotation_source, Some("initial design, all points"));
         assert!(t >= 2.0 * 0.5 * sr && t <= 2.0 * 3f64.sqrt() * 0.5 * sr, "{t} {sr}");
-        let other = at(&o, [1300.0, 150.0, 0.0]);
+        let other = at(&o, [1300.0, 150.0, 30.0]);
         assert_eq!(other.objective, other.tolerance_ratio.unwrap());
         let mut last = 0.0;
         for fraction in [1.01, 0.99, 0.9, 0.7] {
@@ -614,7 +663,7 @@ mod tests {
                 r#", "robustness": {{"placement_error": 0.5, "max_rotation": {}}}"#,
                 fraction * t
             ));
-            let e = at(&o, [1700.0, 150.0, 0.0]);
+            let e = at(&o, [1700.0, 150.0, 30.0]);
             assert_eq!(e.feasible, fraction > 1.0, "{fraction}");
             assert!(e.violation.robustness >= last, "{fraction}: {e:?}");
             assert_eq!(e.objective, 1.0, "a bound alone leaves J as it was");
@@ -629,8 +678,8 @@ mod tests {
     #[test]
     fn installation_space_is_graded() {
         let o = objective(r#", "installation_space": {"min": [-2000, -2000, -10], "max": [2000, 2000, 10]}"#);
-        assert!(at(&o, [1700.0, 150.0, 0.0]).feasible);
-        let (a, b) = (at(&o, [2100.0, 150.0, 0.0]), at(&o, [2400.0, 150.0, 0.0]));
+        assert!(at(&o, [1700.0, 150.0, 30.0]).feasible);
+        let (a, b) = (at(&o, [2100.0, 150.0, 30.0]), at(&o, [2400.0, 150.0, 30.0]));
         let (ea, eb) = (a.installation_excess.unwrap(), b.installation_excess.unwrap());
         assert!(ea > 0.0 && eb > ea);
         assert!(!a.feasible && b.cost - b.objective > a.cost - a.objective && a.cost > a.objective);

@@ -337,7 +337,7 @@ impl WorkspaceReport {
                 acceleration: req.wrench.acceleration,
                 vertices: req.wrench.vertex_forces().len(),
             }),
-            metrics: WorkspaceMetrics::new(&grid, summary, req.explicit),
+            metrics: WorkspaceMetrics::new(design, &grid, summary, req.explicit),
             coupled: None,
             elapsed_s,
         }
@@ -386,12 +386,39 @@ pub struct WorkspaceMetrics {
     pub min_pi_a_ratio: Option<f64>,
     /// Where that clearance occurs.
     pub min_pi_a_ratio_at: Option<[f64; 3]>,
+    /// Smallest distance between the axes of two cables over all points,
+    /// design unit (all 15 pairs; null when not computed).
+    pub min_cable_distance: Option<f64>,
+    /// Where that distance occurs.
+    pub min_cable_distance_at: Option<[f64; 3]>,
+    /// The two cables there, 1-based.
+    pub min_cable_distance_cables: Option<[usize; 2]>,
+    /// No two cables cross anywhere in the grid's box (the exact whole-box
+    /// check, not the grid's points).
+    pub interference_free: bool,
+    /// The pairs of cables (1-based) that cross somewhere in the box.
+    pub crossing_cables: Vec<[usize; 2]>,
 }
 
 impl WorkspaceMetrics {
-    /// From a grid summary; `explicit`: the requirement has tension limits or
-    /// a wrench set (so `wrench_feasible` is reported).
-    pub fn new(grid: &crate::workspace::grid::Grid, s: &crate::workspace::summary::Summary, explicit: bool) -> Self {
+    /// From a grid summary of `design`; `explicit`: the requirement has
+    /// tension limits or a wrench set (so `wrench_feasible` is reported).
+    /// The crossing pairs come from the exact check over the grid's box.
+    pub fn new(
+        design: &Design,
+        grid: &crate::workspace::grid::Grid,
+        s: &crate::workspace::summary::Summary,
+        explicit: bool,
+    ) -> Self {
+        use crate::workspace::interference::{crossing_pairs, Region};
+        let crossing: Vec<[usize; 2]> = crossing_pairs(design, &Region::cuboid(grid.min.into(), grid.max.into()))
+            .iter()
+            .map(|&(i, j)| [i + 1, j + 1])
+            .collect();
+        let closest = s.min_cable_distance.map(|m| {
+            let c = crate::pose::interference::cable_clearance(design, &m.position.into()).cables;
+            [c.0 + 1, c.1 + 1]
+        });
         WorkspaceMetrics {
             points: s.points,
             singular: SingularCounts {
@@ -413,6 +440,11 @@ impl WorkspaceMetrics {
             min_det_m_sup_at: s.min_det_m_sup.map(|m| m.position),
             min_pi_a_ratio: s.min_pi_a_ratio.map(|m| m.value),
             min_pi_a_ratio_at: s.min_pi_a_ratio.map(|m| m.position),
+            min_cable_distance: s.min_cable_distance.map(|m| m.value),
+            min_cable_distance_at: s.min_cable_distance.map(|m| m.position),
+            min_cable_distance_cables: closest,
+            interference_free: crossing.is_empty(),
+            crossing_cables: crossing,
         }
     }
 }

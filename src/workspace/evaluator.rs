@@ -111,6 +111,10 @@ pub struct TaskCriteria {
     /// the placement-tolerance rotation, when the task asks for it (the
     /// kernel must then be built [`WorkspaceKernel::with_tolerance`])
     pub tolerance: Option<ToleranceCriterion>,
+    /// every point needs its two closest cables at least this far apart,
+    /// design unit (0: no bound; above 0 the kernel must be built
+    /// [`WorkspaceKernel::with_interference`])
+    pub min_cable_distance: f64,
 }
 
 /// One design over the task grid. Counts are exact; `sigma_*` use capped
@@ -146,6 +150,16 @@ pub struct TaskMetrics {
     /// the tolerance criterion's statistic of the per-pose rotation (E times
     /// the index, each capped at its `cap`), rad; None when not asked for
     pub tolerance_rotation: Option<f64>,
+    /// smallest distance between two cables over all points, design unit
+    /// (+inf when the kernel does not compute it)
+    pub min_cable_distance: f64,
+    /// sum over points of max(0, 1 - distance / min_cable_distance)
+    pub cable_shortfall: f64,
+    /// the cable pairs that cross somewhere in the task box, a bit mask over
+    /// [`crate::pose::interference::CABLE_PAIRS`]: not a grid statistic but
+    /// the exact whole-box check of [`crate::workspace::interference`], which
+    /// [`TaskGrid::evaluate`] leaves 0 for its caller to fill
+    pub crossings: u16,
 }
 
 /// The grid of a task, laid out for repeated evaluation.
@@ -235,6 +249,16 @@ impl TaskGrid {
             c.tolerance.is_none() || kernel.computes_tolerance(),
             "a tolerance criterion needs a kernel built with_tolerance"
         );
+        assert!(
+            c.min_cable_distance <= 0.0 || kernel.computes_interference(),
+            "a cable distance bound needs a kernel built with_interference"
+        );
+        let distances = kernel.computes_interference();
+        let inv_cable = if c.min_cable_distance > 0.0 {
+            1.0 / c.min_cable_distance
+        } else {
+            0.0
+        };
         let keep = c.statistic == Statistic::P95;
         let keep_t = c.tolerance.is_some_and(|t| t.statistic == Statistic::P95);
         scratch.values_p.clear();
@@ -254,6 +278,9 @@ impl TaskGrid {
             pi_shortfall: 0.0,
             margin_shortfall: 0.0,
             tolerance_rotation: None,
+            min_cable_distance: f64::INFINITY,
+            cable_shortfall: 0.0,
+            crossings: 0,
         };
         let (mut sum_p, mut sum_r, mut max_p, mut max_r) = (0.0, 0.0, 0.0f64, 0.0f64);
         let (mut sum_t, mut max_t) = (0.0, 0.0f64);
@@ -300,6 +327,13 @@ impl TaskGrid {
                 }
                 m.min_det_m_sup = m.min_det_m_sup.min(r.det_m_sup);
                 m.min_pi_a_ratio = m.min_pi_a_ratio.min(r.pi_a_ratio);
+                if distances {
+                    let d = r.cable_distance;
+                    m.min_cable_distance = m.min_cable_distance.min(d);
+                    if inv_cable > 0.0 {
+                        m.cable_shortfall += (1.0 - d * inv_cable).max(0.0);
+                    }
+                }
                 if inv_det > 0.0 {
                     m.det_shortfall += (1.0 - r.det_m_sup * inv_det).max(0.0);
                 }
@@ -450,7 +484,63 @@ mod tests {
             min_margin: 2.0,
             margin_scale: 9.81,
             tolerance: None,
+            min_cable_distance: 0.0,
         }
+    }
+
+    /// The smallest cable distance and its shortfall against the reference
+    /// path's segment distances at every point; a kernel without the column
+    /// reports +inf and no shortfall, and refuses a bound.
+    #[test]
+    fn cable_distances_match_the_reference_path() {
+        let design = crate::fixtures::clear_design(Vec3::new(0.013, -0.021, 0.008));
+        let req = bench_requirement(&design);
+        let grid = Grid {
+            min: [-0.7, -0.6, -1.5],
+            max: [0.6, 0.7, -0.1],
+            n: [17, 13, 11],
+        };
+        let task = TaskGrid::new(grid);
+        let mut scratch = TaskScratch::default();
+        let kernel = WorkspaceKernel::new(&design, &req).with_interference();
+        let brute: Vec<f64> = (0..grid.len())
+            .map(|i| crate::pose::interference::cable_clearance(&design, &grid.point(i)).distance)
+            .collect();
+        let least = brute.iter().copied().fold(f64::INFINITY, f64::min);
+        let bound = 3.0 * least;
+        let want: f64 = brute.iter().map(|d| (1.0 - d / bound).max(0.0)).sum();
+        let c = TaskCriteria {
+            min_cable_distance: bound,
+            ..criteria(Statistic::Mean)
+        };
+        let m = task.evaluate(&kernel, &c, &mut scratch, None);
+        assert!(
+            (m.min_cable_distance - least).abs() <= 1e-12,
+            "{} {least}",
+            m.min_cable_distance
+        );
+        assert!(
+            want > 1.0 && (m.cable_shortfall - want).abs() <= 1e-9 * want,
+            "{} {want}",
+            m.cable_shortfall
+        );
+        assert_eq!(m.crossings, 0, "the evaluator leaves the crossings to its caller");
+        let plain = task.evaluate(
+            &WorkspaceKernel::new(&design, &req),
+            &criteria(Statistic::Mean),
+            &mut scratch,
+            None,
+        );
+        assert_eq!((plain.min_cable_distance, plain.cable_shortfall), (f64::INFINITY, 0.0));
+        let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            task.evaluate(
+                &WorkspaceKernel::new(&design, &req),
+                &c,
+                &mut TaskScratch::default(),
+                None,
+            )
+        }));
+        assert!(refused.is_err(), "a bound without the column");
     }
 
     /// Every field against a brute-force pass over the reference path

@@ -64,6 +64,10 @@ pub struct Summary {
     /// smallest |pi_A| / (|d_12||d_34||d_56|) over all points (clearance
     /// from quadric Sigma)
     pub min_pi_a_ratio: Option<Located>,
+    /// smallest distance between two cables over all points, design unit
+    /// (None unless the kernel is built
+    /// [`WorkspaceKernel::with_interference`])
+    pub min_cable_distance: Option<Located>,
 }
 
 impl Stats {
@@ -107,6 +111,7 @@ struct Acc {
     min_margin: Option<(f64, usize)>,
     min_det: Option<(f64, usize)>,
     min_pi: Option<(f64, usize)>,
+    min_cable: Option<(f64, usize)>,
 }
 
 fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(f64, usize)> {
@@ -120,6 +125,9 @@ impl Acc {
     fn add(&mut self, i: usize, weight: f64, r: &PointResult) {
         self.min_det = better(self.min_det, r.det_m_sup, i, false);
         self.min_pi = better(self.min_pi, r.pi_a_ratio, i, false);
+        if r.cable_distance.is_finite() {
+            self.min_cable = better(self.min_cable, r.cable_distance, i, false);
+        }
         if r.singular.actuation {
             self.actuation += 1;
             return;
@@ -170,6 +178,7 @@ impl Acc {
             (&mut self.min_margin, o.min_margin, false),
             (&mut self.min_det, o.min_det, false),
             (&mut self.min_pi, o.min_pi, false),
+            (&mut self.min_cable, o.min_cable, false),
         ] {
             if let Some((v, i)) = theirs {
                 *mine = better(*mine, v, i, larger);
@@ -293,6 +302,7 @@ fn finish(grid: &Grid, mut acc: Acc) -> Summary {
         min_margin: located(acc.min_margin),
         min_det_m_sup: located(acc.min_det),
         min_pi_a_ratio: located(acc.min_pi),
+        min_cable_distance: located(acc.min_cable),
     }
 }
 
