@@ -384,6 +384,12 @@ fn violations(kind: Kind, d: &Value) -> Vec<String> {
                     v.push(format!("constraints.{k}"));
                 }
             }
+            if c.get("min_cable_distance")
+                .and_then(f)
+                .is_some_and(|x| !(0.0..=MAX_COORDINATE).contains(&x))
+            {
+                v.push("constraints.min_cable_distance".into());
+            }
             let o = &d["optimiser"];
             let count = |k: &str, lo: u64, hi: usize, v: &mut Vec<String>| {
                 if let Some(x) = o.get(k).filter(|x| !x.is_null()) {
@@ -496,6 +502,13 @@ fn shared_sections(d: &Value, max_points: usize, v: &mut Vec<String>) {
                 v.push(field.into());
             }
         }
+    }
+    // a cable diameter: a length from 0 to the coordinate bound
+    if d.get("cable_diameter")
+        .and_then(f)
+        .is_some_and(|x| !(0.0..=MAX_COORDINATE).contains(&x))
+    {
+        v.push("cable_diameter".into());
     }
     if let Some(t) = d.get("tension_limits").filter(|t| !t.is_null()) {
         let min = t.get("min").map_or(0.0, |x| f(x).unwrap());

@@ -106,7 +106,7 @@ fn platform_radius_goes_to_its_upper_bound() {
     let dir = TempDir::new().unwrap();
     let spec = symmetric_spec(json!({
         "kind": "symmetric", "frame_radius": 1200.0,
-        "platform_radius": {"min": 40, "max": 150, "init": 60}
+        "platform_radius": {"min": 40, "max": 150, "init": 60}, "segment_angle": 30.0
     }));
     let r = optimise_ok(dir.path(), &spec, "radius");
     let fp = &r["free_parameters"][0];
@@ -162,13 +162,14 @@ fn tangential_segments_beat_radial_ones() {
 fn frame_radius_optimum_matches_a_dense_scan() {
     let dir = TempDir::new().unwrap();
     let spec = symmetric_spec(json!({
-        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0
+        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0,
+        "segment_angle": 30.0
     }));
     let r = optimise_ok(dir.path(), &spec, "frame");
     let got = param(&r, "frame_radius");
     let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [7, 7, 9]);
     let j_at = |radius: f64| -> Option<(f64, f64)> {
-        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 30.0);
         mean_sigmas(a, b, &points)
     };
     let (r0, p0) = j_at(1500.0).unwrap();
@@ -234,7 +235,8 @@ fn max_tolerance_rotation(a: [Vec3; 6], b: [Vec3; 6], points: &[Vec3], e: f64) -
 fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
     let dir = TempDir::new().unwrap();
     let mut spec = symmetric_spec(json!({
-        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0
+        "kind": "symmetric", "frame_radius": {"min": 600, "max": 2400, "init": 1500}, "platform_radius": 100.0,
+        "segment_angle": 30.0
     }));
     spec["objective"]["weights"] = json!({"sigma_r": 0.0, "sigma_p": 1.0});
     let nominal = optimise_ok(dir.path(), &spec, "nominal");
@@ -243,11 +245,11 @@ fn robust_optimum_sits_where_the_tolerance_bound_is_met() {
     let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [7, 7, 9]);
     let e = 0.5;
     let t = |radius: f64| {
-        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 30.0);
         max_tolerance_rotation(a, b, &points, e).unwrap()
     };
     let sp = |radius: f64| {
-        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 0.0);
+        let (a, b) = symmetric_points(radius, 0.0, 90.0, 100.0, 30.0);
         mean_sigmas(a, b, &points).unwrap().1
     };
     // the premise: sigma_p falls up to r_p, and the rotation rises from its

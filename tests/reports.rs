@@ -100,6 +100,11 @@ fn opt_spec_in(spec: &Value, unit: &str, k: f64) -> Value {
     for key in ["frame_radius", "frame_height", "platform_radius"] {
         scale(&mut s["family"][key]);
     }
+    for length in [&mut s["cable_diameter"], &mut s["constraints"]["min_cable_distance"]] {
+        if !length.is_null() {
+            scale(length);
+        }
+    }
     for corner in ["min", "max"] {
         for x in s["workspace"]["box"][corner].as_array_mut().unwrap() {
             *x = json!(x.as_f64().unwrap() / k);
@@ -563,7 +568,7 @@ const WORKSPACE_UNITS: [&str; 7] = [
     "payload",
     "acceleration",
 ];
-const WORKSPACE_METRICS: [&str; 17] = [
+const WORKSPACE_METRICS: [&str; 22] = [
     "points",
     "singular",
     "in_sew",
@@ -581,6 +586,11 @@ const WORKSPACE_METRICS: [&str; 17] = [
     "min_det_m_sup_at",
     "min_pi_a_ratio",
     "min_pi_a_ratio_at",
+    "min_cable_distance",
+    "min_cable_distance_at",
+    "min_cable_distance_cables",
+    "interference_free",
+    "crossing_cables",
 ];
 const PROFILE_POINT: [&str; 11] = [
     "z",

@@ -249,7 +249,7 @@ fn platform_radius_sweep_follows_one_over_r() {
         &json!({
             "name": "radius", "unit": "mm", "mass": 1.0,
             "family": {"kind": "symmetric", "frame_radius": 1200.0,
-                       "platform_radius": {"min": 40, "max": 150, "init": 60}},
+                       "platform_radius": {"min": 40, "max": 150, "init": 60}, "segment_angle": 30.0},
             "workspace": {"box": {"min": [-150, -150, -1400], "max": [150, 150, -600]}, "points_per_axis": [7, 7, 9]}
         }),
     );

@@ -49,7 +49,9 @@ fn common_shifts_move_the_platform_rigidly() {
     }
 }
 
-/// designs/reference-m.json (midpoint, symmetric, tangential segments), P on
+/// The reference case (tests/cases/reference-m: midpoint, symmetric,
+/// tangential segments; the shipped designs/reference-m.json turns them 30
+/// deg, so that its cables do not cross), P on
 /// the axis at z0: both exit points of every pair moved apart by E each
 /// along the segment. With R = I every length becomes sqrt(R^2 + z^2 + E^2)
 /// (the shift is orthogonal to the radius and the axis), so the platform
@@ -57,7 +59,7 @@ fn common_shifts_move_the_platform_rigidly() {
 /// E^2), second order in E (the first-order model gives 0).
 #[test]
 fn exit_points_apart_on_the_axis_follow_the_closed_form() {
-    let d = design("designs/reference-m.json");
+    let d = design("tests/cases/reference-m/design.json");
     for z0 in [-0.6f64, -1.0, -1.5] {
         let p = Vec3::new(0.0, 0.0, z0);
         for e in [5e-3, 5e-4] {
@@ -111,13 +113,16 @@ fn one_pair_apart_turns_the_platform_as_first_order_predicts() {
 }
 
 /// One pose through the binary: the vertex worst is the first-order worst
-/// to 1 + O(E / size), the random worst at or below it, and the report is
-/// the library's; a seed gives the same report, another seed other samples.
+/// to 1 + C E / size, C the same at E = 1e-3 and 1e-4 size (the deviation
+/// is of first order in E: the model is exact to first order), the random
+/// worst at or below it, and the report is the library's; a seed gives the
+/// same report, another seed other samples.
 #[test]
 fn one_pose_meets_the_first_order_worst_at_the_vertices() {
     let file = path("designs/prototype-mm.json");
     let d = design("designs/prototype-mm.json");
     let p = Vec3::new(100.0, -50.0, -900.0);
+    let mut constants = std::collections::BTreeMap::new();
     for rel in [1e-3, 1e-4] {
         let e = rel * d.scale();
         let es = e.to_string();
@@ -142,11 +147,18 @@ fn one_pose_meets_the_first_order_worst_at_the_vertices() {
         for (k, b) in [("position", bp), ("rotation", br)] {
             let vertex = num(&v["vertex"][format!("max_{k}_error")], k);
             let random = num(&v["random"][format!("max_{k}_error")], k);
-            // measured 1 + C E / size with C = 2.03 (position), 2.8-5.0 (rotation)
+            // measured 1 + C E / size with C = 2.1 (position), 16.8-19.0
+            // (rotation) on the shipped prototype (segments 30 deg off
+            // tangential); 2.0 and 2.8-5.0 on its earlier, nearly tangential
+            // layout
             assert!(
-                (vertex / b - 1.0).abs() <= 10.0 * rel,
+                (vertex / b - 1.0).abs() <= 25.0 * rel,
                 "{k}: vertex {vertex} vs first order {b}"
             );
+            constants
+                .entry(k)
+                .or_insert_with(Vec::new)
+                .push((vertex / b - 1.0) / rel);
             assert!(
                 random <= vertex * (1.0 + 10.0 * rel),
                 "{k}: random {random} > vertex {vertex}"
@@ -169,6 +181,9 @@ fn one_pose_meets_the_first_order_worst_at_the_vertices() {
         let w = report(&other);
         assert_eq!(w["vertex"], v["vertex"]);
         assert_ne!(w["random"], v["random"]);
+    }
+    for (k, c) in constants {
+        assert!((c[0] - c[1]).abs() <= 0.2 * c[1].abs(), "{k}: C {c:?} changes with E");
     }
 }
 

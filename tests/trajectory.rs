@@ -266,7 +266,11 @@ fn noisy_readings_stay_within_the_bounds_and_agree_with_dkp() {
 fn an_equal_bias_translates_the_platform_without_rotating_it() {
     let b = 2e-3;
     for (rel, from, to) in [
-        ("designs/reference-m.json", "--from=0,0,-0.6", "--to=0,0,-1.4"),
+        (
+            "tests/cases/reference-m/design.json",
+            "--from=0,0,-0.6",
+            "--to=0,0,-1.4",
+        ),
         (
             "tests/cases/general-m/design.json",
             "--from=0.1,0,-0.9",
