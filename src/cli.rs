@@ -501,6 +501,48 @@ fn design_of(spec: &crate::spec::CheckedSpec, path: &Path) -> Result<Design, Cli
     Ok(design)
 }
 
+/// Cable pairs (0-based) as the reports name them: "1-4, 2-5".
+fn cable_list(pairs: &[(usize, usize)]) -> String {
+    pairs
+        .iter()
+        .map(|(i, j)| format!("{}-{}", i + 1, j + 1))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A warning on stderr when cables cross `where_` (the exact check of
+/// [`crate::workspace::interference`]).
+fn warn_crossings(path: &Path, pairs: &[(usize, usize)], where_: &str) {
+    if !pairs.is_empty() {
+        eprintln!(
+            "warning: {}: cables {} cross {where_}: such a robot cannot be built (see README, \"Cable \
+             interference\")",
+            path.display(),
+            cable_list(pairs)
+        );
+    }
+}
+
+/// A warning on stderr when the two closest cables come within the cable
+/// diameter (they touch) somewhere on the points analysed.
+fn warn_touching(path: &Path, design: &Design, diameter: f64, closest: Option<(f64, (usize, usize), Vec3)>) {
+    if let Some((d, pair, at)) = closest.filter(|c| c.0 < diameter) {
+        eprintln!(
+            "warning: {}: cables {} come within {} {u} of each other at ({}) {u}, below cable_diameter = {} {u}: \
+             they touch",
+            path.display(),
+            cable_list(&[pair]),
+            crate::plot::fmt_sig(d, 4),
+            at.iter()
+                .map(|&x| crate::plot::fmt_sig(x, 6))
+                .collect::<Vec<_>>()
+                .join(", "),
+            crate::spec::fmt_num(diameter),
+            u = design.unit()
+        );
+    }
+}
+
 fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let inputs: Vec<&Path> = std::iter::once(args.design.as_path())
         .chain(args.points.as_deref())
@@ -536,6 +578,32 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
         return Err(CliError::Usage(
             "no positions given: use --points POINTS.json and/or --point x,y,z".into(),
         ));
+    }
+    {
+        // the closest cables over the points, and the pairs that cross at one
+        use rayon::prelude::*;
+        let clear: Vec<_> = points
+            .par_iter()
+            .map(|p| crate::pose::interference::cable_clearance(&design, p))
+            .collect();
+        let touching = 1e-9 * design.scale();
+        let crossing: Vec<(usize, usize)> = crate::pose::interference::CABLE_PAIRS
+            .iter()
+            .copied()
+            .filter(|&(i, j)| {
+                clear.iter().zip(&points).any(|(c, p)| {
+                    c.distance <= touching && crate::pose::interference::cable_distance(&design, p, i, j) <= touching
+                })
+            })
+            .collect();
+        let at = |k: usize| points[k];
+        warn_crossings(&args.design, &crossing, "at some of the positions analysed");
+        let closest = (0..clear.len())
+            .min_by(|&a, &b| clear[a].distance.total_cmp(&clear[b].distance))
+            .map(|k| (clear[k].distance, clear[k].cables, at(k)));
+        if crossing.is_empty() {
+            warn_touching(&args.design, &design, spec.cable_diameter, closest);
+        }
     }
     let job = crate::report::analyse::AnalyseJob {
         design: &design,
@@ -710,6 +778,21 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let given = (spec.tension_limits.is_some(), spec.wrench_set.is_some());
     let mut report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
     report.coupled = coupled.flatten();
+    let m = &report.metrics;
+    let crossing: Vec<(usize, usize)> = m.crossing_cables.iter().map(|&[i, j]| (i - 1, j - 1)).collect();
+    warn_crossings(
+        &args.design,
+        &crossing,
+        "somewhere in the box (exact check, not sampled)",
+    );
+    if crossing.is_empty() {
+        let closest = m
+            .min_cable_distance
+            .zip(m.min_cable_distance_at)
+            .zip(m.min_cable_distance_cables)
+            .map(|((d, at), [i, j])| (d, (i - 1, j - 1), Vec3::from(at)));
+        warn_touching(&args.design, &design, checked.cable_diameter, closest);
+    }
     // everything is computed before anything is written
     let csv = points.map(|p| crate::report::grid_csv(&grid, &p, design.unit(), req.explicit));
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
@@ -740,6 +823,12 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
     if !(2..=max).contains(&args.n) {
         return Err(SpecError::invalid(COMMAND_LINE, "--n", format!("{}: expected 2 to {max} samples", args.n)).into());
     }
+    let line = crate::workspace::interference::Region::segment(Vec3::new(x, y, z0), Vec3::new(x, y, z1));
+    warn_crossings(
+        &args.design,
+        &crate::workspace::interference::crossing_pairs(&design, &line),
+        "on the profile's line (exact check, not sampled)",
+    );
     let p = crate::workspace::profile::profile(&design, x, y, z0, z1, args.n);
     let report = crate::report::ProfileReport::new(&design, p);
     if let Some(path) = &args.plot {

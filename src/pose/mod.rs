@@ -57,6 +57,8 @@ pub struct PoseResult {
     pub tensions: Option<[f64; 6]>,
     /// In the static equilibrium workspace: non-singular and every tension > 0.
     pub in_sew: bool,
+    /// The two closest cables and their distance (all 15 pairs).
+    pub cables: interference::CableClearance,
 }
 
 impl PoseResult {
@@ -98,6 +100,7 @@ pub fn evaluate(design: &Design, p: &Vec3) -> PoseResult {
         pair_tensions,
         tensions,
         in_sew: tensions.as_ref().is_some_and(statics::all_taut),
+        cables: interference::cable_clearance(design, p),
     }
 }
 

@@ -234,6 +234,8 @@ pub fn csv_header(unit: Unit) -> String {
     cols.extend((1..=6).map(|i| format!("tau_{i}_N")));
     cols.extend(["tau_12_N", "tau_34_N", "tau_56_N"].map(String::from));
     cols.extend(["in_sew", "tension_margin_N", "wrench_feasible", "singularity"].map(String::from));
+    cols.push(format!("min_cable_distance_{u}"));
+    cols.push("closest_cables".into());
     let mut s = cols.join(",");
     s.push('\n');
     s
@@ -294,6 +296,9 @@ fn csv_row(s: &mut String, p: &PoseReport) {
         Some(Singularity::Constraint) => "constraint",
         None => "",
     });
+    s.push(',');
+    num(s, Some(p.min_cable_distance));
+    let _ = write!(s, "{}-{}", p.closest_cables[0], p.closest_cables[1]);
     s.push('\n');
 }
 

@@ -172,6 +172,11 @@ pub struct PoseReport {
     /// errors when one motor drives both cables of a pair (null at a
     /// singular pose)
     pub coupled: Option<crate::pose::CoupledIndices>,
+    /// the smallest distance between the axes of two of the six cables
+    /// (all 15 pairs), design unit
+    pub min_cable_distance: f64,
+    /// the two cables at that distance, 1-based
+    pub closest_cables: [usize; 2],
 }
 
 fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
@@ -222,6 +227,8 @@ impl PoseReport {
                 rotation: q.map(|x| x.worst),
             },
             coupled: crate::pose::coupled_indices(&r.jacobian),
+            min_cable_distance: r.cables.distance,
+            closest_cables: [r.cables.cables.0 + 1, r.cables.cables.1 + 1],
         }
     }
 }
@@ -268,7 +275,13 @@ impl PoseReport {
             .chain(self.lengths)
             .chain(self.jacobian.iter().flatten().flatten().copied())
             .chain(opt.into_iter().flatten())
-            .chain([self.det_m_sup, self.pi_a, self.pi_a_ratio, self.clearance])
+            .chain([
+                self.det_m_sup,
+                self.pi_a,
+                self.pi_a_ratio,
+                self.clearance,
+                self.min_cable_distance,
+            ])
             .chain(self.pair_tensions.into_iter().flatten())
             .chain(self.tensions.into_iter().flatten())
             .chain(self.tension_margin)
