@@ -515,8 +515,8 @@ fn cable_list(pairs: &[(usize, usize)]) -> String {
 fn warn_crossings(path: &Path, pairs: &[(usize, usize)], where_: &str) {
     if !pairs.is_empty() {
         eprintln!(
-            "warning: {}: cables {} cross {where_}: such a robot cannot be built (see README, \"Cable \
-             interference\")",
+            "warning: {}: cables {} cross {where_}: the platform cannot be there without them passing \
+             through each other (see README, \"Cable interference\")",
             path.display(),
             cable_list(pairs)
         );

@@ -47,11 +47,14 @@ fn run_ok(args: &[OsString]) -> String {
         "{args:?} failed\nstderr: {}",
         text(&out.stderr)
     );
-    assert!(
-        out.stderr.is_empty(),
-        "{args:?}: stderr not empty: {}",
-        text(&out.stderr)
-    );
+    // a design whose cables cross in the region analysed says so (tests of
+    // that warning are in tests/interference.rs); nothing else is expected
+    let stderr = text(&out.stderr);
+    let rest: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !(l.starts_with("warning: ") && l.contains(": cables ") && l.contains(" cross ")))
+        .collect();
+    assert!(rest.is_empty(), "{args:?}: stderr not empty: {stderr}");
     String::from_utf8(out.stdout).expect("stdout is UTF-8")
 }
 

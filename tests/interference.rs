@@ -202,9 +202,120 @@ fn a_crossing_between_grid_points_is_found() {
     assert!(least > 1e-5, "a grid point lies on the crossing: {least:e}");
     let crossing = crossing_pairs(&d, &Region::cuboid(lo, hi));
     assert!(crossing.contains(&(i, j)), "{crossing:?} lacks {i}-{j}");
+    // and through cspr workspace on that box and grid: not interference-free
+    // although its smallest grid distance is positive
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&design_file);
+    spec["workspace"] =
+        serde_json::json!({"box": {"min": lo.as_slice(), "max": hi.as_slice()}, "points_per_axis": [9, 9, 9]});
+    let file = common::write_json(dir.path(), "corner.json", &spec);
+    let o = common::run(&["workspace".as_ref(), file.as_os_str()]);
+    let r = common::parse_report(&common::text(&o.stdout));
+    assert_eq!(r["interference_free"], false);
+    assert!(r["crossing_cables"]
+        .as_array()
+        .unwrap()
+        .contains(&serde_json::json!([i + 1, j + 1])));
+    assert!(
+        r["min_cable_distance"].as_f64().unwrap() >= least * (1.0 - 1e-9),
+        "{}",
+        r["min_cable_distance"]
+    );
     eprintln!(
         "cables {}-{} cross inside a cell: every grid point at least {least:.3e} m apart",
         i + 1,
         j + 1
     );
+}
+
+/// `cspr workspace` and `cspr analyse` report the distance and the crossings
+/// as the library computes them, and warn exactly when cables cross or
+/// touch: the shipped prototype (clear), the reference case (tangential:
+/// cables 1-4, 2-5, 3-6 cross at every pose), and the prototype with a cable
+/// thicker than its closest approach.
+#[test]
+fn the_commands_report_and_warn() {
+    use common::{manifest, parse_report, read_json, run, text, write_json};
+    let dir = tempfile::TempDir::new().unwrap();
+    let proto = manifest("designs/prototype-mm.json");
+    let o = run(&["workspace".as_ref(), proto.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("warning"), "{}", text(&o.stderr));
+    let r = parse_report(&text(&o.stdout));
+    assert_eq!(r["interference_free"], true);
+    assert_eq!(r["crossing_cables"], serde_json::json!([]));
+    // the distance: the smallest over the grid points by the reference path
+    let d = cspr::cli::load_design(&proto).unwrap();
+    let spec = read_json(&proto);
+    let g = &spec["workspace"];
+    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
+    let n = [0, 1, 2].map(|k| g["points_per_axis"][k].as_u64().unwrap() as usize);
+    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), n);
+    let (k, least) = points
+        .iter()
+        .map(|p| cspr::pose::interference::cable_clearance(&d, p))
+        .enumerate()
+        .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
+        .unwrap();
+    let got = r["min_cable_distance"].as_f64().unwrap();
+    assert!(
+        (got - least.distance).abs() <= 1e-9 * d.scale(),
+        "{got} vs {}",
+        least.distance
+    );
+    assert_eq!(r["min_cable_distance_at"], serde_json::json!(points[k].as_slice()));
+    let (i, j) = least.cables;
+    assert_eq!(r["min_cable_distance_cables"], serde_json::json!([i + 1, j + 1]));
+    // analyse at that point: the same pair and distance
+    let at = format!("--point={},{},{}", points[k].x, points[k].y, points[k].z);
+    let a = parse_report(&text(
+        &run(&["analyse".as_ref(), proto.as_os_str(), at.as_ref()]).stdout,
+    ));
+    assert_eq!(a["poses"][0]["closest_cables"], serde_json::json!([i + 1, j + 1]));
+    assert!((a["poses"][0]["min_cable_distance"].as_f64().unwrap() - least.distance).abs() <= 1e-12 * d.scale());
+    let csv = text(
+        &run(&[
+            "analyse".as_ref(),
+            proto.as_os_str(),
+            at.as_ref(),
+            "--format=csv".as_ref(),
+        ])
+        .stdout,
+    );
+    let (head, row) = (csv.lines().next().unwrap(), csv.lines().nth(1).unwrap());
+    assert!(head.ends_with(",min_cable_distance_mm,closest_cables"), "{head}");
+    assert!(row.ends_with(&format!(",{}-{}", i + 1, j + 1)), "{row}");
+    // thicker cables than that: they touch, and the warning says where
+    let mut thick = spec.clone();
+    thick["cable_diameter"] = serde_json::json!(least.distance * 1.5);
+    let thick = write_json(dir.path(), "thick.json", &thick);
+    let o = run(&["workspace".as_ref(), thick.as_os_str()]);
+    let e = text(&o.stderr);
+    assert!(
+        e.contains(&format!("cables {}-{} come within", i + 1, j + 1)) && e.contains("they touch"),
+        "{e}"
+    );
+    // the reference case: crossing everywhere, named
+    let case = manifest("tests/cases/reference-m/design.json");
+    let o = run(&[
+        "workspace".as_ref(),
+        case.as_os_str(),
+        "--box=-0.3,-0.3,-1.2,0.3,0.3,-0.5".as_ref(),
+        "--n=4,4,4".as_ref(),
+    ]);
+    let r = parse_report(&text(&o.stdout));
+    assert_eq!(r["interference_free"], false);
+    assert_eq!(r["crossing_cables"], serde_json::json!([[1, 4], [2, 5], [3, 6]]));
+    assert!(
+        r["min_cable_distance"].as_f64().unwrap() <= 1e-9,
+        "{}",
+        r["min_cable_distance"]
+    );
+    assert!(
+        text(&o.stderr).contains("cables 1-4, 2-5, 3-6 cross somewhere in the box"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(&["analyse".as_ref(), case.as_os_str(), "--point=0.1,0,-0.9".as_ref()]);
+    assert!(text(&o.stderr).contains("cables 1-4, 2-5, 3-6 cross at some of the positions analysed"));
 }

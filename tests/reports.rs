@@ -100,8 +100,8 @@ fn opt_spec_in(spec: &Value, unit: &str, k: f64) -> Value {
     for key in ["frame_radius", "frame_height", "platform_radius"] {
         scale(&mut s["family"][key]);
     }
-    for length in [&mut s["cable_diameter"], &mut s["constraints"]["min_cable_distance"]] {
-        if !length.is_null() {
+    for at in ["/cable_diameter", "/constraints/min_cable_distance"] {
+        if let Some(length) = s.pointer_mut(at) {
             scale(length);
         }
     }
@@ -419,7 +419,7 @@ fn sorted(list: &[&str]) -> Vec<String> {
 // The documented key sets (README: "cspr analyse", "The workspace", "The
 // design report"; profile and map under "The workspace").
 const HEAD: [&str; 4] = ["design", "unit", "format_version", "units"];
-const ANALYSE_POSE: [&str; 25] = [
+const ANALYSE_POSE: [&str; 27] = [
     "position",
     "lengths",
     "jacobian",
@@ -445,6 +445,8 @@ const ANALYSE_POSE: [&str; 25] = [
     "singularity",
     "worst_errors",
     "coupled",
+    "min_cable_distance",
+    "closest_cables",
 ];
 // README: "Coupled actuation"
 const COUPLED_POSE: [&str; 4] = [
@@ -1048,6 +1050,7 @@ fn unit_strings_agree_with_the_numbers() {
             ("tensions", "tension"),
             ("pair_tensions", "tension"),
             ("tension_margin", "tension"),
+            ("min_cable_distance", "length"),
         ] {
             ratio_check(unit_key, &pm[key], &pmm[key], &format!("poses[{i}].{key}"), um, umm);
         }
@@ -1121,6 +1124,7 @@ fn unit_strings_agree_with_the_numbers() {
             ("min_tension_margin", "tension_margin"),
             ("min_det_m_sup", "clearance"),
             ("min_pi_a_ratio", "clearance"),
+            ("min_cable_distance", "length"),
         ] {
             let (a, b) = (&sm["points"][i][key], &smm["points"][i][key]);
             ratio_check(unit_key, a, b, &format!("sweep points[{i}].{key}"), us_m, us_mm);
@@ -1155,6 +1159,12 @@ fn unit_strings_agree_with_the_numbers() {
                 "volume",
                 &e_m["metrics"]["sew_volume"],
                 &e_mm["metrics"]["sew_volume"],
+            ),
+            (
+                "metrics.min_cable_distance",
+                "length",
+                &e_m["metrics"]["min_cable_distance"],
+                &e_mm["metrics"]["min_cable_distance"],
             ),
             (
                 "frame_radius",

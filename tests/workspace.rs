@@ -35,12 +35,14 @@ fn run_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
         show(args),
         text(&out.stderr)
     );
-    assert!(
-        out.stderr.is_empty(),
-        "cspr {}: stderr not empty: {}",
-        show(args),
-        text(&out.stderr)
-    );
+    // a design whose cables cross in the region analysed says so (tests of
+    // that warning are in tests/interference.rs); nothing else is expected
+    let stderr = text(&out.stderr);
+    let rest: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !(l.starts_with("warning: ") && l.contains(": cables ") && l.contains(" cross ")))
+        .collect();
+    assert!(rest.is_empty(), "cspr {}: stderr not empty: {stderr}", show(args));
     String::from_utf8(out.stdout).expect("stdout is UTF-8")
 }
 

@@ -82,7 +82,8 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = crate::optimise::job::parse_spec(&text, &origin, None)?;
-    let objective = crate::optimise::objective::Objective::new(&spec, &origin)?;
+    // the cable distances are reported even where the spec sets no bound
+    let objective = crate::optimise::objective::Objective::new(&spec, &origin)?.with_cable_distances();
     let axes = sweep::axes(objective.family(), &requests)?;
     sweep::check_ranges(&spec, &requests)?;
     let total: usize = axes.iter().map(|a| a.values.len()).product();

@@ -275,7 +275,7 @@ impl SweepPoint {
     /// The names of the constraints that fail, in the order of the optimise
     /// report's `constraints` (`non_singular`, `min_det_m_sup`,
     /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`,
-    /// `robustness`).
+    /// `robustness`, `cable_distance`, `cable_crossings`).
     pub fn failing(&self) -> Vec<&'static str> {
         failing(&self.holds)
     }
@@ -290,6 +290,8 @@ pub fn failing(h: &Holds) -> Vec<&'static str> {
         ("min_tension_margin", h.min_tension_margin),
         ("installation_space", h.installation_space),
         ("robustness", h.robustness),
+        ("cable_distance", h.cable_distance),
+        ("cable_crossings", h.cable_crossings),
     ]
     .into_iter()
     .filter(|(_, holds)| !holds)

@@ -27,7 +27,7 @@ pub struct SweepUnits {
     pub tension_margin: &'static str,
     /// min_det_m_sup and min_pi_a_ratio
     pub clearance: &'static str,
-    /// installation_excess
+    /// installation_excess and min_cable_distance
     pub length: String,
 }
 
@@ -106,6 +106,12 @@ pub struct SweepPointReport {
     /// smallest |pi_A| / (|d_12||d_34||d_56|) over the grid (clearance from
     /// quadric Sigma)
     pub min_pi_a_ratio: f64,
+    /// smallest distance between the axes of two cables over the grid,
+    /// design unit
+    pub min_cable_distance: f64,
+    /// the cable pairs (1-based) that cross somewhere in the task box (the
+    /// exact check)
+    pub crossing_cables: Vec<[usize; 2]>,
     /// singular grid points (either kind)
     pub singular: usize,
     /// grid points in the static equilibrium workspace
@@ -118,7 +124,7 @@ pub struct SweepPointReport {
     pub feasible: bool,
     /// the constraints that fail: `non_singular`, `min_det_m_sup`,
     /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`,
-    /// `robustness`
+    /// `robustness`, `cable_distance`, `cable_crossings`
     pub failing: Vec<&'static str>,
     /// the swept parameters whose value lies outside their spec bounds
     /// (`cspr optimise` would not go there; not counted as infeasible)
@@ -146,6 +152,11 @@ impl SweepPointReport {
             min_tension_margin: (t.points > t.singular && t.min_margin.is_finite()).then_some(t.min_margin),
             min_det_m_sup: t.min_det_m_sup,
             min_pi_a_ratio: t.min_pi_a_ratio,
+            min_cable_distance: t.min_cable_distance,
+            crossing_cables: crate::workspace::interference::pairs_of(t.crossings)
+                .iter()
+                .map(|&(i, j)| [i + 1, j + 1])
+                .collect(),
             singular: t.singular,
             in_sew: t.in_sew,
             installation_excess: e.installation_excess,
