@@ -73,7 +73,8 @@ pub struct BenchReport {
     /// objective evaluations of the optimiser per second, all threads (one
     /// evaluation per design, designs in parallel): the shipped default spec
     /// (`designs/prototype-mm-opt.json`: symmetric family, 10^3-point task
-    /// grid, tension limits, wrench set, clearances, installation space),
+    /// grid, tension limits, wrench set, clearances, installation space,
+    /// the exact cable crossing check) without its cable distance bound,
     /// parameters from a Latin hypercube in its bounds
     pub objective_evaluations_per_second: f64,
     /// the same on one thread
@@ -82,6 +83,11 @@ pub struct BenchReport {
     /// mm, worst-case rotation, max over the grid, weight 1): the kernel's
     /// tolerance indices on top
     pub objective_evaluations_per_second_robust: f64,
+    /// all threads, the default spec as shipped, with its cable diameter and
+    /// cable distance bound: the kernel's smallest cable distance on top
+    /// (`objective_evaluations_per_second` is the same spec without the
+    /// bound; the exact crossing check runs in both)
+    pub objective_evaluations_per_second_interference: f64,
     /// direct-kinematics solves (six lengths -> position and rotation,
     /// from the translational guess), all threads
     pub dkp_solves_per_second: f64,
@@ -191,11 +197,32 @@ pub const DEFAULT_SPEC: &str = include_str!("../designs/prototype-mm-opt.json");
 /// Objective evaluations per second of the default spec on `n / 50` designs
 /// (all threads, then one), with the `robustness` section when `robust` (then
 /// all threads only: the second figure is 0).
-fn objective_rates(n: usize, robust: bool) -> (f64, f64) {
+/// Which objective the bench times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ObjectiveVariant {
+    /// the default spec without a cable distance bound (the crossing check,
+    /// always on, included)
+    Plain,
+    /// the default spec as shipped: its cable diameter and distance bound
+    Interference,
+    /// `Plain` with a `robustness` section
+    Robust,
+}
+
+fn objective_rates(n: usize, variant: ObjectiveVariant) -> (f64, f64) {
     use crate::optimise::objective::Objective;
     use crate::optimise::solvers::{start_points, Bounds};
     let mut spec =
         crate::spec::optimise::OptimiseSpec::from_json(DEFAULT_SPEC, "default spec").expect("the default spec parses");
+    assert!(
+        spec.cable_diameter.unwrap_or(0.0) > 0.0,
+        "the default spec bounds the cable distance"
+    );
+    if variant != ObjectiveVariant::Interference {
+        spec.cable_diameter = None;
+        spec.constraints.min_cable_distance = None;
+    }
+    let robust = variant == ObjectiveVariant::Robust;
     if robust {
         spec.robustness = Some(crate::spec::optimise::RobustnessSpec {
             placement_error: 0.5,
@@ -218,7 +245,7 @@ fn objective_rates(n: usize, robust: bool) -> (f64, f64) {
             std::hint::black_box(objective.cost(x));
         })
     });
-    if robust {
+    if variant != ObjectiveVariant::Plain {
         return (all, 0.0);
     }
     let few = &designs[..(designs.len() / 2).max(32)];
@@ -328,8 +355,9 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
     stage("direct kinematics");
     let (dkp, dkp_1) = dkp_rates(&general, n);
     stage("optimiser objective");
-    let (objective, objective_1) = objective_rates(n, false);
-    let (robust, _) = objective_rates(n, true);
+    let (objective, objective_1) = objective_rates(n, ObjectiveVariant::Plain);
+    let (interference, _) = objective_rates(n, ObjectiveVariant::Interference);
+    let (robust, _) = objective_rates(n, ObjectiveVariant::Robust);
     stage("FMA peak");
     let lanes = lanes_at(level);
     let fma = fma_peak(level);
@@ -344,6 +372,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         objective_evaluations_per_second: objective,
         objective_evaluations_per_second_1_thread: objective_1,
         objective_evaluations_per_second_robust: robust,
+        objective_evaluations_per_second_interference: interference,
         dkp_solves_per_second: dkp,
         dkp_solves_per_second_1_thread: dkp_1,
         threads: rayon::current_num_threads(),

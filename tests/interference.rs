@@ -319,3 +319,49 @@ fn the_commands_report_and_warn() {
     let o = run(&["analyse".as_ref(), case.as_os_str(), "--point=0.1,0,-0.9".as_ref()]);
     assert!(text(&o.stderr).contains("cables 1-4, 2-5, 3-6 cross at some of the positions analysed"));
 }
+
+/// `cspr map`'s crossing layer: the pairs that cross on the slice (the exact
+/// check over its rectangle), each segment's ends on the slice, where the
+/// two cables meet (distance 0), and a legend entry per pair in the plots.
+#[test]
+fn the_map_draws_the_crossing_loci() {
+    use common::{manifest, parse_report, run, text};
+    let dir = tempfile::TempDir::new().unwrap();
+    let file = manifest("tests/cases/general-m/design.json");
+    let d = cspr::cli::load_design(&file).unwrap();
+    let plots = dir.path().join("maps");
+    let o = run(&[
+        "map".as_ref(),
+        file.as_os_str(),
+        "--z=-0.3".as_ref(),
+        "--box2d=-1.5,-1.5,1.5,1.5".as_ref(),
+        "--n=61,61".as_ref(),
+        "--plot".as_ref(),
+        plots.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let r = parse_report(&text(&o.stdout));
+    let want = crossing_pairs(&d, &Region::rectangle([-1.5, 1.5], [-1.5, 1.5], -0.3));
+    let got: Vec<(usize, usize)> = r["crossings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let ij = |k: usize| c["cables"][k].as_u64().unwrap() as usize - 1;
+            (ij(0), ij(1))
+        })
+        .collect();
+    assert_eq!(got, want);
+    assert!(got.len() >= 2, "{got:?}");
+    for (c, &(i, j)) in r["crossings"].as_array().unwrap().iter().zip(&got) {
+        assert_eq!(c["everywhere"], false);
+        for seg in c["segments"].as_array().unwrap() {
+            for end in seg.as_array().unwrap() {
+                let p = Vec3::new(end[0].as_f64().unwrap(), end[1].as_f64().unwrap(), -0.3);
+                assert!(p.x.abs() <= 1.5 + 1e-12 && p.y.abs() <= 1.5 + 1e-12, "{p:?}");
+                assert!(cable_distance(&d, &p, i, j) <= 1e-9, "{i}-{j} at {p:?}");
+            }
+        }
+    }
+    assert!(plots.join("sigma_r.png").exists() && plots.join("sigma_p.png").exists());
+}

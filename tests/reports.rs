@@ -805,8 +805,23 @@ fn published_schemas_have_the_documented_keys() {
     let s = schema("map");
     assert_eq!(
         schema_keys(&s, &s),
-        with(&["z", "x", "y", "sigma_p", "sigma_r", "in_sew", "wrench_feasible"]),
+        with(&[
+            "z",
+            "x",
+            "y",
+            "sigma_p",
+            "sigma_r",
+            "in_sew",
+            "wrench_feasible",
+            "crossings"
+        ]),
         "map: top level"
+    );
+    let items = resolve(&s, &s["properties"]["crossings"]["items"]);
+    assert_eq!(
+        schema_keys(&s, items),
+        sorted(&["cables", "everywhere", "segments"]),
+        "map: crossings"
     );
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&UNITS));
 
@@ -1433,7 +1448,8 @@ fn map_overlays_are_drawn_from_their_own_fields() {
     let ctr = design.a_star().iter().sum::<Vec3>() / 3.0;
     // two slices: below the frame (taut and slack, feasible and not) and
     // through the A* centroid (plane Pi crosses it: det M_sup changes sign)
-    for (z, half) in [(-1.2, 1.5), (ctr.z, 1.3)] {
+    let mut layers = 0;
+    for (z, half) in [(-1.2, 1.5), (ctr.z, 1.3), (-0.3, 1.5)] {
         let (nx, ny) = (17, 15);
         let m = cspr::workspace::map::slice_map(
             &design,
@@ -1443,13 +1459,44 @@ fn map_overlays_are_drawn_from_their_own_fields() {
             (ctr.y - half, ctr.y + half),
             (nx, ny),
         );
+        let crossing = m.crossings.len();
         assert_eq!(
             cspr::figures::map_overlays(&m, false).len(),
-            3,
+            3 + crossing,
             "no wrench-feasible boundary without a requirement"
         );
         let overlays = cspr::figures::map_overlays(&m, true);
-        assert_eq!(overlays.len(), 4);
+        assert_eq!(overlays.len(), 4 + crossing);
+        // each crossing layer: the signed distance from the pair's crossing
+        // plane n.p = n.u (n = c x (u - v)) where its foot is a crossing (the
+        // two cables meet there), undefined where it is not
+        for c in &m.crossings {
+            let (i, j) = c.cables;
+            let o = overlay_named(&overlays, &format!("cables {}-{} cross", i + 1, j + 1));
+            assert_eq!((o.colour, o.style), ((255, 140, 0), OverlayStyle::Dashed));
+            let (a, b) = (design.a(), design.b());
+            let (u, v, cc) = (a[i] - b[i], a[j] - b[j], b[j] - b[i]);
+            let n = cc.cross(&(u - v)).normalize();
+            let mut defined = 0;
+            for (k, g) in o.field.iter().enumerate() {
+                let p = Vec3::new(m.coord(0, k % nx), m.coord(1, k / nx), z);
+                let offset = n.dot(&p) - n.dot(&u);
+                let foot = p - n * offset;
+                let meet = cspr::pose::interference::cable_distance(&design, &foot, i, j);
+                if g.is_nan() {
+                    assert!(meet > 1e-9, "{}: cell {k}: the foot is a crossing", o.label);
+                } else {
+                    defined += 1;
+                    assert!(
+                        (g - offset).abs() <= 1e-9 && meet <= 1e-9,
+                        "{}: cell {k}: {g} vs {offset}, {meet}",
+                        o.label
+                    );
+                }
+            }
+            assert!(defined > 0, "{}: no defined cell", o.label);
+            layers += 1;
+        }
         let sew = overlay_named(&overlays, "static workspace");
         let pi = overlay_named(&overlays, "plane Pi");
         let sigma = overlay_named(&overlays, "quadric Sigma");
@@ -1506,6 +1553,7 @@ fn map_overlays_are_drawn_from_their_own_fields() {
             );
         }
     }
+    assert!(layers > 0, "no slice with a crossing layer was checked");
 }
 
 /// Each series of the profile plot is the report's column of its name.

@@ -274,8 +274,9 @@ pub fn map_plots_with(
 
 /// The zero-contour overlays of a slice map, each drawn from its own field:
 /// the static-workspace boundary (min tension), plane Pi (det M_sup), quadric
-/// Sigma (pi_A) and, when `explicit` (a requirement is given), the
-/// wrench-feasible boundary (the margin).
+/// Sigma (pi_A), when `explicit` (a requirement is given) the
+/// wrench-feasible boundary (the margin), and where two cables cross (one
+/// per pair; a degenerate pair crossing everywhere has a legend entry only).
 pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
     let mut overlays = vec![
         Overlay {
@@ -302,6 +303,19 @@ pub fn map_overlays(m: &SliceMap, explicit: bool) -> Vec<Overlay> {
             label: "wrench-feasible boundary".into(),
             colour: (255, 0, 255),
             field: m.margin.clone(),
+            style: OverlayStyle::Dashed,
+        });
+    }
+    for c in &m.crossings {
+        let (i, j) = (c.cables.0 + 1, c.cables.1 + 1);
+        overlays.push(Overlay {
+            label: if c.everywhere {
+                format!("cables {i}-{j} cross everywhere")
+            } else {
+                format!("cables {i}-{j} cross")
+            },
+            colour: (255, 140, 0),
+            field: c.field.clone(),
             style: OverlayStyle::Dashed,
         });
     }

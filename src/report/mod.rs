@@ -615,6 +615,21 @@ pub struct MapReport {
     pub in_sew: Vec<Vec<bool>>,
     /// wrench-feasible (null without limits or wrench set)
     pub wrench_feasible: Option<Vec<Vec<bool>>>,
+    /// the cable pairs that cross somewhere on the slice, exactly (empty:
+    /// none)
+    pub crossings: Vec<SliceCrossingReport>,
+}
+
+/// Where two cables cross on a map's slice.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct SliceCrossingReport {
+    /// the pair, 1-based
+    pub cables: [usize; 2],
+    /// at every position of the slice
+    pub everywhere: bool,
+    /// the crossing locus: segments [[x0, y0], [x1, y1]] on the slice,
+    /// design unit (empty when everywhere)
+    pub segments: Vec<[[f64; 2]; 2]>,
 }
 
 impl MapReport {
@@ -635,6 +650,15 @@ impl MapReport {
             sigma_r: rows(&m.sigma_r),
             in_sew: flags(m.in_sew()),
             wrench_feasible: explicit.then(|| flags(m.wrench_feasible())),
+            crossings: m
+                .crossings
+                .iter()
+                .map(|c| SliceCrossingReport {
+                    cables: [c.cables.0 + 1, c.cables.1 + 1],
+                    everywhere: c.everywhere,
+                    segments: c.segments.clone(),
+                })
+                .collect(),
         }
     }
 }

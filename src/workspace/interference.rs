@@ -375,19 +375,66 @@ fn order_in_plane(mut points: Poly, n: &Vec3) -> Poly {
     points
 }
 
+/// The two half-planes of the closed cone apex + alpha g1 + beta g2,
+/// alpha, beta >= 0 (g1, g2 independent, in the plane with normal n): affine
+/// functions, both >= 0 exactly on the cone. x is on g2's side of the line
+/// apex + R g1 when ((x - apex) x g1).n has the sign of (g2 x g1).n, and
+/// likewise for the other edge.
+fn cone_sides(n: Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> [Side; 2] {
+    [
+        Side {
+            apex,
+            edge: g1,
+            n: n * g2.cross(&g1).dot(&n).signum(),
+        },
+        Side {
+            apex,
+            edge: g2,
+            n: n * g1.cross(&g2).dot(&n).signum(),
+        },
+    ]
+}
+
+/// One half-plane of a cone: ((x - apex) x edge).n >= 0.
+#[derive(Debug, Clone, Copy)]
+struct Side {
+    apex: Vec3,
+    edge: Vec3,
+    n: Vec3,
+}
+
+impl Side {
+    fn at(&self, x: &Vec3) -> f64 {
+        (x - self.apex).cross(&self.edge).dot(&self.n)
+    }
+}
+
 /// The part of the convex polygon `poly` (points of the plane with normal
-/// n) inside the closed cone apex + alpha g1 + beta g2, alpha, beta >= 0
-/// (g1, g2 independent, in the plane): clipped by the cone's two half-planes
+/// n) inside the cone of [`cone_sides`]: clipped by its two half-planes
 /// (Sutherland-Hodgman; polygons of one or two points are clipped as such).
 fn clip_to_cone(poly: &Poly, n: &Vec3, apex: Vec3, g1: Vec3, g2: Vec3) -> Poly {
-    // x is on g2's side of the line apex + R g1 when ((x - apex) x g1).n has
-    // the sign of (g2 x g1).n; likewise for the other edge
-    let s1 = g2.cross(&g1).dot(n).signum();
-    let s2 = g1.cross(&g2).dot(n).signum();
-    let h1 = move |x: &Vec3| (x - apex).cross(&g1).dot(n) * s1;
-    let h2 = move |x: &Vec3| (x - apex).cross(&g2).dot(n) * s2;
-    let once = clip(poly, &h1);
-    clip(&once, &h2)
+    let [h1, h2] = cone_sides(*n, apex, g1, g2);
+    let once = clip(poly, &|x| h1.at(x));
+    clip(&once, &|x| h2.at(x))
+}
+
+/// The signed distance of position p from the crossing plane of cables i
+/// and j, where the foot of p on that plane is a crossing position (in one
+/// of the two cones); None elsewhere, and for a degenerate pair (no plane).
+/// Its zero level is the pair's crossing locus on a surface through p (a
+/// map's slice draws it).
+pub fn crossing_offset(design: &Design, i: usize, j: usize, p: &Vec3) -> Option<f64> {
+    let g = PairGeometry::of(design, i, j);
+    let region = Region::segment(*p, *p);
+    if !matches!(g.case(design, &region).0, Case::General) {
+        return None;
+    }
+    let norm = g.n.norm();
+    let offset = (g.n.dot(p) - g.n.dot(&g.u)) / norm;
+    let foot = p - g.n * (offset / norm);
+    let w = g.u - g.v;
+    let inside = |apex: Vec3, g1: Vec3, g2: Vec3| cone_sides(g.n, apex, g1, g2).iter().all(|h| h.at(&foot) >= 0.0);
+    (inside(g.u - g.c, -g.c, w - g.c) || inside(g.v + g.c, g.c, -w + g.c)).then_some(offset)
 }
 
 /// The part of a convex polygon where the affine function h >= 0.

@@ -34,6 +34,25 @@ pub struct SliceMap {
     pub det_m_sup: Vec<f64>,
     /// pi_A: changes sign across Sigma
     pub pi_a: Vec<f64>,
+    /// the cable pairs that cross somewhere on the slice (exact), with
+    /// where
+    pub crossings: Vec<SliceCrossing>,
+}
+
+/// Where two cables cross on a slice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SliceCrossing {
+    /// the pair, 0-based
+    pub cables: (usize, usize),
+    /// at every position of the slice (a degenerate pair)
+    pub everywhere: bool,
+    /// the crossing locus, exactly: segments (a point is a segment of
+    /// length 0) as ((x0, y0), (x1, y1)), design unit
+    pub segments: Vec<[[f64; 2]; 2]>,
+    /// per cell (as the index maps), the signed distance from the pair's
+    /// crossing plane where its foot is a crossing, else NaN: the locus is
+    /// its zero level (for drawing)
+    pub field: Vec<f64>,
 }
 
 impl SliceMap {
@@ -82,6 +101,7 @@ pub fn slice_map(
         margin: Vec::new(),
         det_m_sup: Vec::new(),
         pi_a: Vec::new(),
+        crossings: Vec::new(),
     };
     let cells: Vec<[f64; 6]> = (0..n.0 * n.1)
         .into_par_iter()
@@ -108,5 +128,44 @@ pub fn slice_map(
         m.det_m_sup.push(c[4]);
         m.pi_a.push(c[5]);
     }
+    m.crossings = slice_crossings(design, &m);
     m
+}
+
+/// The crossings of every pair on the slice of `m`.
+fn slice_crossings(design: &Design, m: &SliceMap) -> Vec<SliceCrossing> {
+    use crate::workspace::interference::{crossing_offset, pair_crossing, Crossing, Region};
+    let slice = Region::rectangle([m.x.0, m.x.1], [m.y.0, m.y.1], m.z);
+    crate::pose::interference::CABLE_PAIRS
+        .iter()
+        .filter_map(|&(i, j)| {
+            let (everywhere, segments) = match pair_crossing(design, i, j, &slice) {
+                Crossing::Nowhere => return None,
+                Crossing::Everywhere => (true, Vec::new()),
+                Crossing::At(pieces) => (
+                    false,
+                    pieces
+                        .iter()
+                        .map(|piece| {
+                            let (a, b) = (piece[0], piece[piece.len() - 1]);
+                            [[a.x, a.y], [b.x, b.y]]
+                        })
+                        .collect(),
+                ),
+            };
+            let field = (0..m.nx * m.ny)
+                .into_par_iter()
+                .map(|k| {
+                    let p = Vec3::new(m.coord(0, k % m.nx), m.coord(1, k / m.nx), m.z);
+                    crossing_offset(design, i, j, &p).unwrap_or(f64::NAN)
+                })
+                .collect();
+            Some(SliceCrossing {
+                cables: (i, j),
+                everywhere,
+                segments,
+                field,
+            })
+        })
+        .collect()
 }
