@@ -225,6 +225,102 @@ fn max_tolerance_rotation(a: [Vec3; 6], b: [Vec3; 6], points: &[Vec3], e: f64) -
     Some(worst)
 }
 
+/// The distance of segments [p1, q1] and [p2, q2] by an independent route:
+/// the distance from a point of the first to the second segment (project,
+/// clamp) is convex along the first, so a ternary search finds its minimum.
+fn segments_apart(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f64 {
+    let to_second = |x: Vec3| {
+        let d = q2 - p2;
+        let t = ((x - p2).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
+        (x - (p2 + d * t)).norm()
+    };
+    let at = |s: f64| to_second(p1 + (q1 - p1) * s);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..100 {
+        let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+        if at(a) < at(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+}
+
+/// A known optimum on the cable clearance bound: the symmetric family with
+/// the platform radius and the segment angle free and a clearance delta
+/// (`constraints.min_cable_distance`). sigma_r falls with r (so r goes to
+/// its bound) and is smallest at tangential segments, where cables 1-4,
+/// 2-5, 3-6 cross: the optimum turns the segments just far enough for the
+/// closest two cables to keep delta apart at every grid point, at +s or its
+/// mirror image -s (same J). s is found here by bisection on a brute-force
+/// distance over the grid (an independent segment distance), and the
+/// optimiser matches it to 0.05 deg and J to 1e-6.
+#[test]
+fn the_clearance_bound_sets_the_segment_angle() {
+    let dir = TempDir::new().unwrap();
+    let delta = 20.0;
+    let mut spec = symmetric_spec(json!({
+        "kind": "symmetric", "frame_radius": 1200.0,
+        "platform_radius": {"min": 40, "max": 150, "init": 100},
+        "segment_angle": {"min": -60, "max": 60, "init": 40}
+    }));
+    spec["workspace"]["points_per_axis"] = json!([5, 5, 5]);
+    spec["cable_diameter"] = json!(2.0);
+    spec["constraints"] = json!({"min_cable_distance": delta});
+    spec["optimiser"] = json!({"method": "nelder-mead", "starts": 4, "max_iterations": 2000, "seed": 3});
+    let r = optimise_ok(dir.path(), &spec, "clearance");
+    assert!((param(&r, "platform_radius") - 150.0).abs() < 1e-6, "{}", r["parameters"]);
+    let got = param(&r, "segment_angle");
+    let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [5, 5, 5]);
+    let closest = |angle: f64| {
+        let (a, b) = symmetric_points(1200.0, 0.0, 90.0, 150.0, angle);
+        points
+            .par_iter()
+            .map(|p| {
+                let mut least = f64::INFINITY;
+                for i in 0..6 {
+                    for j in i + 1..6 {
+                        least = least.min(segments_apart(p + b[i], a[i], p + b[j], a[j]));
+                    }
+                }
+                least
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+    };
+    // the premise: crossing at 0, clear of the bound at the range's end
+    assert!(closest(0.0) < 1e-6 && closest(60.0) > delta, "{} {}", closest(0.0), closest(60.0));
+    let (mut lo, mut hi) = (0.0, 60.0);
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        if closest(mid) < delta {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s_star = hi;
+    eprintln!("bisection: s* = +-{s_star} deg; the optimiser: {got} deg");
+    assert!(
+        (got.abs() - s_star).abs() < 0.05,
+        "segment angle {got} deg, the clearance bound is met at +-{s_star} deg"
+    );
+    // J there, by the reference path, against the report's
+    let j_at = |angle: f64, radius: f64| {
+        let (a, b) = symmetric_points(1200.0, 0.0, 90.0, radius, angle);
+        mean_sigmas(a, b, &points).unwrap()
+    };
+    let (r0, p0) = j_at(40.0, 100.0);
+    let (sr, sp) = j_at(got.signum() * s_star, 150.0);
+    let want = 0.5 * (sr / r0 + sp / p0);
+    let reported = num(&r, "objective.optimum.objective");
+    assert!((reported - want).abs() <= 1e-6, "J {reported} vs {want} at the bound");
+    assert_eq!(r["constraints"]["cable_distance"]["holds"], true);
+    let d = num(&r, "constraints.cable_distance.value");
+    assert!(d >= delta && d < delta * (1.0 + 1e-4), "{d}: on the bound");
+    assert_eq!(r["metrics"]["interference_free"], true);
+}
+
 /// A robust optimum with a known answer: minimise sigma_p alone over the
 /// frame radius with the worst-case tolerance rotation bounded. Below the
 /// sigma_p optimum sigma_p falls and the tolerance rotation rises with R, so

@@ -215,11 +215,13 @@ pub fn layout_plot_of(
         0.5 * (g.min[2] + g.max[2]),
     );
     let unit = design.unit();
+    let marks = cable_marks(design, grid);
     let view = |axes: (usize, usize), title: &str| {
         let mut series = Vec::new();
         for (d, is_initial) in [(initial, true), (design, false)] {
             series.extend(design_series(d, &centre, axes, is_initial));
         }
+        series.extend(marks.iter().map(|m| cable_series(design, m, axes)));
         series.push(box_series("task box", (44, 160, 44), g.min.into(), g.max.into(), axes));
         if let Some(b) = &installation {
             series.push(box_series("installation space", (127, 127, 127), b.0, b.1, axes));
@@ -247,6 +249,74 @@ pub fn layout_plot_of(
     let top = view((0, 1), &format!("{}: top view (initial design dashed)", name));
     let side = view((0, 2), "side view");
     line_svgs_grid(path, &[top, side], 2, (1400, 700))
+}
+
+/// Cables of the optimum drawn in a colour of their own: the closest pair
+/// at the task grid point where it is closest, and every pair that crosses
+/// somewhere in the task box (drawn at the box centre).
+struct CableMark {
+    label: String,
+    colour: (u8, u8, u8),
+    cables: Vec<usize>,
+    at: Vec3,
+}
+
+fn cable_marks(design: &Design, grid: &Grid) -> Vec<CableMark> {
+    use crate::pose::interference::cable_clearance;
+    use crate::workspace::interference::{crossing_pairs, Region};
+    use rayon::prelude::*;
+    let closest = (0..grid.len())
+        .into_par_iter()
+        .map(|k| (cable_clearance(design, &grid.point(k)), k))
+        .min_by(|a, b| a.0.distance.total_cmp(&b.0.distance).then(a.1.cmp(&b.1)));
+    let unit = design.unit();
+    let mut out = Vec::new();
+    let crossing = crossing_pairs(design, &Region::cuboid(grid.min.into(), grid.max.into()));
+    if !crossing.is_empty() {
+        let names: Vec<String> = crossing.iter().map(|(i, j)| format!("{}-{}", i + 1, j + 1)).collect();
+        let mut cables: Vec<usize> = crossing.iter().flat_map(|&(i, j)| [i, j]).collect();
+        cables.sort_unstable();
+        cables.dedup();
+        out.push(CableMark {
+            label: format!("crossing cables {} (at the box centre)", names.join(", ")),
+            colour: (214, 39, 40),
+            cables,
+            at: Vec3::from(grid.min).lerp(&Vec3::from(grid.max), 0.5),
+        });
+    }
+    if let Some((c, k)) = closest {
+        let at = grid.point(k);
+        out.push(CableMark {
+            label: format!(
+                "closest cables {}-{}: {} {unit} apart at ({}) {unit}",
+                c.cables.0 + 1,
+                c.cables.1 + 1,
+                crate::plot::fmt_sig(c.distance, 4),
+                at.iter().map(|&x| crate::plot::fmt_sig(x, 5)).collect::<Vec<_>>().join(", ")
+            ),
+            colour: (148, 103, 189),
+            cables: vec![c.cables.0, c.cables.1],
+            at,
+        });
+    }
+    out
+}
+
+/// The marked cables in a view, each from B_i = at + b_i to a_i.
+fn cable_series(d: &Design, m: &CableMark, (i, j): (usize, usize)) -> Series {
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for &k in &m.cables {
+        let (b, a) = (m.at + d.b()[k], d.a()[k]);
+        xs.extend([b[i], a[i], f64::NAN]);
+        ys.extend([b[j], a[j], f64::NAN]);
+    }
+    Series {
+        label: m.label.clone(),
+        colour: m.colour,
+        xs,
+        ys,
+        style: OverlayStyle::Solid,
+    }
 }
 
 /// Polylines of one design (NaN separates the pieces of a series).
