@@ -365,3 +365,73 @@ fn the_map_draws_the_crossing_loci() {
     }
     assert!(plots.join("sigma_r.png").exists() && plots.join("sigma_p.png").exists());
 }
+
+/// Every shipped optimisation spec's optimum, checked the way the workshop
+/// would, by brute force: on a 21^3 grid of its task box, with a segment
+/// distance of its own (a ternary search of a point-to-segment distance),
+/// no two cables come closer than the cable diameter (they neither cross
+/// nor touch), and the report says it is interference-free.
+#[test]
+fn every_shipped_optimum_is_free_of_interference() {
+    use common::{manifest, read_json, run, text};
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut specs: Vec<std::path::PathBuf> = std::fs::read_dir(manifest("designs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with("-opt.json"))
+        .collect();
+    specs.sort();
+    assert!(specs.len() >= 5, "{specs:?}");
+    let apart = |p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3| {
+        let to_second = |x: Vec3| {
+            let d = q2 - p2;
+            let t = ((x - p2).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
+            (x - (p2 + d * t)).norm()
+        };
+        let at = |s: f64| to_second(p1 + (q1 - p1) * s);
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..80 {
+            let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+            if at(a) < at(b) {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+    };
+    for spec in specs {
+        let out = dir.path().join("r.json");
+        let o = run(&["optimise".as_ref(), spec.as_os_str(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()]);
+        assert_eq!(o.status.code(), Some(0), "{}: {}", spec.display(), text(&o.stderr));
+        let r = read_json(&out);
+        assert_eq!(r["metrics"]["interference_free"], true, "{}", spec.display());
+        let d = &r["design"];
+        let six = |k: &str| -> Vec<Vec3> {
+            d[k].as_array()
+                .unwrap()
+                .iter()
+                .map(|p| Vec3::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap()))
+                .collect()
+        };
+        let (a, b) = (six("exit_points"), six("attachment_points"));
+        let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
+        let w = &d["workspace"]["box"];
+        let points = grid_points(triple(&w["min"]), triple(&w["max"]), [21, 21, 21]);
+        let least = points
+            .par_iter()
+            .map(|p| {
+                let mut least = f64::INFINITY;
+                for i in 0..6 {
+                    for j in i + 1..6 {
+                        least = least.min(apart(p + b[i], a[i], p + b[j], a[j]));
+                    }
+                }
+                least
+            })
+            .reduce(|| f64::INFINITY, f64::min);
+        let diameter = read_json(&spec)["cable_diameter"].as_f64().unwrap();
+        eprintln!("{}: closest cables {least} apart on a 21^3 grid (diameter {diameter})", spec.display());
+        assert!(diameter > 0.0 && least >= diameter, "{}: cables {least} apart, diameter {diameter}", spec.display());
+    }
+}
