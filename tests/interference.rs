@@ -435,3 +435,92 @@ fn every_shipped_optimum_is_free_of_interference() {
         assert!(diameter > 0.0 && least >= diameter, "{}: cables {least} apart, diameter {diameter}", spec.display());
     }
 }
+
+/// The platform body (issue 16, item 4): a tall box on the platform, its
+/// attachment points outside it. At the centre every cable leans outwards
+/// and clears the box by the distance a brute-force sampling finds (the
+/// distance from a point to an axis-aligned box is written out here); far
+/// off-centre the cables to the opposite side lean inwards over the box and
+/// one passes through it: caught, clearance 0. With the body's bottom
+/// corners at the attachment points, a cable leaving outwards clears it and
+/// one leaning inwards enters it.
+#[test]
+fn a_cable_leaning_over_a_tall_body_is_caught() {
+    use cspr::pose::body::{body_clearance, cable_body_clearance, PlatformBody};
+    let (a, b) = symmetric_points(1200.0, 0.0, 90.0, 100.0, 30.0);
+    let d = design(a, b, Unit::Mm);
+    let (h, lo_z, hi_z) = (60.0, -20.0, 600.0);
+    let corners: Vec<Vec3> = (0..8)
+        .map(|k| {
+            Vec3::new(
+                if k & 1 == 0 { -h } else { h },
+                if k & 2 == 0 { -h } else { h },
+                if k & 4 == 0 { lo_z } else { hi_z },
+            )
+        })
+        .collect();
+    let body = PlatformBody::new(&corners).unwrap();
+    let to_box = |x: Vec3| {
+        let lo = Vec3::new(-h, -h, lo_z);
+        let hi = Vec3::new(h, h, hi_z);
+        (lo - x).sup(&(x - hi)).sup(&Vec3::zeros()).norm()
+    };
+    // the smallest distance of the cable from the box by sampling, refined
+    let sampled = |p: &Vec3, i: usize| {
+        let (from, to) = (b[i], a[i] - p);
+        let at = |t: f64| to_box(from + (to - from) * t);
+        let n: usize = 4000;
+        let k = (0..=n).min_by(|&x, &y| at(x as f64 / n as f64).total_cmp(&at(y as f64 / n as f64))).unwrap();
+        let (mut lo, mut hi) = (k.saturating_sub(1) as f64 / n as f64, ((k + 1).min(n)) as f64 / n as f64);
+        for _ in 0..100 {
+            let (x, y) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+            if at(x) < at(y) {
+                hi = y;
+            } else {
+                lo = x;
+            }
+        }
+        at(0.5 * (lo + hi))
+    };
+    let centre = Vec3::new(0.0, 0.0, -900.0);
+    for i in 0..6 {
+        let got = cable_body_clearance(&d, &body, &centre, i);
+        let want = sampled(&centre, i);
+        assert!(want > 1.0 && (got - want).abs() <= 1e-6 * 1200.0, "cable {}: {got} vs {want}", i + 1);
+    }
+    let mut caught = 0;
+    for x in [-700.0, 700.0] {
+        for y in [-600.0, 0.0, 600.0] {
+            let p = Vec3::new(x, y, -700.0);
+            for i in 0..6 {
+                let (got, want) = (cable_body_clearance(&d, &body, &p, i), sampled(&p, i));
+                assert!((got - want).abs() <= 1e-6 * 1200.0, "cable {} at {p:?}: {got} vs {want}", i + 1);
+                caught += (want == 0.0) as usize;
+            }
+            let c = body_clearance(&d, &body, &p);
+            assert_eq!(c.distance, (0..6).map(|i| cable_body_clearance(&d, &body, &p, i)).fold(f64::INFINITY, f64::min));
+        }
+    }
+    assert!(caught > 0, "no cable passes through the box off-centre");
+    // attached on the surface: the body's bottom corners are the attachment
+    // points (a hexagonal prism standing on the platform's plane)
+    let mut prism: Vec<Vec3> = b.to_vec();
+    prism.extend(b.iter().map(|v| v + Vec3::new(0.0, 0.0, 80.0)));
+    let body = PlatformBody::new(&prism).unwrap();
+    // both cables of a pair run towards its exit point A*_k: the one attached
+    // on the near side leaves outwards and clears the prism (its distance
+    // from the faces not through B_i: the far side's top edges), the one on
+    // the far side crosses over the platform and, rising 0.75 per unit on
+    // its way, passes through the 80 mm prism
+    for i in 0..6 {
+        let towards = (d.a_star()[i / 2] - centre).xy();
+        let near = b[i].xy().dot(&towards) > 0.0;
+        let c = cable_body_clearance(&d, &body, &centre, i);
+        assert_eq!(c > 0.0, near, "cable {} at the centre: {c}", i + 1);
+        if near {
+            // the nearest face not through B_i is at least the prism's far
+            // edge away, no farther than its farthest point
+            assert!(c <= 2.0 * 100.0 + 80.0, "{c}");
+        }
+    }
+}

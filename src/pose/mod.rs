@@ -10,6 +10,7 @@ pub mod cables;
 pub mod coupled;
 pub mod direct;
 pub mod errors;
+pub mod body;
 pub mod indices;
 pub mod interference;
 pub mod jacobian;
