@@ -98,6 +98,44 @@ pub struct DesignSpec {
     /// axes come closer than this touch.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cable_diameter: Option<f64>,
+    /// A convex body fixed to the platform (optional): no cable may enter it
+    /// except at its own attachment point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_body: Option<PlatformBodySpec>,
+}
+
+/// `"platform_body": {"vertices": [[x, y, z], ...]}`: the corners of a
+/// convex body relative to P, design unit (4 to 256; their convex hull).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformBodySpec {
+    /// the corners, relative to P, design unit
+    #[schemars(inner(length(equal = 3)))]
+    pub vertices: Vec<Vec<f64>>,
+}
+
+impl PlatformBodySpec {
+    /// Check the corners (count, coordinates, a hull with an inside); the
+    /// body.
+    pub fn validate(&self, origin: &str) -> Result<crate::pose::body::PlatformBody, SpecError> {
+        let most = crate::pose::body::MAX_BODY_VERTICES;
+        if !(4..=most).contains(&self.vertices.len()) {
+            return Err(SpecError::invalid(
+                origin,
+                "platform_body.vertices",
+                format!(
+                    "{} vertices: expected 4 to {most} corners [x, y, z]",
+                    self.vertices.len()
+                ),
+            ));
+        }
+        let mut pts = Vec::with_capacity(self.vertices.len());
+        for (k, v) in self.vertices.iter().enumerate() {
+            pts.push(point3(v, &format!("platform_body.vertices[{k}]"), origin)?);
+        }
+        crate::pose::body::PlatformBody::new(&pts)
+            .map_err(|e| SpecError::invalid(origin, "platform_body.vertices", e.to_string()))
+    }
 }
 
 /// `"workspace": {"box": {"min": [x,y,z], "max": [x,y,z]}, "points_per_axis": [nx, ny, nz]}`
@@ -575,6 +613,7 @@ impl DesignSpec {
             Some(d) => check_length(d, "cable_diameter", origin)?,
             None => 0.0,
         };
+        let platform_body = self.platform_body.as_ref().map(|b| b.validate(origin)).transpose()?;
         let limits = self.tension_limits.as_ref().map(|t| t.validate(origin)).transpose()?;
         let wrench = self
             .wrench_set
@@ -591,6 +630,7 @@ impl DesignSpec {
             workspace,
             requirement: Requirement::from_sections(mass, gravity, limits, wrench),
             cable_diameter,
+            platform_body,
         })
     }
 }
@@ -618,6 +658,8 @@ pub struct CheckedSpec {
     pub requirement: Requirement,
     /// the cable diameter, design unit (0 when omitted)
     pub cable_diameter: f64,
+    /// the platform's body, if the spec has one
+    pub platform_body: Option<crate::pose::body::PlatformBody>,
 }
 
 impl PointsSpec {

@@ -362,7 +362,7 @@ fn every_table_cell_is_its_report_field(dom: &str, r: &Value) {
         v.as_array()
             .unwrap()
             .iter()
-            .map(|x| shown(x))
+            .map(shown)
             .collect::<Vec<_>>()
             .join(", ")
     };

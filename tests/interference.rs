@@ -402,7 +402,13 @@ fn every_shipped_optimum_is_free_of_interference() {
     };
     for spec in specs {
         let out = dir.path().join("r.json");
-        let o = run(&["optimise".as_ref(), spec.as_os_str(), "--no-plots".as_ref(), "--out".as_ref(), out.as_os_str()]);
+        let o = run(&[
+            "optimise".as_ref(),
+            spec.as_os_str(),
+            "--no-plots".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
         assert_eq!(o.status.code(), Some(0), "{}: {}", spec.display(), text(&o.stderr));
         let r = read_json(&out);
         assert_eq!(r["metrics"]["interference_free"], true, "{}", spec.display());
@@ -431,8 +437,15 @@ fn every_shipped_optimum_is_free_of_interference() {
             })
             .reduce(|| f64::INFINITY, f64::min);
         let diameter = read_json(&spec)["cable_diameter"].as_f64().unwrap();
-        eprintln!("{}: closest cables {least} apart on a 21^3 grid (diameter {diameter})", spec.display());
-        assert!(diameter > 0.0 && least >= diameter, "{}: cables {least} apart, diameter {diameter}", spec.display());
+        eprintln!(
+            "{}: closest cables {least} apart on a 21^3 grid (diameter {diameter})",
+            spec.display()
+        );
+        assert!(
+            diameter > 0.0 && least >= diameter,
+            "{}: cables {least} apart, diameter {diameter}",
+            spec.display()
+        );
     }
 }
 
@@ -470,8 +483,13 @@ fn a_cable_leaning_over_a_tall_body_is_caught() {
         let (from, to) = (b[i], a[i] - p);
         let at = |t: f64| to_box(from + (to - from) * t);
         let n: usize = 4000;
-        let k = (0..=n).min_by(|&x, &y| at(x as f64 / n as f64).total_cmp(&at(y as f64 / n as f64))).unwrap();
-        let (mut lo, mut hi) = (k.saturating_sub(1) as f64 / n as f64, ((k + 1).min(n)) as f64 / n as f64);
+        let k = (0..=n)
+            .min_by(|&x, &y| at(x as f64 / n as f64).total_cmp(&at(y as f64 / n as f64)))
+            .unwrap();
+        let (mut lo, mut hi) = (
+            k.saturating_sub(1) as f64 / n as f64,
+            ((k + 1).min(n)) as f64 / n as f64,
+        );
         for _ in 0..100 {
             let (x, y) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
             if at(x) < at(y) {
@@ -486,7 +504,11 @@ fn a_cable_leaning_over_a_tall_body_is_caught() {
     for i in 0..6 {
         let got = cable_body_clearance(&d, &body, &centre, i);
         let want = sampled(&centre, i);
-        assert!(want > 1.0 && (got - want).abs() <= 1e-6 * 1200.0, "cable {}: {got} vs {want}", i + 1);
+        assert!(
+            want > 1.0 && (got - want).abs() <= 1e-6 * 1200.0,
+            "cable {}: {got} vs {want}",
+            i + 1
+        );
     }
     let mut caught = 0;
     for x in [-700.0, 700.0] {
@@ -494,11 +516,20 @@ fn a_cable_leaning_over_a_tall_body_is_caught() {
             let p = Vec3::new(x, y, -700.0);
             for i in 0..6 {
                 let (got, want) = (cable_body_clearance(&d, &body, &p, i), sampled(&p, i));
-                assert!((got - want).abs() <= 1e-6 * 1200.0, "cable {} at {p:?}: {got} vs {want}", i + 1);
+                assert!(
+                    (got - want).abs() <= 1e-6 * 1200.0,
+                    "cable {} at {p:?}: {got} vs {want}",
+                    i + 1
+                );
                 caught += (want == 0.0) as usize;
             }
             let c = body_clearance(&d, &body, &p);
-            assert_eq!(c.distance, (0..6).map(|i| cable_body_clearance(&d, &body, &p, i)).fold(f64::INFINITY, f64::min));
+            assert_eq!(
+                c.distance,
+                (0..6)
+                    .map(|i| cable_body_clearance(&d, &body, &p, i))
+                    .fold(f64::INFINITY, f64::min)
+            );
         }
     }
     assert!(caught > 0, "no cable passes through the box off-centre");

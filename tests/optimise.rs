@@ -270,7 +270,11 @@ fn the_clearance_bound_sets_the_segment_angle() {
     spec["constraints"] = json!({"min_cable_distance": delta});
     spec["optimiser"] = json!({"method": "nelder-mead", "starts": 4, "max_iterations": 2000, "seed": 3});
     let r = optimise_ok(dir.path(), &spec, "clearance");
-    assert!((param(&r, "platform_radius") - 150.0).abs() < 1e-6, "{}", r["parameters"]);
+    assert!(
+        (param(&r, "platform_radius") - 150.0).abs() < 1e-6,
+        "{}",
+        r["parameters"]
+    );
     let got = param(&r, "segment_angle");
     let points = grid_points([-150.0, -150.0, -1400.0], [150.0, 150.0, -600.0], [5, 5, 5]);
     let closest = |angle: f64| {
@@ -289,7 +293,12 @@ fn the_clearance_bound_sets_the_segment_angle() {
             .reduce(|| f64::INFINITY, f64::min)
     };
     // the premise: crossing at 0, clear of the bound at the range's end
-    assert!(closest(0.0) < 1e-6 && closest(60.0) > delta, "{} {}", closest(0.0), closest(60.0));
+    assert!(
+        closest(0.0) < 1e-6 && closest(60.0) > delta,
+        "{} {}",
+        closest(0.0),
+        closest(60.0)
+    );
     let (mut lo, mut hi) = (0.0, 60.0);
     while hi - lo > 1e-9 {
         let mid = 0.5 * (lo + hi);

@@ -292,7 +292,10 @@ fn cable_marks(design: &Design, grid: &Grid) -> Vec<CableMark> {
                 c.cables.0 + 1,
                 c.cables.1 + 1,
                 crate::plot::fmt_sig(c.distance, 4),
-                at.iter().map(|&x| crate::plot::fmt_sig(x, 5)).collect::<Vec<_>>().join(", ")
+                at.iter()
+                    .map(|&x| crate::plot::fmt_sig(x, 5))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             colour: (148, 103, 189),
             cables: vec![c.cables.0, c.cables.1],

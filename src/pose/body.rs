@@ -33,7 +33,7 @@ fn from_parry(v: Vector) -> Vec3 {
 
 /// A face of the body: its outward unit normal, its plane's offset
 /// (n.x = offset on the plane) and its triangles (a fan).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct Face {
     normal: Vec3,
     offset: f64,
@@ -41,7 +41,7 @@ struct Face {
 }
 
 /// A convex body fixed to the platform, in P's frame.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlatformBody {
     hull: ConvexPolyhedron,
     faces: Vec<Face>,
@@ -91,9 +91,11 @@ impl PlatformBody {
             });
         }
         // a flat hull has no inside: every vertex on one face's plane
-        let volume = faces
-            .iter()
-            .any(|f| vertices.iter().any(|v| f.normal.dot(v) - f.offset < -1e-9 * size.max(1e-300)));
+        let volume = faces.iter().any(|f| {
+            vertices
+                .iter()
+                .any(|v| f.normal.dot(v) - f.offset < -1e-9 * size.max(1e-300))
+        });
         if faces.len() < 4 || !volume {
             return Err(BodyError::Flat);
         }

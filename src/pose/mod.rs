@@ -6,11 +6,11 @@
 //! batch kernels in [`crate::kernel`] compute sigma_p and sigma_r for many
 //! poses at once and are tested against it.
 
+pub mod body;
 pub mod cables;
 pub mod coupled;
 pub mod direct;
 pub mod errors;
-pub mod body;
 pub mod indices;
 pub mod interference;
 pub mod jacobian;

@@ -499,6 +499,10 @@ pub struct OptimiseSpec {
     /// `constraints.min_cable_distance`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cable_diameter: Option<f64>,
+    /// A convex body fixed to the platform (optional): no cable may enter it
+    /// except at its own attachment point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_body: Option<crate::spec::PlatformBodySpec>,
     /// What is minimised (optional).
     #[serde(default)]
     pub objective: ObjectiveSpec,
@@ -607,6 +611,7 @@ impl OptimiseSpec {
             tension_limits: self.tension_limits.clone(),
             wrench_set: self.wrench_set.clone(),
             cable_diameter: self.cable_diameter,
+            platform_body: self.platform_body.clone(),
         }
     }
 
