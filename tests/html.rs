@@ -358,14 +358,7 @@ fn every_table_cell_is_its_report_field(dom: &str, r: &Value) {
     same_rows(dom, "constraints", &want);
     // starts
     let best = r["best_start"].as_u64().unwrap();
-    let list = |v: &Value| {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(shown)
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let list = |v: &Value| v.as_array().unwrap().iter().map(shown).collect::<Vec<_>>().join(", ");
     let mut want = Rows::new();
     for s in r["trace"].as_array().unwrap() {
         let k = s["start"].as_u64().unwrap();
