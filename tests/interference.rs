@@ -543,9 +543,9 @@ fn a_cable_leaning_over_a_tall_body_is_caught() {
     // from the faces not through B_i: the far side's top edges), the one on
     // the far side crosses over the platform and, rising 0.75 per unit on
     // its way, passes through the 80 mm prism
-    for i in 0..6 {
+    for (i, bi) in b.iter().enumerate() {
         let towards = (d.a_star()[i / 2] - centre).xy();
-        let near = b[i].xy().dot(&towards) > 0.0;
+        let near = bi.xy().dot(&towards) > 0.0;
         let c = cable_body_clearance(&d, &body, &centre, i);
         assert_eq!(c > 0.0, near, "cable {} at the centre: {c}", i + 1);
         if near {
