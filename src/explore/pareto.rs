@@ -176,33 +176,28 @@ impl Searches<'_> {
     /// when an end has no feasible design (`which` names it).
     fn level(&mut self, count: usize, floor: Option<f64>) -> Result<Result<Vec<FrontPoint>, &'static str>, FrontError> {
         // the ends: one index alone, then the other under the first's optimum
-        let p_first = self.run(Goal::PositionWithRotationBound(f64::INFINITY), None, floor)?;
-        let skip = |s: &mut Self, searches: usize| {
-            s.done += searches;
+        let start = self.done;
+        // an end without a feasible design ends the level: its remaining
+        // searches count as done
+        let skip_rest = |s: &mut Self| {
+            s.done = start + searches_per_level(count);
             (s.progress)(s.done, s.total);
         };
+        let p_first = self.run(Goal::PositionWithRotationBound(f64::INFINITY), None, floor)?;
         if !p_first.evaluation.feasible {
-            skip(self, 2 + count);
+            skip_rest(self);
             return Ok(Err("sigma_p"));
         }
-        let p_end_bound = p_first.evaluation.sigma_p_ratio * (1.0 + END_TOLERANCE);
+        let p_end_bound = end_bound(p_first.evaluation.sigma_p_ratio);
         let p_end = self.run(Goal::RotationWithPositionBound(p_end_bound), None, floor)?;
         let r_first = self.run(Goal::RotationWithPositionBound(f64::INFINITY), None, floor)?;
         if !r_first.evaluation.feasible {
-            skip(self, count);
+            skip_rest(self);
             return Ok(Err("sigma_r"));
         }
-        let r_bound = r_first.evaluation.sigma_r_ratio * (1.0 + END_TOLERANCE);
+        let r_bound = end_bound(r_first.evaluation.sigma_r_ratio);
         let r_end = self.run(Goal::PositionWithRotationBound(r_bound), None, floor)?;
-        // keep the better of each stage pair (the refinement may not improve)
-        let better = |a: FrontPoint, b: FrontPoint| {
-            if b.evaluation.feasible && (!a.evaluation.feasible || !dominates(&a.evaluation, &b.evaluation, 0.0)) {
-                b
-            } else {
-                a
-            }
-        };
-        let (lo_end, hi_end) = (better(p_first, p_end), better(r_first, r_end));
+        let (lo_end, hi_end) = (refined_end(p_first, p_end), refined_end(r_first, r_end));
         let (p_lo, p_hi) = (lo_end.evaluation.sigma_p_ratio, hi_end.evaluation.sigma_p_ratio);
         let mut all = vec![lo_end];
         for k in 1..count - 1 {
@@ -211,6 +206,31 @@ impl Searches<'_> {
         }
         all.push(hi_end);
         Ok(Ok(all))
+    }
+}
+
+/// The bound of an end's refinement: the first stage's optimum of its own
+/// index, relaxed by END_TOLERANCE (relative).
+fn end_bound(optimum: f64) -> f64 {
+    optimum * (1.0 + END_TOLERANCE)
+}
+
+/// The searches of one level: two per end (alone, then refined), and the
+/// `count - 2` interior points.
+fn searches_per_level(count: usize) -> usize {
+    2 * 2 + (count - 2)
+}
+
+/// The end of a front from its two stages: the refined search's design
+/// unless it is infeasible, or the first stage's feasible design dominates
+/// it (the refinement may not improve).
+fn refined_end(first: FrontPoint, refined: FrontPoint) -> FrontPoint {
+    let keep_first = !refined.evaluation.feasible
+        || (first.evaluation.feasible && dominates(&first.evaluation, &refined.evaluation, 0.0));
+    if keep_first {
+        first
+    } else {
+        refined
     }
 }
 
@@ -243,7 +263,7 @@ pub fn front(
 ) -> Result<Front, FrontError> {
     assert!(count >= 2, "a front has at least its two ends");
     let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
-    let per_level = 2 * 2 + (count - 2);
+    let per_level = searches_per_level(count);
     let mut s = Searches {
         spec,
         origin,
@@ -421,6 +441,81 @@ mod tests {
         e.sigma_p_ratio = p;
         e.sigma_r_ratio = r;
         e
+    }
+
+    fn point(p: f64, r: f64, feasible: bool) -> FrontPoint {
+        let mut evaluation = eval(p, r);
+        evaluation.feasible = feasible;
+        FrontPoint {
+            parameters: vec![p, r],
+            evaluation,
+            bound: None,
+            margin_floor: None,
+            largest_margin: false,
+            level: f64::NEG_INFINITY,
+            evaluations: 0,
+        }
+    }
+
+    /// The refined stage wins unless it is infeasible or dominated by the
+    /// first stage's feasible design; a tie (neither dominates) keeps the
+    /// refined one, an infeasible first stage never wins.
+    #[test]
+    fn an_end_keeps_the_refined_design_unless_it_is_worse() {
+        // 1: the first stage, 2: the refined one
+        let pick = |a: (f64, f64, bool), b: (f64, f64, bool)| {
+            let mut first = point(a.0, a.1, a.2);
+            first.evaluations = 1;
+            let mut refined = point(b.0, b.1, b.2);
+            refined.evaluations = 2;
+            refined_end(first, refined).evaluations
+        };
+        assert_eq!(pick((1.0, 3.0, true), (1.0, 2.0, true)), 2);
+        assert_eq!(pick((1.0, 2.0, true), (1.0, 3.0, true)), 1);
+        assert_eq!(pick((1.0, 2.0, true), (1.0, 2.0, true)), 2);
+        assert_eq!(pick((2.0, 1.0, true), (1.0, 2.0, true)), 2);
+        assert_eq!(pick((1.0, 3.0, true), (0.5, 2.0, false)), 1);
+        assert_eq!(pick((0.5, 2.0, false), (1.0, 3.0, true)), 2);
+        // an infeasible first stage that would dominate still loses
+        assert_eq!(pick((0.5, 0.5, false), (1.0, 2.0, true)), 2);
+        // both infeasible: the first stage's
+        assert_eq!(pick((1.0, 2.0, false), (0.5, 0.5, false)), 1);
+    }
+
+    #[test]
+    fn an_end_bound_relaxes_the_optimum_by_its_tolerance() {
+        assert_eq!(end_bound(2.0), 2.0 + 2.0 * END_TOLERANCE);
+        assert!(end_bound(0.5) > 0.5 && end_bound(0.5) < 0.5 * (1.0 + 2.0 * END_TOLERANCE));
+    }
+
+    /// A front with no feasible design: every search of the level counts,
+    /// the progress ends at its total and never passes it.
+    #[test]
+    fn progress_reaches_its_total_when_an_end_is_infeasible() {
+        let mut spec: OptimiseSpec =
+            serde_json::from_str(include_str!("../../designs/prototype-mm-opt.json")).expect("the shipped spec");
+        let mut v = serde_json::to_value(&spec).unwrap();
+        v["constraints"]["min_tension_margin"] = serde_json::json!(1e9);
+        v["workspace"]["points_per_axis"] = serde_json::json!([3, 3, 3]);
+        v["optimiser"]["starts"] = serde_json::json!(1);
+        v["optimiser"]["max_iterations"] = serde_json::json!(30);
+        spec = serde_json::from_value(v).unwrap();
+        for count in [2, 5] {
+            let calls = std::sync::Mutex::new(Vec::new());
+            let record = |done: usize, total: usize| calls.lock().unwrap().push((done, total));
+            let r = front(&spec, "t.json", count, &AtomicBool::new(false), &record);
+            assert!(
+                matches!(r, Err(FrontError::Infeasible("sigma_p"))),
+                "{:?}",
+                r.map(|f| f.points.len())
+            );
+            let calls = calls.into_inner().unwrap();
+            let total = 1 + searches_per_level(count);
+            assert_eq!(total, count + 3);
+            assert!(calls.iter().all(|&(d, t)| t == total && d <= t), "{calls:?}");
+            assert_eq!(calls.last(), Some(&(total, total)), "{calls:?}");
+            assert!(calls.windows(2).all(|w| w[0].0 < w[1].0), "{calls:?}");
+        }
     }
 
     #[test]
