@@ -388,6 +388,18 @@ fn expected_pose(spec: &Value, p: V3, worst_fd: &mut f64) -> Expected {
         (wp, wr)
     };
     let ((p_common, r_common), (p_mismatch, r_mismatch)) = (coupled(false), coupled(true));
+    // the closest two cables (segments p + b_i to a_i), by nested golden
+    // sections on the convex squared distance
+    let (mut closest, mut pair) = (f64::INFINITY, [0, 0]);
+    for i in 0..6 {
+        for j in i + 1..6 {
+            let at = |k: usize, t: f64| add(add(p, b[k]), scale(l[k], t));
+            let d = golden(&|s| golden(&|t| norm(sub(at(i, s), at(j, t)))));
+            if d < closest {
+                (closest, pair) = (d, [i + 1, j + 1]);
+            }
+        }
+    }
     let pose = json!({
         "coupled": {
             "sigma_p_common": p_common, "sigma_p_mismatch": p_mismatch,
@@ -406,10 +418,28 @@ fn expected_pose(spec: &Value, p: V3, worst_fd: &mut f64) -> Expected {
         "tension_margin": margin,
         "wrench_feasible": margin >= 0.0,
         "singularity": null,
+        "min_cable_distance": closest,
+        "closest_cables": pair,
         // checked separately (a maximiser need not be unique)
         "worst_errors": {"position": null, "rotation": null},
     });
     Expected { pose, j }
+}
+
+/// The minimum over [0, 1] of a convex function, by golden sections to
+/// 1e-13 of the interval.
+fn golden(f: &dyn Fn(f64) -> f64) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while hi - lo > 1e-13 {
+        let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if f(x1) < f(x2) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    f(0.5 * (lo + hi)).min(f(0.0)).min(f(1.0))
 }
 
 /// Numbers to REL relative to their innermost array's magnitude (or their

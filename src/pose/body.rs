@@ -129,17 +129,16 @@ pub fn cable_body_clearance(design: &Design, body: &PlatformBody, p: &Vec3, i: u
     if at_b > tol {
         return distance(&id, &cable, &id, &body.hull).map_or(0.0, |d| d.distance);
     }
-    // B_i on the surface (or inside): the faces through it
-    let through: Vec<&Face> = body
+    // B_i on the surface (or inside): it leaves through a face through B_i
+    // when it points in front of that face's plane (by more than an angle
+    // of 1e-9 rad)
+    let direction = (a - b).normalize();
+    let leaves = body
         .faces
         .iter()
         .filter(|f| (f.normal.dot(&b) - f.offset).abs() <= tol)
-        .collect();
-    // leaving through a face: pointing in front of its plane (by more than
-    // an angle of 1e-9 rad)
-    let direction = (a - b).normalize();
-    let leaves = through.iter().any(|f| f.normal.dot(&direction) > 1e-9);
-    if through.is_empty() || !leaves {
+        .any(|f| f.normal.dot(&direction) > 1e-9);
+    if !leaves {
         return 0.0;
     }
     body.faces

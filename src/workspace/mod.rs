@@ -1,6 +1,7 @@
 //! The workspace layer: grids of poses, tension feasibility, statistics
 //! (the kernel that evaluates grid rows is [`crate::kernel::WorkspaceKernel`]).
 
+pub mod body;
 pub mod coupled;
 pub mod evaluator;
 pub mod feasibility;
