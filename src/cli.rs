@@ -543,6 +543,34 @@ fn warn_touching(path: &Path, design: &Design, diameter: f64, closest: Option<(f
     }
 }
 
+/// A warning on stderr when a cable enters the platform body, or its axis
+/// comes within half the cable diameter of it, somewhere on the points
+/// analysed: ((clearance, cable 1-based), where).
+fn warn_body(path: &Path, design: &Design, diameter: f64, closest: Option<((f64, usize), Vec3)>) {
+    let Some(((d, cable), at)) = closest else { return };
+    let at = at
+        .iter()
+        .map(|&x| crate::plot::fmt_sig(x, 6))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let u = design.unit();
+    if d <= 0.0 {
+        eprintln!(
+            "warning: {}: cable {cable} passes through the platform body at ({at}) {u} (see README, \"Cable \
+             interference\")",
+            path.display()
+        );
+    } else if d < 0.5 * diameter {
+        eprintln!(
+            "warning: {}: cable {cable} comes within {} {u} of the platform body at ({at}) {u}, below half the \
+             cable_diameter = {} {u}: it touches",
+            path.display(),
+            crate::plot::fmt_sig(d, 4),
+            crate::spec::fmt_num(diameter)
+        );
+    }
+}
+
 fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
     let inputs: Vec<&Path> = std::iter::once(args.design.as_path())
         .chain(args.points.as_deref())
@@ -605,7 +633,17 @@ fn analyse(args: AnalyseArgs) -> Result<(), CliError> {
             warn_touching(&args.design, &design, spec.cable_diameter, closest);
         }
     }
+    if let Some(body) = &spec.platform_body {
+        use rayon::prelude::*;
+        let closest = points
+            .par_iter()
+            .map(|p| (crate::pose::body::body_clearance(&design, body, p), *p))
+            .min_by(|a, b| a.0.distance.total_cmp(&b.0.distance))
+            .map(|(c, p)| ((c.distance, c.cable + 1), p));
+        warn_body(&args.design, &design, spec.cable_diameter, closest);
+    }
     let job = crate::report::analyse::AnalyseJob {
+        body: spec.platform_body.as_ref(),
         design: &design,
         req: &req,
         points: &points,
@@ -778,6 +816,17 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let given = (spec.tension_limits.is_some(), spec.wrench_set.is_some());
     let mut report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
     report.coupled = coupled.flatten();
+    if let Some(body) = &checked.platform_body {
+        report.metrics.measure_body(&design, body, &grid);
+        let m = &report.metrics;
+        let at = m.min_body_clearance_at.map(Vec3::from);
+        warn_body(
+            &args.design,
+            &design,
+            checked.cable_diameter,
+            m.min_body_clearance.zip(m.min_body_clearance_cable).zip(at),
+        );
+    }
     let m = &report.metrics;
     let crossing: Vec<(usize, usize)> = m.crossing_cables.iter().map(|&[i, j]| (i - 1, j - 1)).collect();
     warn_crossings(

@@ -59,6 +59,10 @@ pub struct ConstraintsReport {
     /// pairs of cables that cross somewhere in the task box, by the exact
     /// whole-box check (always on)
     pub cable_crossings: ConstraintRow,
+    /// smallest clearance of a cable from the platform body over the grid
+    /// (null without a `platform_body`)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_clearance: Option<ConstraintRow>,
 }
 
 impl ConstraintsReport {
@@ -74,6 +78,7 @@ impl ConstraintsReport {
             ("robustness", self.robustness.as_ref()),
             ("cable_distance", Some(&self.cable_distance)),
             ("cable_crossings", Some(&self.cable_crossings)),
+            ("body_clearance", self.body_clearance.as_ref()),
         ]
         .into_iter()
         .filter(|(_, r)| r.is_some_and(|r| !r.holds))
@@ -118,6 +123,9 @@ pub struct Holds {
     pub cable_distance: bool,
     /// no two cables cross anywhere in the task box
     pub cable_crossings: bool,
+    /// no cable enters the platform body, and every one clears it by
+    /// min_body_clearance everywhere (true without a body)
+    pub body_clearance: bool,
 }
 
 impl Holds {
@@ -143,6 +151,7 @@ impl Holds {
             },
             cable_distance: c.min_cable_distance <= 0.0 || t.min_cable_distance >= c.min_cable_distance,
             cable_crossings: t.crossings == 0,
+            body_clearance: crate::workspace::body::body_holds(t.min_body_clearance, c.min_body_clearance),
         }
     }
 
@@ -156,6 +165,7 @@ impl Holds {
             && self.robustness
             && self.cable_distance
             && self.cable_crossings
+            && self.body_clearance
     }
 }
 
@@ -299,5 +309,18 @@ pub fn report(
             "pairs".into(),
             holds.cable_crossings,
         ),
+        // a body is measured at every point, so its clearance is finite
+        body_clearance: t.min_body_clearance.is_finite().then(|| {
+            row(
+                "every cable's axis clear of the platform body at every grid point (none enters it): at least half \
+                 the cable diameter, or constraints.min_body_clearance"
+                    .into(),
+                Some(t.min_body_clearance),
+                c.min_body_clearance,
+                ">=",
+                unit.symbol().into(),
+                holds.body_clearance,
+            )
+        }),
     }
 }

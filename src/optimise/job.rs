@@ -137,11 +137,21 @@ pub fn design_spec(spec: &OptimiseSpec, d: &Design) -> DesignSpec {
     spec.design_spec(&d.a().map(|v| v.into()), &d.b().map(|v| v.into()))
 }
 
-/// The `cspr workspace` summary of a design over the task grid.
-pub fn metrics(design: &Design, req: &Requirement, grid: &Grid) -> WorkspaceMetrics {
+/// The `cspr workspace` summary of a design over the task grid (with the
+/// clearance from the platform body, when there is one).
+pub fn metrics(
+    design: &Design,
+    req: &Requirement,
+    grid: &Grid,
+    body: Option<&crate::pose::body::PlatformBody>,
+) -> WorkspaceMetrics {
     let kernel = WorkspaceKernel::new(design, req).with_interference();
     let s = summarise(&kernel, grid, detected_level(), None, &|_| {});
-    WorkspaceMetrics::new(design, grid, &s, req.explicit)
+    let mut m = WorkspaceMetrics::new(design, grid, &s, req.explicit);
+    if let Some(b) = body {
+        m.measure_body(design, b, grid);
+    }
+    m
 }
 
 /// The design's margins by the Clarabel LP at every non-singular grid
@@ -344,8 +354,8 @@ fn assemble(
             initial: ObjectiveTerms::new(&outcome.initial_evaluation),
             optimum: ObjectiveTerms::new(&outcome.best_evaluation),
         },
-        metrics: metrics(design, req, grid),
-        initial_metrics: metrics(initial, req, grid),
+        metrics: metrics(design, req, grid, objective.body()),
+        initial_metrics: metrics(initial, req, grid, objective.body()),
         constraints,
         initial_constraints: constraints_of(objective, &outcome.initial_evaluation, 0.0),
         clarabel_check: clarabel,

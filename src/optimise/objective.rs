@@ -25,8 +25,10 @@ use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT, SIGMA_CAP};
 use crate::design::family::{Family, MAX_PARAMETERS};
 use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
+use crate::pose::body::PlatformBody;
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
+use crate::workspace::body::{body_metrics, body_penalty_metrics};
 use crate::workspace::evaluator::{
     FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch, ToleranceCriterion,
 };
@@ -82,6 +84,10 @@ pub struct Violation {
     pub cable_distance: f64,
     /// 1 per pair of cables that cross somewhere in the task box
     pub cable_crossings: f64,
+    /// the mean over points of max(0, 1 - clearance / bound) for the
+    /// cable-body clearance, or (bound 0) the fraction of points where a
+    /// cable enters the body (0 without a body)
+    pub body_clearance: f64,
 }
 
 impl Violation {
@@ -95,6 +101,7 @@ impl Violation {
             + self.robustness
             + self.cable_distance
             + self.cable_crossings
+            + self.body_clearance
     }
 }
 
@@ -194,6 +201,8 @@ pub struct Objective {
     goal: Goal,
     scales: Scales,
     installation: Option<(Vec3, Vec3)>,
+    /// the platform body the cables must clear (from the spec)
+    body: Option<PlatformBody>,
     tension_solver: TensionSolverSpec,
     /// the task box, for the exact crossing check of every design
     task_box: Region,
@@ -272,11 +281,13 @@ impl Objective {
             margin_scale: initial.weight(),
             tolerance,
             min_cable_distance: checked.min_cable_distance,
+            min_body_clearance: checked.min_body_clearance,
         };
         let aim = TaskCriteria {
             min_det_m_sup: criteria.min_det_m_sup * (1.0 + CONSTRAINT_BACKOFF),
             min_pi_a_ratio: criteria.min_pi_a_ratio * (1.0 + CONSTRAINT_BACKOFF),
             min_cable_distance: criteria.min_cable_distance * (1.0 + CONSTRAINT_BACKOFF),
+            min_body_clearance: criteria.min_body_clearance * (1.0 + CONSTRAINT_BACKOFF),
             min_margin: criteria.min_margin + CONSTRAINT_BACKOFF * criteria.margin_scale,
             ..criteria
         };
@@ -298,6 +309,7 @@ impl Objective {
             goal: Goal::Weighted,
             scales,
             installation,
+            body: checked.platform_body.clone(),
             tension_solver: c.tension_solver,
             task_box: Region::cuboid(grid.min.into(), grid.max.into()),
             distances: false,
@@ -370,6 +382,11 @@ impl Objective {
         self.scales
     }
 
+    /// The platform body the cables must clear, if the spec has one.
+    pub fn body(&self) -> Option<&PlatformBody> {
+        self.body.as_ref()
+    }
+
     /// The installation space (min, max corners), if the spec has one.
     pub fn installation(&self) -> Option<(Vec3, Vec3)> {
         self.installation
@@ -434,8 +451,19 @@ impl Objective {
                 self.task.evaluate(&kernel, &self.aim, &mut scratch, Some(&mut margin))
             }
         };
+        let body = self.body.as_ref().map(|b| {
+            let (grid, bound) = (self.task.grid(), self.aim.min_body_clearance);
+            // a report needs the exact minimum, the penalty only below the bound
+            if distances {
+                body_metrics(&design, b, grid, bound)
+            } else {
+                body_penalty_metrics(&design, b, grid, bound)
+            }
+        });
         let task = TaskMetrics {
             crossings: crossing_mask(&design, &self.task_box),
+            min_body_clearance: body.map_or(f64::INFINITY, |b| b.min),
+            body_shortfall: body.map_or(0.0, |b| b.shortfall),
             ..task
         };
         let excess = self.installation_excess(&design);
@@ -515,6 +543,12 @@ impl Objective {
             robustness,
             cable_distance: shortfall(task.min_cable_distance, c.min_cable_distance, task.cable_shortfall),
             cable_crossings: task.crossings.count_ones() as f64,
+            // bound 0: the fraction of points where a cable enters the body
+            body_clearance: if c.min_body_clearance > 0.0 {
+                shortfall(task.min_body_clearance, c.min_body_clearance, task.body_shortfall)
+            } else {
+                task.body_shortfall / n
+            },
         };
         let feasible = within_bound
             && crate::optimise::constraints::Holds::of(&task, &self.criteria, self.requirement.explicit, excess).all();
@@ -551,6 +585,12 @@ impl Objective {
             min_cable_distance: 0.0,
             cable_shortfall: self.task.len() as f64,
             crossings: 0,
+            min_body_clearance: if self.body.is_some() { 0.0 } else { f64::INFINITY },
+            body_shortfall: if self.body.is_some() {
+                self.task.len() as f64
+            } else {
+                0.0
+            },
         };
         self.assemble(task, None, 1.0)
     }

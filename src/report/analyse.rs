@@ -62,6 +62,8 @@ pub struct AnalyseJob<'a> {
     pub req: &'a Requirement,
     /// the positions, in the design's unit
     pub points: &'a [Vec3],
+    /// the platform body, whose clearance each pose then reports
+    pub body: Option<&'a crate::pose::body::PlatformBody>,
 }
 
 impl AnalyseJob<'_> {
@@ -75,11 +77,17 @@ impl AnalyseJob<'_> {
         for (c, pts) in self.points.chunks(CHUNK).enumerate() {
             buf.clear();
             buf.par_extend(pts.par_iter().map(|p| {
-                PoseReport::from_result(
+                let mut r = PoseReport::from_result(
                     &crate::pose::evaluate(self.design, p),
                     self.req,
                     self.design.d_norm_product(),
-                )
+                );
+                if let Some(b) = self.body {
+                    let c = crate::pose::body::body_clearance(self.design, b, p);
+                    r.body_clearance = Some(c.distance);
+                    r.body_clearance_cable = Some(c.cable + 1);
+                }
+                r
             }));
             if let Some(i) = buf.iter().position(|p| !p.is_finite()) {
                 return Err(StreamError::NonFinite {
@@ -145,7 +153,7 @@ impl AnalyseJob<'_> {
     }
 
     fn write_csv(&self, w: &mut dyn Write) -> Result<(), StreamError> {
-        w.write_all(csv_header(self.design.unit()).as_bytes())?;
+        w.write_all(csv_header(self.design.unit(), self.body.is_some()).as_bytes())?;
         let mut line = String::with_capacity(512);
         self.for_each_chunk(|_, poses| -> Result<(), StreamError> {
             for p in poses {
@@ -216,7 +224,7 @@ impl Serialize for Poses<'_> {
 }
 
 /// The CSV column names, units in the names (`_mm`, `_rad_per_mm`, `_N`).
-pub fn csv_header(unit: Unit) -> String {
+pub fn csv_header(unit: Unit, body: bool) -> String {
     let u = unit.symbol();
     let mut cols: Vec<String> = ["x", "y", "z"].iter().map(|c| format!("{c}_{u}")).collect();
     cols.extend((1..=6).map(|i| format!("rho_{i}_{u}")));
@@ -236,6 +244,10 @@ pub fn csv_header(unit: Unit) -> String {
     cols.extend(["in_sew", "tension_margin_N", "wrench_feasible", "singularity"].map(String::from));
     cols.push(format!("min_cable_distance_{u}"));
     cols.push("closest_cables".into());
+    if body {
+        cols.push(format!("body_clearance_{u}"));
+        cols.push("body_clearance_cable".into());
+    }
     let mut s = cols.join(",");
     s.push('\n');
     s
@@ -299,6 +311,11 @@ fn csv_row(s: &mut String, p: &PoseReport) {
     s.push(',');
     num(s, Some(p.min_cable_distance));
     let _ = write!(s, "{}-{}", p.closest_cables[0], p.closest_cables[1]);
+    if let (Some(d), Some(c)) = (p.body_clearance, p.body_clearance_cable) {
+        s.push(',');
+        num(s, Some(d));
+        let _ = write!(s, "{c}");
+    }
     s.push('\n');
 }
 
@@ -333,6 +350,7 @@ mod tests {
     fn streamed_formats_match_the_report_in_memory() {
         let (design, req, points) = job_parts();
         let job = AnalyseJob {
+            body: None,
             design: &design,
             req: &req,
             points: &points,

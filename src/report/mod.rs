@@ -177,6 +177,13 @@ pub struct PoseReport {
     pub min_cable_distance: f64,
     /// the two cables at that distance, 1-based
     pub closest_cables: [usize; 2],
+    /// the smallest clearance of a cable's axis from the platform body,
+    /// design unit (0: a cable enters it; absent without a `platform_body`)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_clearance: Option<f64>,
+    /// that cable, 1-based
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_clearance_cable: Option<usize>,
 }
 
 fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
@@ -229,6 +236,8 @@ impl PoseReport {
             coupled: crate::pose::coupled_indices(&r.jacobian),
             min_cable_distance: r.cables.distance,
             closest_cables: [r.cables.cables.0 + 1, r.cables.cables.1 + 1],
+            body_clearance: None,
+            body_clearance_cable: None,
         }
     }
 }
@@ -285,6 +294,7 @@ impl PoseReport {
             .chain(self.pair_tensions.into_iter().flatten())
             .chain(self.tensions.into_iter().flatten())
             .chain(self.tension_margin)
+            .chain(self.body_clearance)
             .chain(self.coupled.iter().flat_map(|c| {
                 [
                     c.sigma_p_common,
@@ -411,6 +421,17 @@ pub struct WorkspaceMetrics {
     pub interference_free: bool,
     /// The pairs of cables (1-based) that cross somewhere in the box.
     pub crossing_cables: Vec<[usize; 2]>,
+    /// Smallest clearance of a cable's axis from the platform body over all
+    /// points, design unit (0: a cable enters it; absent without a
+    /// `platform_body`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_body_clearance: Option<f64>,
+    /// Where that clearance occurs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_body_clearance_at: Option<[f64; 3]>,
+    /// The cable there, 1-based.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_body_clearance_cable: Option<usize>,
 }
 
 impl WorkspaceMetrics {
@@ -458,7 +479,23 @@ impl WorkspaceMetrics {
             min_cable_distance_cables: closest,
             interference_free: crossing.is_empty(),
             crossing_cables: crossing,
+            min_body_clearance: None,
+            min_body_clearance_at: None,
+            min_body_clearance_cable: None,
         }
+    }
+
+    /// Fill the platform body's clearance over the grid's points.
+    pub fn measure_body(
+        &mut self,
+        design: &Design,
+        body: &crate::pose::body::PlatformBody,
+        grid: &crate::workspace::grid::Grid,
+    ) {
+        let b = crate::workspace::body::body_metrics(design, body, grid, 0.0);
+        self.min_body_clearance = Some(b.min);
+        self.min_body_clearance_at = Some(b.at.into());
+        self.min_body_clearance_cable = Some(b.cable + 1);
     }
 }
 

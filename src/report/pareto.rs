@@ -157,7 +157,7 @@ impl ParetoReport {
                 margin_floor: floor,
                 largest_margin,
                 feasible: e.feasible,
-                metrics: metrics(&d, objective.requirement(), objective.grid()),
+                metrics: metrics(&d, objective.requirement(), objective.grid(), objective.body()),
                 design: design_spec(spec, &d),
             })
         };

@@ -382,6 +382,11 @@ pub struct ConstraintsSpec {
     /// grid point, design unit (>= 0; default `cable_diameter`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_cable_distance: Option<f64>,
+    /// smallest clearance of every cable's axis from the `platform_body`
+    /// at every task grid point, design unit (>= 0; default half the cable
+    /// diameter; no cable may enter the body whatever the bound)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_body_clearance: Option<f64>,
 }
 
 impl Default for ConstraintsSpec {
@@ -392,6 +397,7 @@ impl Default for ConstraintsSpec {
             min_pi_a_ratio: default_clearance(),
             tension_solver: default_tension_solver(),
             min_cable_distance: None,
+            min_body_clearance: None,
         }
     }
 }
@@ -537,6 +543,11 @@ pub struct CheckedOptimiseSpec {
     /// the smallest cable-cable distance at every task grid point, design
     /// unit (`constraints.min_cable_distance`, else the cable diameter)
     pub min_cable_distance: f64,
+    /// the platform's body, if the spec has one
+    pub platform_body: Option<crate::pose::body::PlatformBody>,
+    /// the smallest cable-body clearance at every task grid point, design
+    /// unit (`constraints.min_body_clearance`, else half the cable diameter)
+    pub min_body_clearance: f64,
 }
 
 /// The sections that must be JSON objects (serde's derived readers would
@@ -713,6 +724,17 @@ impl OptimiseSpec {
             Some(d) => crate::spec::check_length(d, "constraints.min_cable_distance", origin)?,
             None => shared.cable_diameter,
         };
+        let min_body_clearance = match c.min_body_clearance {
+            Some(_) if shared.platform_body.is_none() => {
+                return Err(SpecError::invalid(
+                    origin,
+                    "constraints.min_body_clearance",
+                    "needs a \"platform_body\" to measure from",
+                ))
+            }
+            Some(d) => crate::spec::check_length(d, "constraints.min_body_clearance", origin)?,
+            None => 0.5 * shared.cable_diameter,
+        };
         let o = &self.optimiser;
         let count = |v: usize, field: &str, max: usize| {
             if (1..=max).contains(&v) {
@@ -756,6 +778,8 @@ impl OptimiseSpec {
             installation_space,
             cable_diameter: shared.cable_diameter,
             min_cable_distance,
+            platform_body: shared.platform_body,
+            min_body_clearance,
         })
     }
 

@@ -115,6 +115,10 @@ pub struct TaskCriteria {
     /// design unit (0: no bound; above 0 the kernel must be built
     /// [`WorkspaceKernel::with_interference`])
     pub min_cable_distance: f64,
+    /// every point needs each cable at least this far from the platform
+    /// body, design unit (used only with a body, which the caller
+    /// measures: [`crate::workspace::body`])
+    pub min_body_clearance: f64,
 }
 
 /// One design over the task grid. Counts are exact; `sigma_*` use capped
@@ -160,6 +164,12 @@ pub struct TaskMetrics {
     /// the exact whole-box check of [`crate::workspace::interference`], which
     /// [`TaskGrid::evaluate`] leaves 0 for its caller to fill
     pub crossings: u16,
+    /// smallest clearance of a cable from the platform body over all
+    /// points, design unit (+inf without a body: [`TaskGrid::evaluate`]
+    /// leaves it so for its caller to fill)
+    pub min_body_clearance: f64,
+    /// [`crate::workspace::body::BodyMetrics::shortfall`] (0 without a body)
+    pub body_shortfall: f64,
 }
 
 /// The grid of a task, laid out for repeated evaluation.
@@ -281,6 +291,8 @@ impl TaskGrid {
             min_cable_distance: f64::INFINITY,
             cable_shortfall: 0.0,
             crossings: 0,
+            min_body_clearance: f64::INFINITY,
+            body_shortfall: 0.0,
         };
         let (mut sum_p, mut sum_r, mut max_p, mut max_r) = (0.0, 0.0, 0.0f64, 0.0f64);
         let (mut sum_t, mut max_t) = (0.0, 0.0f64);
@@ -485,6 +497,7 @@ mod tests {
             margin_scale: 9.81,
             tolerance: None,
             min_cable_distance: 0.0,
+            min_body_clearance: 0.0,
         }
     }
 
