@@ -555,3 +555,171 @@ fn a_cable_leaning_over_a_tall_body_is_caught() {
         }
     }
 }
+
+/// The corners of an axis-aligned box, relative to P.
+fn box_corners(h: f64, lo_z: f64, hi_z: f64) -> Vec<[f64; 3]> {
+    (0..8)
+        .map(|k| {
+            [
+                if k & 1 == 0 { -h } else { h },
+                if k & 2 == 0 { -h } else { h },
+                if k & 4 == 0 { lo_z } else { hi_z },
+            ]
+        })
+        .collect()
+}
+
+/// `platform_body` through `cspr workspace` and `cspr analyse`: the grid's
+/// smallest clearance and its point and cable against the library's pose
+/// function at every grid point, the same at that pose through analyse
+/// (JSON and CSV), a warning when a cable enters a wider body, and specs
+/// that misuse the section rejected with the field named.
+#[test]
+fn the_platform_body_through_the_commands() {
+    use common::{manifest, parse_report, read_json, run, text, write_json};
+    use cspr::pose::body::{body_clearance, PlatformBody};
+    let dir = tempfile::TempDir::new().unwrap();
+    let proto = manifest("designs/prototype-mm.json");
+    let mut spec = read_json(&proto);
+    // a box on the platform, 60 x 60 x 30 mm, over the central part of the
+    // box (towards its edges the cables run flat enough to pass through it)
+    spec["workspace"] = serde_json::json!({
+        "box": {"min": [-250.0, -250.0, -1300.0], "max": [250.0, 250.0, -500.0]},
+        "points_per_axis": [6, 6, 6]
+    });
+    spec["platform_body"] = serde_json::json!({"vertices": box_corners(30.0, 0.0, 30.0)});
+    let file = write_json(dir.path(), "mast.json", &spec);
+    let o = run(&["workspace".as_ref(), file.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("warning"), "{}", text(&o.stderr));
+    let r = parse_report(&text(&o.stdout));
+    let d = cspr::cli::load_design(&proto).unwrap();
+    let corners: Vec<Vec3> = box_corners(30.0, 0.0, 30.0).iter().map(|c| Vec3::from(*c)).collect();
+    let body = PlatformBody::new(&corners).unwrap();
+    let g = &spec["workspace"];
+    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
+    let n = [0, 1, 2].map(|k| g["points_per_axis"][k].as_u64().unwrap() as usize);
+    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), n);
+    let (k, least) = points
+        .iter()
+        .map(|p| body_clearance(&d, &body, p))
+        .enumerate()
+        .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
+        .unwrap();
+    assert!(least.distance > 0.0);
+    assert_eq!(r["min_body_clearance"].as_f64().unwrap(), least.distance);
+    assert_eq!(r["min_body_clearance_at"], serde_json::json!(points[k].as_slice()));
+    assert_eq!(r["min_body_clearance_cable"], least.cable + 1);
+    // without a body the keys are absent
+    spec["platform_body"].take();
+    let plain = write_json(dir.path(), "plain.json", &spec);
+    let plain = parse_report(&text(&run(&["workspace".as_ref(), plain.as_os_str()]).stdout));
+    assert!(plain.get("min_body_clearance").is_none());
+    // analyse at that point
+    let at = format!("--point={},{},{}", points[k].x, points[k].y, points[k].z);
+    let a = parse_report(&text(&run(&["analyse".as_ref(), file.as_os_str(), at.as_ref()]).stdout));
+    assert_eq!(a["poses"][0]["body_clearance"].as_f64().unwrap(), least.distance);
+    assert_eq!(a["poses"][0]["body_clearance_cable"], least.cable + 1);
+    let csv = text(
+        &run(&[
+            "analyse".as_ref(),
+            file.as_os_str(),
+            at.as_ref(),
+            "--format=csv".as_ref(),
+        ])
+        .stdout,
+    );
+    let (head, row) = (csv.lines().next().unwrap(), csv.lines().nth(1).unwrap());
+    assert!(
+        head.ends_with(",closest_cables,body_clearance_mm,body_clearance_cable"),
+        "{head}"
+    );
+    assert!(row.ends_with(&format!(",{}", least.cable + 1)), "{row}");
+    // a body wider than the platform's attachment circle: the cables start
+    // inside it and leave through its top, at every pose
+    spec["platform_body"] = serde_json::json!({"vertices": box_corners(95.0, -10.0, 300.0)});
+    let wide = write_json(dir.path(), "wide.json", &spec);
+    let o = run(&["workspace".as_ref(), wide.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let r = parse_report(&text(&o.stdout));
+    assert_eq!(r["min_body_clearance"].as_f64().unwrap(), 0.0);
+    assert!(
+        text(&o.stderr).contains("passes through the platform body at"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(&["analyse".as_ref(), wide.as_os_str(), "--point=0,0,-900".as_ref()]);
+    assert!(
+        text(&o.stderr).contains("passes through the platform body"),
+        "{}",
+        text(&o.stderr)
+    );
+    // misuse: a flat body, too few corners, a bad coordinate
+    for (vertices, needle) in [
+        (serde_json::json!(box_corners(30.0, 0.0, 0.0)), "platform_body.vertices"),
+        (serde_json::json!([[0, 0, 0], [1, 0, 0], [0, 1, 0]]), "3 vertices"),
+        (
+            serde_json::json!([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, "x"]]),
+            "platform_body",
+        ),
+    ] {
+        spec["platform_body"] = serde_json::json!({ "vertices": vertices });
+        let bad = write_json(dir.path(), "bad.json", &spec);
+        let o = run(&["workspace".as_ref(), bad.as_os_str()]);
+        assert_eq!(o.status.code(), Some(1), "{needle}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).contains(needle), "{needle}: {}", text(&o.stderr));
+    }
+}
+
+/// The optimiser keeps the cables out of the body: the shipped default
+/// spec with a 120 x 120 x 60 mm box on the platform, which its initial
+/// design's cables enter. The optimum's `body_clearance` row holds, and its
+/// value is the smallest clearance over the task grid by the library's
+/// pose function; the initial design's row fails. A bound without a body is
+/// refused.
+#[test]
+fn the_optimiser_keeps_the_cables_out_of_the_body() {
+    use common::{manifest, parse_report, read_json, run, text, write_json};
+    use cspr::pose::body::{body_clearance, PlatformBody};
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = serde_json::json!([5, 5, 5]);
+    spec["optimiser"]["starts"] = serde_json::json!(2);
+    let corners = box_corners(60.0, 0.0, 60.0);
+    spec["platform_body"] = serde_json::json!({ "vertices": corners });
+    let file = write_json(dir.path(), "body.json", &spec);
+    let out = dir.path().join("r.json");
+    let o = run(&["optimise".as_ref(), file.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let r = parse_report(&std::fs::read_to_string(&out).unwrap());
+    let row = &r["constraints"]["body_clearance"];
+    assert_eq!(row["holds"], true, "{row:#}");
+    assert_eq!(row["bound"].as_f64().unwrap(), 1.0, "half the 2 mm cable diameter");
+    assert_eq!(r["initial_constraints"]["body_clearance"]["holds"], false);
+    assert_eq!(r["feasible"], true);
+    let d = cspr::cli::load_design(&write_json(dir.path(), "optimum.json", &r["design"])).unwrap();
+    let body = PlatformBody::new(&corners.iter().map(|c| Vec3::from(*c)).collect::<Vec<_>>()).unwrap();
+    let g = &spec["workspace"];
+    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
+    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), [5, 5, 5]);
+    let least = points
+        .iter()
+        .map(|p| body_clearance(&d, &body, p).distance)
+        .fold(f64::INFINITY, f64::min);
+    assert!(least >= 1.0, "{least}");
+    assert_eq!(row["value"].as_f64().unwrap(), least);
+    assert_eq!(r["metrics"]["min_body_clearance"].as_f64().unwrap(), least);
+    // the optimum's design spec carries the body
+    assert_eq!(r["design"]["platform_body"]["vertices"], serde_json::json!(corners));
+    // a bound with nothing to measure from
+    let mut bad = read_json(&manifest("designs/prototype-mm-opt.json"));
+    bad["constraints"]["min_body_clearance"] = serde_json::json!(3.0);
+    let bad = write_json(dir.path(), "bad.json", &bad);
+    let o = run(&["optimise".as_ref(), bad.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("constraints.min_body_clearance") && text(&o.stderr).contains("platform_body"),
+        "{}",
+        text(&o.stderr)
+    );
+}
