@@ -140,33 +140,41 @@ pub fn parameter_unit(name: &str, unit: Unit) -> String {
     }
 }
 
-/// Refuse more than [`MAX_SWEEP_AXES`] axes (none is refused by
-/// [`axes`]).
+/// Refuse more than [`MAX_SWEEP_AXES`] axes, or more than
+/// [`MAX_SWEEP_POINTS`] designs in all (none is refused by [`axes`]): a
+/// check of the counts alone, before any value is made.
 pub fn check_count(requests: &[AxisRequest]) -> Result<(), SpecError> {
-    if requests.len() <= MAX_SWEEP_AXES {
-        return Ok(());
-    }
     let given: Vec<String> = requests.iter().map(|r| format!("'{}'", r.text)).collect();
-    Err(SpecError::invalid(
-        COMMAND_LINE,
-        FLAG,
-        format!(
-            "{} given ({}): expected one (a line) or two (a map)",
-            requests.len(),
-            given.join(", ")
-        ),
-    ))
+    if requests.len() > MAX_SWEEP_AXES {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            FLAG,
+            format!(
+                "{} given ({}): expected one (a line) or two (a map)",
+                requests.len(),
+                given.join(", ")
+            ),
+        ));
+    }
+    let total = requests.iter().try_fold(1usize, |t, r| t.checked_mul(r.n));
+    if total.is_none_or(|t| t > MAX_SWEEP_POINTS) {
+        let counts: Vec<String> = requests.iter().map(|r| r.n.to_string()).collect();
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            FLAG,
+            format!(
+                "{}: {} designs: expected at most {MAX_SWEEP_POINTS} in all (fewer values per parameter)",
+                given.join(", "),
+                counts.join(" x ")
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The axes of the requests against a family: one or two, each a family
 /// parameter named once, at most [`MAX_SWEEP_POINTS`] designs in all.
 pub fn axes(family: &Family, requests: &[AxisRequest]) -> Result<Vec<Axis>, SpecError> {
-    let given = |rs: &[AxisRequest]| {
-        rs.iter()
-            .map(|r| format!("'{}'", r.text))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     if requests.is_empty() {
         return Err(SpecError::invalid(
             COMMAND_LINE,
@@ -204,19 +212,6 @@ pub fn axes(family: &Family, requests: &[AxisRequest]) -> Result<Vec<Axis>, Spec
             initial: spec.init(),
             bounds: spec.is_free().then(|| (spec.lowest(), spec.highest())),
         });
-    }
-    let total = requests.iter().try_fold(1usize, |t, r| t.checked_mul(r.n));
-    if total.is_none_or(|t| t > MAX_SWEEP_POINTS) {
-        let counts: Vec<String> = requests.iter().map(|r| r.n.to_string()).collect();
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            FLAG,
-            format!(
-                "{}: {} designs: expected at most {MAX_SWEEP_POINTS} in all (fewer values per parameter)",
-                given(requests),
-                counts.join(" x ")
-            ),
-        ));
     }
     Ok(out)
 }

@@ -513,8 +513,9 @@ fn metric_unit(path: &str, units: &Ordered<String>) -> String {
         "min_tension_margin" => u("tension"),
         "sew_fraction" | "min_det_m_sup" | "min_pi_a_ratio" => "1".into(),
         "points" | "in_sew" | "wrench_feasible" | "unsolved" | "singular" => "points".into(),
-        "min_cable_distance" => u("length"),
+        "min_cable_distance" | "min_body_clearance" => u("length"),
         "min_cable_distance_cables" | "crossing_cables" => "cables (1-based)".into(),
+        "min_body_clearance_cable" => "cable (1-based)".into(),
         _ => String::new(),
     }
 }
