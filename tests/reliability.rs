@@ -34,3 +34,78 @@ fn huge_sweeps_are_refused_before_anything_is_allocated() {
         assert!(!e.contains("panicked") && e.lines().count() <= 2, "{params:?}: {e}");
     }
 }
+
+/// The largest |coordinate| of the vertices of an ASCII STL.
+fn stl_extent(stl: &str) -> f64 {
+    stl.lines()
+        .filter_map(|l| l.trim().strip_prefix("vertex "))
+        .flat_map(|v| {
+            v.split_whitespace()
+                .map(|x| x.parse::<f64>().unwrap().abs())
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// A design name that is OpenSCAD code after a newline (or a carriage
+/// return) stays in its comment: the .scad text has it on the comment line,
+/// escaped, and openscad renders no 12 m sphere (the model stays within
+/// the design's size). The CSV export carries no user text.
+#[test]
+fn a_design_name_cannot_inject_openscad_code() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/prototype-mm.json"));
+    let extent = |s: &serde_json::Value| {
+        ["exit_points", "attachment_points"]
+            .iter()
+            .flat_map(|k| s[*k].as_array().unwrap().iter())
+            .flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap().abs()))
+            .fold(0.0, f64::max)
+    };
+    let size = extent(&spec);
+    for name in ["x\nsphere(12345);", "x\rsphere(12345);", "x\u{2028}sphere(12345);\n//"] {
+        spec["name"] = serde_json::json!(name);
+        let input = common::write_json(dir.path(), "evil.json", &spec);
+        let scad = dir.path().join("evil.scad");
+        let o = run(&[
+            "export".as_ref(),
+            input.as_os_str(),
+            "--format=scad".as_ref(),
+            "--out".as_ref(),
+            scad.as_os_str(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let t = std::fs::read_to_string(&scad).unwrap();
+        let first = t.lines().next().unwrap();
+        assert!(
+            first.starts_with("// cspr export") && first.contains("sphere(12345);"),
+            "{first}"
+        );
+        assert!(
+            !t.lines().any(|l| l.trim_start().starts_with("sphere")) && !t.contains('\r') && !t.contains('\u{2028}'),
+            "{t}"
+        );
+        let csv = dir.path().join("evil.csv");
+        run(&[
+            "export".as_ref(),
+            input.as_os_str(),
+            "--format=csv".as_ref(),
+            "--out".as_ref(),
+            csv.as_os_str(),
+        ]);
+        assert!(!std::fs::read_to_string(&csv).unwrap().contains("sphere"));
+        let stl = dir.path().join("evil.stl");
+        let o = std::process::Command::new("openscad")
+            .arg("-o")
+            .arg(&stl)
+            .arg(&scad)
+            .output()
+            .expect("openscad is installed (make openscad; make test does)");
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let got = stl_extent(&std::fs::read_to_string(&stl).unwrap());
+        assert!(
+            got <= 1.5 * size && got < 12000.0,
+            "the model reaches {got} mm, the design {size} mm"
+        );
+    }
+}

@@ -10,3 +10,35 @@ pub mod dxf;
 pub mod html;
 pub mod scad;
 pub mod scene;
+
+/// User text (a design's name) as one line for a comment in a file another
+/// program parses: every control character (newlines, carriage returns,
+/// tabs, NUL, ...) and the Unicode line and paragraph separators written as
+/// `\u{XXXX}`, and backslashes doubled, so the text can end no comment and
+/// start no code.
+pub fn one_line(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') => {
+                out.push_str(&format!("\\u{{{:04X}}}", c as u32));
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn one_line_leaves_no_line_break_and_round_trips_the_rest() {
+        let got = super::one_line("x\nsphere(12345);\r\t\u{0}a\\b\u{2028}\u{85}é😀");
+        assert_eq!(
+            got,
+            "x\\u{000A}sphere(12345);\\u{000D}\\u{0009}\\u{0000}a\\\\b\\u{2028}\\u{0085}é😀"
+        );
+        assert!(!got.chars().any(|c| c.is_control()));
+    }
+}

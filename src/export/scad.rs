@@ -51,7 +51,7 @@ pub fn scad_text(s: &Scene) -> String {
     let mut out = String::new();
     out.push_str(&format!(
         "// cspr export: OpenSCAD model of the design \"{}\"\n",
-        d.name()
+        super::one_line(d.name())
     ));
     out.push_str(&format!(
         "// unit: {unit}; every length below is in {unit} (OpenSCAD has no unit of its own)\n"
