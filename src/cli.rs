@@ -1085,17 +1085,30 @@ fn ensure_finite<T: serde::Serialize>(report: &T) -> Result<(), CliError> {
 /// "placement error"): > 0 and at most `fraction` of the design size.
 fn check_error_bound(v: f64, flag: &str, what: &str, design: &Design, fraction: f64) -> Result<(), CliError> {
     let max = fraction * design.scale();
-    if v.is_finite() && v > 0.0 && v <= max {
+    let min = crate::defaults::MIN_ERROR_BOUND * design.scale();
+    if v.is_finite() && v >= min && v <= max {
         return Ok(());
     }
+    let why = if v.is_finite() && v > 0.0 && v < min {
+        format!(
+            " (below {:e} of the design size the direct kinematics, which resolves lengths to {:e} of it, cannot \
+             measure the error)",
+            crate::defaults::MIN_ERROR_BOUND,
+            crate::defaults::DK_TOLERANCE
+        )
+    } else {
+        String::new()
+    };
     Err(SpecError::invalid(
         COMMAND_LINE,
         flag,
         format!(
-            "{}: expected a {what} bound > 0 and at most {} {} ({fraction} of the design size)",
+            "{}: expected a {what} bound from {} to {} {} ({:e} to {fraction} of the design size){why}",
             crate::spec::fmt_num(v),
+            crate::plot::fmt_sig(min, 3),
             crate::spec::fmt_num(max),
-            design.unit()
+            design.unit(),
+            crate::defaults::MIN_ERROR_BOUND,
         ),
     )
     .into())

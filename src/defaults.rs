@@ -103,6 +103,14 @@ pub const DK_TOLERANCE: f64 = 1e-12;
 /// guess; Levenberg-Marquardt damping far from a solution takes more).
 pub const DK_MAX_ITERATIONS: usize = 100;
 
+/// Smallest error bound `cspr errors --delta` and `cspr tolerance
+/// --placement` take, and smallest non-zero `cspr simulate --quantisation`,
+/// times the design size: the direct kinematics resolves lengths to
+/// [`DK_TOLERANCE`] of the size, so below this its ratios to the first-order
+/// bounds would carry more than 1e-4 of solver noise (and far below, none
+/// of the error at all).
+pub const MIN_ERROR_BOUND: f64 = 1e-8;
+
 /// Largest cable-length error bound `cspr errors --delta` takes, times the
 /// design size: beyond a few per cent the first-order bounds say little.
 pub const MAX_ERROR_BOUND: f64 = 0.1;

@@ -109,3 +109,44 @@ fn a_design_name_cannot_inject_openscad_code() {
         );
     }
 }
+
+/// Error bounds below what the direct kinematics resolves are refused with
+/// the limit named (a delta of 1e-15 mm once gave a ratio of 0 with exit 0,
+/// 5e-324 an internal error; a quantisation of 5e-324 wrote inf for every
+/// length); at the limit itself the vertex ratio is still 1 to 1e-3.
+#[test]
+fn error_bounds_below_the_solver_resolution_are_refused() {
+    let design = manifest("designs/prototype-mm.json");
+    let d = design.to_str().unwrap();
+    let scale = cspr::cli::load_design(&design).unwrap().scale();
+    for args in [
+        vec!["errors", d, "--point=100,-50,-900", "--delta=1e-15"],
+        vec!["errors", d, "--point=100,-50,-900", "--delta=5e-324"],
+        vec!["tolerance", d, "--point=100,-50,-900", "--placement=1e-15"],
+        vec![
+            "simulate",
+            d,
+            "--from=0,0,-900",
+            "--to=100,0,-900",
+            "--quantisation=5e-324",
+        ],
+    ] {
+        let o = run(&args);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(
+            e.contains("1e-8 of the design size") && !e.contains("internal"),
+            "{args:?}: {e}"
+        );
+    }
+    let at_limit = format!("--delta={}", 1.0001e-8 * scale);
+    let o = run(&["errors", d, "--point=100,-50,-900", at_limit.as_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let r = common::parse_report(&text(&o.stdout));
+    let ratio = r["vertex"]["max_position_ratio"].as_f64().unwrap();
+    assert!((ratio - 1.0).abs() < 1e-3, "{ratio}");
+    // quantisation 0 (off) still runs
+    let o = run(&["simulate", d, "--from=0,0,-900", "--to=100,0,-900", "--quantisation=0"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stdout).contains("inf"));
+}

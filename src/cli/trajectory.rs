@@ -192,6 +192,26 @@ fn check_encoder_value(v: f64, flag: &str, design: &Design, signed: bool) -> Res
     ))
 }
 
+/// `--quantisation`: 0 (none) or at least MIN_ERROR_BOUND of the design
+/// size (a finer step is below what the lengths resolve, and divides them
+/// into infinities).
+fn check_quantisation(q: f64, design: &Design) -> Result<f64, CliError> {
+    let min = crate::defaults::MIN_ERROR_BOUND * design.scale();
+    if q == 0.0 || q >= min {
+        return Ok(q);
+    }
+    Err(bad(
+        "--quantisation",
+        format!(
+            "{}: expected 0 (none) or a step of at least {} {} ({:e} of the design size: the lengths resolve no finer)",
+            fmt_num(q),
+            crate::plot::fmt_sig(min, 3),
+            design.unit(),
+            crate::defaults::MIN_ERROR_BOUND
+        ),
+    ))
+}
+
 /// `--bias`: one value for all six cables, or six.
 fn parse_bias(text: &str, design: &Design) -> Result<[f64; 6], CliError> {
     let b = if text.contains(',') {
@@ -259,7 +279,10 @@ pub(super) fn simulate(args: SimulateArgs) -> Result<(), CliError> {
     let encoder = Encoder {
         noise: check_encoder_value(args.noise, "--noise", &design, false)?,
         bias: parse_bias(&args.bias, &design)?,
-        quantisation: check_encoder_value(args.quantisation, "--quantisation", &design, false)?,
+        quantisation: check_quantisation(
+            check_encoder_value(args.quantisation, "--quantisation", &design, false)?,
+            &design,
+        )?,
         seed: args.seed,
     };
     let log = simulate::simulate(&design, &motion, &encoder).map_err(|e| match e {
