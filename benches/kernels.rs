@@ -70,6 +70,16 @@ fn kernels(c: &mut Criterion) {
     w.bench_function("summary_closed_form_all_threads", |b| {
         b.iter(|| summarise(&wk, black_box(&grid), detected_level(), None, &|_| {}))
     });
+    // the exact whole-box crossing check of all 15 pairs (every objective
+    // evaluation runs it once)
+    let clear = cspr::fixtures::clear_design(cspr::design::Vec3::new(0.01, 0.0, 0.0));
+    let task = cspr::workspace::interference::Region::cuboid(
+        cspr::design::Vec3::new(-0.25, -0.25, -1.3),
+        cspr::design::Vec3::new(0.25, 0.25, -0.5),
+    );
+    w.bench_function("crossing_mask_15_pairs", |b| {
+        b.iter(|| cspr::workspace::interference::crossing_mask(black_box(&clear), black_box(&task)))
+    });
     w.finish();
 }
 

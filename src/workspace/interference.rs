@@ -248,15 +248,46 @@ pub fn pairs_of(mask: u16) -> Vec<(usize, usize)> {
 /// The general case (n != 0): the region's section by the crossing plane,
 /// clipped by each of the two cones.
 fn cone_pieces(g: &PairGeometry, region: &Region, scale: f64) -> [Poly; 2] {
+    // a region wholly on one side of the crossing plane has no section
+    let offset = g.n.dot(&g.u);
+    let tol = 1e-9 * scale * g.n.norm();
+    let (mut below, mut above) = (false, false);
+    for x in &region.vertices {
+        let f = g.n.dot(x) - offset;
+        below |= f <= tol;
+        above |= f >= -tol;
+    }
+    if !(below && above) {
+        return [Poly::new(), Poly::new()];
+    }
     let w = g.u - g.v;
-    let section = section(region, &g.n, g.n.dot(&g.u), scale);
+    let cones = [(g.u - g.c, -g.c, w - g.c), (g.v + g.c, g.c, -w + g.c)];
+    // a cone's half-planes are the plane's sections of half-spaces: a
+    // region wholly outside one of them (by more than rounding) misses the
+    // cone, and needs no section (the common case, and the costly part)
+    let reaches = |&(apex, g1, g2): &(Vec3, Vec3, Vec3)| {
+        cone_sides(g.n, apex, g1, g2).iter().all(|h| {
+            let tol = 1e-9 * scale * h.edge.norm() * h.n.norm();
+            region.vertices.iter().any(|x| h.at(x) >= -tol)
+        })
+    };
+    let reach = [reaches(&cones[0]), reaches(&cones[1])];
+    if !reach[0] && !reach[1] {
+        return [Poly::new(), Poly::new()];
+    }
+    let section = section(region, &g.n, offset, scale);
     if section.is_empty() {
         return [Poly::new(), Poly::new()];
     }
-    [
-        clip_to_cone(&section, &g.n, g.u - g.c, -g.c, w - g.c),
-        clip_to_cone(&section, &g.n, g.v + g.c, g.c, -w + g.c),
-    ]
+    let piece = |k: usize| {
+        let (apex, g1, g2) = cones[k];
+        if reach[k] {
+            clip_to_cone(&section, &g.n, apex, g1, g2)
+        } else {
+            Poly::new()
+        }
+    };
+    [piece(0), piece(1)]
 }
 
 /// The pairs (0-based, i < j) that cross somewhere in `region`, in
