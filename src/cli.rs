@@ -329,6 +329,57 @@ pub enum CliError {
     Usage(String),
 }
 
+/// Longest quoted value an error message echoes in full, characters.
+const MAX_ECHOED: usize = 80;
+
+/// Longest error message printed in full, characters.
+const MAX_MESSAGE: usize = 2000;
+
+/// An error message with every quoted value ('...', "...", `...`) longer
+/// than [`MAX_ECHOED`] characters cut to its start and its length, and the
+/// whole message to [`MAX_MESSAGE`]: a 1 MB `unit` string gives a short
+/// line, not a 1 MB one. An apostrophe between letters (the design's) is
+/// not a quote.
+pub fn clip_quoted(msg: &str) -> String {
+    let chars: Vec<char> = msg.chars().collect();
+    let mut out = String::with_capacity(msg.len().min(4 * MAX_MESSAGE));
+    let mut k = 0;
+    let letter = |i: Option<usize>| i.and_then(|i| chars.get(i)).is_some_and(|c| c.is_alphanumeric());
+    while k < chars.len() {
+        let q = chars[k];
+        let opens = matches!(q, '"' | '`') || (q == '\'' && !letter(k.checked_sub(1)));
+        let close = if opens {
+            (k + 1..chars.len()).find(|&j| chars[j] == q && (q != '\'' || !letter(Some(j + 1))))
+        } else {
+            None
+        };
+        match close {
+            Some(j) if j - k - 1 > MAX_ECHOED => {
+                out.push(q);
+                out.extend(&chars[k + 1..k + 1 + MAX_ECHOED - 20]);
+                out.push_str(&format!("... [{} characters]", j - k - 1));
+                out.push(q);
+                k = j + 1;
+            }
+            Some(j) => {
+                out.extend(&chars[k..=j]);
+                k = j + 1;
+            }
+            None => {
+                out.push(q);
+                k += 1;
+            }
+        }
+    }
+    let n = out.chars().count();
+    if n > MAX_MESSAGE {
+        let mut cut: String = out.chars().take(MAX_MESSAGE).collect();
+        cut.push_str(&format!("... [message cut: {n} characters]"));
+        return cut;
+    }
+    out
+}
+
 /// Run the command line; returns the process exit code.
 pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
     let cli = match Cli::try_parse_from(args) {
@@ -364,7 +415,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", clip_quoted(&e.to_string()));
             let usage = match &e {
                 CliError::Usage(_) | CliError::Output(crate::io::OutputError::Usage(_)) => true,
                 CliError::Spec(SpecError::Invalid { origin, .. }) => origin == COMMAND_LINE,

@@ -150,3 +150,58 @@ fn error_bounds_below_the_solver_resolution_are_refused() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(!text(&o.stdout).contains("inf"));
 }
+
+/// Long values are not echoed whole: a 1 MB `unit`, `statistic` or
+/// `method` string gives an error line of a few hundred characters that
+/// still names the field; short values are echoed as they are.
+#[test]
+fn errors_echo_long_values_cut() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let huge = "x".repeat(1 << 20);
+    let mut design = common::read_json(&manifest("designs/prototype-mm.json"));
+    design["unit"] = serde_json::json!(huge);
+    let d = common::write_json(dir.path(), "unit.json", &design);
+    let o = run(&["workspace".as_ref(), d.as_os_str()]);
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{}", &e[..e.len().min(300)]);
+    assert!(
+        e.len() < 1000 && e.contains("unit") && e.contains("[1048576 characters]"),
+        "{e}"
+    );
+    let spec = common::read_json(&manifest("designs/prototype-mm-opt.json"));
+    for (path, field) in [("/objective/statistic", "statistic"), ("/optimiser/method", "method")] {
+        let mut s = spec.clone();
+        *s.pointer_mut(path).unwrap() = serde_json::json!(huge);
+        let f = common::write_json(dir.path(), "spec.json", &s);
+        let o = run(&["optimise".as_ref(), f.as_os_str()]);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{field}: {}", &e[..e.len().min(300)]);
+        assert!(e.len() < 1000 && e.contains(field), "{field}: {e}");
+    }
+    design["unit"] = serde_json::json!("furlong");
+    let d = common::write_json(dir.path(), "unit.json", &design);
+    let e = text(&run(&["workspace".as_ref(), d.as_os_str()]).stderr);
+    assert!(e.contains("furlong"), "{e}");
+}
+
+#[test]
+fn clipping_keeps_short_quotes_and_prose() {
+    use cspr::cli::clip_quoted;
+    let long = "y".repeat(200);
+    assert_eq!(
+        clip_quoted("the design's unit 'mm' is fine"),
+        "the design's unit 'mm' is fine"
+    );
+    let got = clip_quoted(&format!("unknown variant `{long}`, expected `mm`"));
+    assert_eq!(
+        got,
+        format!(
+            "unknown variant `{}... [200 characters]`, expected `mm`",
+            "y".repeat(60)
+        )
+    );
+    let got = clip_quoted(&format!("field: '{long}' and \"{long}\""));
+    assert_eq!(got.matches("... [200 characters]").count(), 2, "{got}");
+    let prose = format!("{} it's", "word ".repeat(1000));
+    assert!(clip_quoted(&prose).ends_with("[message cut: 5005 characters]"));
+}
