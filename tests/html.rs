@@ -682,6 +682,34 @@ fn a_pareto_front_of_the_same_spec_is_shown() {
         "{}",
         text(&o.stderr)
     );
+    // the same name, another spec (its weights changed): refused by digest
+    let mut changed: Value = serde_json::from_str(&std::fs::read_to_string(&spec).unwrap()).unwrap();
+    changed["objective"]["weights"]["sigma_p"] = serde_json::json!(2.0);
+    let changed_path = dir.path().join("changed.json");
+    std::fs::write(&changed_path, serde_json::to_string_pretty(&changed).unwrap()).unwrap();
+    let same_name = dir.path().join("same-name.json");
+    let o = run(&[
+        "pareto".as_ref(),
+        changed_path.as_os_str(),
+        "--points=2".as_ref(),
+        "--out".as_ref(),
+        same_name.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(&[
+        "html".as_ref(),
+        report.as_os_str(),
+        "--pareto".as_ref(),
+        same_name.as_os_str(),
+        "--out".as_ref(),
+        page.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("computed from another spec") && text(&o.stderr).contains("spec.sha256"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 /// A report with a `robustness` section shows it (settings, both designs'

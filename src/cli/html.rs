@@ -38,7 +38,7 @@ pub(super) fn html(args: HtmlArgs) -> Result<(), CliError> {
     drop(text);
     let mut figures = figures(&report, &shown, &args.out)?;
     if let Some(path) = &args.pareto {
-        figures.pareto = Some(pareto_figure(path, &report.name, &args.out)?);
+        figures.pareto = Some(pareto_figure(path, &report.name, &report.spec.sha256, &args.out)?);
     }
     let page = html::html(&report, &figures);
     outputs.staging.put(&args.out, page.as_bytes())?;
@@ -144,7 +144,7 @@ fn figures(r: &ReportView, report: &str, out: &Path) -> Result<Figures, CliError
 
 /// The front of a `cspr pareto` report as a figure of the page (a front of
 /// another spec is refused).
-fn pareto_figure(path: &Path, name: &str, out: &Path) -> Result<Figure, CliError> {
+fn pareto_figure(path: &Path, name: &str, sha256: &str, out: &Path) -> Result<Figure, CliError> {
     use crate::figures::pareto::{pareto_plot, FrontView};
     let shown = path.display().to_string();
     let bad = |message: String| {
@@ -160,6 +160,16 @@ fn pareto_figure(path: &Path, name: &str, out: &Path) -> Result<Figure, CliError
         return Err(bad(format!(
             "the front is of the spec '{}', the report of '{name}': give the front of the same spec",
             view.name
+        )));
+    }
+    // the same name is not the same spec: both reports carry its digest
+    let front_sha = v.pointer("/spec/sha256").and_then(|s| s.as_str()).unwrap_or("");
+    if front_sha != sha256 {
+        return Err(bad(format!(
+            "the front was computed from another spec than the report (spec.sha256 {} against {}): give the front \
+             of the same spec file",
+            crate::cli::clip_quoted(&format!("'{front_sha}'")),
+            crate::cli::clip_quoted(&format!("'{sha256}'"))
         )));
     }
     let svg = pareto_plot(&out.with_extension("").join("pareto.svg"), &view)?;
