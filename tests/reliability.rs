@@ -205,3 +205,52 @@ fn clipping_keeps_short_quotes_and_prose() {
     let prose = format!("{} it's", "word ".repeat(1000));
     assert!(clip_quoted(&prose).ends_with("[message cut: 5005 characters]"));
 }
+
+/// A design name with a comma or a newline: `cspr simulate` writes it as a
+/// JSON string in the log's header, and `cspr trajectory` reads it back
+/// whole, so the same design gets no warning and another one does.
+#[test]
+fn a_simulated_log_names_its_design_whatever_the_name() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/prototype-mm.json"));
+    spec["name"] = serde_json::json!("lab 3, rig \"B\"\nsecond line");
+    let design = common::write_json(dir.path(), "odd.json", &spec);
+    let log = dir.path().join("log.csv");
+    let o = run(&[
+        "simulate".as_ref(),
+        design.as_os_str(),
+        "--from=0,0,-900".as_ref(),
+        "--to=50,0,-900".as_ref(),
+        "--duration=0.2".as_ref(),
+        "--out".as_ref(),
+        log.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let header = std::fs::read_to_string(&log).unwrap();
+    assert!(header
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("# cspr simulate: design \"lab 3, rig"));
+    let o = run(&[
+        "trajectory".as_ref(),
+        design.as_os_str(),
+        "--log".as_ref(),
+        log.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("was simulated for"), "{}", text(&o.stderr));
+    spec["name"] = serde_json::json!("lab 3");
+    let other = common::write_json(dir.path(), "other.json", &spec);
+    let o = run(&[
+        "trajectory".as_ref(),
+        other.as_os_str(),
+        "--log".as_ref(),
+        log.as_os_str(),
+    ]);
+    assert!(
+        text(&o.stderr).contains("was simulated for the design 'lab 3, rig \"B\"\nsecond line'"),
+        "{}",
+        text(&o.stderr)
+    );
+}

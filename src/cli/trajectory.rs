@@ -123,8 +123,16 @@ pub(super) fn trajectory(args: TrajectoryArgs) -> Result<i32, CliError> {
         .lines()
         .take_while(|l| l.starts_with('#') || l.trim().is_empty())
         .find_map(|l| l.strip_prefix("# cspr simulate: design "))
-        .and_then(|r| r.split(',').next());
-    if let Some(name) = written_for.filter(|n| *n != design.name()) {
+        .and_then(|r| {
+            if r.starts_with('"') {
+                // a JSON string (what simulate writes)
+                serde_json::Deserializer::from_str(r).into_iter::<String>().next()?.ok()
+            } else {
+                // a log of an older cspr: the name up to the first comma
+                r.split(',').next().map(str::to_string)
+            }
+        });
+    if let Some(name) = written_for.filter(|n| n != design.name()) {
         eprintln!(
             "warning: {shown} was simulated for the design '{name}', this is '{}': the lengths may not fit",
             design.name()
@@ -318,7 +326,11 @@ pub(super) fn simulate(args: SimulateArgs) -> Result<(), CliError> {
         .map(|(_, _, p)| format!("({}, {}, {})", fmt_num(p.x), fmt_num(p.y), fmt_num(p.z)))
         .collect();
     let comments = vec![
-        format!("cspr simulate: design {}, lengths in {unit}, time in s", design.name()),
+        // the name as a JSON string: a comma or a newline in it stays inside
+        format!(
+            "cspr simulate: design {}, lengths in {unit}, time in s",
+            serde_json::to_string(design.name()).expect("a string serialises")
+        ),
         format!(
             "rest-to-rest through {} ({} s per segment, minimum-jerk profile), {} Hz, {} samples",
             route.join(" -> "),
