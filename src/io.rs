@@ -103,12 +103,27 @@ pub fn is_special(path: &Path) -> bool {
 }
 
 /// Where a write must land: an existing symlink's target (so the link
-/// survives), else `path` itself.
+/// survives; a dangling link's target is created), else `path` itself.
 pub fn rename_target(path: &Path) -> PathBuf {
     match std::fs::symlink_metadata(path) {
-        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).unwrap_or_else(|_| link_end(path)),
         _ => path.to_path_buf(),
     }
+}
+
+/// The path a chain of symlinks ends at, followed link by link (relative
+/// targets from their link's folder; at most 40 links, as the kernel):
+/// where a dangling link points.
+fn link_end(path: &Path) -> PathBuf {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::read_link(&p) {
+            Ok(t) if t.is_absolute() => p = t,
+            Ok(t) => p = folder_of(&p).join(t),
+            Err(_) => break,
+        }
+    }
+    p
 }
 
 /// The folder a path's file lives in (`.` for a bare name).

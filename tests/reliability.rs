@@ -254,3 +254,42 @@ fn a_simulated_log_names_its_design_whatever_the_name() {
         text(&o.stderr)
     );
 }
+
+/// `--out` through a dangling symlink writes the link's target and keeps
+/// the link (it was replaced by a plain file); a link into a missing folder
+/// is refused before the work, naming the path.
+#[test]
+fn a_dangling_symlink_out_is_written_through() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let design = manifest("designs/prototype-mm.json");
+    let target = dir.path().join("real-report.json");
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink("real-report.json", &link).unwrap();
+    let o = run(&[
+        "workspace".as_ref(),
+        design.as_os_str(),
+        "--n=3,3,3".as_ref(),
+        "--out".as_ref(),
+        link.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    let r = common::parse_report(&std::fs::read_to_string(&target).unwrap());
+    assert_eq!(r["points"], 27);
+    let nowhere = dir.path().join("nowhere.json");
+    std::os::unix::fs::symlink(dir.path().join("missing/dir/r.json"), &nowhere).unwrap();
+    let o = run(&[
+        "workspace".as_ref(),
+        design.as_os_str(),
+        "--n=3,3,3".as_ref(),
+        "--out".as_ref(),
+        nowhere.as_os_str(),
+    ]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(
+        text(&o.stderr).contains("nowhere.json") || text(&o.stderr).contains("missing"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(std::fs::symlink_metadata(&nowhere).unwrap().file_type().is_symlink());
+}
