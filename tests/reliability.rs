@@ -293,3 +293,34 @@ fn a_dangling_symlink_out_is_written_through() {
     );
     assert!(std::fs::symlink_metadata(&nowhere).unwrap().file_type().is_symlink());
 }
+
+/// A character above U+FFFF in a design name reaches the DXF as the text
+/// "[U+1F600]" (DXF's \U+XXXX escape has four digits: readers took
+/// \U+1F600 as U+1F60 and a "0"); characters of the BMP round-trip.
+#[test]
+fn dxf_text_carries_no_five_digit_escapes() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/prototype-mm.json"));
+    spec["name"] = serde_json::json!("rig \u{1F600} é");
+    let design = common::write_json(dir.path(), "emoji.json", &spec);
+    let out = dir.path().join("d.dxf");
+    let o = run(&[
+        "export".as_ref(),
+        design.as_os_str(),
+        "--format=dxf".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let raw = String::from_utf8_lossy(&std::fs::read(&out).unwrap()).to_string();
+    assert!(
+        !raw.contains("\\U+1F600") && !raw.contains("\\U+1F60"),
+        "a five-digit escape"
+    );
+    let dr = dxf::Drawing::load_file(&out).unwrap();
+    let found = dr.entities().any(|e| match &e.specific {
+        dxf::entities::EntityType::Text(t) => t.value.contains("cspr export of rig [U+1F600] é"),
+        _ => false,
+    });
+    assert!(found, "the name, read back");
+}

@@ -262,7 +262,7 @@ pub fn drawing(s: &Scene) -> Drawing {
         h,
         format!(
             "cspr export of {} [{unit}]: {}; side view shifted by dx = {} {unit} along x",
-            d.name(),
+            bmp_only(d.name()),
             s.placement_note(),
             fmt_num(dx)
         ),
@@ -275,6 +275,22 @@ pub fn drawing(s: &Scene) -> Drawing {
     dr.header.maximum_drawing_extents = Point::new(x1 + dx + 2.0 * h, hi + 4.0 * h, 0.0);
     fix_identity(&mut dr, &crate::export::csv::cables_csv(d), s);
     dr
+}
+
+/// User text for a DXF string: DXF escapes a character as \\U+XXXX, four
+/// hex digits, so one above U+FFFF (an emoji) would be read as another
+/// character followed by a digit; such characters are written as the text
+/// "[U+XXXXX]" instead.
+pub fn bmp_only(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if (c as u32) > 0xFFFF {
+            out.push_str(&format!("[U+{:X}]", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// Fixed dates and content-derived GUIDs (the crate's defaults are the
