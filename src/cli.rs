@@ -330,10 +330,10 @@ pub enum CliError {
 }
 
 /// Longest quoted value an error message echoes in full, characters.
-const MAX_ECHOED: usize = 80;
+pub const MAX_ECHOED: usize = 80;
 
 /// Longest error message printed in full, characters.
-const MAX_MESSAGE: usize = 2000;
+pub const MAX_MESSAGE: usize = 2000;
 
 /// An error message with every quoted value ('...', "...", `...`) longer
 /// than [`MAX_ECHOED`] characters cut to its start and its length, and the
