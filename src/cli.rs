@@ -162,6 +162,10 @@ struct OptimiseArgs {
     /// Write the report only, no plots.
     #[arg(long)]
     no_plots: bool,
+    /// Most task-point evaluations (objective evaluations x task grid
+    /// points, estimated at the caps) to start; default 1e12.
+    #[arg(long, value_name = "N")]
+    max_work: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -327,6 +331,46 @@ pub enum CliError {
     /// a command line that cannot work (exit code 2), already worded
     #[error("{0}")]
     Usage(String),
+}
+
+/// Refuse a search whose estimated work, `evaluations` (an upper bound) x
+/// `points` task grid points, is above `--max-work` (default
+/// [`crate::defaults::MAX_WORK`]); on a terminal, say the estimate.
+pub(crate) fn check_work(evaluations: f64, points: usize, max: Option<f64>) -> Result<(), CliError> {
+    let work = evaluations * points as f64;
+    let cap = max.unwrap_or(crate::defaults::MAX_WORK);
+    if !(cap.is_finite() && cap > 0.0) {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--max-work",
+            format!(
+                "{}: expected a positive number of task-point evaluations",
+                crate::spec::fmt_num(cap)
+            ),
+        )
+        .into());
+    }
+    // the 2-core rate of the default spec, for a rough time
+    let hours = work / 1e8 / 3600.0;
+    if work > cap {
+        return Err(SpecError::invalid(
+            COMMAND_LINE,
+            "--max-work",
+            format!(
+                "the search may take up to {work:.2e} task-point evaluations ({evaluations:.2e} objective evaluations \
+                 x {points} grid points, about {hours:.1} h at 10^8 points/s), above the limit {cap:.2e}: lower \
+                 optimiser.starts, max_iterations, particles or the grid, or raise --max-work"
+            ),
+        )
+        .into());
+    }
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) && work > 1e9 {
+        eprintln!(
+            "work: at most {work:.2e} task-point evaluations (about {:.0} s at 10^8 points/s)",
+            work / 1e8
+        );
+    }
+    Ok(())
 }
 
 /// Longest quoted value an error message echoes in full, characters.
@@ -1275,6 +1319,15 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
     let text = crate::spec::read_text(&args.spec)?;
     let spec = job::parse_spec(&text, &origin, args.seed)?;
+    let evaluations = crate::optimise::solvers::evaluation_bound(
+        &crate::optimise::solvers::SolverSettings::of(&spec),
+        crate::design::family::Family::from_spec(&spec).free().len(),
+    );
+    check_work(
+        evaluations as f64,
+        spec.workspace.points_per_axis.iter().product::<usize>(),
+        args.max_work,
+    )?;
     // Ctrl-C / SIGTERM: the first stops the search (the best design so far is
     // still written), a second one exits at once
     signals.graceful.store(true, Ordering::SeqCst);

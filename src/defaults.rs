@@ -111,6 +111,12 @@ pub const DK_MAX_ITERATIONS: usize = 100;
 /// of the error at all).
 pub const MIN_ERROR_BOUND: f64 = 1e-8;
 
+/// Most task-point evaluations (objective evaluations times task grid
+/// points, at their caps) `cspr optimise` and `cspr pareto` start without
+/// `--max-work`: about 3 hours at 10^8 points/s, the 2-core rate of the
+/// default spec.
+pub const MAX_WORK: f64 = 1e12;
+
 /// Largest cable-length error bound `cspr errors --delta` takes, times the
 /// design size: beyond a few per cent the first-order bounds say little.
 pub const MAX_ERROR_BOUND: f64 = 0.1;

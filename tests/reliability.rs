@@ -324,3 +324,86 @@ fn dxf_text_carries_no_five_digit_escapes() {
     });
     assert!(found, "the name, read back");
 }
+
+/// The total work is estimated before a search and refused above
+/// `--max-work` (1e12 task-point evaluations by default) with the estimate
+/// and what to lower: 1,000 starts x 10^6 iterations x 10^4 particles over
+/// the grid ran without a word. The shipped spec stays well below, and a
+/// raised limit lets a large search start.
+#[test]
+fn total_work_is_bounded_before_the_search() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["optimiser"] = serde_json::json!({
+        "method": "particle-swarm", "starts": 1000, "max_iterations": 1000000, "particles": 10000, "seed": 1
+    });
+    let big = common::write_json(dir.path(), "big.json", &spec);
+    for command in ["optimise", "pareto"] {
+        let o = run(&[
+            command.as_ref(),
+            big.as_os_str(),
+            "--out".as_ref(),
+            dir.path().join("r.json").as_os_str(),
+        ]);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{command}: {e}");
+        assert!(
+            e.contains("--max-work") && e.contains("task-point evaluations") && e.contains("above the limit 1.00e12"),
+            "{command}: {e}"
+        );
+        assert!(!dir.path().join("r.json").exists());
+    }
+    // the estimate: 1000 starts x 10000 particles x (10^6 + 1) x 1000 points
+    let o = run(&[
+        "optimise".as_ref(),
+        big.as_os_str(),
+        "--no-plots".as_ref(),
+        "--max-work=1e9".as_ref(),
+    ]);
+    assert!(
+        text(&o.stderr).contains("1.00e16 task-point evaluations (1.00e13 objective evaluations x 1000 grid points"),
+        "{}",
+        text(&o.stderr)
+    );
+    // a small search under a raised or lowered limit
+    let o = run(&[
+        "optimise".as_ref(),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        "--out".as_ref(),
+        dir.path().join("ok.json").as_os_str(),
+        "--no-plots".as_ref(),
+        "--max-work=1e8".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // the bound holds: Nelder-Mead here, a swarm in the hall spec
+    for (path, report) in [
+        ("designs/prototype-mm-opt.json", dir.path().join("ok.json")),
+        ("designs/hall-m-opt.json", dir.path().join("hall.json")),
+    ] {
+        if !report.exists() {
+            let o = run(&[
+                "optimise".as_ref(),
+                manifest(path).as_os_str(),
+                "--out".as_ref(),
+                report.as_os_str(),
+                "--no-plots".as_ref(),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        }
+        let r = common::parse_report(&std::fs::read_to_string(&report).unwrap());
+        let spec = cspr::spec::optimise::OptimiseSpec::from_file(&manifest(path)).unwrap();
+        let bound = cspr::optimise::solvers::evaluation_bound(
+            &cspr::optimise::solvers::SolverSettings::of(&spec),
+            cspr::design::family::Family::from_spec(&spec).free().len(),
+        );
+        let done = r["evaluations"].as_u64().unwrap();
+        assert!(done > 0 && done <= bound, "{path}: {done} evaluations, bound {bound}");
+    }
+    let o = run(&[
+        "optimise".as_ref(),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        "--no-plots".as_ref(),
+        "--max-work=1e6".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}

@@ -27,6 +27,11 @@ pub(super) struct ParetoArgs {
     /// Seed of every search (overrides optimiser.seed).
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
+    /// Most task-point evaluations (objective evaluations x task grid
+    /// points, estimated at the caps, over every search) to start; default
+    /// 1e12.
+    #[arg(long, value_name = "N")]
+    max_work: Option<f64>,
 }
 
 /// Run `cspr pareto`.
@@ -49,6 +54,25 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = job::parse_spec(&text, &origin, args.seed)?;
+    {
+        // every search of every level, each with at most as many warm
+        // starts as searches before it
+        let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
+        let searches = 1 + (args.points + 2) * levels + usize::from(levels > 1);
+        let settings = crate::optimise::solvers::SolverSettings {
+            warm_starts: vec![Vec::new(); searches],
+            ..crate::optimise::solvers::SolverSettings::of(&spec)
+        };
+        let per_search = crate::optimise::solvers::evaluation_bound(
+            &settings,
+            crate::design::family::Family::from_spec(&spec).free().len(),
+        );
+        super::check_work(
+            per_search as f64 * searches as f64,
+            spec.workspace.points_per_axis.iter().product::<usize>(),
+            args.max_work,
+        )?;
+    }
     let started = std::time::Instant::now();
     let bar = super::spinner();
     let progress = |done: usize, total: usize| {

@@ -38,6 +38,26 @@ const MAX_TRACE: usize = 10_000;
 /// tolerance over this many iterations.
 const STAGNATION_WINDOW: usize = 60;
 
+/// The most objective evaluations a search with settings `s` over `free`
+/// free parameters can make (every start to its iteration cap):
+/// Nelder-Mead at most free + 2 per iteration plus a fresh simplex per
+/// restart, a swarm its particles per iteration plus the first swarm. An
+/// upper bound for the work estimate, saturating.
+pub fn evaluation_bound(s: &SolverSettings, free: usize) -> u64 {
+    let n = free as u64;
+    let iterations = s.max_iterations as u64;
+    let per_start = match s.method {
+        MethodSpec::NelderMead => iterations
+            .saturating_mul(n + 2)
+            .saturating_add((MAX_RESTARTS as u64 + 1).saturating_mul(n + 1)),
+        MethodSpec::ParticleSwarm => {
+            let particles = s.particles.unwrap_or((4 * free).max(20)) as u64;
+            particles.saturating_mul(iterations.saturating_add(1))
+        }
+    };
+    per_start.saturating_mul((s.starts + s.warm_starts.len()) as u64)
+}
+
 /// The search settings (the spec's `optimiser` section, seed resolved).
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct SolverSettings {
