@@ -419,7 +419,7 @@ fn sorted(list: &[&str]) -> Vec<String> {
 // The documented key sets (README: "cspr analyse", "The workspace", "The
 // design report"; profile and map under "The workspace").
 const HEAD: [&str; 4] = ["design", "unit", "format_version", "units"];
-const ANALYSE_POSE: [&str; 27] = [
+const ANALYSE_POSE: [&str; 29] = [
     "position",
     "lengths",
     "jacobian",
@@ -447,6 +447,8 @@ const ANALYSE_POSE: [&str; 27] = [
     "coupled",
     "min_cable_distance",
     "closest_cables",
+    "body_clearance",
+    "body_clearance_cable",
 ];
 // README: "Coupled actuation"
 const COUPLED_POSE: [&str; 4] = [
@@ -570,7 +572,7 @@ const WORKSPACE_UNITS: [&str; 7] = [
     "payload",
     "acceleration",
 ];
-const WORKSPACE_METRICS: [&str; 22] = [
+const WORKSPACE_METRICS: [&str; 25] = [
     "points",
     "singular",
     "in_sew",
@@ -593,6 +595,9 @@ const WORKSPACE_METRICS: [&str; 22] = [
     "min_cable_distance_cables",
     "interference_free",
     "crossing_cables",
+    "min_body_clearance",
+    "min_body_clearance_at",
+    "min_body_clearance_cable",
 ];
 const PROFILE_POINT: [&str; 11] = [
     "z",
