@@ -443,7 +443,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Profile(p) => profile(p).map(|_| 0),
             Command::Map(m) => map(m).map(|_| 0),
             Command::Optimise(o) => optimise(o, &signals),
-            Command::Pareto(a) => pareto::pareto(a).map(|_| 0),
+            Command::Pareto(a) => pareto::pareto(a, &signals),
             Command::Sweep(a) => sweep::sweep(a).map(|_| 0),
             Command::Dkp(a) => dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
@@ -505,10 +505,20 @@ impl Signals {
             graceful: Arc::new(AtomicBool::new(false)),
         };
         let (interrupt, graceful) = (s.interrupt.clone(), s.graceful.clone());
+        // when the first stop request came: a second within SIGNAL_WINDOW
+        // (`timeout` signals the process, then its group) is the same request
+        let first = std::sync::Mutex::new(None::<std::time::Instant>);
         let _ = ctrlc::set_handler(move || {
-            if graceful.load(Ordering::SeqCst) && !interrupt.swap(true, Ordering::SeqCst) {
-                eprintln!("\ninterrupted: stopping and writing the best design so far (again to quit at once)");
-                return;
+            if graceful.load(Ordering::SeqCst) {
+                let mut at = first.lock().unwrap_or_else(|e| e.into_inner());
+                if !interrupt.swap(true, Ordering::SeqCst) {
+                    *at = Some(std::time::Instant::now());
+                    eprintln!("\ninterrupted: stopping and writing the best result so far (again to quit at once)");
+                    return;
+                }
+                if at.is_some_and(|t| t.elapsed() < SIGNAL_WINDOW) {
+                    return;
+                }
             }
             crate::io::remove_live_temporaries();
             std::process::exit(EXIT_INTERRUPTED);
@@ -1278,6 +1288,11 @@ pub const EXIT_INFEASIBLE: i32 = 3;
 /// Exit code of `cspr optimise` when Ctrl-C or SIGTERM stopped the search
 /// (the report of the best design so far is written, `"interrupted": true`).
 pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// A second stop request within this time of the first is the same request
+/// (not "quit at once"): `timeout` and a terminal's process group deliver
+/// one signal twice.
+pub const SIGNAL_WINDOW: std::time::Duration = std::time::Duration::from_secs(1);
 
 fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     use crate::optimise::job::{self, JobError, Stage};

@@ -898,6 +898,8 @@ fn interrupted(dir: &Path, spec: &Value, name: &str, at: &str) -> (Option<i32>, 
         OsStr::new("optimise"),
         spec_path.as_os_str(),
         OsStr::new("--no-plots"),
+        // long by design: only the interrupt ends it
+        OsStr::new("--max-work=1e20"),
         OsStr::new("--out"),
         out.as_os_str(),
     ]);

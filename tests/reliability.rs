@@ -407,3 +407,39 @@ fn total_work_is_bounded_before_the_search() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
 }
+
+/// Ctrl-C in `cspr pareto`: the searches stop, the front found so far is
+/// written with `"interrupted": true`, exit 130; a second signal right
+/// after the first (as `timeout` sends to the process, then its group) is
+/// the same request, not "quit at once". The searches are made long enough
+/// (10^6 iterations each over 64000 points) that only the interrupt ends
+/// them; each returns its best so far (the initial design is feasible).
+#[cfg(unix)]
+#[test]
+fn pareto_is_interrupted_gracefully() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/frame-radius-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = serde_json::json!([40, 40, 40]);
+    spec["optimiser"]["max_iterations"] = serde_json::json!(1_000_000);
+    spec["optimiser"]["tolerance"] = serde_json::json!(0.0);
+    let path = common::write_json(dir.path(), "long.json", &spec);
+    let out = dir.path().join("front.json");
+    let mut child = common::Watched::spawn(&[
+        "pareto".as_ref(),
+        path.as_os_str(),
+        "--points=4".as_ref(),
+        "--max-work=1e20".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    // before the first search
+    child.wait_for("optimisations over 64000 task grid points");
+    child.signal("-INT");
+    child.signal("-TERM");
+    let (code, stderr) = child.finish();
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let r = common::parse_report(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(r["interrupted"], true);
+    assert!(!r["front"].as_array().unwrap().is_empty(), "{r:#}");
+}

@@ -35,7 +35,7 @@ pub(super) struct ParetoArgs {
 }
 
 /// Run `cspr pareto`.
-pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
+pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, CliError> {
     use crate::explore::pareto::{front, FrontError};
     use crate::optimise::job;
 
@@ -54,11 +54,11 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = job::parse_spec(&text, &origin, args.seed)?;
+    // every search of every level
+    let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
+    let searches = 1 + (args.points + 2) * levels + usize::from(levels > 1);
     {
-        // every search of every level, each with at most as many warm
-        // starts as searches before it
-        let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
-        let searches = 1 + (args.points + 2) * levels + usize::from(levels > 1);
+        // each with at most as many warm starts as searches before it
         let settings = crate::optimise::solvers::SolverSettings {
             warm_starts: vec![Vec::new(); searches],
             ..crate::optimise::solvers::SolverSettings::of(&spec)
@@ -74,14 +74,21 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
         )?;
     }
     let started = std::time::Instant::now();
+    super::log_stage(&format!(
+        "pareto: {searches} optimisations over {} task grid points",
+        spec.workspace.points_per_axis.iter().product::<usize>()
+    ));
     let bar = super::spinner();
-    let progress = |done: usize, total: usize| {
-        if let Some(b) = &bar {
-            b.set_message(format!("optimisation {done} of {total}"));
-        }
+    // on a terminal a spinner, else a line per search done (a log, and the
+    // point where the interrupt test signals)
+    let progress = |done: usize, total: usize| match &bar {
+        Some(b) => b.set_message(format!("optimisation {done} of {total}")),
+        None => super::log_stage(&format!("pareto: optimisation {done} of {total} done")),
     };
-    let never = std::sync::atomic::AtomicBool::new(false);
-    let f = front(&spec, &origin, args.points, &never, &progress).map_err(|e| match e {
+    // Ctrl-C / SIGTERM: the first ends the searches (each returns its best
+    // so far, the rest start stopped), and the front found is written
+    signals.graceful.store(true, std::sync::atomic::Ordering::SeqCst);
+    let f = front(&spec, &origin, args.points, &signals.interrupt, &progress).map_err(|e| match e {
         FrontError::Spec(s) => CliError::Spec(s),
         other => CliError::Other(format!("{origin}: {other}")),
     })?;
@@ -109,16 +116,21 @@ pub(super) fn pareto(args: ParetoArgs) -> Result<(), CliError> {
         format!(", {} margin levels", t.margin_floors.len() + 1)
     });
     eprintln!(
-        "{}: front of {} non-dominated design{} ({} left out{levels}), {} evaluations in {:.2} s -> {}",
+        "{}: front of {} non-dominated design{} ({} left out{levels}{}), {} evaluations in {:.2} s -> {}",
         report.name,
         report.front.len(),
         if report.front.len() == 1 { "" } else { "s" },
         report.dropped,
+        if report.interrupted {
+            ", interrupted: the front may be incomplete"
+        } else {
+            ""
+        },
         report.evaluations,
         report.elapsed_s,
         args.out
             .as_ref()
             .map_or("stdout".to_string(), |p| p.display().to_string())
     );
-    Ok(())
+    Ok(if report.interrupted { super::EXIT_INTERRUPTED } else { 0 })
 }
