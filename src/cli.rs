@@ -1400,8 +1400,11 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
         }
     }
     ensure_finite(&report)?;
-    // the report and its plots appear together; a second Ctrl-C now would
-    // find no temporary file left behind
+    // the search is over: a stop request now (writing may block, on a FIFO
+    // without a reader) ends the process at once, its temporaries removed
+    signals.graceful.store(false, Ordering::SeqCst);
+    log_stage("writing the report");
+    // the report and its plots appear together
     outputs.finish(&to_json(&report), Some(&out))?;
     let o = &report.objective;
     let initial = if report.initial_constraints.all_hold() {

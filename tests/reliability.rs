@@ -443,3 +443,45 @@ fn pareto_is_interrupted_gracefully() {
     assert_eq!(r["interrupted"], true);
     assert!(!r["front"].as_array().unwrap().is_empty(), "{r:#}");
 }
+
+/// `cspr optimise --out FIFO` with no reader: once the search is over, a
+/// SIGTERM ends the process (exit 130) instead of leaving it blocked on the
+/// FIFO (it stayed alive 17 minutes after `timeout 15`), and no temporary
+/// file is left. The test signals once, after the line that says the
+/// report is being written; a 10-minute guard catches a real hang.
+#[cfg(unix)]
+#[test]
+fn a_signal_ends_a_write_blocked_on_a_fifo() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let fifo = dir.path().join("out.json");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let mut child = common::Watched::spawn(&[
+        "optimise".as_ref(),
+        manifest("designs/prototype-mm-opt.json").as_os_str(),
+        "--no-plots".as_ref(),
+        "--out".as_ref(),
+        fifo.as_os_str(),
+    ]);
+    // past the search: one signal must end it
+    child.wait_for("writing the report");
+    child.signal("-TERM");
+    let started = std::time::Instant::now();
+    let code = loop {
+        if let Some(code) = child.try_finish() {
+            break code;
+        }
+        assert!(started.elapsed() < common::HANG_GUARD, "still blocked on the FIFO");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    assert_eq!(code, Some(130));
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n != "out.json")
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -186,6 +186,11 @@ impl Watched {
         assert!(killed.success(), "kill {signal} failed");
     }
 
+    /// The child's exit code if it has ended (None: still running).
+    pub fn try_finish(&mut self) -> Option<Option<i32>> {
+        self.child.try_wait().unwrap().map(|s| s.code())
+    }
+
     /// Wait for the child to end: its exit code and its whole stderr.
     pub fn finish(mut self) -> (Option<i32>, String) {
         let status = self.child.wait().unwrap();
