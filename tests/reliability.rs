@@ -469,15 +469,8 @@ fn a_signal_ends_a_write_blocked_on_a_fifo() {
     // past the search: one signal must end it
     child.wait_for("writing the report");
     child.signal("-TERM");
-    let started = std::time::Instant::now();
-    let code = loop {
-        if let Some(code) = child.try_finish() {
-            break code;
-        }
-        assert!(started.elapsed() < common::HANG_GUARD, "still blocked on the FIFO");
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    };
-    assert_eq!(code, Some(130));
+    let (code, stderr) = child.finish_guarded();
+    assert_eq!(code, Some(130), "{stderr}");
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name())

@@ -186,9 +186,29 @@ impl Watched {
         assert!(killed.success(), "kill {signal} failed");
     }
 
-    /// The child's exit code if it has ended (None: still running).
-    pub fn try_finish(&mut self) -> Option<Option<i32>> {
-        self.child.try_wait().unwrap().map(|s| s.code())
+    /// [`Watched::finish`], but a child still running after [`HANG_GUARD`]
+    /// is killed and the test fails (a hang, not a slow machine).
+    pub fn finish_guarded(self) -> (Option<i32>, String) {
+        let Watched {
+            mut child,
+            lines,
+            mut seen,
+        } = self;
+        let (tx, rx) = std::sync::mpsc::channel();
+        let pid = child.id();
+        std::thread::spawn(move || {
+            let _ = tx.send(child.wait().map(|s| s.code()));
+        });
+        match rx.recv_timeout(HANG_GUARD) {
+            Ok(code) => {
+                seen.extend(lines.iter());
+                (code.unwrap(), seen.join("\n"))
+            }
+            Err(_) => {
+                let _ = Command::new("kill").args(["-KILL", &pid.to_string()]).status();
+                panic!("cspr still running {HANG_GUARD:?} after the test expected it to end (hung?)");
+            }
+        }
     }
 
     /// Wait for the child to end: its exit code and its whole stderr.
