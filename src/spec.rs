@@ -429,7 +429,7 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
             // a syntax error has only a place (serde's path would end in `?`)
             let de = &mut serde_json::Deserializer::from_str(text);
             if let Err(typed) = serde_path_to_error::deserialize::<_, T>(&mut *de) {
-                let path = typed.path().to_string();
+                let path = short_path(&typed.path().to_string());
                 if !(path.is_empty() || path == "." || path.ends_with('?')) {
                     return Err(fail(format!("{path}: {}", typed.into_inner())));
                 }
@@ -470,7 +470,7 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
     // from the text (not the value), so that errors keep their line and column
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(&mut *de).map_err(|e| {
-        let path = e.path().to_string();
+        let path = short_path(&e.path().to_string());
         let inner = e.into_inner();
         fail(if path.is_empty() || path == "." {
             inner.to_string()
@@ -478,6 +478,35 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
             format!("{path}: {inner}")
         })
     })
+}
+
+/// Most components of a JSON path an error message shows in full.
+pub const MAX_PATH_COMPONENTS: usize = 8;
+
+/// A JSON path (`a.b[3].c`) for an error message: a deeply nested one
+/// (a 128-level document) keeps its first three and last three components
+/// around the count of those left out.
+pub fn short_path(path: &str) -> String {
+    // components: split before every '.' and '['
+    let mut parts: Vec<&str> = Vec::new();
+    let mut start = 0;
+    for (i, c) in path.char_indices() {
+        if i > start && (c == '.' || c == '[') {
+            parts.push(&path[start..i]);
+            start = i;
+        }
+    }
+    parts.push(&path[start..]);
+    if parts.len() <= MAX_PATH_COMPONENTS {
+        return path.to_string();
+    }
+    let n = parts.len();
+    format!(
+        "{}...({} more)...{}",
+        parts[..3].concat(),
+        n - 6,
+        parts[n - 3..].concat()
+    )
 }
 
 /// A JSON value for an error message: as written when short, else what it

@@ -478,3 +478,28 @@ fn a_signal_ends_a_write_blocked_on_a_fifo() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// A deeply nested wrong value gives a short path: the first and last
+/// three components around the count left out (128-component paths were
+/// echoed whole); short paths are untouched.
+#[test]
+fn deep_paths_are_shortened() {
+    use cspr::spec::short_path;
+    assert_eq!(short_path("family.pairs[0].offset[1]"), "family.pairs[0].offset[1]");
+    let deep: String = std::iter::once("wrench_set".to_string())
+        .chain((0..128).map(|_| "[0]".to_string()))
+        .collect();
+    assert_eq!(short_path(&deep), "wrench_set[0][0]...(123 more)...[0][0][0]");
+    let dir = tempfile::TempDir::new().unwrap();
+    let mut spec = common::read_json(&manifest("designs/prototype-mm-opt.json"));
+    let mut v = serde_json::json!(1.0);
+    for _ in 0..128 {
+        v = serde_json::json!([v]);
+    }
+    spec["tension_limits"]["min"] = v;
+    let f = common::write_json(dir.path(), "deep.json", &spec);
+    let o = run(&["optimise".as_ref(), f.as_os_str()]);
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("tension_limits") && e.len() < 400, "{e}");
+}

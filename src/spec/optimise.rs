@@ -971,7 +971,7 @@ fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
         }
     };
     result.or_else(|e| {
-        let path = e.path().to_string();
+        let path = crate::spec::short_path(&e.path().to_string());
         let field = if path.is_empty() || path == "." {
             "family".to_string()
         } else {
