@@ -480,12 +480,14 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// Most components of a JSON path an error message shows in full.
-pub const MAX_PATH_COMPONENTS: usize = 8;
+/// Longest run of one repeated component (`[0][0]...`) a JSON path in an
+/// error message shows in full.
+pub const MAX_PATH_RUN: usize = 3;
 
-/// A JSON path (`a.b[3].c`) for an error message: a deeply nested one
-/// (a 128-level document) keeps its first three and last three components
-/// around the count of those left out.
+/// A JSON path (`a.b[3].c`) for an error message: a run of more than
+/// [`MAX_PATH_RUN`] equal components (a value nested 128 levels deep) is
+/// written as its first, the count left out and its last, so the fields
+/// around it stay named.
 pub fn short_path(path: &str) -> String {
     // components: split before every '.' and '['
     let mut parts: Vec<&str> = Vec::new();
@@ -497,16 +499,18 @@ pub fn short_path(path: &str) -> String {
         }
     }
     parts.push(&path[start..]);
-    if parts.len() <= MAX_PATH_COMPONENTS {
-        return path.to_string();
+    let mut out = String::with_capacity(path.len().min(256));
+    let mut k = 0;
+    while k < parts.len() {
+        let run = parts[k..].iter().take_while(|p| **p == parts[k]).count();
+        if run > MAX_PATH_RUN {
+            out.push_str(&format!("{0}...({1} more {0})...{0}", parts[k], run - 2));
+        } else {
+            out.push_str(&parts[k..k + run].concat());
+        }
+        k += run;
     }
-    let n = parts.len();
-    format!(
-        "{}...({} more)...{}",
-        parts[..3].concat(),
-        n - 6,
-        parts[n - 3..].concat()
-    )
+    out
 }
 
 /// A JSON value for an error message: as written when short, else what it

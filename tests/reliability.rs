@@ -479,9 +479,9 @@ fn a_signal_ends_a_write_blocked_on_a_fifo() {
     assert!(left.is_empty(), "{left:?}");
 }
 
-/// A deeply nested wrong value gives a short path: the first and last
-/// three components around the count left out (128-component paths were
-/// echoed whole); short paths are untouched.
+/// A deeply nested wrong value gives a short path: a long run of one
+/// component written as its count (128-component paths were echoed whole),
+/// the fields around it still named; short paths are untouched.
 #[test]
 fn deep_paths_are_shortened() {
     use cspr::spec::short_path;
@@ -489,7 +489,12 @@ fn deep_paths_are_shortened() {
     let deep: String = std::iter::once("wrench_set".to_string())
         .chain((0..128).map(|_| "[0]".to_string()))
         .collect();
-    assert_eq!(short_path(&deep), "wrench_set[0][0]...(123 more)...[0][0][0]");
+    assert_eq!(short_path(&deep), "wrench_set[0]...(126 more [0])...[0]");
+    assert_eq!(short_path("a[0][0][0].b"), "a[0][0][0].b");
+    assert_eq!(
+        short_path("family.pairs[0].anchor[0][0][0][0][0]"),
+        "family.pairs[0].anchor[0]...(3 more [0])...[0]"
+    );
     let dir = tempfile::TempDir::new().unwrap();
     let mut spec = common::read_json(&manifest("designs/prototype-mm-opt.json"));
     let mut v = serde_json::json!(1.0);
