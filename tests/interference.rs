@@ -247,10 +247,7 @@ fn the_commands_report_and_warn() {
     // the distance: the smallest over the grid points by the reference path
     let d = cspr::cli::load_design(&proto).unwrap();
     let spec = read_json(&proto);
-    let g = &spec["workspace"];
-    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
-    let n = [0, 1, 2].map(|k| g["points_per_axis"][k].as_u64().unwrap() as usize);
-    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), n);
+    let points = common::spec_grid_points(&spec["workspace"], None);
     let (k, least) = points
         .iter()
         .map(|p| cspr::pose::interference::cable_clearance(&d, p))
@@ -382,24 +379,6 @@ fn every_shipped_optimum_is_free_of_interference() {
         .collect();
     specs.sort();
     assert!(specs.len() >= 5, "{specs:?}");
-    let apart = |p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3| {
-        let to_second = |x: Vec3| {
-            let d = q2 - p2;
-            let t = ((x - p2).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
-            (x - (p2 + d * t)).norm()
-        };
-        let at = |s: f64| to_second(p1 + (q1 - p1) * s);
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..80 {
-            let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
-            if at(a) < at(b) {
-                hi = b;
-            } else {
-                lo = a;
-            }
-        }
-        at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
-    };
     for spec in specs {
         let out = dir.path().join("r.json");
         let o = run(&[
@@ -421,16 +400,14 @@ fn every_shipped_optimum_is_free_of_interference() {
                 .collect()
         };
         let (a, b) = (six("exit_points"), six("attachment_points"));
-        let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
-        let w = &d["workspace"]["box"];
-        let points = grid_points(triple(&w["min"]), triple(&w["max"]), [21, 21, 21]);
+        let points = common::spec_grid_points(&d["workspace"], Some([21, 21, 21]));
         let least = points
             .par_iter()
             .map(|p| {
                 let mut least = f64::INFINITY;
                 for i in 0..6 {
                     for j in i + 1..6 {
-                        least = least.min(apart(p + b[i], a[i], p + b[j], a[j]));
+                        least = least.min(common::segments_apart(p + b[i], a[i], p + b[j], a[j]));
                     }
                 }
                 least
@@ -596,10 +573,7 @@ fn the_platform_body_through_the_commands() {
     let d = cspr::cli::load_design(&proto).unwrap();
     let corners: Vec<Vec3> = box_corners(30.0, 0.0, 30.0).iter().map(|c| Vec3::from(*c)).collect();
     let body = PlatformBody::new(&corners).unwrap();
-    let g = &spec["workspace"];
-    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
-    let n = [0, 1, 2].map(|k| g["points_per_axis"][k].as_u64().unwrap() as usize);
-    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), n);
+    let points = common::spec_grid_points(&spec["workspace"], None);
     let (k, least) = points
         .iter()
         .map(|p| body_clearance(&d, &body, p))
@@ -699,9 +673,7 @@ fn the_optimiser_keeps_the_cables_out_of_the_body() {
     assert_eq!(r["feasible"], true);
     let d = cspr::cli::load_design(&write_json(dir.path(), "optimum.json", &r["design"])).unwrap();
     let body = PlatformBody::new(&corners.iter().map(|c| Vec3::from(*c)).collect::<Vec<_>>()).unwrap();
-    let g = &spec["workspace"];
-    let triple = |v: &serde_json::Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
-    let points = grid_points(triple(&g["box"]["min"]), triple(&g["box"]["max"]), [5, 5, 5]);
+    let points = common::spec_grid_points(&spec["workspace"], Some([5, 5, 5]));
     let least = points
         .iter()
         .map(|p| body_clearance(&d, &body, p).distance)

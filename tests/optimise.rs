@@ -5,7 +5,7 @@
 //! every spec rejection path, and the JSON Schemas.
 
 mod common;
-use common::{grid_points, manifest, read_json, run, symmetric_points, text, write_json, BIN};
+use common::{grid_points, manifest, read_json, run, segments_apart, symmetric_points, text, write_json, BIN};
 
 use std::ffi::OsStr;
 use std::path::Path;
@@ -223,28 +223,6 @@ fn max_tolerance_rotation(a: [Vec3; 6], b: [Vec3; 6], points: &[Vec3], e: f64) -
         worst = worst.max(e * most);
     }
     Some(worst)
-}
-
-/// The distance of segments [p1, q1] and [p2, q2] by an independent route:
-/// the distance from a point of the first to the second segment (project,
-/// clamp) is convex along the first, so a ternary search finds its minimum.
-fn segments_apart(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f64 {
-    let to_second = |x: Vec3| {
-        let d = q2 - p2;
-        let t = ((x - p2).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
-        (x - (p2 + d * t)).norm()
-    };
-    let at = |s: f64| to_second(p1 + (q1 - p1) * s);
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..100 {
-        let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
-        if at(a) < at(b) {
-            hi = b;
-        } else {
-            lo = a;
-        }
-    }
-    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
 }
 
 /// A known optimum on the cable clearance bound: the symmetric family with

@@ -218,3 +218,39 @@ impl Watched {
         (status.code(), self.seen.join("\n"))
     }
 }
+
+/// The distance of segments [p1, q1] and [p2, q2] by an independent route:
+/// the distance from a point of the first to the second segment (project,
+/// clamp) is convex along the first, so a ternary search finds its minimum.
+pub fn segments_apart(
+    p1: cspr::design::Vec3,
+    q1: cspr::design::Vec3,
+    p2: cspr::design::Vec3,
+    q2: cspr::design::Vec3,
+) -> f64 {
+    let to_second = |x: cspr::design::Vec3| {
+        let d = q2 - p2;
+        let t = ((x - p2).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
+        (x - (p2 + d * t)).norm()
+    };
+    let at = |s: f64| to_second(p1 + (q1 - p1) * s);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..100 {
+        let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+        if at(a) < at(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+}
+
+/// The grid points of a spec's `workspace` section (its box, `n` points per
+/// axis, or the spec's own `points_per_axis`), in the order of `cspr
+/// workspace`.
+pub fn spec_grid_points(workspace: &Value, n: Option<[usize; 3]>) -> Vec<cspr::design::Vec3> {
+    let triple = |v: &Value| [0, 1, 2].map(|k| v[k].as_f64().unwrap());
+    let n = n.unwrap_or_else(|| [0, 1, 2].map(|k| workspace["points_per_axis"][k].as_u64().unwrap() as usize));
+    grid_points(triple(&workspace["box"]["min"]), triple(&workspace["box"]["max"]), n)
+}
