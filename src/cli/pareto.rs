@@ -73,6 +73,10 @@ pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, 
             args.max_work,
         )?;
     }
+    // Ctrl-C / SIGTERM: the first ends the searches (each returns its best
+    // so far, the rest start stopped), and the front found is written; set
+    // before the start line, which a script may act on
+    signals.graceful.store(true, std::sync::atomic::Ordering::SeqCst);
     let started = std::time::Instant::now();
     super::log_stage(&format!(
         "pareto: {searches} optimisations over {} task grid points",
@@ -85,9 +89,6 @@ pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, 
         Some(b) => b.set_message(format!("optimisation {done} of {total}")),
         None => super::log_stage(&format!("pareto: optimisation {done} of {total} done")),
     };
-    // Ctrl-C / SIGTERM: the first ends the searches (each returns its best
-    // so far, the rest start stopped), and the front found is written
-    signals.graceful.store(true, std::sync::atomic::Ordering::SeqCst);
     let f = front(&spec, &origin, args.points, &signals.interrupt, &progress).map_err(|e| match e {
         FrontError::Spec(s) => CliError::Spec(s),
         other => CliError::Other(format!("{origin}: {other}")),
