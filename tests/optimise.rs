@@ -919,6 +919,48 @@ fn interrupt_writes_the_best_design_so_far() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
 
+/// Ctrl-C with 100 starts of 10^4 particles each (an hour of first swarms
+/// on 2 cores at this grid): the queued starts do not evaluate their swarms.
+/// A start that began after the signal reports its start point only (one
+/// evaluation, no iteration), and the report is written at once, its
+/// optimum the best start. Issue 19: every queued start used to evaluate
+/// its whole first swarm before looking at the interrupt.
+#[cfg(unix)]
+#[test]
+fn interrupt_skips_the_first_swarms_of_queued_starts() {
+    let dir = TempDir::new().unwrap();
+    let mut spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    spec["workspace"]["points_per_axis"] = json!([20, 20, 20]);
+    spec["optimiser"] = json!({"method": "particle-swarm", "starts": 100, "particles": 10_000,
+                               "max_iterations": 1_000_000, "tolerance": 0.0, "seed": 3});
+    let (code, stderr, r) = interrupted(dir.path(), &spec, "swarms", "search: ");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert_eq!(r["interrupted"], true);
+    let traces = r["trace"].as_array().unwrap();
+    assert_eq!(traces.len(), 100);
+    assert!(traces.iter().all(|t| t["termination"] == "interrupted"), "{traces:?}");
+    let queued: Vec<&Value> = traces
+        .iter()
+        .filter(|t| t["evaluations"] == 1 && t["iterations"] == 0)
+        .collect();
+    assert!(
+        !queued.is_empty(),
+        "no start was left queued by the interrupt: {:?}",
+        traces.iter().map(|t| &t["evaluations"]).collect::<Vec<_>>()
+    );
+    for t in &queued {
+        assert_eq!(t["best"], t["initial"], "{t}");
+        assert_eq!(t["trace"], json!([t["cost"]]), "{t}");
+    }
+    let total: u64 = traces.iter().map(|t| t["evaluations"].as_u64().unwrap()).sum();
+    assert!(total < 100 * 10_000, "{total} evaluations: every first swarm ran");
+    let best = traces
+        .iter()
+        .map(|t| t["cost"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(num(&r, "objective.optimum.cost"), best);
+}
+
 /// Ctrl-C after the search, during the (slow) Clarabel recheck of a large
 /// grid, stops the recheck: the report is written, interrupted, with the
 /// recheck marked incomplete; and an optimum whose every closed-form

@@ -5,7 +5,7 @@
 //! interrupt shared by parallel starts, stagnation). Observers record the
 //! trace; they never steer.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use argmin::core::observers::{Observe, ObserverMode};
@@ -220,11 +220,17 @@ fn thin(trace: Vec<f64>) -> (Vec<f64>, usize) {
 }
 
 /// The problem as argmin sees it: solver coordinates -> free values -> cost.
+/// Once `interrupt` is set, a cost is not evaluated but returned as +inf
+/// (never a best) and counted in `skipped`: the rest of a swarm, an
+/// iteration or a queued start costs nothing, so a stop takes at most one
+/// evaluation per thread.
 #[derive(Clone, Copy)]
 struct Mapped<'a> {
     objective: &'a Objective,
     bounds: &'a Bounds,
     sine: bool,
+    interrupt: &'a AtomicBool,
+    skipped: &'a AtomicU64,
 }
 
 impl Mapped<'_> {
@@ -250,10 +256,28 @@ impl CostFunction for Mapped<'_> {
     type Output = f64;
 
     fn cost(&self, y: &Vec<f64>) -> Result<f64, Error> {
+        if self.interrupt.load(Ordering::Relaxed) {
+            self.skipped.fetch_add(1, Ordering::Relaxed);
+            return Ok(f64::INFINITY);
+        }
         let mut x = [0.0; MAX_PARAMETERS];
         let x = &mut x[..y.len()];
         self.values(y, x);
         Ok(self.objective.cost(x))
+    }
+}
+
+impl Mapped<'_> {
+    /// Cost evaluations made, out of argmin's `counted` calls.
+    fn evaluated(&self, counted: u64) -> u64 {
+        counted.saturating_sub(self.skipped.load(Ordering::Relaxed))
+    }
+
+    /// The start point and its cost, for a start stopped before any of its
+    /// costs was evaluated (the interrupt came first): evaluated here, once,
+    /// so that every start reports a finite cost at a real design.
+    fn start_point(&self, x0: &[f64]) -> f64 {
+        self.objective.cost(x0)
     }
 }
 
@@ -348,10 +372,13 @@ fn nelder_mead(
     s: &SolverSettings,
     interrupt: &AtomicBool,
 ) -> Result<StartRecord, String> {
+    let skipped = AtomicU64::new(0);
     let problem = Mapped {
         objective,
         bounds,
         sine: true,
+        interrupt,
+        skipped: &skipped,
     };
     let n = bounds.len();
     let mut y: Vec<f64> = (0..n).map(|k| bounds.to_sine(k, x0[k])).collect();
@@ -405,6 +432,8 @@ fn nelder_mead(
         }
         iterations += state.get_iter() as usize;
         evaluations += state.get_func_counts().get("cost_count").copied().unwrap_or(0);
+        evaluations = problem.evaluated(evaluations);
+        skipped.store(0, Ordering::Relaxed);
         termination = reason_text(state.get_termination_reason());
         let cost = state.get_best_cost();
         let improved = best_cost - cost;
@@ -424,6 +453,14 @@ fn nelder_mead(
         }
         restarts += 1;
     }
+    let mut best = problem.free(&y);
+    if best_cost == f64::INFINITY {
+        // interrupted before its first vertex
+        best_cost = problem.start_point(x0);
+        best = x0.to_vec();
+        evaluations += 1;
+        trace = vec![best_cost];
+    }
     // keep the trace monotone (a restart's first vertices may be worse)
     for i in 1..trace.len() {
         trace[i] = trace[i].min(trace[i - 1]);
@@ -432,7 +469,7 @@ fn nelder_mead(
     Ok(StartRecord {
         start,
         initial: x0.to_vec(),
-        best: problem.free(&y),
+        best,
         cost: best_cost,
         iterations,
         restarts,
@@ -455,10 +492,13 @@ fn particle_swarm(
 ) -> Result<StartRecord, String> {
     let n = bounds.len();
     let count = s.particles.unwrap_or((4 * n).max(20));
+    let skipped = AtomicU64::new(0);
     let problem = Mapped {
         objective,
         bounds,
         sine: false,
+        interrupt,
+        skipped: &skipped,
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(mix(s.seed, start as u64 + 1));
     let mut positions: Vec<Vec<f64>> = vec![(0..n).map(|k| bounds.to_unit(k, x0[k])).collect()];
@@ -498,19 +538,30 @@ fn particle_swarm(
         .run()
         .map_err(to_argmin)?;
     let state = result.state();
-    let (trace, trace_stride) = thin(recorder.take());
-    let best = state
+    let mut trace = recorder.take();
+    let mut best = state
         .get_best_param()
-        .map(|p| p.position.clone())
+        .map(|p| problem.free(&p.position))
         .ok_or_else(|| "optimiser failed: the swarm has no best particle".to_string())?;
+    let mut cost = state.get_best_cost();
+    let mut evaluations =
+        problem.evaluated(count as u64 + state.get_func_counts().get("cost_count").copied().unwrap_or(0));
+    if cost == f64::INFINITY {
+        // interrupted before its first particle
+        cost = problem.start_point(x0);
+        best = x0.to_vec();
+        evaluations += 1;
+        trace = vec![cost];
+    }
+    let (trace, trace_stride) = thin(trace);
     Ok(StartRecord {
         start,
         initial: x0.to_vec(),
-        best: problem.free(&best),
-        cost: state.get_best_cost(),
+        best,
+        cost,
         iterations: state.get_iter() as usize,
         restarts: 0,
-        evaluations: count as u64 + state.get_func_counts().get("cost_count").copied().unwrap_or(0),
+        evaluations,
         termination: reason_text(state.get_termination_reason()),
         trace,
         trace_stride,
@@ -556,6 +607,79 @@ pub fn run_starts(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shipped optimisation spec on a 3^3 grid, and the settings of a
+    /// long search: 100 starts, 10^4 particles, no iteration or tolerance
+    /// stop (only an interrupt ends it).
+    fn long_search(method: MethodSpec) -> (crate::spec::optimise::OptimiseSpec, SolverSettings) {
+        let text = include_str!("../../designs/prototype-mm-opt.json");
+        let mut spec = crate::optimise::job::parse_spec(text, "p.json", None).unwrap();
+        spec.workspace.points_per_axis = vec![3, 3, 3];
+        let settings = SolverSettings {
+            method,
+            starts: 100,
+            max_iterations: 1_000_000,
+            particles: Some(10_000),
+            tolerance: 0.0,
+            ..SolverSettings::of(&spec)
+        };
+        (spec, settings)
+    }
+
+    /// A stop requested before the search: every start, however large its
+    /// first swarm, evaluates its start point once and reports it (the
+    /// design and its cost), interrupted, with no iteration.
+    #[test]
+    fn an_interrupt_before_the_search_leaves_each_start_one_evaluation() {
+        for method in [MethodSpec::ParticleSwarm, MethodSpec::NelderMead] {
+            let (spec, settings) = long_search(method);
+            let objective = Objective::new(&spec, "p.json").unwrap();
+            let records = run_starts(&objective, &settings, &AtomicBool::new(true)).unwrap();
+            assert_eq!(records.len(), 100);
+            for r in &records {
+                let what = format!("{method:?} start {}", r.start);
+                assert_eq!((r.evaluations, r.iterations), (1, 0), "{what}");
+                assert_eq!(r.termination, "interrupted", "{what}");
+                assert_eq!(r.best, r.initial, "{what}");
+                assert_eq!(r.cost, objective.cost(&r.initial), "{what}");
+                assert_eq!(r.trace, vec![r.cost], "{what}");
+            }
+            // 100 evaluations in the records, and 100 in the tests' costs
+            assert_eq!(objective.evaluations(), 200, "{method:?}");
+        }
+    }
+
+    /// A stop requested inside the first swarms (after 1024 evaluations,
+    /// from the objective's own progress callback): the work after it is at
+    /// most one evaluation per thread plus each queued start's start point;
+    /// the records count exactly the evaluations made, and every start
+    /// reports a finite cost at a design it evaluated.
+    #[test]
+    fn an_interrupt_inside_a_swarm_stops_it_within_one_evaluation_per_thread() {
+        const AT: u64 = 1024;
+        for method in [MethodSpec::ParticleSwarm, MethodSpec::NelderMead] {
+            let (spec, settings) = long_search(method);
+            let stop = Arc::new(AtomicBool::new(false));
+            let flag = stop.clone();
+            let objective = Objective::new(&spec, "p.json").unwrap().with_progress(move |n| {
+                if n >= AT {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            });
+            let records = run_starts(&objective, &settings, &stop).unwrap();
+            let made = objective.evaluations();
+            let threads = rayon::current_num_threads() as u64;
+            assert!(
+                (AT..=AT + threads + settings.starts as u64).contains(&made),
+                "{method:?}: {made} evaluations for a stop at {AT} on {threads} threads"
+            );
+            assert_eq!(records.iter().map(|r| r.evaluations).sum::<u64>(), made, "{method:?}");
+            for r in &records {
+                assert_eq!(r.termination, "interrupted", "{method:?} start {}", r.start);
+                assert_eq!(r.cost, objective.cost(&r.best), "{method:?} start {}", r.start);
+            }
+        }
+    }
 
     #[test]
     fn maps_keep_the_bounds() {
