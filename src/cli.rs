@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand};
 
 use crate::design::{Design, Vec3};
-use crate::report::to_json;
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
 mod export;
@@ -125,7 +124,8 @@ struct ErrorsArgs {
     /// The bound D of every cable-length error, design unit (> 0).
     #[arg(long, value_name = "D", allow_hyphen_values = true)]
     delta: f64,
-    /// Uniform random samples in the error box (besides the 64 vertices).
+    /// Uniform random samples in the error box (besides the 64 vertices;
+    /// at most 10^6).
     #[arg(long, value_name = "N", default_value_t = 1000)]
     samples: usize,
     /// Seed of the samples.
@@ -206,7 +206,7 @@ struct MapArgs {
     /// points' extent).
     #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", allow_hyphen_values = true)]
     box2d: Option<String>,
-    /// Samples nx,ny.
+    /// Samples nx,ny (2 to 2000 each).
     #[arg(long, value_name = "NX,NY", default_value = "161,161", allow_hyphen_values = true)]
     n: String,
     /// Write the JSON here (atomically) instead of stdout.
@@ -548,6 +548,28 @@ impl Outputs {
             self.staging.put_in_new_folder(path, bytes)?;
         }
         Ok(())
+    }
+
+    /// [`Outputs::finish`] for a JSON report: serialised straight into the
+    /// staged file (or stdout) instead of into a string first, so that a
+    /// large report (10^6 trajectory rows, a 4000 x 4000 map) is never held
+    /// twice in memory.
+    fn finish_json<T: serde::Serialize>(mut self, report: &T, out: Option<&Path>) -> Result<(), CliError> {
+        use std::io::Write;
+        if let Some(path) = out {
+            self.staging.put_streamed(path, |w| {
+                crate::report::write_json(w, report).map_err(|e| crate::io::WriteError::new(path, e))
+            })?;
+            self.staging.commit()?;
+            return Ok(());
+        }
+        self.staging.commit()?;
+        let mut stdout = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+        match crate::report::write_json(&mut stdout, report).and_then(|_| stdout.flush()) {
+            // the reader stopped reading (`| head`): not an error
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            r => r.map_err(|e| CliError::Other(format!("stdout: {e}"))),
+        }
     }
 
     /// Stage `text` for `out`, commit everything, then print `text` to
@@ -952,7 +974,7 @@ fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     if let (Some(path), Some(csv)) = (&args.grid_out, &csv) {
         outputs.staging.put(path, csv.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    outputs.finish_json(&report, args.out.as_deref())
 }
 
 fn profile(args: ProfileArgs) -> Result<(), CliError> {
@@ -989,7 +1011,7 @@ fn profile(args: ProfileArgs) -> Result<(), CliError> {
         let svg = crate::figures::profile_plot(path, &report, design.unit())?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    outputs.finish_json(&report, args.out.as_deref())
 }
 
 /// The slice of `cspr map`: `--box2d` over the spec's workspace box over the
@@ -1084,7 +1106,7 @@ fn map(args: MapArgs) -> Result<(), CliError> {
         outputs.put_files(&crate::figures::map_plots(dir, &design, &m, req.explicit)?)?;
     }
     let report = crate::report::MapReport::new(&design, &m, req.explicit);
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    outputs.finish_json(&report, args.out.as_deref())
 }
 
 /// Exit code of `cspr dkp` when no pose was found (the report is written,
@@ -1117,7 +1139,7 @@ fn dkp(args: DkpArgs) -> Result<i32, CliError> {
     let s = direct::solve(&design, &lengths, &guess, &direct::DkOptions::default());
     let report = crate::report::direct::DkReport::new(&design, lengths, guess, &s);
     ensure_finite(&report)?;
-    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    outputs.finish_json(&report, args.out.as_deref())?;
     if s.converged() && !crate::pose::evaluate(&design, &s.position).in_sew {
         eprintln!(
             "warning: the pose found is outside the static equilibrium workspace: the robot cannot rest there \
@@ -1278,7 +1300,7 @@ fn errors(args: ErrorsArgs) -> Result<(), CliError> {
         let svg = crate::figures::errors::errors_plot(path, &report, &cloud)?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())
+    outputs.finish_json(&report, args.out.as_deref())
 }
 
 /// Exit code of `cspr optimise` when the best design found violates a
@@ -1405,7 +1427,7 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     signals.graceful.store(false, Ordering::SeqCst);
     log_stage("writing the report");
     // the report and its plots appear together
-    outputs.finish(&to_json(&report), Some(&out))?;
+    outputs.finish_json(&report, Some(&out))?;
     let o = &report.objective;
     let initial = if report.initial_constraints.all_hold() {
         format!("{:.6}", o.initial.objective)
@@ -1579,5 +1601,5 @@ fn bench(args: BenchArgs) -> Result<(), CliError> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    Outputs::plan(&[], &[])?.finish(&to_json(&report), None)
+    Outputs::plan(&[], &[])?.finish_json(&report, None)
 }

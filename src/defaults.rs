@@ -121,8 +121,10 @@ pub const MAX_WORK: f64 = 1e12;
 /// design size: beyond a few per cent the first-order bounds say little.
 pub const MAX_ERROR_BOUND: f64 = 0.1;
 
-/// Most random samples of `cspr errors --samples`.
-pub const MAX_ERROR_SAMPLES: usize = 10_000_000;
+/// Most random samples of `cspr errors --samples`: 10^6 solves, ~10 s on
+/// 2 cores when most of them do not converge (at the largest --delta),
+/// ~1 s when they do; the statistics are streamed (a few MB whatever N).
+pub const MAX_ERROR_SAMPLES: usize = 1_000_000;
 
 /// Largest placement error bound `cspr tolerance --placement` takes, times
 /// the design size: manufacturing tolerances are far below it, and beyond a
@@ -149,8 +151,9 @@ pub const ROBUSTNESS_CHECK_SAMPLES: usize = 2000;
 pub const MAX_TOLERANCE_SAMPLES: usize = 1_000_000;
 
 /// Most direct-kinematics solves of one `cspr tolerance` run, grid points
-/// times (64 + samples): ~2 us each, about two minutes on 2 cores.
-pub const MAX_TOLERANCE_SOLVES: usize = 100_000_000;
+/// times (64 + samples): 2-6 us each (unconverged ones are the slow ones),
+/// under a minute on 2 cores.
+pub const MAX_TOLERANCE_SOLVES: usize = 10_000_000;
 
 /// Most grid points of `cspr tolerance --box/--n` (each analysis is kept
 /// until the summary, ~1.5 kB).
@@ -159,8 +162,10 @@ pub const MAX_TOLERANCE_GRID_POINTS: usize = 100_000;
 /// Most samples of `cspr profile --n`.
 pub const MAX_PROFILE_SAMPLES: usize = 1_000_000;
 
-/// Most samples per axis of `cspr map --n` (a 4000 x 4000 image).
-pub const MAX_MAP_SAMPLES_PER_AXIS: usize = 4000;
+/// Most samples per axis of `cspr map --n`: a 2000 x 2000 slice, finer
+/// than its plots show; ~0.5 GB and a few seconds with `--out` and
+/// `--plot` (its JSON is ~310 MB).
+pub const MAX_MAP_SAMPLES_PER_AXIS: usize = 2000;
 
 /// Most data rows of a trajectory log (`cspr trajectory --log`) and most
 /// samples `cspr simulate` writes: 10^6 rows (an hour at ~280 Hz). A row

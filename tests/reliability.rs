@@ -508,3 +508,94 @@ fn deep_paths_are_shortened() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("tension_limits") && e.len() < 400, "{e}");
 }
+
+/// The counts whose documented maxima did not fit about 1 GB and a minute
+/// on 2 cores are capped where they do (README "Largest runs"): a map of
+/// 2000 x 2000 samples, 10^6 random error samples, 10^7 tolerance solves.
+/// One past each cap is a usage error naming the flag and the cap; the cap
+/// itself is accepted (checked here for the map, the cheap one).
+#[test]
+fn the_largest_runs_fit_memory_and_time() {
+    let design = manifest("designs/prototype-mm.json");
+    let d = design.to_str().unwrap();
+    for (args, flag, cap) in [
+        (vec!["map", d, "--z", "-900", "--n", "2001,2"], "--n", "2 to 2000"),
+        (
+            vec![
+                "errors",
+                d,
+                "--point=100,-50,-900",
+                "--delta",
+                "1",
+                "--samples",
+                "1000001",
+            ],
+            "--samples",
+            "1000000",
+        ),
+        (
+            vec![
+                "tolerance",
+                d,
+                "--box=-250,-250,-1300,250,250,-500",
+                "--n=10,10,10",
+                "--placement=1",
+                "--samples=9937",
+            ],
+            "--samples",
+            "10000000 solves",
+        ),
+    ] {
+        let o = run(&args);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(flag) && e.contains(cap), "{args:?}: {e}");
+    }
+    // 1000 x (64 + 9936) is exactly 10^7 solves: accepted (not run here)
+    let o = run(&["map", d, "--z", "-900", "--n", "2000,2", "--out", "/dev/null"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+/// A JSON report is streamed into its file: the file holds the same bytes
+/// as the report printed to stdout, for the largest kinds (a map, a
+/// trajectory) and a small one.
+#[test]
+fn streamed_reports_equal_the_printed_ones() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let design = manifest("designs/prototype-mm.json");
+    let d = design.to_str().unwrap();
+    let log = dir.path().join("log.csv");
+    let o = run(&[
+        "simulate",
+        d,
+        "--from=0,0,-900",
+        "--to=100,50,-1000",
+        "--duration",
+        "1",
+        "--rate",
+        "20",
+        "--noise",
+        "0.2",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let l = log.to_str().unwrap();
+    for args in [
+        vec!["map", d, "--z", "-900", "--n", "30,20"],
+        vec!["trajectory", d, "--log", l],
+        vec!["dkp", d, "--lengths", "1500,1500,1488,1488,1508,1508"],
+    ] {
+        let printed = run(&args);
+        assert_eq!(printed.status.code(), Some(0), "{args:?}: {}", text(&printed.stderr));
+        let file = dir.path().join("out.json");
+        let mut with_out = args.clone();
+        with_out.extend(["--out", file.to_str().unwrap()]);
+        let o = run(&with_out);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
+        let written = std::fs::read(&file).unwrap();
+        assert_eq!(written, printed.stdout, "{args:?}");
+        assert!(written.ends_with(b"}\n"), "{args:?}");
+        serde_json::from_slice::<serde_json::Value>(&written).unwrap();
+    }
+}

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{CliError, Outputs};
-use crate::report::to_json;
 use crate::spec::{SpecError, COMMAND_LINE};
 
 /// The arguments of `cspr pareto`.
@@ -112,7 +111,7 @@ pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, 
         let svg = crate::figures::pareto::pareto_plot(path, &crate::figures::pareto::FrontView::of(&report))?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    outputs.finish_json(&report, args.out.as_deref())?;
     let levels = report.third_axis.as_ref().map_or(String::new(), |t| {
         format!(", {} margin levels", t.margin_floors.len() + 1)
     });

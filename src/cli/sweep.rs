@@ -11,7 +11,6 @@ use super::{ensure_finite, file, progress_bar, CliError, Outputs};
 use crate::explore::sweep;
 use crate::figures::sweep::SWEEP_MAP_FILES;
 use crate::report::sweep::SweepReport;
-use crate::report::to_json;
 
 /// The arguments of `cspr sweep`.
 #[derive(Debug, Args)]
@@ -111,7 +110,7 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
             outputs.put_files(&crate::figures::sweep::sweep_maps(p, &report)?)?;
         }
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    outputs.finish_json(&report, args.out.as_deref())?;
     eprintln!(
         "{}: {} designs ({} feasible) x {} task grid points in {:.2} s{}",
         report.header.design,

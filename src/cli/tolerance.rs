@@ -35,7 +35,8 @@ pub(super) struct ToleranceArgs {
     /// attachment point B_i, design unit (> 0).
     #[arg(long, value_name = "E", allow_hyphen_values = true)]
     placement: f64,
-    /// Uniform random placements per pose (besides the 64 vertices).
+    /// Uniform random placements per pose (besides the 64 vertices; at
+    /// most 10^6, and 10^7 solves in all: points x (64 + N)).
     #[arg(long, value_name = "N", default_value_t = 1000)]
     samples: usize,
     /// Seed of the random placements.

@@ -10,7 +10,6 @@ use super::{file, load_design, CliError, Outputs};
 use crate::defaults::{MAX_ERROR_BOUND, MAX_LOG_BYTES, MAX_LOG_ROWS, MAX_SIMULATE_RATE};
 use crate::design::{Design, Vec3};
 use crate::pose::simulate::{self, Encoder, Motion, SimulateError};
-use crate::report::to_json;
 use crate::spec::{fmt_num, parse_point_arg, SpecError, COMMAND_LINE};
 
 #[derive(Debug, Args)]
@@ -146,7 +145,7 @@ pub(super) fn trajectory(args: TrajectoryArgs) -> Result<i32, CliError> {
         let svg = crate::figures::trajectory::trajectory_plot(path, &report, design.unit())?;
         outputs.staging.put(path, svg.as_bytes())?;
     }
-    outputs.finish(&to_json(&report), args.out.as_deref())?;
+    outputs.finish_json(&report, args.out.as_deref())?;
     let s = &a.summary;
     if s.unconverged > 0 || s.singular > 0 {
         eprintln!(

@@ -256,6 +256,13 @@ impl AnalyseReport {
     }
 }
 
+/// [`to_json`] into a writer, byte for byte the same text, without holding
+/// it in memory: for reports of up to 10^6 rows or 4000 x 4000 samples.
+pub fn write_json<T: Serialize>(w: &mut dyn std::io::Write, report: &T) -> std::io::Result<()> {
+    serde_json::to_writer_pretty(&mut *w, report)?;
+    w.write_all(b"\n")
+}
+
 /// Serialise a report as pretty JSON with a trailing newline.
 pub fn to_json<T: Serialize>(report: &T) -> String {
     let mut s = serde_json::to_string_pretty(report).expect("reports serialise");
