@@ -425,13 +425,19 @@ pub fn parse_json_with_sections<T: serde::de::DeserializeOwned>(
     let value: serde_json::Value = match serde_json::from_str(text) {
         Ok(v) => v,
         Err(e) => {
-            // a value that does not fit (a number out of range) has a field;
-            // a syntax error has only a place (serde's path would end in `?`)
-            let de = &mut serde_json::Deserializer::from_str(text);
-            if let Err(typed) = serde_path_to_error::deserialize::<_, T>(&mut *de) {
-                let path = short_path(&typed.path().to_string());
-                if !(path.is_empty() || path == "." || path.ends_with('?')) {
-                    return Err(fail(format!("{path}: {}", typed.into_inner())));
+            // a value that does not fit (a number out of range, nesting
+            // too deep) has a field; a syntax error has only a place, and is
+            // reported first: the typed parse would name a field before it
+            // that a buffered section (the family) cannot locate
+            let message = e.to_string();
+            let of_a_value = ["number out of range", "recursion limit exceeded"];
+            if of_a_value.iter().any(|m| message.starts_with(m)) {
+                let de = &mut serde_json::Deserializer::from_str(text);
+                if let Err(typed) = serde_path_to_error::deserialize::<_, T>(&mut *de) {
+                    let path = short_path(&typed.path().to_string());
+                    if !(path.is_empty() || path == "." || path.ends_with('?')) {
+                        return Err(fail(format!("{path}: {}", typed.into_inner())));
+                    }
                 }
             }
             return Err(fail(format!(

@@ -599,3 +599,57 @@ fn streamed_reports_equal_the_printed_ones() {
         serde_json::from_slice::<serde_json::Value>(&written).unwrap();
     }
 }
+
+/// A spec with two errors is refused with the precise one: the field path
+/// of a bad value (never the bare enclosing `family`, whose buffered reader
+/// cannot locate it), or a syntax error as such, with its line. Issue 19:
+/// a family type error before a trailing comma gave "family: invalid type:
+/// string "x", expected f64".
+#[test]
+fn a_spec_with_two_errors_names_the_precise_one() {
+    let dir = tempfile::TempDir::new().unwrap();
+    let good = std::fs::read_to_string(manifest("designs/prototype-mm-opt.json")).unwrap();
+    let bad_min = |t: &str| t.replacen("\"min\": 800.0", "\"min\": \"x\"", 1);
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "a family type error, then a trailing comma",
+            format!("{},}}", bad_min(&good).trim_end().trim_end_matches('}')),
+            "not valid JSON: trailing comma at line",
+        ),
+        (
+            "a family type error and a number out of range before it",
+            bad_min(&good).replacen("\"mass\": 1.2", "\"mass\": 1e999", 1),
+            "family.frame_radius.min: invalid type: string \"x\"",
+        ),
+        (
+            "a family type error and a number out of range after it",
+            bad_min(&good).replacen("\"init\": 80.0", "\"init\": 1e999", 1),
+            "family.platform_radius.init: number out of range",
+        ),
+        (
+            "two family type errors",
+            bad_min(&good).replacen("\"init\": 80.0", "\"init\": true", 1),
+            "family.frame_radius.min: invalid type: string \"x\"",
+        ),
+        (
+            "a family given twice, the first not an object",
+            bad_min(&good).replacen("\"mass\": 1.2,", "\"mass\": 1.2, \"family\": 3,", 1),
+            "family: given twice",
+        ),
+        (
+            "a top-level type error and a family one",
+            bad_min(&good).replacen("\"mass\": 1.2", "\"mass\": \"heavy\"", 1),
+            "family.frame_radius.min: invalid type",
+        ),
+    ];
+    for (what, spec, expected) in cases {
+        assert_ne!(spec, good, "{what}: the edit did not apply");
+        let path = dir.path().join("two.json");
+        std::fs::write(&path, &spec).unwrap();
+        let o = run(&[std::ffi::OsStr::new("optimise"), path.as_os_str()]);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{what}: {e}");
+        assert!(e.contains(expected), "{what}: {e}");
+        assert!(!e.contains(": family: invalid type"), "{what}: {e}");
+    }
+}

@@ -945,11 +945,19 @@ fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
     if !text.trim_start().starts_with('{') {
         return Ok(()); // not an object: parse_json says why
     }
-    let Ok(FamilyOnly {
-        family: Some(serde_json::Value::Object(family)),
-    }) = serde_json::from_str::<FamilyOnly>(text)
-    else {
-        return Ok(()); // missing or not an object: reported by the full parse
+    let family = match serde_json::from_str::<FamilyOnly>(text) {
+        Ok(FamilyOnly {
+            family: Some(serde_json::Value::Object(family)),
+        }) => family,
+        Err(e) if e.to_string().starts_with("duplicate field `family`") => {
+            return Err(SpecError::invalid(
+                origin,
+                "family",
+                "given twice: keep one (JSON readers differ on which one counts)",
+            ));
+        }
+        // missing, not an object or not valid JSON: reported by the full parse
+        _ => return Ok(()),
     };
     let family = &family;
     let fail = |field: String, message: String| Err(SpecError::invalid(origin, field, message));
