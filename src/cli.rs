@@ -1444,7 +1444,9 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
     eprintln!(
         "{}: objective {:.6} (initial design {initial}); sigma_r x {:.4}, sigma_p x {:.4}{tolerance}; {}{}; {} \
          evaluations, search {:.2} s, run {:.2} s -> {}",
-        report.name,
+        // user text on a terminal: no control character (an escape
+        // sequence, a line break) reaches it
+        crate::export::one_line(&report.name),
         o.optimum.objective,
         o.optimum.sigma_r_ratio,
         o.optimum.sigma_p_ratio,

@@ -4,7 +4,7 @@
 //! (the input spec or the report's `design` section), not by cspr's Design.
 
 mod common;
-use common::{manifest, read_json, run, show, text, write_json};
+use common::{manifest, openscad, read_json, run, show, text, write_json};
 
 use std::path::{Path, PathBuf};
 
@@ -470,14 +470,6 @@ fn scad_numbers(t: &str, name: &str) -> Vec<f64> {
 
 fn flat(p: &[P3]) -> Vec<f64> {
     p.iter().flatten().copied().collect()
-}
-
-fn openscad() -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths)
-            .map(|d| d.join("openscad"))
-            .find(|p| p.is_file())
-    })
 }
 
 #[test]

@@ -7,57 +7,13 @@
 //! tests fail, naming the package.
 
 mod common;
-use common::{manifest, read_json, run, text};
+use common::{browse, manifest, read_json, run, text};
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use cspr::export::html::number;
 use serde_json::Value;
 use tempfile::TempDir;
-
-/// The browser: `$CHROMIUM`, else `chromium` on the PATH.
-fn chromium() -> PathBuf {
-    let name = std::env::var_os("CHROMIUM").unwrap_or_else(|| "chromium".into());
-    let found = Command::new(&name).arg("--version").output();
-    match found {
-        Ok(o) if o.status.success() => PathBuf::from(name),
-        _ => panic!(
-            "these tests need a headless browser: the Debian package `chromium` was not found ({:?} --version \
-             failed); install it with `make browser` (apt-get install -y chromium) or set CHROMIUM",
-            name
-        ),
-    }
-}
-
-/// Run headless Chromium on `page` with `args` (a fresh profile each time);
-/// returns (stdout, stderr).
-fn browse(page: &Path, args: &[&str]) -> (String, String) {
-    let profile = TempDir::new().unwrap();
-    let url = format!("file://{}", page.canonicalize().unwrap().display());
-    let o = Command::new("timeout")
-        .arg("180")
-        .arg(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-logging=stderr",
-            "--v=0",
-            "--no-first-run",
-        ])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .args(args)
-        .arg(&url)
-        .output()
-        .expect("cannot start timeout/chromium");
-    assert!(
-        o.status.success(),
-        "chromium {args:?} {url} failed: {}",
-        text(&o.stderr)
-    );
-    (text(&o.stdout), text(&o.stderr))
-}
 
 /// The lines of Chromium's log that report the page's console (script
 /// errors, failed loads, console.* calls): none is expected.

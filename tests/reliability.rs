@@ -208,7 +208,8 @@ fn clipping_keeps_short_quotes_and_prose() {
 
 /// A design name with a comma or a newline: `cspr simulate` writes it as a
 /// JSON string in the log's header, and `cspr trajectory` reads it back
-/// whole, so the same design gets no warning and another one does.
+/// whole, so the same design gets no warning and another one does (its
+/// name on one line: no control character reaches the terminal).
 #[test]
 fn a_simulated_log_names_its_design_whatever_the_name() {
     let dir = tempfile::TempDir::new().unwrap();
@@ -249,7 +250,8 @@ fn a_simulated_log_names_its_design_whatever_the_name() {
         log.as_os_str(),
     ]);
     assert!(
-        text(&o.stderr).contains("was simulated for the design 'lab 3, rig \"B\"\nsecond line'"),
+        // on one line: the name's line break written as its code point
+        text(&o.stderr).contains("was simulated for the design 'lab 3, rig \"B\"\\u{000A}second line'"),
         "{}",
         text(&o.stderr)
     );

@@ -117,7 +117,7 @@ pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, 
     });
     eprintln!(
         "{}: front of {} non-dominated design{} ({} left out{levels}{}), {} evaluations in {:.2} s -> {}",
-        report.name,
+        crate::export::one_line(&report.name),
         report.front.len(),
         if report.front.len() == 1 { "" } else { "s" },
         report.dropped,

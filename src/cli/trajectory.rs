@@ -133,8 +133,9 @@ pub(super) fn trajectory(args: TrajectoryArgs) -> Result<i32, CliError> {
         });
     if let Some(name) = written_for.filter(|n| n != design.name()) {
         eprintln!(
-            "warning: {shown} was simulated for the design '{name}', this is '{}': the lengths may not fit",
-            design.name()
+            "warning: {shown} was simulated for the design '{}', this is '{}': the lengths may not fit",
+            crate::export::one_line(&name),
+            crate::export::one_line(design.name())
         );
     }
     drop(text);

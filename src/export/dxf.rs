@@ -262,7 +262,7 @@ pub fn drawing(s: &Scene) -> Drawing {
         h,
         format!(
             "cspr export of {} [{unit}]: {}; side view shifted by dx = {} {unit} along x",
-            bmp_only(d.name()),
+            dxf_text(d.name()),
             s.placement_note(),
             fmt_num(dx)
         ),
@@ -279,13 +279,18 @@ pub fn drawing(s: &Scene) -> Drawing {
 
 /// User text for a DXF string: DXF escapes a character as \\U+XXXX, four
 /// hex digits, so one above U+FFFF (an emoji) would be read as another
-/// character followed by a digit; such characters are written as the text
-/// "[U+XXXXX]" instead.
-pub fn bmp_only(text: &str) -> String {
+/// character followed by a digit, and a control character (a line break,
+/// a tab, an escape) has no glyph in a TEXT entity; such characters are
+/// written as the text "[U+XXXX]" instead. A backslash, which starts an escape in DXF text (the
+/// `dxf` crate reads the six characters after it as one, and drops them at
+/// the end of a string), is written as the escape \\U+005C.
+pub fn dxf_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
-        if (c as u32) > 0xFFFF {
-            out.push_str(&format!("[U+{:X}]", c as u32));
+        if c == '\\' {
+            out.push_str("\\U+005C");
+        } else if (c as u32) > 0xFFFF || c.is_control() {
+            out.push_str(&format!("[U+{:04X}]", c as u32));
         } else {
             out.push(c);
         }

@@ -625,6 +625,17 @@ mod tests {
         Objective::new(&spec, "t.json").unwrap()
     }
 
+    /// The weighted goal is the weighted mean of the ratios; a zero weight
+    /// leaves its ratio out even when that ratio is not finite (a tension
+    /// ratio with no tension limits).
+    #[test]
+    fn the_weighted_goal_is_the_weighted_mean_of_the_ratios() {
+        let terms = |w, t| Goal::Weighted.terms(w, 0.5, 0.8, t, 7.0);
+        assert_eq!(terms([1.0, 2.0, 3.0], 0.9), ((0.5 + 1.6 + 2.7) / 6.0, 0.0, true));
+        assert_eq!(terms([1.0, 2.0, 0.0], f64::INFINITY), ((0.5 + 1.6) / 3.0, 0.0, true));
+        assert_eq!(terms([0.0, 1.0, 0.0], f64::NAN), (0.8, 0.0, true));
+    }
+
     fn at(o: &Objective, free: [f64; 3]) -> Evaluation {
         let mut full = vec![0.0; o.family().parameters().len()];
         o.family().fill(&free, &mut full);

@@ -206,11 +206,24 @@ where
             message: e.to_string(),
         })?;
     }
-    Ok(svg.replacen(
+    Ok(xml_legal(&svg).replacen(
         &format!("width=\"{}\" height=\"{}\"", size.0, size.1),
         &format!("width=\"{}\" height=\"{}\"", shown.0, shown.1),
         1,
     ))
+}
+
+/// An SVG with every character XML 1.0 forbids (controls other than tab
+/// and line ends, the non-characters U+FFFE and U+FFFF), which only user
+/// text (a design's name in a title) can bring, shown as U+FFFD: plotters
+/// escapes markup but not these, and no XML reader takes a file that has
+/// one.
+fn xml_legal(svg: &str) -> String {
+    let bad = |c: char| (c < ' ' && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{FFFE}' | '\u{FFFF}');
+    if !svg.contains(bad) {
+        return svg.to_string();
+    }
+    svg.chars().map(|c| if bad(c) { '\u{FFFD}' } else { c }).collect()
 }
 
 #[cfg(test)]

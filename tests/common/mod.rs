@@ -254,3 +254,55 @@ pub fn spec_grid_points(workspace: &Value, n: Option<[usize; 3]>) -> Vec<cspr::d
     let n = n.unwrap_or_else(|| [0, 1, 2].map(|k| workspace["points_per_axis"][k].as_u64().unwrap() as usize));
     grid_points(triple(&workspace["box"]["min"]), triple(&workspace["box"]["max"]), n)
 }
+
+/// The browser: `$CHROMIUM`, else `chromium` on the PATH.
+pub fn chromium() -> PathBuf {
+    let name = std::env::var_os("CHROMIUM").unwrap_or_else(|| "chromium".into());
+    let found = Command::new(&name).arg("--version").output();
+    match found {
+        Ok(o) if o.status.success() => PathBuf::from(name),
+        _ => panic!(
+            "these tests need a headless browser: the Debian package `chromium` was not found ({:?} --version \
+             failed); install it with `make browser` (apt-get install -y chromium) or set CHROMIUM",
+            name
+        ),
+    }
+}
+
+/// Run headless Chromium on `page` with `args` (a fresh profile each time);
+/// returns (stdout, stderr).
+pub fn browse(page: &Path, args: &[&str]) -> (String, String) {
+    let profile = tempfile::TempDir::new().unwrap();
+    let url = format!("file://{}", page.canonicalize().unwrap().display());
+    let o = Command::new("timeout")
+        .arg("180")
+        .arg(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--no-first-run",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(args)
+        .arg(&url)
+        .output()
+        .expect("cannot start timeout/chromium");
+    assert!(
+        o.status.success(),
+        "chromium {args:?} {url} failed: {}",
+        text(&o.stderr)
+    );
+    (text(&o.stdout), text(&o.stderr))
+}
+
+/// openscad on the PATH, if installed (`make openscad`).
+pub fn openscad() -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|d| d.join("openscad"))
+            .find(|p| p.is_file())
+    })
+}
