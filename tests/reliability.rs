@@ -436,8 +436,7 @@ fn pareto_is_interrupted_gracefully() {
     ]);
     // before the first search
     child.wait_for("optimisations over 64000 task grid points");
-    child.signal("-INT");
-    child.signal("-TERM");
+    child.signal_twice();
     let (code, stderr) = child.finish();
     assert_eq!(code, Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");

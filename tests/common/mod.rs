@@ -177,6 +177,19 @@ impl Watched {
         }
     }
 
+    /// Send SIGINT and then SIGTERM to the child from this process, two
+    /// system calls back to back (as `timeout` signals a process and then
+    /// its group): no process start between them, so however busy the
+    /// machine they arrive within the second-signal window.
+    #[cfg(unix)]
+    pub fn signal_twice(&self) {
+        let pid = self.child.id() as libc::pid_t;
+        // SAFETY: kill(2) on the pid of a child this test spawned and has
+        // not yet reaped
+        let sent = unsafe { [libc::kill(pid, libc::SIGINT), libc::kill(pid, libc::SIGTERM)] };
+        assert_eq!(sent, [0, 0], "kill failed");
+    }
+
     /// Send `signal` (e.g. "-INT") to the child.
     pub fn signal(&self, signal: &str) {
         let killed = Command::new("kill")
