@@ -5,7 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::draw::{de, ipt, Sizes};
+use super::draw::{de, draw_marker_symbol, ipt, Sizes};
 use super::geometry::{PixRect, Pt};
 use super::legend::{LegendEntry, Swatch};
 use super::text::{font, text_size};
@@ -34,20 +34,6 @@ pub(super) fn marker_entries(markers: &[(f64, f64, String)], shown: &[bool]) -> 
             },
         })
         .collect()
-}
-
-pub(super) fn draw_marker_symbol<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    c: (i32, i32),
-    z: &Sizes,
-) -> Result<(), String> {
-    let r = z.px(5.0).max(3);
-    root.draw(&Circle::new(c, r, WHITE.filled())).map_err(de)?;
-    root.draw(&Circle::new(c, r, BLACK.stroke_width(z.line())))
-        .map_err(de)?;
-    root.draw(&Circle::new(c, z.px(1.2).max(1), BLACK.filled()))
-        .map_err(de)?;
-    Ok(())
 }
 
 /// Numbered markers in pixel space (those outside `clip` are skipped).

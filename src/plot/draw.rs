@@ -163,3 +163,19 @@ impl Sizes {
         (2.0 * self.s).round().max(1.0) as u32
     }
 }
+
+/// The marker symbol at pixel `c`: a white disc ringed in black with a
+/// black dot (numbered markers and their legend swatch).
+pub(super) fn draw_marker_symbol<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: (i32, i32),
+    z: &Sizes,
+) -> Result<(), String> {
+    let r = z.px(5.0).max(3);
+    root.draw(&Circle::new(c, r, WHITE.filled())).map_err(de)?;
+    root.draw(&Circle::new(c, r, BLACK.stroke_width(z.line())))
+        .map_err(de)?;
+    root.draw(&Circle::new(c, z.px(1.2).max(1), BLACK.filled()))
+        .map_err(de)?;
+    Ok(())
+}

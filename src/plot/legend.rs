@@ -5,9 +5,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::annotations::draw_marker_symbol;
 use super::colour::{DARK_GREY, HATCH_GREY};
-use super::draw::{de, stroke, Sizes};
+use super::draw::{de, draw_marker_symbol, stroke, Sizes};
 use super::geometry::{IRect, PixRect};
 use super::text::{font, text_size};
 use super::OverlayStyle;

@@ -15,32 +15,10 @@ use crate::design::Vec3;
 use crate::kernel::{detected_level, ColumnBuffer, Exec, Points, Positions, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
 use crate::workspace::summary::stats;
+pub use crate::workspace::summary::Statistic;
 
 /// Points evaluated per kernel batch (the scratch columns stay in cache).
 const BATCH: usize = 1024;
-
-/// How an index is reduced over the task grid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum Statistic {
-    /// arithmetic mean over the points
-    Mean,
-    /// 95th percentile, nearest rank (the ceil(0.95 n)-th smallest value)
-    P95,
-    /// maximum
-    Max,
-}
-
-impl Statistic {
-    /// The name used in specs and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Statistic::Mean => "mean",
-            Statistic::P95 => "p95",
-            Statistic::Max => "max",
-        }
-    }
-}
 
 /// The per-pose rotation of the tolerance model ([`crate::pose::tolerance`],
 /// first order) under placement errors of every coordinate of every a_i and

@@ -4,11 +4,34 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::design::Vec3;
 use crate::kernel::{ColumnBuffer, Exec, PointResult, Points, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
+
+/// How an index is reduced over the task grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Statistic {
+    /// arithmetic mean over the points
+    Mean,
+    /// 95th percentile, nearest rank (the ceil(0.95 n)-th smallest value)
+    P95,
+    /// maximum
+    Max,
+}
+
+impl Statistic {
+    /// The name used in specs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::Mean => "mean",
+            Statistic::P95 => "p95",
+            Statistic::Max => "max",
+        }
+    }
+}
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
@@ -72,8 +95,8 @@ pub struct Summary {
 
 impl Stats {
     /// The one a statistic names.
-    pub fn get(&self, statistic: crate::workspace::evaluator::Statistic) -> f64 {
-        use crate::workspace::evaluator::Statistic;
+    pub fn get(&self, statistic: Statistic) -> f64 {
+        use Statistic;
         match statistic {
             Statistic::Mean => self.mean,
             Statistic::P95 => self.p95,

@@ -1,0 +1,308 @@
+//! The house's rules, read from the code (issue 17): which module of `src/`
+//! refers to which (`use crate::...`, `use super::...` and inline
+//! `crate::...` paths, outside comments and test modules), at the level of
+//! files. Two rules: no import circle, and the numerics (`optimise`,
+//! `explore`, `workspace`, `kernel`, `pose`) do not know the outputs
+//! (`report`, `figures`, `plot`, `export`, `cli`).
+//!
+//! Both are ratchets while issue 17 is open: the circles and violations that
+//! remain are listed here exactly, so a new one fails, and so does one that
+//! is gone (then remove it from the list).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Every .rs file under `dir`.
+fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The module path of a file: `src/a/b.rs` -> `a::b`, `src/a/mod.rs` ->
+/// `a`, `src/a.rs` -> `a` (lib.rs and main.rs: the crate root, "").
+fn module_of(src: &Path, file: &Path) -> String {
+    let rel = file.strip_prefix(src).unwrap().with_extension("");
+    let mut parts: Vec<String> = rel.iter().map(|c| c.to_string_lossy().into_owned()).collect();
+    if parts.last().is_some_and(|l| l == "mod") {
+        parts.pop();
+    }
+    if parts.len() == 1 && (parts[0] == "lib" || parts[0] == "main") {
+        parts.clear();
+    }
+    parts.join("::")
+}
+
+/// A `use` tree's paths with its braces expanded: `a::{b, c::{d, e}}` ->
+/// `a::b`, `a::c::d`, `a::c::e`.
+fn expand(tree: &str) -> Vec<String> {
+    let tree = tree.trim();
+    let Some(open) = tree.find('{') else {
+        return vec![tree.split(" as ").next().unwrap().trim().to_string()];
+    };
+    let prefix = &tree[..open];
+    let close = tree.rfind('}').unwrap_or(tree.len());
+    let inner = &tree[open + 1..close.max(open + 1)];
+    let mut items = Vec::new();
+    let (mut depth, mut start) = (0, 0);
+    for (i, c) in inner.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                items.push(&inner[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    items.push(&inner[start..]);
+    items
+        .into_iter()
+        .filter(|s| !s.trim().is_empty())
+        .flat_map(|s| expand(s).into_iter().map(move |p| format!("{prefix}{p}")))
+        .collect()
+}
+
+/// The code of a file without comments and without its test module (from
+/// the first `#[cfg(test)]` on).
+fn code(text: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let t = line.trim_start();
+        if t.starts_with("#[cfg(test)]") {
+            break;
+        }
+        if t.starts_with("//") {
+            continue;
+        }
+        out.push_str(line.split(" // ").next().unwrap());
+        out.push('\n');
+    }
+    out
+}
+
+/// The modules a file's code refers to (paths resolved to the longest
+/// module that exists).
+fn references(module: &str, code: &str, modules: &BTreeSet<String>) -> BTreeSet<String> {
+    let mut paths = Vec::new();
+    // use statements (a line that starts one, possibly over several lines)
+    let lines: Vec<&str> = code.lines().collect();
+    let mut i = 0;
+    while i < lines.len() {
+        let t = lines[i].trim_start();
+        let start = ["use ", "pub use ", "pub(crate) use ", "pub(super) use "]
+            .iter()
+            .find_map(|p| t.strip_prefix(p));
+        i += 1;
+        let Some(first) = start else { continue };
+        let mut tree = first.to_string();
+        while !tree.contains(';') && i < lines.len() {
+            tree.push(' ');
+            tree.push_str(lines[i].trim());
+            i += 1;
+        }
+        let tree: String = tree
+            .split(';')
+            .next()
+            .unwrap()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        for p in expand(&tree) {
+            let parent = module.rsplit_once("::").map_or("", |(a, _)| a);
+            if let Some(r) = p.strip_prefix("crate::") {
+                paths.push(r.to_string());
+            } else if let Some(r) = p.strip_prefix("super::") {
+                paths.push(if parent.is_empty() {
+                    r.to_string()
+                } else {
+                    format!("{parent}::{r}")
+                });
+            } else if let Some(r) = p.strip_prefix("self::") {
+                paths.push(format!("{module}::{r}"));
+            }
+        }
+    }
+    // inline paths
+    for (i, _) in code.match_indices("crate::") {
+        let tail: String = code[i + 7..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+            .collect();
+        paths.push(tail);
+    }
+    paths
+        .into_iter()
+        .filter_map(|p| {
+            let parts: Vec<&str> = p.split("::").filter(|s| !s.is_empty()).collect();
+            (1..=parts.len())
+                .rev()
+                .map(|k| parts[..k].join("::"))
+                .find(|m| modules.contains(m))
+        })
+        .filter(|m| m != module)
+        .collect()
+}
+
+/// The module graph of `src/`.
+fn graph() -> BTreeMap<String, BTreeSet<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut all = Vec::new();
+    files(&src, &mut all);
+    let modules: BTreeSet<String> = all
+        .iter()
+        .map(|f| module_of(&src, f))
+        .filter(|m| !m.is_empty())
+        .collect();
+    all.iter()
+        .map(|f| {
+            let m = module_of(&src, f);
+            let refs = references(&m, &code(&std::fs::read_to_string(f).unwrap()), &modules);
+            (m, refs)
+        })
+        .filter(|(m, _)| !m.is_empty())
+        .collect()
+}
+
+/// The import circles: strongly connected components of more than one
+/// module (Tarjan), each sorted.
+fn circles(g: &BTreeMap<String, BTreeSet<String>>) -> BTreeSet<Vec<String>> {
+    struct Tarjan<'a> {
+        g: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on: BTreeSet<&'a str>,
+        out: BTreeSet<Vec<String>>,
+    }
+    impl<'a> Tarjan<'a> {
+        fn visit(&mut self, v: &'a str) {
+            let n = self.index.len();
+            self.index.insert(v, n);
+            self.low.insert(v, n);
+            self.stack.push(v);
+            self.on.insert(v);
+            for w in self.g.get(v).into_iter().flatten() {
+                let w = w.as_str();
+                if !self.g.contains_key(w) {
+                    continue;
+                }
+                if !self.index.contains_key(w) {
+                    self.visit(w);
+                    let l = self.low[v].min(self.low[w]);
+                    self.low.insert(v, l);
+                } else if self.on.contains(w) {
+                    let l = self.low[v].min(self.index[w]);
+                    self.low.insert(v, l);
+                }
+            }
+            if self.low[v] == self.index[v] {
+                let mut c = Vec::new();
+                loop {
+                    let w = self.stack.pop().unwrap();
+                    self.on.remove(w);
+                    c.push(w.to_string());
+                    if w == v {
+                        break;
+                    }
+                }
+                if c.len() > 1 {
+                    c.sort();
+                    self.out.insert(c);
+                }
+            }
+        }
+    }
+    let mut t = Tarjan {
+        g,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: BTreeSet::new(),
+    };
+    for v in g.keys() {
+        if !t.index.contains_key(v.as_str()) {
+            t.visit(v);
+        }
+    }
+    t.out
+}
+
+fn top(m: &str) -> &str {
+    m.split("::").next().unwrap()
+}
+
+/// The parser itself, on snippets: braces, `super::`, inline paths,
+/// comments and test modules.
+#[test]
+fn the_reader_resolves_every_kind_of_reference() {
+    let modules: BTreeSet<String> = ["a", "a::b", "a::c", "d", "d::e"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let code_text = code(
+        "use crate::d::{e::X, Y};\nuse super::c::Z as W;\n// use crate::nothing;\nfn f() { crate::d::e::g(); }\n\
+         #[cfg(test)]\nmod tests { use crate::a::c; }\n",
+    );
+    let refs = references("a::b", &code_text, &modules);
+    let want: BTreeSet<String> = ["d::e", "d", "a::c"].iter().map(|s| s.to_string()).collect();
+    assert_eq!(refs, want);
+    let g: BTreeMap<String, BTreeSet<String>> =
+        [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.into_iter().map(String::from).collect()))
+            .collect();
+    let want: BTreeSet<Vec<String>> = [vec!["a".to_string(), "b".into(), "c".into()]].into_iter().collect();
+    assert_eq!(circles(&g), want);
+}
+
+/// No import circle but the ones issue 17 is removing (listed exactly).
+#[test]
+fn no_new_import_circle() {
+    let g = graph();
+    assert!(g.len() > 50, "the reader found only {} modules", g.len());
+    let found = circles(&g);
+    let open: BTreeSet<Vec<String>> = [
+        // issue 17, "a task layer": spec -> workspace::requirement ->
+        // design -> spec, and pose::body caught up in it
+        vec!["design", "pose::body", "spec", "workspace::requirement"],
+    ]
+    .into_iter()
+    .map(|c| c.into_iter().map(String::from).collect())
+    .collect();
+    assert_eq!(
+        found, open,
+        "import circles (modules that refer to each other, directly or through others): a new one \
+         is a layering error; one that is gone is progress: update the list"
+    );
+}
+
+/// The numerics do not know the outputs, except where issue 17 is
+/// removing it (listed exactly).
+#[test]
+fn the_numerics_do_not_import_the_outputs() {
+    let numerics = ["optimise", "explore", "workspace", "kernel", "pose"];
+    let outputs = ["report", "figures", "plot", "export", "cli"];
+    let found: BTreeSet<(String, String)> = graph()
+        .into_iter()
+        .filter(|(m, _)| numerics.contains(&top(m)))
+        .flat_map(|(m, refs)| {
+            refs.into_iter()
+                .filter(|r| outputs.contains(&top(r)))
+                .map(move |r| (m.clone(), r))
+        })
+        .collect();
+    // issue 17, "the optimiser returns its own result type"
+    let open: BTreeSet<(String, String)> = [("optimise::job", "report"), ("optimise::job", "report::optimise")]
+        .into_iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert_eq!(found, open, "(module, output module it refers to)");
+}
