@@ -8,13 +8,13 @@
 use crate::defaults::Tolerances;
 use crate::design::{Design, Vec3};
 use crate::spec::Unit;
+use crate::task::{Requirement, TensionLimits};
 use crate::workspace::grid::Grid;
-use crate::workspace::requirement::{Requirement, TensionLimits};
 
 /// The requirement the workspace benchmark uses: limits 1..60 N, payload up
 /// to 1 kg, accelerations up to (1, 1, 2) m/s^2.
 pub fn bench_requirement(design: &Design) -> Requirement {
-    let mut r = Requirement::static_equilibrium(design);
+    let mut r = Requirement::static_equilibrium(design.mass(), design.gravity());
     r.limits = TensionLimits { min: 1.0, max: 60.0 };
     r.wrench.payload = [0.0, 1.0];
     r.wrench.acceleration = [1.0, 1.0, 2.0];

@@ -2,7 +2,8 @@
 //!
 //! Data flows one way, one module per stage:
 //!
-//! `spec` (JSON) -> `design` (immutable geometry; `design::family`:
+//! `task` (what the robot must do: tension limits, wrench set; plain values
+//! below everything) -> `spec` (JSON) -> `design` (immutable geometry; `design::family`:
 //! parametric layouts) -> `pose` (one pose: cables, Jacobian, singularities,
 //! indices, statics; `kernel` for batches of poses) -> `workspace` (grids,
 //! statistics, tension feasibility, profiles, slice maps;
@@ -25,6 +26,7 @@ pub mod explore;
 pub mod export;
 pub mod figures;
 pub mod fixtures;
+pub mod hull;
 pub mod io;
 pub mod kernel;
 pub mod norms;
@@ -34,4 +36,5 @@ pub mod pose;
 pub mod report;
 pub mod schemas;
 pub mod spec;
+pub mod task;
 pub mod workspace;

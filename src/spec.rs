@@ -19,7 +19,7 @@ use crate::defaults::{
     ACCELERATION_MAX, GRAVITY, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS,
     MAX_INPUT_BYTES, PAYLOAD_MAX, TENSION,
 };
-use crate::workspace::requirement::{Requirement, TensionLimits, WrenchSet};
+use crate::task::{Requirement, TensionLimits, WrenchSet};
 
 pub mod optimise;
 
@@ -117,8 +117,8 @@ pub struct PlatformBodySpec {
 impl PlatformBodySpec {
     /// Check the corners (count, coordinates, a hull with an inside); the
     /// body.
-    pub fn validate(&self, origin: &str) -> Result<crate::pose::body::PlatformBody, SpecError> {
-        let most = crate::pose::body::MAX_BODY_VERTICES;
+    pub fn validate(&self, origin: &str) -> Result<crate::hull::PlatformBody, SpecError> {
+        let most = crate::hull::MAX_BODY_VERTICES;
         if !(4..=most).contains(&self.vertices.len()) {
             return Err(SpecError::invalid(
                 origin,
@@ -133,7 +133,7 @@ impl PlatformBodySpec {
         for (k, v) in self.vertices.iter().enumerate() {
             pts.push(point3(v, &format!("platform_body.vertices[{k}]"), origin)?);
         }
-        crate::pose::body::PlatformBody::new(&pts)
+        crate::hull::PlatformBody::new(&pts)
             .map_err(|e| SpecError::invalid(origin, "platform_body.vertices", e.to_string()))
     }
 }
@@ -698,7 +698,7 @@ pub struct CheckedSpec {
     /// the cable diameter, design unit (0 when omitted)
     pub cable_diameter: f64,
     /// the platform's body, if the spec has one
-    pub platform_body: Option<crate::pose::body::PlatformBody>,
+    pub platform_body: Option<crate::hull::PlatformBody>,
 }
 
 impl PointsSpec {
@@ -948,7 +948,10 @@ mod tests {
         let design = Design::from_checked(&c, "p.json", Default::default()).unwrap();
         assert_eq!(c.gravity, crate::defaults::GRAVITY);
         assert_eq!(c.workspace, None);
-        assert_eq!(c.requirement, Requirement::static_equilibrium(&design));
+        assert_eq!(
+            c.requirement,
+            Requirement::static_equilibrium(design.mass(), design.gravity())
+        );
         // only a max: min 0; only a payload: no acceleration
         let some = DesignSpec {
             tension_limits: Some(TensionLimitsSpec {

@@ -5,8 +5,8 @@
 //! `explore`, `workspace`, `kernel`, `pose`) do not know the outputs
 //! (`report`, `figures`, `plot`, `export`, `cli`).
 //!
-//! Both are ratchets while issue 17 is open: the circles and violations that
-//! remain are listed here exactly, so a new one fails, and so does one that
+//! The second is a ratchet while issue 17 is open: the imports it has still
+//! to remove are listed exactly, so a new one fails, and so does one that
 //! is gone (then remove it from the list).
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -263,24 +263,16 @@ fn the_reader_resolves_every_kind_of_reference() {
     assert_eq!(circles(&g), want);
 }
 
-/// No import circle but the ones issue 17 is removing (listed exactly).
+/// No import circle: every module refers only to modules that do not refer
+/// back to it, directly or through others.
 #[test]
-fn no_new_import_circle() {
+fn no_import_circle() {
     let g = graph();
     assert!(g.len() > 50, "the reader found only {} modules", g.len());
     let found = circles(&g);
-    let open: BTreeSet<Vec<String>> = [
-        // issue 17, "a task layer": spec -> workspace::requirement ->
-        // design -> spec, and pose::body caught up in it
-        vec!["design", "pose::body", "spec", "workspace::requirement"],
-    ]
-    .into_iter()
-    .map(|c| c.into_iter().map(String::from).collect())
-    .collect();
-    assert_eq!(
-        found, open,
-        "import circles (modules that refer to each other, directly or through others): a new one \
-         is a layering error; one that is gone is progress: update the list"
+    assert!(
+        found.is_empty(),
+        "import circles (modules that refer to each other, directly or through others): {found:?}"
     );
 }
 

@@ -1214,7 +1214,7 @@ fn p8_plane_pi_is_actuation_singular() {
         prop_assert_eq!(r.singularity(), Some(Singularity::Actuation));
         prop_assert!(r.jacobian.j_p.is_none() && r.position_indices.is_none());
         prop_assert!(r.pair_tensions.is_none() && r.tensions.is_none() && !r.in_sew);
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::requirement::Requirement::static_equilibrium(&d), d.d_norm_product()).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::task::Requirement::static_equilibrium(d.mass(), d.gravity()), d.d_norm_product()).is_finite());
         let mut kernels = vec![SensitivityKernel::new(&d)];
         if d.midpoint() {
             kernels.push(SensitivityKernel::with_form(&d, false));
@@ -1386,7 +1386,7 @@ fn p8_sigma_is_constraint_singular() {
         prop_assert!(r.jacobian.j_r.is_none() && r.rotation_indices.is_none());
         prop_assert!(r.tensions.is_none() && !r.in_sew);
         prop_assert!(r.pair_tensions.is_some_and(|t| t.iter().all(|x| x.is_finite())));
-        prop_assert!(PoseReport::from_result(&r, &cspr::workspace::requirement::Requirement::static_equilibrium(&d), d.d_norm_product()).is_finite());
+        prop_assert!(PoseReport::from_result(&r, &cspr::task::Requirement::static_equilibrium(d.mass(), d.gravity()), d.d_norm_product()).is_finite());
         let ks = SensitivityKernel::new(&d).eval(&p);
         prop_assert!(ks.singular.constraint && !ks.singular.actuation);
         prop_assert!(ks.sigma_r == f64::INFINITY);
@@ -1491,7 +1491,7 @@ fn p8_reports_are_never_nan() {
         let pts: Vec<Vec3> = poses.iter().map(|n| g.near(n, &d, unit)).collect();
         for (n, p) in poses.iter().zip(&pts) {
             let r = evaluate(&d, p);
-            let report = PoseReport::from_result(&r, &cspr::workspace::requirement::Requirement::static_equilibrium(&d), d.d_norm_product());
+            let report = PoseReport::from_result(&r, &cspr::task::Requirement::static_equilibrium(d.mass(), d.gravity()), d.d_norm_product());
             prop_assert!(report.is_finite(), "NaN or infinity in the report at {:?} ({:?}): {:?}", p, n, report);
             if let Near::Exit { k: 17, .. } = n {
                 prop_assert!(r.singular.actuation && r.singular.constraint, "zero-length cables not singular");

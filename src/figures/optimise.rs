@@ -11,8 +11,8 @@ use crate::optimise::solvers::StartRecord;
 use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
 use crate::report::optimise::PlotFiles;
 use crate::report::ProfileReport;
+use crate::task::Requirement;
 use crate::workspace::grid::Grid;
-use crate::workspace::requirement::Requirement;
 
 /// Samples per axis of the sigma maps.
 const MAP_SAMPLES: usize = 161;

@@ -18,7 +18,7 @@ use super::lanes::{Lane, Lanes, V3};
 use super::sensitivity::{cable_vectors, general_with_columns, midpoint_with_columns, KernelDesign, PairColumns};
 use crate::design::Design;
 use crate::pose::SingularFlags;
-use crate::workspace::requirement::Requirement;
+use crate::task::Requirement;
 
 /// Per-design, per-requirement constants of the workspace kernel.
 #[derive(Debug, Clone, Copy)]
@@ -609,7 +609,7 @@ mod tests {
     use crate::fixtures::reference_design;
     use crate::kernel::SimdLevel;
     use crate::pose::evaluate;
-    use crate::workspace::requirement::TensionLimits;
+    use crate::task::TensionLimits;
 
     /// Margin by brute force: tau_k = J_p^T f_k at every vertex.
     fn brute_margin(jp: &nalgebra::Matrix3x6<f64>, req: &Requirement) -> f64 {
@@ -652,7 +652,7 @@ mod tests {
         use crate::kernel::batch::CHUNK;
         use crate::kernel::detected_level;
         let d = reference_design(Vec3::new(0.013, -0.021, 0.008));
-        let mut req = Requirement::static_equilibrium(&d);
+        let mut req = Requirement::static_equilibrium(d.mass(), d.gravity());
         req.limits = TensionLimits { min: 0.5, max: 25.0 };
         req.wrench.payload = [0.0, 2.0];
         req.wrench.acceleration = [0.5, 0.4, 1.0];
@@ -750,7 +750,7 @@ mod tests {
     fn tolerance_indices_match_reference_path() {
         for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
             let d = reference_design(offset);
-            let k = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(&d)).with_tolerance();
+            let k = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(d.mass(), d.gravity())).with_tolerance();
             let z_pi = d.a_star()[0].z;
             let xs: Vec<f64> = (0..29).map(|i| -0.7 + 0.05 * i as f64).collect();
             let mut checked = 0;
@@ -762,7 +762,7 @@ mod tests {
                     // without the tolerance indices: the same points, and
                     // the tolerance columns left as they were
                     let mut plain = ColumnBuffer::with_len(xs.len());
-                    let bare = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(&d));
+                    let bare = WorkspaceKernel::new(&d, &Requirement::static_equilibrium(d.mass(), d.gravity()));
                     bare.eval_batch(Exec::serial_at(level), row, plain.columns(xs.len()));
                     for (i, &x) in xs.iter().enumerate() {
                         assert_eq!(format!("{:?}", plain.point(i)), format!("{:?}", buf.point(i)));
@@ -799,7 +799,7 @@ mod tests {
     fn cable_distance_matches_reference_path() {
         for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
             let d = reference_design(offset);
-            let req = Requirement::static_equilibrium(&d);
+            let req = Requirement::static_equilibrium(d.mass(), d.gravity());
             let (plain, k) = (
                 WorkspaceKernel::new(&d, &req),
                 WorkspaceKernel::new(&d, &req).with_interference(),
@@ -838,7 +838,7 @@ mod tests {
     fn kernel_matches_reference_path_with_limits_and_wrench_set() {
         for offset in [Vec3::zeros(), Vec3::new(0.013, -0.021, 0.008)] {
             let d = reference_design(offset);
-            let mut req = Requirement::static_equilibrium(&d);
+            let mut req = Requirement::static_equilibrium(d.mass(), d.gravity());
             req.limits = TensionLimits { min: 0.5, max: 25.0 };
             req.wrench.payload = [0.0, 2.0];
             req.wrench.acceleration = [0.5, 0.4, 1.0];

@@ -25,9 +25,9 @@ use crate::report::optimise::{
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
 use crate::spec::optimise::OptimiseSpec;
 use crate::spec::{DesignSpec, SpecError};
+use crate::task::Requirement;
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::requirement::Requirement;
 use crate::workspace::summary::summarise;
 
 /// Grid points per Clarabel solver in the recheck: a fixed split (not one

@@ -28,6 +28,7 @@ use crate::kernel::WorkspaceKernel;
 use crate::pose::body::PlatformBody;
 use crate::spec::optimise::{OptimiseSpec, TensionSolverSpec};
 use crate::spec::SpecError;
+use crate::task::Requirement;
 use crate::workspace::body::{body_metrics, body_penalty_metrics};
 use crate::workspace::evaluator::{
     FiniteStatistic, Statistic, TaskCriteria, TaskGrid, TaskMetrics, TaskScratch, ToleranceCriterion,
@@ -35,7 +36,6 @@ use crate::workspace::evaluator::{
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
 use crate::workspace::interference::{crossing_mask, Region};
-use crate::workspace::requirement::Requirement;
 
 /// The scales that make the two terms of J dimensionless.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]

@@ -15,7 +15,7 @@ use super::{Header, PoseReport, Units};
 use crate::design::{Design, Vec3};
 use crate::pose::Singularity;
 use crate::spec::Unit;
-use crate::workspace::requirement::Requirement;
+use crate::task::Requirement;
 
 /// Poses evaluated (in parallel) and held at a time.
 pub const CHUNK: usize = 4096;

@@ -193,7 +193,7 @@ fn rows(m: &Option<Matrix3x6<f64>>) -> [Option<[f64; 6]>; 3] {
 impl PoseReport {
     /// The report entry of an evaluated pose, with its tension margin under
     /// `req` (see [`crate::workspace::feasibility::closed_form_margin_from_jp`]).
-    pub fn from_result(r: &PoseResult, req: &crate::workspace::requirement::Requirement, d_norm_product: f64) -> Self {
+    pub fn from_result(r: &PoseResult, req: &crate::task::Requirement, d_norm_product: f64) -> Self {
         let pi_a_ratio = (r.pi_a.abs() / d_norm_product).min(1.0);
         let margin = r
             .jacobian
@@ -245,7 +245,7 @@ impl PoseReport {
 impl AnalyseReport {
     /// The report of a design at evaluated poses, with their margins under
     /// `req`.
-    pub fn new(design: &Design, results: &[PoseResult], req: &crate::workspace::requirement::Requirement) -> Self {
+    pub fn new(design: &Design, results: &[PoseResult], req: &crate::task::Requirement) -> Self {
         AnalyseReport {
             header: Header::of(design),
             poses: results
@@ -348,7 +348,7 @@ impl WorkspaceReport {
     pub fn new(
         design: &Design,
         grid: crate::workspace::grid::Grid,
-        req: &crate::workspace::requirement::Requirement,
+        req: &crate::task::Requirement,
         given: (bool, bool),
         tension_solver: &'static str,
         summary: &crate::workspace::summary::Summary,

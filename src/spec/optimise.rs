@@ -21,8 +21,8 @@ use crate::defaults::{
     MAX_OPTIMISER_ITERATIONS, MAX_OPTIMISER_PARTICLES, MAX_OPTIMISER_STARTS, MAX_TASK_GRID_POINTS, MIN_PAIR_RATIO,
     MIN_ROTATION_BOUND,
 };
+use crate::task::Requirement;
 use crate::workspace::evaluator::{Statistic, ToleranceMeasure};
-use crate::workspace::requirement::Requirement;
 
 /// One family parameter: a number (fixed) or `{"min", "max", "init"}` (free,
 /// searched within [min, max] from init; init defaults to the middle).

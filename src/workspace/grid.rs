@@ -130,7 +130,7 @@ mod tests {
         let p = crate::workspace::profile::profile(&d, 0.1, 0.0, lo, hi, n);
         let zs: Vec<f64> = p.points.iter().map(|q| q.z).collect();
         assert_eq!(zs, g.axis(2));
-        let req = crate::workspace::requirement::Requirement::static_equilibrium(&d);
+        let req = crate::task::Requirement::static_equilibrium(d.mass(), d.gravity());
         let k = crate::kernel::WorkspaceKernel::new(&d, &req);
         let m = crate::workspace::map::slice_map(&d, &k, -0.9, (0.2, 0.7), (-0.3, 0.4), (29, 31));
         assert_eq!((0..29).map(|i| m.coord(0, i)).collect::<Vec<_>>(), g.axis(0));

@@ -9,6 +9,5 @@ pub mod grid;
 pub mod interference;
 pub mod map;
 pub mod profile;
-pub mod requirement;
 pub mod robustness;
 pub mod summary;

@@ -11,9 +11,9 @@ use serde::Serialize;
 use crate::design::Design;
 use crate::kernel::WorkspaceKernel;
 use crate::pose::tolerance::{analyse_tolerance, ToleranceOptions};
+use crate::task::Requirement;
 use crate::workspace::evaluator::{TaskGrid, ToleranceCriterion, ToleranceMeasure};
 use crate::workspace::grid::Grid;
-use crate::workspace::requirement::Requirement;
 
 /// The first-order model against the nonlinear one at a design's worst grid
 /// point.
@@ -92,7 +92,7 @@ mod tests {
     #[test]
     fn the_first_order_model_holds_at_the_worst_point() {
         let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
-        let req = Requirement::static_equilibrium(&design);
+        let req = Requirement::static_equilibrium(design.mass(), design.gravity());
         let z = design.a_star()[0].z;
         let grid = Grid {
             min: [-0.3, -0.3, z - 1.2],

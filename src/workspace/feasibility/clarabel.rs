@@ -9,7 +9,7 @@ use clarabel::solver::{
 use nalgebra::{Matrix6, Vector6};
 
 use super::{is_numerically_singular, margin_at, FeasibilityError, TensionSolver};
-use crate::workspace::requirement::{TensionLimits, WrenchSet};
+use crate::task::{TensionLimits, WrenchSet};
 
 /// The requirement margin by the Clarabel LP at any position of P (for
 /// [`crate::workspace::summary::summarise`]'s override), None where the

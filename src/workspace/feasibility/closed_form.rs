@@ -6,7 +6,7 @@
 use nalgebra::{Matrix3x6, Matrix6, Vector3, Vector6};
 
 use super::{margin_from_tensions, FeasibilityError, ScaledLu, TensionSolver};
-use crate::workspace::requirement::{TensionLimits, WrenchSet};
+use crate::task::{TensionLimits, WrenchSet};
 
 /// The closed-form margin from J_p alone, without enumerating the vertices
 /// (the form the SIMD workspace kernel evaluates).

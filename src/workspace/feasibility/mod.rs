@@ -12,7 +12,7 @@
 use crate::defaults::SINGULAR_PIVOT_TOL;
 use nalgebra::{Matrix6, Matrix6x3, Vector6, LU, U6};
 
-use crate::workspace::requirement::TensionLimits;
+use crate::task::TensionLimits;
 
 mod clarabel;
 mod closed_form;

@@ -6,7 +6,7 @@ use crate::design::{Design, Vec3};
 use crate::fixtures::reference_design;
 use crate::pose::{evaluate, m_matrix_pairs, pair_cables};
 use crate::spec::DesignSpec;
-use crate::workspace::requirement::WrenchSet;
+use crate::task::WrenchSet;
 
 /// Margin agreement between the two solvers, N: relative to max(1, |t|).
 const MARGIN_TOL: f64 = 1e-6;

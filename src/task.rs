@@ -1,13 +1,13 @@
-//! The requirement: what the robot must do at every pose of its workspace
-//! (Section III-B): the per-cable tension limits and the set of wrenches the
-//! cables must supply, from the spec's optional `tension_limits` and
-//! `wrench_set` sections (checked by [`crate::spec::DesignSpec::validate`];
-//! the static equilibrium workspace when neither is given). The solvers that
-//! check a pose against it are in [`crate::workspace::feasibility`].
+//! The task: what the robot must do at every pose of its workspace
+//! (Section III-B), as plain validated values below the parser, the kernel
+//! and the workspace (none of which it imports): the per-cable tension
+//! limits and the set of wrenches the cables must supply, from the spec's
+//! optional `tension_limits` and `wrench_set` sections (checked by
+//! [`crate::spec::DesignSpec::validate`]; the static equilibrium workspace
+//! when neither is given). The solvers that check a pose against it are in
+//! [`crate::workspace::feasibility`].
 
 use nalgebra::{Vector3, Vector6};
-
-use crate::design::Design;
 
 /// Per-cable tension limits in N. Without limits: min 0, max +inf.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,12 +100,13 @@ pub struct Requirement {
 }
 
 impl Requirement {
-    /// Gravity alone and no limits: feasibility is the static equilibrium
-    /// workspace (all tensions > 0).
-    pub fn static_equilibrium(design: &Design) -> Self {
+    /// Gravity alone and no limits, for a platform of `mass` kg under
+    /// `gravity` m/s^2: feasibility is the static equilibrium workspace (all
+    /// tensions > 0).
+    pub fn static_equilibrium(mass: f64, gravity: f64) -> Self {
         Requirement {
             limits: TensionLimits::default(),
-            wrench: WrenchSet::gravity_only(design.mass(), design.gravity()),
+            wrench: WrenchSet::gravity_only(mass, gravity),
             explicit: false,
         }
     }
