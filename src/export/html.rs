@@ -6,6 +6,7 @@
 //! rendered figures: no date and no timing, so the same report gives the
 //! same bytes.
 
+use base64::Engine as _;
 use std::fmt::Write as _;
 
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
@@ -451,24 +452,6 @@ pub fn escape(text: &str) -> String {
     out
 }
 
-/// Standard base64 (RFC 4648, with padding).
-pub fn base64(bytes: &[u8]) -> String {
-    const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for i in 0..4 {
-            if i <= chunk.len() {
-                out.push(ABC[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 /// A number as the page writes it: 7 significant digits, exponent form
 /// outside 1e-3 to 1e5.
 pub fn number(v: f64) -> String {
@@ -874,7 +857,7 @@ fn section_figures(h: &mut String, id: &str, title: &str, figures: &[&Figure]) {
                     h,
                     "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
                     escape(&f.title),
-                    base64(png)
+                    base64::engine::general_purpose::STANDARD.encode(png)
                 );
             }
         }
@@ -902,22 +885,6 @@ fn inline_svg(svg: &str, title: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn base64_matches_rfc4648_vectors() {
-        for (raw, enc) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(raw.as_bytes()), enc);
-        }
-        assert_eq!(base64(&[0xff, 0xfe, 0x00]), "//4A");
-    }
 
     #[test]
     fn escape_covers_the_markup_characters() {
