@@ -516,7 +516,7 @@ fn deep_paths_are_shortened() {
 /// One past each cap is a usage error naming the flag and the cap; the cap
 /// itself is accepted (checked here for the map, the cheap one).
 #[test]
-fn the_largest_runs_fit_memory_and_time() {
+fn the_largest_runs_are_capped_where_they_fit() {
     let design = manifest("designs/prototype-mm.json");
     let d = design.to_str().unwrap();
     for (args, flag, cap) in [
