@@ -552,7 +552,7 @@ impl Outputs {
 
     /// [`Outputs::finish`] for a JSON report: serialised straight into the
     /// staged file (or stdout) instead of into a string first, so that a
-    /// large report (10^6 trajectory rows, a 4000 x 4000 map) is never held
+    /// large report (10^6 trajectory rows, a 2000 x 2000 map) is never held
     /// twice in memory.
     fn finish_json<T: serde::Serialize>(mut self, report: &T, out: Option<&Path>) -> Result<(), CliError> {
         use std::io::Write;

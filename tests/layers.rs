@@ -70,13 +70,21 @@ fn expand(tree: &str) -> Vec<String> {
 }
 
 /// The code of a file without comments and without its test module (from
-/// the first `#[cfg(test)]` on).
+/// a `#[cfg(test)]` followed by `mod` on; another `#[cfg(test)]` item, a
+/// `use` say, is left out alone).
 fn code(text: &str) -> String {
     let mut out = String::new();
-    for line in text.lines() {
+    let mut lines = text.lines().peekable();
+    while let Some(line) = lines.next() {
         let t = line.trim_start();
         if t.starts_with("#[cfg(test)]") {
-            break;
+            match lines.peek().map(|l| l.trim_start()) {
+                Some(n) if n.starts_with("mod ") || n.starts_with("pub mod ") => break,
+                _ => {
+                    lines.next();
+                    continue;
+                }
+            }
         }
         if t.starts_with("//") {
             continue;
@@ -87,20 +95,65 @@ fn code(text: &str) -> String {
     out
 }
 
+/// A path relative to `module` (`super::`, repeated, `self::`, a child
+/// module's name, or `crate::`) as a path from the crate root, or None for
+/// another crate's path.
+fn absolute(module: &str, path: &str, modules: &BTreeSet<String>) -> Option<String> {
+    if let Some(r) = path.strip_prefix("crate::") {
+        return Some(r.to_string());
+    }
+    let mut base: Vec<&str> = if module.is_empty() {
+        Vec::new()
+    } else {
+        module.split("::").collect()
+    };
+    let mut rest = path;
+    let mut relative = false;
+    loop {
+        if let Some(r) = rest.strip_prefix("super::") {
+            base.pop();
+            rest = r;
+            relative = true;
+        } else if let Some(r) = rest.strip_prefix("self::") {
+            rest = r;
+            relative = true;
+        } else {
+            break;
+        }
+    }
+    let joined = |r: &str| {
+        if base.is_empty() {
+            r.to_string()
+        } else {
+            format!("{}::{r}", base.join("::"))
+        }
+    };
+    let first = rest.split("::").next().unwrap_or("");
+    // `use child::x` in a module names its own child (2018 paths)
+    if relative || modules.contains(&joined(first)) {
+        Some(joined(rest))
+    } else {
+        None
+    }
+}
+
 /// The modules a file's code refers to (paths resolved to the longest
-/// module that exists).
+/// module that exists; its own children left out).
 fn references(module: &str, code: &str, modules: &BTreeSet<String>) -> BTreeSet<String> {
     let mut paths = Vec::new();
-    // use statements (a line that starts one, possibly over several lines)
+    // use statements (a line that starts one, any visibility, possibly over
+    // several lines)
     let lines: Vec<&str> = code.lines().collect();
     let mut i = 0;
     while i < lines.len() {
         let t = lines[i].trim_start();
-        let start = ["use ", "pub use ", "pub(crate) use ", "pub(super) use "]
-            .iter()
-            .find_map(|p| t.strip_prefix(p));
+        let t = match t.strip_prefix("pub") {
+            Some(r) if r.starts_with('(') => r.split_once(')').map_or(r, |(_, after)| after).trim_start(),
+            Some(r) if r.starts_with(' ') => r.trim_start(),
+            _ => t,
+        };
         i += 1;
-        let Some(first) = start else { continue };
+        let Some(first) = t.strip_prefix("use ") else { continue };
         let mut tree = first.to_string();
         while !tree.contains(';') && i < lines.len() {
             tree.push(' ');
@@ -114,28 +167,28 @@ fn references(module: &str, code: &str, modules: &BTreeSet<String>) -> BTreeSet<
             .split_whitespace()
             .collect::<Vec<_>>()
             .join(" ");
-        for p in expand(&tree) {
-            let parent = module.rsplit_once("::").map_or("", |(a, _)| a);
-            if let Some(r) = p.strip_prefix("crate::") {
-                paths.push(r.to_string());
-            } else if let Some(r) = p.strip_prefix("super::") {
-                paths.push(if parent.is_empty() {
-                    r.to_string()
-                } else {
-                    format!("{parent}::{r}")
-                });
-            } else if let Some(r) = p.strip_prefix("self::") {
-                paths.push(format!("{module}::{r}"));
-            }
-        }
+        paths.extend(expand(&tree).iter().filter_map(|p| absolute(module, p, modules)));
     }
-    // inline paths
-    for (i, _) in code.match_indices("crate::") {
-        let tail: String = code[i + 7..]
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
-            .collect();
-        paths.push(tail);
+    // inline paths (`crate::a::f()`, `super::b::g()`), not inside another
+    // identifier or path
+    for start in ["crate::", "super::"] {
+        for (i, _) in code.match_indices(start) {
+            // `pub(in crate::x)` is a visibility, not a use
+            let before = &code[..i];
+            if before.ends_with("(in ")
+                || before
+                    .chars()
+                    .last()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':')
+            {
+                continue;
+            }
+            let tail: String = code[i..]
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                .collect();
+            paths.extend(absolute(module, &tail, modules));
+        }
     }
     paths
         .into_iter()
@@ -146,7 +199,10 @@ fn references(module: &str, code: &str, modules: &BTreeSet<String>) -> BTreeSet<
                 .map(|k| parts[..k].join("::"))
                 .find(|m| modules.contains(m))
         })
-        .filter(|m| m != module)
+        // a module's own children are its parts: the re-exports of a
+        // `mod.rs` (`pub use output::render`) are its interface, not a layer
+        // it builds on, while a child's use of its parent counts
+        .filter(|m| m != module && !(module.is_empty() || m.starts_with(&format!("{module}::"))))
         .collect()
 }
 
@@ -239,20 +295,23 @@ fn top(m: &str) -> &str {
     m.split("::").next().unwrap()
 }
 
-/// The parser itself, on snippets: braces, `super::`, inline paths,
-/// comments and test modules.
+/// The reader itself, on snippets: braces, `super::` (repeated), a child
+/// module's name, visibilities, inline paths, comments, a `#[cfg(test)]`
+/// item and the test module.
 #[test]
 fn the_reader_resolves_every_kind_of_reference() {
-    let modules: BTreeSet<String> = ["a", "a::b", "a::c", "d", "d::e"]
+    let modules: BTreeSet<String> = ["a", "a::b", "a::b::k", "a::c", "d", "d::e", "f", "g"]
         .iter()
         .map(|s| s.to_string())
         .collect();
     let code_text = code(
         "use crate::d::{e::X, Y};\nuse super::c::Z as W;\n// use crate::nothing;\nfn f() { crate::d::e::g(); }\n\
-         #[cfg(test)]\nmod tests { use crate::a::c; }\n",
+         #[cfg(test)]\nuse crate::g::T;\npub(in crate::a) use k::V;\nfn h() { super::super::f::x(); }\n\
+         use std::fmt;\n#[cfg(test)]\nmod tests { use crate::a::c; }\n",
     );
     let refs = references("a::b", &code_text, &modules);
-    let want: BTreeSet<String> = ["d::e", "d", "a::c"].iter().map(|s| s.to_string()).collect();
+    // a::b::k (`use k::V`) is a::b's own child: a part, not a dependency
+    let want: BTreeSet<String> = ["d::e", "d", "a::c", "f"].iter().map(|s| s.to_string()).collect();
     assert_eq!(refs, want);
     let g: BTreeMap<String, BTreeSet<String>> =
         [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]

@@ -109,8 +109,10 @@ struct Outputs {
     html: PathBuf,
     /// what `cspr trajectory` said on stderr
     trajectory_stderr: String,
-    /// what `cspr optimise` said on stderr (its summary names the design)
+    /// what `cspr optimise` and `cspr sweep` said on stderr (their
+    /// summaries name the design)
     optimise_stderr: String,
+    sweep_stderr: String,
 }
 
 fn ok(args: &[&str]) -> String {
@@ -136,6 +138,14 @@ fn outputs(dir: &Path, name: &str) -> Outputs {
         ok(&["export", &report, "--format", format, "--out", &p(out)]);
     }
     ok(&["html", &report, "--out", &p("r.html")]);
+    let sweep_stderr = ok(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--param",
+        "frame_radius=1000:2000:2",
+        "--out",
+        &p("sweep.json"),
+    ]);
     let log = p("log.csv");
     ok(&[
         "simulate",
@@ -177,6 +187,7 @@ fn outputs(dir: &Path, name: &str) -> Outputs {
         html: dir.join("r.html"),
         trajectory_stderr,
         optimise_stderr,
+        sweep_stderr,
     }
 }
 
@@ -338,8 +349,10 @@ proptest! {
         prop_assert!(!o.trajectory_stderr.contains("simulated for"), "{}", o.trajectory_stderr);
         prop_assert_eq!(&o.trajectory["summary"]["rows"], &base.trajectory["summary"]["rows"]);
         // the terminal: no control character but the line ends, as many lines
-        prop_assert!(!o.optimise_stderr.chars().any(|c| c.is_control() && c != '\n'), "{:?}", o.optimise_stderr);
-        prop_assert_eq!(o.optimise_stderr.lines().count(), base.optimise_stderr.lines().count());
+        for (said, plain_said) in [(&o.optimise_stderr, &base.optimise_stderr), (&o.sweep_stderr, &base.sweep_stderr)] {
+            prop_assert!(!said.chars().any(|c| c.is_control() && c != '\n'), "{:?}", said);
+            prop_assert_eq!(said.lines().count(), plain_said.lines().count(), "{}", said);
+        }
         // HTML: the same tags, as Chromium parsed the page
         prop_assert_eq!(html_tags(&o.html), html_tags(&base.html));
     }

@@ -158,8 +158,9 @@ fn pareto_figure(path: &Path, name: &str, sha256: &str, out: &Path) -> Result<Fi
     let view = FrontView::from_json(&v).map_err(|e| bad(format!("not a `cspr pareto` report: {e}")))?;
     if view.name != name {
         return Err(bad(format!(
-            "the front is of the spec '{}', the report of '{name}': give the front of the same spec",
-            view.name
+            "the front is of the spec '{}', the report of '{}': give the front of the same spec",
+            crate::export::one_line(&view.name),
+            crate::export::one_line(name)
         )));
     }
     // the same name is not the same spec: both reports carry its digest

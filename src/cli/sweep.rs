@@ -113,7 +113,7 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
     outputs.finish_json(&report, args.out.as_deref())?;
     eprintln!(
         "{}: {} designs ({} feasible) x {} task grid points in {:.2} s{}",
-        report.header.design,
+        crate::export::one_line(&report.header.design),
         report.points.len(),
         report.feasible_points,
         report.grid_points,

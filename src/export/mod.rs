@@ -13,15 +13,18 @@ pub mod scene;
 
 /// User text (a design's name) as one line for a comment in a file another
 /// program parses: every control character (newlines, carriage returns,
-/// tabs, NUL, ...) and the Unicode line and paragraph separators written as
-/// `\u{XXXX}`, and backslashes doubled, so the text can end no comment and
-/// start no code.
+/// tabs, NUL, ...), the Unicode line and paragraph separators and the
+/// bidirectional embeddings, overrides and isolates (which reorder what a
+/// terminal or editor shows) written as `\u{XXXX}`, and backslashes
+/// doubled, so the text can end no comment and start no code.
 pub fn one_line(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
             '\\' => out.push_str("\\\\"),
-            c if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') => {
+            c if c.is_control()
+                || matches!(c, '\u{2028}' | '\u{2029}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}') =>
+            {
                 out.push_str(&format!("\\u{{{:04X}}}", c as u32));
             }
             c => out.push(c),

@@ -13,6 +13,8 @@ pub mod solvers;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use objective::{Evaluation, Objective};
 use solvers::{run_starts, Bounds, SolverSettings, StartRecord};
 
@@ -58,7 +60,8 @@ pub fn optimise(objective: &Objective, settings: &SolverSettings, interrupt: &At
         family.fill(free, &mut v);
         v
     };
-    let evaluated: Vec<Evaluation> = starts.iter().map(|s| objective.evaluate(&full(&s.best))).collect();
+    // in parallel (each evaluation is independent, the order is kept)
+    let evaluated: Vec<Evaluation> = starts.par_iter().map(|s| objective.evaluate(&full(&s.best))).collect();
     let best_start = (0..starts.len())
         .min_by(|&a, &b| {
             let (ea, eb) = (&evaluated[a], &evaluated[b]);

@@ -257,7 +257,7 @@ impl AnalyseReport {
 }
 
 /// [`to_json`] into a writer, byte for byte the same text, without holding
-/// it in memory: for reports of up to 10^6 rows or 4000 x 4000 samples.
+/// it in memory: for reports of up to 10^6 rows or 2000 x 2000 samples.
 pub fn write_json<T: Serialize>(w: &mut dyn std::io::Write, report: &T) -> std::io::Result<()> {
     serde_json::to_writer_pretty(&mut *w, report)?;
     w.write_all(b"\n")
@@ -704,5 +704,34 @@ impl MapReport {
                 })
                 .collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The streamed report (what every command writes) is the string
+    /// report, byte for byte: nesting, nulls, escapes and numbers alike.
+    #[test]
+    fn write_json_writes_what_to_json_returns() {
+        #[derive(serde::Serialize)]
+        struct R {
+            name: String,
+            z: f64,
+            rows: Vec<Vec<Option<f64>>>,
+            flags: Vec<bool>,
+            none: Option<u32>,
+            empty: Vec<u8>,
+        }
+        let r = R {
+            name: "a \"b\"\n\u{1} é 😀 \\".into(),
+            z: -900.5,
+            rows: vec![vec![Some(1.0), None, Some(1e-300), Some(0.1 + 0.2)], vec![]],
+            flags: vec![true, false],
+            none: None,
+            empty: Vec::new(),
+        };
+        let mut out = Vec::new();
+        super::write_json(&mut out, &r).unwrap();
+        assert_eq!(String::from_utf8(out).unwrap(), super::to_json(&r));
     }
 }

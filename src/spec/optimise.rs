@@ -949,7 +949,10 @@ fn check_family(text: &str, origin: &str) -> Result<(), SpecError> {
         Ok(FamilyOnly {
             family: Some(serde_json::Value::Object(family)),
         }) => family,
-        Err(e) if e.to_string().starts_with("duplicate field `family`") => {
+        Err(e)
+            if e.to_string().starts_with("duplicate field `family`")
+                && serde_json::from_str::<serde::de::IgnoredAny>(text).is_ok() =>
+        {
             return Err(SpecError::invalid(
                 origin,
                 "family",

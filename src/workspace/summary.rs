@@ -96,7 +96,6 @@ pub struct Summary {
 impl Stats {
     /// The one a statistic names.
     pub fn get(&self, statistic: Statistic) -> f64 {
-        use Statistic;
         match statistic {
             Statistic::Mean => self.mean,
             Statistic::P95 => self.p95,
