@@ -91,12 +91,12 @@ examples: plots
 # (tests/html.rs needs the headless browser, tests/export.rs openscad:
 # `browser` and `openscad` install them when missing).
 test: lint browser openscad
-	$(CARGO) test --release --locked
+	$(CARGO) test --profile checks --locked
 
 # Everything `make test` runs, then the heavier tests marked #[ignore] (none
 # of them is needed for a landing; each names what it adds).
 test-full: test
-	$(CARGO) test --release --locked -- --ignored
+	$(CARGO) test --profile checks --locked -- --ignored
 
 # The mutation pass: cargo-mutants (installed when missing) on the functions
 # the current work touches, each with its tests, in a worktree of HEAD
@@ -141,7 +141,7 @@ openscad:
 lint: tools
 	$(CARGO) fmt --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
-	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --locked
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --release --no-deps --locked
 
 # API docs alone (target/doc/cspr/index.html), broken intra-doc links as errors.
 doc:

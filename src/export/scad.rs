@@ -104,6 +104,23 @@ pub fn scad_text(s: &Scene) -> String {
 mod tests {
     use super::*;
 
+    /// Two significant digits, on both sides of 1 and at the digit
+    /// boundaries (the radii the model draws).
+    #[test]
+    fn two_digits_keeps_two_significant_digits() {
+        for (v, want) in [
+            (12.53, 13.0),
+            (3750.0, 3800.0),
+            (0.0347, 0.035),
+            (1.0, 1.0),
+            (99.4, 99.0),
+            (0.1049, 0.1),
+            (7.0, 7.0),
+        ] {
+            assert_eq!(two_digits(v), want, "{v}");
+        }
+    }
+
     #[test]
     fn every_point_is_a_variable_row() {
         let d = crate::fixtures::reference_design(Vec3::zeros());
