@@ -91,12 +91,12 @@ examples: plots
 # (tests/html.rs needs the headless browser, tests/export.rs openscad:
 # `browser` and `openscad` install them when missing).
 test: lint browser openscad
-	$(CARGO) test --profile checks --locked
+	$(CARGO) test --release --locked
 
 # Everything `make test` runs, then the heavier tests marked #[ignore] (none
 # of them is needed for a landing; each names what it adds).
 test-full: test
-	$(CARGO) test --profile checks --locked -- --ignored
+	$(CARGO) test --release --locked -- --ignored
 
 # The mutation pass: cargo-mutants (installed when missing) on the functions
 # the current work touches, each with its tests, in a worktree of HEAD
