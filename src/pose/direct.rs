@@ -371,4 +371,43 @@ mod tests {
             worst.0, worst.1, worst.2
         );
     }
+
+    /// Whatever the iteration cap, the status says what the residual says:
+    /// a solve stopped by the cap with every length matched to the
+    /// tolerance is converged (the cap may fall in the polish steps), one
+    /// stopped before is not; and the converged solutions agree.
+    #[test]
+    fn the_status_follows_the_residual_at_every_iteration_cap() {
+        let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let tol = DkOptions::default().tolerance * d.scale();
+        for (p, phi) in [
+            (Vec3::new(0.2, -0.1, -0.9), Vec3::new(0.08, -0.05, 0.12)),
+            (Vec3::new(-0.25, 0.15, -0.6), Vec3::zeros()),
+        ] {
+            let l = lengths(&d, &p, &Rotation3::new(phi));
+            // off the translational guess, so that it takes some iterations
+            let guess = translational_guess(&d, &l) + Vec3::new(0.05, -0.04, 0.06);
+            let full = solve(&d, &l, &guess, &DkOptions::default());
+            assert!(full.converged(), "{full:?}");
+            let (mut converged, mut not) = (0, 0);
+            for cap in 0..=full.iterations + 2 {
+                let opts = DkOptions {
+                    max_iterations: cap,
+                    ..DkOptions::default()
+                };
+                let s = solve(&d, &l, &guess, &opts);
+                assert_eq!(s.converged(), s.residual <= tol, "cap {cap}: {s:?}");
+                if s.converged() {
+                    converged += 1;
+                    assert!((s.position - p).norm() <= 1e-9 * d.scale(), "cap {cap}: {s:?}");
+                } else {
+                    not += 1;
+                    assert_eq!(s.status, DkStatus::MaxIterations, "cap {cap}: {s:?}");
+                }
+            }
+            // both kinds occur: the caps below the solution (0 at least) and
+            // those at or past it
+            assert!(converged > 0 && not > 0, "{converged} converged, {not} not");
+        }
+    }
 }
