@@ -1,6 +1,6 @@
 //! Large outputs (issue 9, item 17), through the binary: `analyse` streams
-//! its report in every format, so 200,000 poses (567 MB of pretty JSON) run
-//! in a few tens of MB; the CSV and JSON Lines formats carry the same poses
+//! its report in every format, so 50,000 poses (140 MB of pretty JSON) run
+//! in a few tens of MB (350 MB when the report was built in memory); the CSV and JSON Lines formats carry the same poses
 //! as the JSON report; `--threads N` changes no byte of any output.
 //!
 //! One test in this file on purpose: the peak memory is read with
@@ -26,9 +26,9 @@ fn analyse_streams_every_format_in_bounded_memory() {
     let dir = tempfile::TempDir::new().unwrap();
     let design = manifest("designs/prototype-mm.json");
     let design = design.to_str().unwrap();
-    // 200,000 positions on a grid through the workspace (some outside the
+    // 50,000 positions on a grid through the workspace (some outside the
     // SEW, some near the exit points' plane)
-    let n = 200_000;
+    let n = 50_000;
     let mut text = String::from("{\"unit\": \"mm\", \"points\": [");
     for i in 0..n {
         let (a, b, c) = ((i % 100) as f64, ((i / 100) % 40) as f64, (i / 4000) as f64);
@@ -37,7 +37,7 @@ fn analyse_streams_every_format_in_bounded_memory() {
             "{sep}[{},{},{}]",
             -990.0 + 20.0 * a,
             -780.0 + 40.0 * b,
-            -1960.0 + 39.0 * c
+            -1960.0 + 156.0 * c
         ));
     }
     text.push_str("]}");
@@ -50,7 +50,8 @@ fn analyse_streams_every_format_in_bounded_memory() {
     #[cfg(target_os = "linux")]
     {
         let peak = children_peak_rss();
-        // 1.4 GB (measured) when the report was built in memory
+        // 1.4 GB (measured) for 200,000 points when the report was built in
+        // memory, so about 350 MB for these
         assert!(peak < 120 << 20, "analyse of {n} points peaked at {} MB", peak >> 20);
     }
 

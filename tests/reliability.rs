@@ -35,22 +35,20 @@ fn huge_sweeps_are_refused_before_anything_is_allocated() {
     }
 }
 
-/// The largest |coordinate| of the vertices of an ASCII STL.
-fn stl_extent(stl: &str) -> f64 {
-    stl.lines()
-        .filter_map(|l| l.trim().strip_prefix("vertex "))
-        .flat_map(|v| {
-            v.split_whitespace()
-                .map(|x| x.parse::<f64>().unwrap().abs())
-                .collect::<Vec<_>>()
-        })
+/// The largest number in openscad's CSG tree of a model (every position,
+/// radius, length and matrix entry, and the small facet settings): how far
+/// the geometry it describes can reach.
+fn csg_extent(csg: &str) -> f64 {
+    csg.split(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')))
+        .filter_map(|w| w.parse::<f64>().ok())
+        .map(f64::abs)
         .fold(0.0, f64::max)
 }
 
 /// A design name that is OpenSCAD code after a newline (or a carriage
 /// return) stays in its comment: the .scad text has it on the comment line,
-/// escaped, and openscad renders no 12 m sphere (the model stays within
-/// the design's size). The CSV export carries no user text.
+/// escaped, and openscad's CSG tree of it has no 12 m sphere (the model stays
+/// within the design's size). The CSV export carries no user text.
 #[test]
 fn a_design_name_cannot_inject_openscad_code() {
     let dir = tempfile::TempDir::new().unwrap();
@@ -94,15 +92,15 @@ fn a_design_name_cannot_inject_openscad_code() {
             csv.as_os_str(),
         ]);
         assert!(!std::fs::read_to_string(&csv).unwrap().contains("sphere"));
-        let stl = dir.path().join("evil.stl");
+        let csg = dir.path().join("evil.csg");
         let o = std::process::Command::new("openscad")
             .arg("-o")
-            .arg(&stl)
+            .arg(&csg)
             .arg(&scad)
             .output()
             .expect("openscad is installed (make openscad; make test does)");
         assert!(o.status.success(), "{}", text(&o.stderr));
-        let got = stl_extent(&std::fs::read_to_string(&stl).unwrap());
+        let got = csg_extent(&std::fs::read_to_string(&csg).unwrap());
         assert!(
             got <= 1.5 * size && got < 12000.0,
             "the model reaches {got} mm, the design {size} mm"

@@ -16,9 +16,10 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 use serde_json::{json, Value};
 
-/// A piece of a name: any character, a control or otherwise awkward one,
-/// or a fragment of one of the formats' syntax.
-fn piece() -> impl Strategy<Value = String> {
+/// The awkward characters (controls, line and paragraph separators,
+/// non-characters, a combining mark, astral ones) and the fragments of the
+/// formats' syntax a name is made of.
+fn pieces() -> (Vec<char>, Vec<&'static str>) {
     let awkward = vec![
         '\n',
         '\r',
@@ -77,6 +78,13 @@ fn piece() -> impl Strategy<Value = String> {
         "{\"x\":1}",
         "\\u0000",
     ];
+    (awkward, syntax)
+}
+
+/// A piece of a name: any character, a control or otherwise awkward one,
+/// or a fragment of one of the formats' syntax.
+fn piece() -> impl Strategy<Value = String> {
+    let (awkward, syntax) = pieces();
     prop_oneof![
         4 => any::<char>().prop_map(String::from),
         3 => prop::sample::select(awkward).prop_map(String::from),
@@ -296,64 +304,113 @@ fn plain() -> &'static (tempfile::TempDir, Outputs) {
     })
 }
 
+/// Every writer, one name: the outputs parse, their entities are the plain
+/// name's, and the name reads back where the format carries it.
+fn inert_in_every_writer(name: &str) -> Result<(), TestCaseError> {
+    let (_keep, base) = plain();
+    let dir = tempfile::TempDir::new().unwrap();
+    let o = outputs(dir.path(), &name);
+    // JSON: the name as written
+    prop_assert_eq!(&o.report["name"], &json!(name));
+    prop_assert_eq!(&o.trajectory["design"], &json!(name));
+    // SVG: the same elements and attributes, every character legal
+    prop_assert_eq!(o.svgs.len(), base.svgs.len());
+    for (svg, plain_svg) in o.svgs.iter().zip(&base.svgs) {
+        prop_assert_eq!(svg_elements(svg), svg_elements(plain_svg), "{}", svg.display());
+    }
+    // DXF: the same entities; its title text has the name (characters
+    // above U+FFFF and controls as [U+XXXX])
+    let (kinds, texts) = dxf_entities(&o.dxf);
+    let (plain_kinds, plain_texts) = dxf_entities(&base.dxf);
+    prop_assert_eq!(kinds, plain_kinds);
+    prop_assert_eq!(texts.len(), plain_texts.len());
+    let shown: String = name
+        .chars()
+        .map(|c| {
+            if c.is_control() || c as u32 > 0xFFFF {
+                format!("[U+{:04X}]", c as u32)
+            } else {
+                c.to_string()
+            }
+        })
+        .collect();
+    let title = format!("cspr export of {shown} [mm]");
+    prop_assert!(
+        texts.iter().any(|t| t.starts_with(&title)),
+        "{:?} in {:?}",
+        title,
+        texts
+    );
+    // SCAD: the name stays in its comment line; the geometry is the
+    // plain name's
+    let scad = std::fs::read_to_string(&o.scad).unwrap();
+    let plain_scad = std::fs::read_to_string(&base.scad).unwrap();
+    prop_assert_eq!(scad.lines().count(), plain_scad.lines().count());
+    prop_assert_eq!(csg(&o.scad), csg(&base.scad));
+    // CSV: the cable table carries no user text
+    prop_assert_eq!(&o.cables_csv, &base.cables_csv);
+    // the log: as many comment lines, each a comment; its design is
+    // this one (no "simulated for another design" warning), every row read
+    let (comments, plain_comments) = (comment_lines(&o.log), comment_lines(&base.log));
+    prop_assert_eq!(comments.len(), plain_comments.len(), "{:?}", comments);
+    prop_assert!(comments.iter().all(|l| l.starts_with("# ")), "{:?}", comments);
+    prop_assert!(
+        !o.trajectory_stderr.contains("simulated for"),
+        "{}",
+        o.trajectory_stderr
+    );
+    prop_assert_eq!(&o.trajectory["summary"]["rows"], &base.trajectory["summary"]["rows"]);
+    // the terminal: no control character but the line ends, as many lines
+    for (said, plain_said) in [
+        (&o.optimise_stderr, &base.optimise_stderr),
+        (&o.sweep_stderr, &base.sweep_stderr),
+    ] {
+        prop_assert!(!said.chars().any(|c| c.is_control() && c != '\n'), "{:?}", said);
+        prop_assert_eq!(said.lines().count(), plain_said.lines().count(), "{}", said);
+    }
+    // HTML: the same tags, as Chromium parsed the page
+    prop_assert_eq!(html_tags(&o.html), html_tags(&base.html));
+    Ok(())
+}
+
+/// Every awkward character and every syntax fragment of `piece`, at once
+/// (the random cases below draw a few of them each).
+#[test]
+fn every_awkward_piece_at_once_is_inert() {
+    let (awkward, syntax) = pieces();
+    let all: String = awkward.iter().collect::<String>() + &syntax.concat();
+    inert_in_every_writer(&all).unwrap();
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
-        // each case runs every writer, Chromium and openscad once
-        cases: 12,
+        // each case runs every writer, Chromium and openscad once (3 s
+        // here): a few by default, more in `make test-full`
+        cases: 3,
         // the closure form cannot locate the crate root for a regressions
         // file; failing inputs are printed (shrunk) instead
         failure_persistence: None,
         ..ProptestConfig::default()
     })]
 
-    /// Every writer, any name: the outputs parse, their entities are the
-    /// plain name's, and the name reads back where the format carries it.
+    /// Every writer, any name (see `inert_in_every_writer`).
     #[test]
     fn user_text_is_inert_in_every_writer(name in name()) {
-        let (_keep, base) = plain();
-        let dir = tempfile::TempDir::new().unwrap();
-        let o = outputs(dir.path(), &name);
-        // JSON: the name as written
-        prop_assert_eq!(&o.report["name"], &json!(name));
-        prop_assert_eq!(&o.trajectory["design"], &json!(name));
-        // SVG: the same elements and attributes, every character legal
-        prop_assert_eq!(o.svgs.len(), base.svgs.len());
-        for (svg, plain_svg) in o.svgs.iter().zip(&base.svgs) {
-            prop_assert_eq!(svg_elements(svg), svg_elements(plain_svg), "{}", svg.display());
-        }
-        // DXF: the same entities; its title text has the name (characters
-        // above U+FFFF and controls as [U+XXXX])
-        let (kinds, texts) = dxf_entities(&o.dxf);
-        let (plain_kinds, plain_texts) = dxf_entities(&base.dxf);
-        prop_assert_eq!(kinds, plain_kinds);
-        prop_assert_eq!(texts.len(), plain_texts.len());
-        let shown: String = name
-            .chars()
-            .map(|c| if c.is_control() || c as u32 > 0xFFFF { format!("[U+{:04X}]", c as u32) } else { c.to_string() })
-            .collect();
-        let title = format!("cspr export of {shown} [mm]");
-        prop_assert!(texts.iter().any(|t| t.starts_with(&title)), "{:?} in {:?}", title, texts);
-        // SCAD: the name stays in its comment line; the geometry is the
-        // plain name's
-        let scad = std::fs::read_to_string(&o.scad).unwrap();
-        let plain_scad = std::fs::read_to_string(&base.scad).unwrap();
-        prop_assert_eq!(scad.lines().count(), plain_scad.lines().count());
-        prop_assert_eq!(csg(&o.scad), csg(&base.scad));
-        // CSV: the cable table carries no user text
-        prop_assert_eq!(&o.cables_csv, &base.cables_csv);
-        // the log: as many comment lines, each a comment; its design is
-        // this one (no "simulated for another design" warning), every row read
-        let (comments, plain_comments) = (comment_lines(&o.log), comment_lines(&base.log));
-        prop_assert_eq!(comments.len(), plain_comments.len(), "{:?}", comments);
-        prop_assert!(comments.iter().all(|l| l.starts_with("# ")), "{:?}", comments);
-        prop_assert!(!o.trajectory_stderr.contains("simulated for"), "{}", o.trajectory_stderr);
-        prop_assert_eq!(&o.trajectory["summary"]["rows"], &base.trajectory["summary"]["rows"]);
-        // the terminal: no control character but the line ends, as many lines
-        for (said, plain_said) in [(&o.optimise_stderr, &base.optimise_stderr), (&o.sweep_stderr, &base.sweep_stderr)] {
-            prop_assert!(!said.chars().any(|c| c.is_control() && c != '\n'), "{:?}", said);
-            prop_assert_eq!(said.lines().count(), plain_said.lines().count(), "{}", said);
-        }
-        // HTML: the same tags, as Chromium parsed the page
-        prop_assert_eq!(html_tags(&o.html), html_tags(&base.html));
+        inert_in_every_writer(&name)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 40,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// The same, with forty names (`make test-full`).
+    #[test]
+    #[ignore = "heavy: 40 runs of every writer (about two minutes); make test-full runs it"]
+    fn user_text_is_inert_in_every_writer_many_names(name in name()) {
+        inert_in_every_writer(&name)?;
     }
 }
