@@ -309,7 +309,7 @@ fn plain() -> &'static (tempfile::TempDir, Outputs) {
 fn inert_in_every_writer(name: &str) -> Result<(), TestCaseError> {
     let (_keep, base) = plain();
     let dir = tempfile::TempDir::new().unwrap();
-    let o = outputs(dir.path(), &name);
+    let o = outputs(dir.path(), name);
     // JSON: the name as written
     prop_assert_eq!(&o.report["name"], &json!(name));
     prop_assert_eq!(&o.trajectory["design"], &json!(name));
