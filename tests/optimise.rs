@@ -155,6 +155,53 @@ fn tangential_segments_beat_radial_ones() {
     assert_eq!(num(&rr, "metrics.singular.constraint"), num(&rr, "metrics.points"));
 }
 
+/// Cables that cross make a design infeasible, whatever else it scores:
+/// with the segments fixed tangential (cables 1-4, 2-5 and 3-6 then cross
+/// at every pose) every design of the family crosses, so the run ends
+/// infeasible (exit 3) and both the initial and the optimum constraint rows
+/// count the three pairs and name them, as the metrics do (the exact check
+/// of `crossing_pairs`); 5 deg off tangential, nothing crosses and the same
+/// run is feasible.
+#[test]
+fn crossing_cables_make_a_design_infeasible() {
+    use cspr::workspace::interference::{crossing_pairs, Region};
+    let dir = TempDir::new().unwrap();
+    let family = |angle: f64| {
+        symmetric_spec(json!({
+            "kind": "symmetric", "frame_radius": {"min": 1100, "max": 1300, "init": 1200},
+            "platform_radius": 100.0, "segment_angle": angle
+        }))
+    };
+    let task = Region::cuboid(Vec3::new(-150.0, -150.0, -1400.0), Vec3::new(150.0, 150.0, -600.0));
+    let (a, b) = symmetric_points(1200.0, 0.0, 90.0, 100.0, 0.0);
+    let d = Design::new("", Unit::Mm, a, b, 1.0, 9.81, Tolerances::default()).unwrap();
+    assert_eq!(crossing_pairs(&d, &task), vec![(0, 3), (1, 4), (2, 5)], "the premise");
+    let (o, r) = optimise(dir.path(), &family(0.0), "tangential", &["--no-plots"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert_eq!(r["feasible"], false);
+    for (constraints, metrics) in [("initial_constraints", "initial_metrics"), ("constraints", "metrics")] {
+        let row = &r[constraints]["cable_crossings"];
+        assert_eq!(row["value"], 3.0, "{constraints}: {row}");
+        assert_eq!(row["holds"], false, "{constraints}: {row}");
+        assert!(
+            row["description"]
+                .as_str()
+                .unwrap()
+                .ends_with("crossing: cables 1-4, cables 2-5, cables 3-6"),
+            "{row}"
+        );
+        assert_eq!(
+            r[metrics]["crossing_cables"],
+            json!([[1, 4], [2, 5], [3, 6]]),
+            "{metrics}"
+        );
+        assert_eq!(r[metrics]["interference_free"], false, "{metrics}");
+    }
+    let clear = optimise_ok(dir.path(), &family(5.0), "clear");
+    assert_eq!(clear["constraints"]["cable_crossings"]["value"], 0.0);
+    assert_eq!(clear["initial_constraints"]["cable_crossings"]["holds"], true);
+}
+
 /// A frame-radius optimum for a fixed task box, against a dense 1-D scan of
 /// the same objective computed with the reference path: (mean sigma_r /
 /// its value at R = 1500 + mean sigma_p / its value at 1500) / 2.
