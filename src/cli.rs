@@ -1392,14 +1392,14 @@ fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, CliError> {
             (None, Stage::Search(_)) => {}
         }
     };
-    let job = job::run(&spec, &text, &origin, interrupt, progress).map_err(|e| match e {
+    let job = job::run(&spec, &origin, interrupt, progress).map_err(|e| match e {
         JobError::Spec(s) => CliError::Spec(s),
         JobError::Failed(m) => CliError::Other(m),
     })?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let mut report = job.report.clone();
+    let mut report = crate::report::optimise::report_of(&spec, &text, &origin, &job);
     if let Some(dir) = &plots {
         match crate::figures::optimise::optimise_plots(dir, &job) {
             Ok((files, rendered)) => {

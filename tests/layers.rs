@@ -335,8 +335,9 @@ fn no_import_circle() {
     );
 }
 
-/// The numerics do not know the outputs, except where issue 17 is
-/// removing it (listed exactly).
+/// The numerics do not know the outputs: no module of the optimiser, the
+/// explorers, the workspace, the kernels or the per-pose layer refers to a
+/// report, a figure, a plot, an export or the CLI.
 #[test]
 fn the_numerics_do_not_import_the_outputs() {
     let numerics = ["optimise", "explore", "workspace", "kernel", "pose"];
@@ -350,10 +351,5 @@ fn the_numerics_do_not_import_the_outputs() {
                 .map(move |r| (m.clone(), r))
         })
         .collect();
-    // issue 17, "the optimiser returns its own result type"
-    let open: BTreeSet<(String, String)> = [("optimise::job", "report"), ("optimise::job", "report::optimise")]
-        .into_iter()
-        .map(|(a, b)| (a.to_string(), b.to_string()))
-        .collect();
-    assert_eq!(found, open, "(module, output module it refers to)");
+    assert_eq!(found, BTreeSet::new(), "(module, output module it refers to)");
 }

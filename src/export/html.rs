@@ -953,8 +953,9 @@ mod tests {
         assert!(text.contains("<script>"));
         let spec = crate::optimise::job::parse_spec(&text, "t.json", None).unwrap();
         let stop = std::sync::atomic::AtomicBool::new(false);
-        let job = crate::optimise::job::run(&spec, &text, "t.json", &stop, |_| {}).unwrap();
-        parse_report(&crate::report::to_json(&job.report)).unwrap()
+        let job = crate::optimise::job::run(&spec, "t.json", &stop, |_| {}).unwrap();
+        let report = crate::report::optimise::report_of(&spec, &text, "t.json", &job);
+        parse_report(&crate::report::to_json(&report)).unwrap()
     }
 
     fn figure(title: &str, image: Image) -> Figure {

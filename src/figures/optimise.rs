@@ -122,8 +122,15 @@ pub fn task_figures(
 /// its distance to the best cost of the whole search (where the starts
 /// converge and how far).
 pub fn convergence_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
-    let r = &job.report;
-    convergence_plot_of(path, &r.name, r.solver.method, r.evaluations, r.best_start, &r.trace)
+    let o = &job.outcome;
+    convergence_plot_of(
+        path,
+        &job.name,
+        job.settings.method,
+        o.evaluations,
+        o.best_start,
+        &o.starts,
+    )
 }
 
 /// [`convergence_plot`] from the report's parts: the design name, the
@@ -196,7 +203,7 @@ pub fn convergence_plot_of(
 /// the task box and the installation space; the initial design dashed.
 pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     let designs = (&job.design, &job.initial);
-    layout_plot_of(path, &job.report.name, designs, &job.grid, job.installation)
+    layout_plot_of(path, &job.name, designs, &job.grid, job.installation)
 }
 
 /// [`layout_plot`] from its parts: the design name, the (optimum, initial)

@@ -1,44 +1,49 @@
-//! One optimisation job, spec to report: build the objective, search, then
-//! summarise the optimum and the initial design over the task grid (the
-//! `cspr workspace` summary), report their constraints, recheck the
-//! optimum's margins with Clarabel, and assemble the report. Files are the
-//! caller's business (the CLI writes the report and the plots).
+//! One optimisation job, spec to result: build the objective, search,
+//! evaluate the optimum and the initial design again for the report, and
+//! recheck the optimum's margins with Clarabel. The report is built from the
+//! [`Job`] by [`crate::report::optimise::report_of`]; files are the caller's
+//! business (the CLI writes the report and the plots).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
-use sha2::{Digest, Sha256};
+use serde::Serialize;
 
-use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT};
 use crate::design::Design;
-use crate::kernel::detected_level;
 use crate::kernel::WorkspaceKernel;
 use crate::optimise::constraints;
-use crate::optimise::objective::{Evaluation, Objective};
-use crate::optimise::solvers::{SolverSettings, CONVERGED};
+use crate::optimise::objective::Objective;
+use crate::optimise::solvers::SolverSettings;
 use crate::optimise::{optimise, Outcome};
-use crate::report::optimise::{
-    ClarabelCheck, FreeParameter, NamedValues, ObjectiveReport, ObjectiveTerms, OptimiseReport, RobustnessReport,
-    SpecInfo, ToolInfo, SCHEMA_VERSION,
-};
-use crate::report::{WorkspaceMetrics, WorkspaceUnits};
 use crate::spec::optimise::OptimiseSpec;
-use crate::spec::{DesignSpec, SpecError};
+use crate::spec::SpecError;
 use crate::task::Requirement;
 use crate::workspace::feasibility::{margin_at, ClarabelSolver};
 use crate::workspace::grid::Grid;
-use crate::workspace::summary::summarise;
 
 /// Grid points per Clarabel solver in the recheck: a fixed split (not one
 /// per thread), so the LP's results do not depend on the thread count.
 const RECHECK_CHUNK: usize = 64;
 
-/// What a job produced: the report and the designs the plots draw.
-#[derive(Debug, Clone)]
+/// What a job produced: the search's outcome (both designs evaluated with
+/// their cable distances), the Clarabel recheck, and the designs and task
+/// the plots draw.
 pub struct Job {
-    /// the report (timing fields aside, the same for the same spec and seed)
-    pub report: OptimiseReport,
+    /// the design's name (the spec's)
+    pub name: String,
+    /// the cost function the search minimised
+    pub objective: Objective,
+    /// the search's settings
+    pub settings: SolverSettings,
+    /// what the search found
+    pub outcome: Outcome,
+    /// the optimum's margins by the Clarabel LP
+    pub recheck: ClarabelCheck,
+    /// the search or the recheck was stopped by the interrupt flag
+    pub interrupted: bool,
+    /// when the job started (the report's `elapsed_s` counts from here)
+    pub started: Instant,
     /// the optimum
     pub design: Design,
     /// the initial design
@@ -81,13 +86,11 @@ pub enum Stage {
     Recheck(u64, u64),
 }
 
-/// Run the whole job on a parsed spec (`text` is the spec file's bytes, for
-/// the report's hash). `interrupt`, once set, stops the search (see
+/// Run the whole job on a parsed spec. `interrupt`, once set, stops the search (see
 /// [`optimise`]) and the Clarabel recheck; the report is marked interrupted.
 /// `progress` is told where the job is now and then.
 pub fn run(
     spec: &OptimiseSpec,
-    text: &str,
     origin: &str,
     interrupt: &AtomicBool,
     progress: impl Fn(Stage) + Send + Sync + 'static,
@@ -117,41 +120,21 @@ pub fn run(
         interrupt,
         &|done, total| progress(Stage::Recheck(done, total)),
     );
-    let mut report = assemble(
-        spec, text, origin, &objective, &settings, &outcome, &design, &initial, recheck,
-    );
-    report.interrupted = outcome.interrupted || interrupt.load(Ordering::Relaxed);
-    report.elapsed_s = started.elapsed().as_secs_f64();
+    let interrupted = outcome.interrupted || interrupt.load(Ordering::Relaxed);
     Ok(Job {
-        report,
-        design,
-        initial,
+        name: spec.name.clone(),
         grid: *objective.grid(),
         requirement: *objective.requirement(),
         installation: objective.installation(),
+        objective,
+        settings,
+        outcome,
+        recheck,
+        interrupted,
+        started,
+        design,
+        initial,
     })
-}
-
-/// The plain design spec of a design, with the spec's other sections.
-pub fn design_spec(spec: &OptimiseSpec, d: &Design) -> DesignSpec {
-    spec.design_spec(&d.a().map(|v| v.into()), &d.b().map(|v| v.into()))
-}
-
-/// The `cspr workspace` summary of a design over the task grid (with the
-/// clearance from the platform body, when there is one).
-pub fn metrics(
-    design: &Design,
-    req: &Requirement,
-    grid: &Grid,
-    body: Option<&crate::pose::body::PlatformBody>,
-) -> WorkspaceMetrics {
-    let kernel = WorkspaceKernel::new(design, req).with_interference();
-    let s = summarise(&kernel, grid, detected_level(), None, &|_| {});
-    let mut m = WorkspaceMetrics::new(design, grid, &s, req.explicit);
-    if let Some(b) = body {
-        m.measure_body(design, b, grid);
-    }
-    m
 }
 
 /// The design's margins by the Clarabel LP at every non-singular grid
@@ -229,193 +212,21 @@ struct ChunkCheck {
     difference: f64,
 }
 
-fn constraints_of(objective: &Objective, e: &Evaluation, bounds_excess: f64) -> constraints::ConstraintsReport {
-    constraints::report(
-        &e.task,
-        objective.criteria(),
-        objective.requirement().explicit,
-        objective.family().unit(),
-        e.installation_excess,
-        bounds_excess,
-    )
-}
-
-/// The robustness section of the report: both designs' statistics, each
-/// checked nonlinearly at its worst grid point (seeded by the spec's seed).
-pub fn robustness_of(
-    spec: &OptimiseSpec,
-    objective: &Objective,
-    outcome: &Outcome,
-    design: &Design,
-    initial: &Design,
-) -> Option<RobustnessReport> {
-    let settings = spec.robustness.clone()?;
-    let t = objective.criteria().tolerance?;
-    let check = |d: &Design, e: &Evaluation| {
-        crate::workspace::robustness::check(
-            d,
-            objective.requirement(),
-            objective.grid(),
-            &t,
-            e.task.tolerance_rotation.unwrap_or(f64::INFINITY),
-            crate::defaults::ROBUSTNESS_CHECK_SAMPLES,
-            spec.optimiser.seed,
-        )
-    };
-    Some(RobustnessReport {
-        settings,
-        optimum: check(design, &outcome.best_evaluation),
-        initial: check(initial, &outcome.initial_evaluation),
-    })
-}
-
-#[allow(clippy::too_many_arguments)]
-fn assemble(
-    spec: &OptimiseSpec,
-    text: &str,
-    origin: &str,
-    objective: &Objective,
-    settings: &SolverSettings,
-    outcome: &Outcome,
-    design: &Design,
-    initial: &Design,
-    clarabel: ClarabelCheck,
-) -> OptimiseReport {
-    let family = objective.family();
-    let grid = objective.grid();
-    let req = objective.requirement();
-    let names = |v: &[f64]| {
-        NamedValues(
-            family
-                .parameters()
-                .iter()
-                .zip(v)
-                .map(|(p, &x)| (p.name.clone(), x))
-                .collect(),
-        )
-    };
-    let free_parameters = family
-        .free()
-        .iter()
-        .map(|&i| {
-            let p = &family.parameters()[i];
-            let (min, max, value) = (p.spec.lowest(), p.spec.highest(), outcome.best[i]);
-            let near = 1e-6 * (max - min);
-            FreeParameter {
-                name: p.name.clone(),
-                min,
-                max,
-                init: p.spec.init(),
-                value,
-                at_bound: if value - min <= near {
-                    Some("min".into())
-                } else if max - value <= near {
-                    Some("max".into())
-                } else {
-                    None
-                },
-            }
-        })
-        .collect();
-    let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
-    let feasible = constraints.all_hold() && clarabel.holds == Some(true);
-    let converged = outcome.starts[outcome.best_start].termination == CONVERGED;
-    OptimiseReport {
-        schema_version: SCHEMA_VERSION,
-        tool: ToolInfo::this(),
-        name: spec.name.clone(),
-        unit: spec.unit,
-        spec: SpecInfo {
-            path: origin.to_string(),
-            sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
-        },
-        seed: settings.seed,
-        solver: settings.clone(),
-        tension_solver: spec.constraints.tension_solver,
-        family: spec.family.kind().into(),
-        interrupted: outcome.interrupted,
-        feasible,
-        converged,
-        evaluations: outcome.evaluations,
-        elapsed_s: 0.0,
-        search_s: outcome.search_s,
-        objective_evaluations_per_second: outcome.evaluations as f64 / outcome.search_s.max(1e-9),
-        design: design_spec(spec, design),
-        initial_design: design_spec(spec, initial),
-        parameters: names(&outcome.best),
-        initial_parameters: names(&outcome.initial),
-        free_parameters,
-        objective: ObjectiveReport {
-            statistic: objective.statistic(),
-            weights: spec.objective.weights.clone(),
-            scales: objective.scales(),
-            penalty_weight: PENALTY_WEIGHT,
-            constraint_backoff: CONSTRAINT_BACKOFF,
-            initial: ObjectiveTerms::new(&outcome.initial_evaluation),
-            optimum: ObjectiveTerms::new(&outcome.best_evaluation),
-        },
-        metrics: metrics(design, req, grid, objective.body()),
-        initial_metrics: metrics(initial, req, grid, objective.body()),
-        constraints,
-        initial_constraints: constraints_of(objective, &outcome.initial_evaluation, 0.0),
-        clarabel_check: clarabel,
-        robustness: robustness_of(spec, objective, outcome, design, initial),
-        best_start: outcome.best_start,
-        trace: outcome.starts.clone(),
-        units: WorkspaceUnits::for_unit(spec.unit),
-        plots: None,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `feasible` needs every constraint and a complete recheck that holds:
-    /// the same optimum, every closed-form constraint holding, is feasible
-    /// with a recheck that holds, and not with one that fails or did not
-    /// finish.
-    #[test]
-    fn feasible_needs_the_clarabel_recheck() {
-        let text = include_str!("../../designs/prototype-mm-opt.json");
-        let mut spec = parse_spec(text, "p.json", None).unwrap();
-        spec.workspace.points_per_axis = vec![3, 3, 3];
-        spec.optimiser.starts = 1;
-        spec.optimiser.max_iterations = 5;
-        spec.constraints.min_tension_margin = 0.0;
-        let objective = Objective::new(&spec, "p.json").unwrap();
-        let settings = SolverSettings::of(&spec);
-        let outcome = optimise(&objective, &settings, &AtomicBool::new(false)).unwrap();
-        let design = objective.design(&outcome.best, "p").unwrap();
-        let initial = objective.design(&outcome.initial, "p").unwrap();
-        let stop = AtomicBool::new(false);
-        let real = clarabel_check(
-            &design,
-            objective.requirement(),
-            objective.grid(),
-            0.0,
-            &stop,
-            &|_, _| {},
-        );
-        assert_eq!(real.holds, Some(true), "{real:?}");
-        let report = |check: ClarabelCheck| {
-            assemble(
-                &spec, text, "p.json", &objective, &settings, &outcome, &design, &initial, check,
-            )
-        };
-        let r = report(real.clone());
-        assert!(r.constraints.all_hold(), "the fixture meets every constraint");
-        assert!(r.feasible);
-        let failed = ClarabelCheck {
-            holds: Some(false),
-            ..real.clone()
-        };
-        assert!(!report(failed).feasible, "the recheck failed");
-        let incomplete = ClarabelCheck {
-            complete: false,
-            holds: None,
-            ..real
-        };
-        assert!(!report(incomplete).feasible, "the recheck did not finish");
-    }
+/// The optimum's tension margins by the Clarabel LP over the task grid.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct ClarabelCheck {
+    /// every grid point was checked (false when Ctrl-C stopped the recheck)
+    pub complete: bool,
+    /// smallest margin over the solved non-singular points, N
+    pub min_tension_margin: Option<f64>,
+    /// where it occurs
+    pub min_tension_margin_at: Option<[f64; 3]>,
+    /// non-singular points the LP could not solve
+    pub unsolved: usize,
+    /// largest |Clarabel - closed form| margin difference over the solved
+    /// points, N (null when no point was solved)
+    pub largest_difference: Option<f64>,
+    /// the tension constraint holds by the LP's margins too (null when the
+    /// recheck is not complete)
+    pub holds: Option<bool>,
 }

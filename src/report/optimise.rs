@@ -5,14 +5,28 @@
 
 use serde::{Serialize, Serializer};
 
-use crate::optimise::constraints::ConstraintsReport;
+pub use crate::optimise::job::ClarabelCheck;
+
+use sha2::{Digest, Sha256};
+
+use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT};
+use crate::design::Design;
+use crate::kernel::{detected_level, WorkspaceKernel};
+use crate::optimise::constraints::{self, ConstraintsReport};
+use crate::optimise::job::Job;
+use crate::optimise::objective::Objective;
 use crate::optimise::objective::{Evaluation, Scales, Violation};
+use crate::optimise::solvers::CONVERGED;
 use crate::optimise::solvers::{SolverSettings, StartRecord};
+use crate::optimise::Outcome;
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
-use crate::spec::optimise::{RobustnessSpec, TensionSolverSpec, WeightsSpec};
+use crate::spec::optimise::{OptimiseSpec, RobustnessSpec, TensionSolverSpec, WeightsSpec};
 use crate::spec::{DesignSpec, Unit};
+use crate::task::Requirement;
 use crate::workspace::evaluator::Statistic;
+use crate::workspace::grid::Grid;
 use crate::workspace::robustness::RobustnessCheck;
+use crate::workspace::summary::summarise;
 
 /// Version of the report format, bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -240,25 +254,6 @@ pub struct RobustnessReport {
     pub initial: RobustnessCheck,
 }
 
-/// The optimum's tension margins by the Clarabel LP over the task grid.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
-pub struct ClarabelCheck {
-    /// every grid point was checked (false when Ctrl-C stopped the recheck)
-    pub complete: bool,
-    /// smallest margin over the solved non-singular points, N
-    pub min_tension_margin: Option<f64>,
-    /// where it occurs
-    pub min_tension_margin_at: Option<[f64; 3]>,
-    /// non-singular points the LP could not solve
-    pub unsolved: usize,
-    /// largest |Clarabel - closed form| margin difference over the solved
-    /// points, N (null when no point was solved)
-    pub largest_difference: Option<f64>,
-    /// the tension constraint holds by the LP's margins too (null when the
-    /// recheck is not complete)
-    pub holds: Option<bool>,
-}
-
 /// The plots beside a report (relative paths).
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct PlotFiles {
@@ -272,4 +267,236 @@ pub struct PlotFiles {
     pub sigma_p_map: String,
     /// sigma_p, sigma_r along the vertical line through the box centre (SVG)
     pub profile: String,
+}
+
+/// The plain design spec of a design, with the spec's other sections.
+pub fn design_spec(spec: &OptimiseSpec, d: &Design) -> DesignSpec {
+    spec.design_spec(&d.a().map(|v| v.into()), &d.b().map(|v| v.into()))
+}
+
+/// The `cspr workspace` summary of a design over the task grid (with the
+/// clearance from the platform body, when there is one).
+pub fn metrics(
+    design: &Design,
+    req: &Requirement,
+    grid: &Grid,
+    body: Option<&crate::pose::body::PlatformBody>,
+) -> WorkspaceMetrics {
+    let kernel = WorkspaceKernel::new(design, req).with_interference();
+    let s = summarise(&kernel, grid, detected_level(), None, &|_| {});
+    let mut m = WorkspaceMetrics::new(design, grid, &s, req.explicit);
+    if let Some(b) = body {
+        m.measure_body(design, b, grid);
+    }
+    m
+}
+
+fn constraints_of(objective: &Objective, e: &Evaluation, bounds_excess: f64) -> constraints::ConstraintsReport {
+    constraints::report(
+        &e.task,
+        objective.criteria(),
+        objective.requirement().explicit,
+        objective.family().unit(),
+        e.installation_excess,
+        bounds_excess,
+    )
+}
+
+/// The robustness section of the report: both designs' statistics, each
+/// checked nonlinearly at its worst grid point (seeded by the spec's seed).
+pub fn robustness_of(
+    spec: &OptimiseSpec,
+    objective: &Objective,
+    outcome: &Outcome,
+    design: &Design,
+    initial: &Design,
+) -> Option<RobustnessReport> {
+    let settings = spec.robustness.clone()?;
+    let t = objective.criteria().tolerance?;
+    let check = |d: &Design, e: &Evaluation| {
+        crate::workspace::robustness::check(
+            d,
+            objective.requirement(),
+            objective.grid(),
+            &t,
+            e.task.tolerance_rotation.unwrap_or(f64::INFINITY),
+            crate::defaults::ROBUSTNESS_CHECK_SAMPLES,
+            spec.optimiser.seed,
+        )
+    };
+    Some(RobustnessReport {
+        settings,
+        optimum: check(design, &outcome.best_evaluation),
+        initial: check(initial, &outcome.initial_evaluation),
+    })
+}
+
+/// The report of a job on `spec` (`text`: the spec file's bytes, for the
+/// report's hash; `origin`: its path): both designs summarised over the task
+/// grid (the `cspr workspace` summary), their constraints, the recheck, and
+/// `feasible` (every constraint and a complete recheck that holds).
+pub fn report_of(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job) -> OptimiseReport {
+    let mut report = assemble(spec, text, origin, job, job.recheck.clone());
+    report.interrupted = job.interrupted;
+    report.elapsed_s = job.started.elapsed().as_secs_f64();
+    report
+}
+
+/// [`report_of`] with the recheck given (the tests swap it).
+fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: ClarabelCheck) -> OptimiseReport {
+    let (objective, settings, outcome) = (&job.objective, &job.settings, &job.outcome);
+    let (design, initial) = (&job.design, &job.initial);
+    let family = objective.family();
+    let grid = objective.grid();
+    let req = objective.requirement();
+    let names = |v: &[f64]| {
+        NamedValues(
+            family
+                .parameters()
+                .iter()
+                .zip(v)
+                .map(|(p, &x)| (p.name.clone(), x))
+                .collect(),
+        )
+    };
+    let free_parameters = family
+        .free()
+        .iter()
+        .map(|&i| {
+            let p = &family.parameters()[i];
+            let (min, max, value) = (p.spec.lowest(), p.spec.highest(), outcome.best[i]);
+            let near = 1e-6 * (max - min);
+            FreeParameter {
+                name: p.name.clone(),
+                min,
+                max,
+                init: p.spec.init(),
+                value,
+                at_bound: if value - min <= near {
+                    Some("min".into())
+                } else if max - value <= near {
+                    Some("max".into())
+                } else {
+                    None
+                },
+            }
+        })
+        .collect();
+    let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
+    let feasible = constraints.all_hold() && clarabel.holds == Some(true);
+    let converged = outcome.starts[outcome.best_start].termination == CONVERGED;
+    OptimiseReport {
+        schema_version: SCHEMA_VERSION,
+        tool: ToolInfo::this(),
+        name: spec.name.clone(),
+        unit: spec.unit,
+        spec: SpecInfo {
+            path: origin.to_string(),
+            sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
+        },
+        seed: settings.seed,
+        solver: settings.clone(),
+        tension_solver: spec.constraints.tension_solver,
+        family: spec.family.kind().into(),
+        interrupted: outcome.interrupted,
+        feasible,
+        converged,
+        evaluations: outcome.evaluations,
+        elapsed_s: 0.0,
+        search_s: outcome.search_s,
+        objective_evaluations_per_second: outcome.evaluations as f64 / outcome.search_s.max(1e-9),
+        design: design_spec(spec, design),
+        initial_design: design_spec(spec, initial),
+        parameters: names(&outcome.best),
+        initial_parameters: names(&outcome.initial),
+        free_parameters,
+        objective: ObjectiveReport {
+            statistic: objective.statistic(),
+            weights: spec.objective.weights.clone(),
+            scales: objective.scales(),
+            penalty_weight: PENALTY_WEIGHT,
+            constraint_backoff: CONSTRAINT_BACKOFF,
+            initial: ObjectiveTerms::new(&outcome.initial_evaluation),
+            optimum: ObjectiveTerms::new(&outcome.best_evaluation),
+        },
+        metrics: metrics(design, req, grid, objective.body()),
+        initial_metrics: metrics(initial, req, grid, objective.body()),
+        constraints,
+        initial_constraints: constraints_of(objective, &outcome.initial_evaluation, 0.0),
+        clarabel_check: clarabel,
+        robustness: robustness_of(spec, objective, outcome, design, initial),
+        best_start: outcome.best_start,
+        trace: outcome.starts.clone(),
+        units: WorkspaceUnits::for_unit(spec.unit),
+        plots: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use super::*;
+    use crate::optimise::job::{clarabel_check, parse_spec};
+    use crate::optimise::optimise;
+    use crate::optimise::solvers::SolverSettings;
+
+    /// `feasible` needs every constraint and a complete recheck that holds:
+    /// the same optimum, every closed-form constraint holding, is feasible
+    /// with a recheck that holds, and not with one that fails or did not
+    /// finish.
+    #[test]
+    fn feasible_needs_the_clarabel_recheck() {
+        let text = include_str!("../../designs/prototype-mm-opt.json");
+        let mut spec = parse_spec(text, "p.json", None).unwrap();
+        spec.workspace.points_per_axis = vec![3, 3, 3];
+        spec.optimiser.starts = 1;
+        spec.optimiser.max_iterations = 5;
+        spec.constraints.min_tension_margin = 0.0;
+        let objective = Objective::new(&spec, "p.json").unwrap();
+        let settings = SolverSettings::of(&spec);
+        let outcome = optimise(&objective, &settings, &AtomicBool::new(false)).unwrap();
+        let design = objective.design(&outcome.best, "p").unwrap();
+        let initial = objective.design(&outcome.initial, "p").unwrap();
+        let stop = AtomicBool::new(false);
+        let real = clarabel_check(
+            &design,
+            objective.requirement(),
+            objective.grid(),
+            0.0,
+            &stop,
+            &|_, _| {},
+        );
+        assert_eq!(real.holds, Some(true), "{real:?}");
+        let job = Job {
+            name: spec.name.clone(),
+            grid: *objective.grid(),
+            requirement: *objective.requirement(),
+            installation: objective.installation(),
+            objective,
+            settings,
+            outcome,
+            recheck: real.clone(),
+            interrupted: false,
+            started: std::time::Instant::now(),
+            design,
+            initial,
+        };
+        let report = |check: ClarabelCheck| assemble(&spec, text, "p.json", &job, check);
+        let r = report(real.clone());
+        assert!(r.constraints.all_hold(), "the fixture meets every constraint");
+        assert!(r.feasible);
+        assert!(report_of(&spec, text, "p.json", &job).feasible, "the job's own recheck");
+        let failed = ClarabelCheck {
+            holds: Some(false),
+            ..real.clone()
+        };
+        assert!(!report(failed).feasible, "the recheck failed");
+        let incomplete = ClarabelCheck {
+            complete: false,
+            holds: None,
+            ..real
+        };
+        assert!(!report(incomplete).feasible, "the recheck did not finish");
+    }
 }

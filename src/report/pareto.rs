@@ -8,10 +8,9 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use crate::explore::pareto::{Front, FrontPoint};
-use crate::optimise::job::{design_spec, metrics};
 use crate::optimise::objective::{Objective, Scales};
 use crate::optimise::solvers::SolverSettings;
-use crate::report::optimise::{NamedValues, SpecInfo, ToolInfo};
+use crate::report::optimise::{design_spec, metrics, NamedValues, SpecInfo, ToolInfo};
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
 use crate::spec::optimise::{OptimiseSpec, ParetoSpec};
 use crate::spec::{DesignSpec, Unit};
