@@ -1,18 +1,29 @@
 //! cspr: design and check purely-translational cable-suspended parallel robots.
 //!
-//! Data flows one way, one module per stage:
+//! Data flows one way, top to bottom (`tests/layers.rs` reads the imports:
+//! no module refers back to one that refers to it, and no numerics module
+//! refers to an output):
 //!
-//! `task` (what the robot must do: tension limits, wrench set; plain values
-//! below everything) -> `spec` (JSON) -> `design` (immutable geometry; `design::family`:
-//! parametric layouts) -> `pose` (one pose: cables, Jacobian, singularities,
-//! indices, statics; `kernel` for batches of poses) -> `workspace` (grids,
-//! statistics, tension feasibility, profiles, slice maps;
-//! `workspace::evaluator` for the optimiser) -> `optimise` (objective,
-//! constraints, solvers, the job) -> `report` / `figures` / `export` /
-//! `schemas` (JSON, plots, CAD files (DXF, OpenSCAD, CSV), JSON Schemas out;
-//! `figures` draws with `plot`, which knows no robotics) -> `cli` (thin:
-//! parse, call, print). Beside the stages: `norms`,
-//! `defaults` (every tolerance), `io` (atomic outputs), `bench`.
+//! - `task`: what the robot must do (tension limits, wrench set, the
+//!   requirement), plain values below everything.
+//! - `hull`: the platform body as a convex solid.
+//! - `spec`: the JSON design and optimisation specs, parsed and validated.
+//! - `design`: the immutable geometry (A_i, B_i); `design::family`: the
+//!   parametric layouts the optimiser moves.
+//! - `pose`: one pose (cables, Jacobian, singularities, sensitivities,
+//!   statics, direct kinematics, interference).
+//! - `kernel`: the per-pose quantities for batches of poses (SIMD lanes).
+//! - `workspace`: grids, summaries and statistics, tension feasibility,
+//!   profiles, slice maps, robustness.
+//! - `optimise`: objective, constraints, solvers, and the job (a `Job`:
+//!   outcome, recheck, designs); `explore`: sweeps and Pareto fronts.
+//! - `report`, `figures`, `export`, `schemas`: the outputs (JSON reports built
+//!   from the numerics' results, plots drawn with `plot`, which knows no
+//!   robotics, CAD files and the page, JSON Schemas).
+//! - `cli`: parse, call, print.
+//!
+//! Beside the stages: `norms`, `defaults` (every tolerance and default in one
+//! place), `io` (atomic outputs), `bench`, `fixtures` (reference designs).
 //!
 //! Equation numbers refer to Mottola, Gosselin, Carricato, "Effect of
 //! Actuation Errors on a Purely-Translational Spatial Cable-Driven Parallel

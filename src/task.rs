@@ -4,10 +4,68 @@
 //! limits and the set of wrenches the cables must supply, from the spec's
 //! optional `tension_limits` and `wrench_set` sections (checked by
 //! [`crate::spec::DesignSpec::validate`]; the static equilibrium workspace
-//! when neither is given). The solvers that check a pose against it are in
+//! when neither is given), and how the task's poses are judged together
+//! (the statistic an index is reduced by, the tolerance measure). The
+//! solvers that check a pose against it are in
 //! [`crate::workspace::feasibility`].
 
 use nalgebra::{Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// How an index is reduced over the task grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Statistic {
+    /// arithmetic mean over the points
+    Mean,
+    /// 95th percentile, nearest rank (the ceil(0.95 n)-th smallest value)
+    P95,
+    /// maximum
+    Max,
+}
+
+impl Statistic {
+    /// The name used in specs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::Mean => "mean",
+            Statistic::P95 => "p95",
+            Statistic::Max => "max",
+        }
+    }
+}
+
+/// The per-pose rotation of the tolerance model ([`crate::pose::tolerance`],
+/// first order) under placement errors of every coordinate of every a_i and
+/// b_i up to E.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum ToleranceMeasure {
+    /// the worst placement: 2 E |J_r W|_(inf,2), W = diag(|e_i|_1)
+    WorstCase,
+    /// the root mean square over uniform placements: E sqrt(2/3) |J_r|_F
+    Rms,
+}
+
+impl ToleranceMeasure {
+    /// The name used in specs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ToleranceMeasure::WorstCase => "worst-case",
+            ToleranceMeasure::Rms => "rms",
+        }
+    }
+
+    /// The per-unit-E index of this measure from the kernel's pair
+    /// (2 |J_r W|_(inf,2), sqrt(2/3) |J_r|_F).
+    #[inline]
+    pub fn pick(self, (worst, rms): (f64, f64)) -> f64 {
+        match self {
+            ToleranceMeasure::WorstCase => worst,
+            ToleranceMeasure::Rms => rms,
+        }
+    }
+}
 
 /// Per-cable tension limits in N. Without limits: min 0, max +inf.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -375,7 +375,8 @@ mod tests {
     /// Whatever the iteration cap, the status says what the residual says:
     /// a solve stopped by the cap with every length matched to the
     /// tolerance is converged (the cap may fall in the polish steps), one
-    /// stopped before is not; and the converged solutions agree.
+    /// stopped before is not; the converged solutions agree; and a solve
+    /// takes min(cap, uncapped iterations) iterations.
     #[test]
     fn the_status_follows_the_residual_at_every_iteration_cap() {
         let d = crate::fixtures::reference_design(Vec3::new(0.013, -0.021, 0.008));
@@ -388,7 +389,8 @@ mod tests {
             // off the translational guess, so that it takes some iterations
             let guess = translational_guess(&d, &l) + Vec3::new(0.05, -0.04, 0.06);
             let full = solve(&d, &l, &guess, &DkOptions::default());
-            assert!(full.converged(), "{full:?}");
+            // Newton steps to the tolerance, then the polish steps
+            assert!(full.converged() && full.iterations > 2, "{full:?}");
             let (mut converged, mut not) = (0, 0);
             for cap in 0..=full.iterations + 2 {
                 let opts = DkOptions {
@@ -397,6 +399,9 @@ mod tests {
                 };
                 let s = solve(&d, &l, &guess, &opts);
                 assert_eq!(s.converged(), s.residual <= tol, "cap {cap}: {s:?}");
+                // the cap only stops the same path: it counts every
+                // iteration taken and is never passed
+                assert_eq!(s.iterations, cap.min(full.iterations), "cap {cap}: {s:?}");
                 if s.converged() {
                     converged += 1;
                     assert!((s.position - p).norm() <= 1e-9 * d.scale(), "cap {cap}: {s:?}");

@@ -22,7 +22,7 @@ use crate::defaults::{
     MIN_ROTATION_BOUND,
 };
 use crate::task::Requirement;
-use crate::workspace::evaluator::{Statistic, ToleranceMeasure};
+use crate::task::{Statistic, ToleranceMeasure};
 
 /// One family parameter: a number (fixed) or `{"min", "max", "init"}` (free,
 /// searched within [min, max] from init; init defaults to the middle).

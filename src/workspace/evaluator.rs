@@ -9,8 +9,6 @@
 //! constraint shortfalls are accumulated on the fly; only the 95th
 //! percentile keeps the values (in the scratch, by selection).
 
-use serde::{Deserialize, Serialize};
-
 use crate::design::Vec3;
 use crate::kernel::{detected_level, ColumnBuffer, Exec, Points, Positions, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
@@ -20,37 +18,7 @@ pub use crate::workspace::summary::Statistic;
 /// Points evaluated per kernel batch (the scratch columns stay in cache).
 const BATCH: usize = 1024;
 
-/// The per-pose rotation of the tolerance model ([`crate::pose::tolerance`],
-/// first order) under placement errors of every coordinate of every a_i and
-/// b_i up to E.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "kebab-case")]
-pub enum ToleranceMeasure {
-    /// the worst placement: 2 E |J_r W|_(inf,2), W = diag(|e_i|_1)
-    WorstCase,
-    /// the root mean square over uniform placements: E sqrt(2/3) |J_r|_F
-    Rms,
-}
-
-impl ToleranceMeasure {
-    /// The name used in specs and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            ToleranceMeasure::WorstCase => "worst-case",
-            ToleranceMeasure::Rms => "rms",
-        }
-    }
-
-    /// The per-unit-E index of this measure from the kernel's pair
-    /// (2 |J_r W|_(inf,2), sqrt(2/3) |J_r|_F).
-    #[inline]
-    pub fn pick(self, (worst, rms): (f64, f64)) -> f64 {
-        match self {
-            ToleranceMeasure::WorstCase => worst,
-            ToleranceMeasure::Rms => rms,
-        }
-    }
-}
+pub use crate::task::ToleranceMeasure;
 
 /// The placement-tolerance rotation over the task grid (the `robustness`
 /// section of an optimisation spec).

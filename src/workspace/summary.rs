@@ -4,34 +4,13 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::design::Vec3;
 use crate::kernel::{ColumnBuffer, Exec, PointResult, Points, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
 
-/// How an index is reduced over the task grid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum Statistic {
-    /// arithmetic mean over the points
-    Mean,
-    /// 95th percentile, nearest rank (the ceil(0.95 n)-th smallest value)
-    P95,
-    /// maximum
-    Max,
-}
-
-impl Statistic {
-    /// The name used in specs and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Statistic::Mean => "mean",
-            Statistic::P95 => "p95",
-            Statistic::Max => "max",
-        }
-    }
-}
+pub use crate::task::Statistic;
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
