@@ -134,6 +134,16 @@ pub struct SpecInfo {
     pub sha256: String,
 }
 
+impl SpecInfo {
+    /// The spec file at `origin` whose bytes are `text`.
+    pub fn of(origin: &str, text: &str) -> Self {
+        SpecInfo {
+            path: origin.to_string(),
+            sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
+        }
+    }
+}
+
 /// Names and values in a fixed order, written as a JSON object.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct NamedValues(pub Vec<(String, f64)>);
@@ -390,10 +400,7 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
         tool: ToolInfo::this(),
         name: spec.name.clone(),
         unit: spec.unit,
-        spec: SpecInfo {
-            path: origin.to_string(),
-            sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
-        },
+        spec: SpecInfo::of(origin, text),
         seed: settings.seed,
         solver: settings.clone(),
         tension_solver: spec.constraints.tension_solver,

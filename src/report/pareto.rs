@@ -5,7 +5,6 @@
 //! workspace`'s).
 
 use serde::Serialize;
-use sha2::{Digest, Sha256};
 
 use crate::explore::pareto::{Front, FrontPoint};
 use crate::optimise::objective::{Objective, Scales};
@@ -165,10 +164,7 @@ impl ParetoReport {
             tool: ToolInfo::this(),
             name: spec.name.clone(),
             unit: spec.unit,
-            spec: SpecInfo {
-                path: origin.to_string(),
-                sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
-            },
+            spec: SpecInfo::of(origin, text),
             seed: spec.optimiser.seed,
             solver: SolverSettings::of(spec),
             statistic: objective.statistic(),

@@ -226,7 +226,6 @@ impl SweepReport {
         initial: &Design,
         r: &SweepResult,
     ) -> Self {
-        use sha2::{Digest, Sha256};
         let family = objective.family();
         let points: Vec<SweepPointReport> = r.points.iter().map(|p| SweepPointReport::new(&r.axes, p)).collect();
         let best = r.best().map(|i| SweepBest {
@@ -236,10 +235,7 @@ impl SweepReport {
         });
         SweepReport {
             header: Header::with_units(initial, SweepUnits::of(initial)),
-            spec: SpecInfo {
-                path: origin.to_string(),
-                sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
-            },
+            spec: SpecInfo::of(origin, text),
             family: spec.family.kind().into(),
             statistic: objective.statistic(),
             scales: objective.scales(),
