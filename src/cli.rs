@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::design::{Design, Vec3};
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod dkp;
 mod export;
 mod html;
 mod pareto;
@@ -61,7 +62,7 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Direct kinematics: the pose (position and rotation) that six cable
     /// lengths give, by Newton / Levenberg-Marquardt (JSON).
-    Dkp(DkpArgs),
+    Dkp(dkp::DkpArgs),
     /// Error analysis at a pose: the nonlinear platform (direct kinematics)
     /// under cable-length errors bounded by D, at the 64 sign vertices and at
     /// random samples, against the bounds sigma_p D and sigma_r D (JSON).
@@ -96,22 +97,6 @@ enum Command {
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
     Bench(BenchArgs),
-}
-
-#[derive(Debug, Args)]
-struct DkpArgs {
-    /// Design spec (JSON).
-    design: PathBuf,
-    /// The six cable lengths l1,...,l6, design unit.
-    #[arg(long, value_name = "L1,L2,L3,L4,L5,L6", allow_hyphen_values = true)]
-    lengths: String,
-    /// Start of the search x,y,z (default: the position whose purely
-    /// translational lengths are closest to the given ones).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    guess: Option<String>,
-    /// Write the report here (atomically) instead of stdout.
-    #[arg(long, value_name = "FILE")]
-    out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -445,7 +430,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Optimise(o) => optimise(o, &signals),
             Command::Pareto(a) => pareto::pareto(a, &signals),
             Command::Sweep(a) => sweep::sweep(a).map(|_| 0),
-            Command::Dkp(a) => dkp(a),
+            Command::Dkp(a) => dkp::dkp(a),
             Command::Errors(a) => errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
             Command::Trajectory(a) => trajectory::trajectory(a),
@@ -1112,57 +1097,6 @@ fn map(args: MapArgs) -> Result<(), CliError> {
 /// Exit code of `cspr dkp` when no pose was found (the report is written,
 /// with `"converged": false`), as of `cspr optimise` for no feasible design.
 pub const EXIT_NO_POSE: i32 = 3;
-
-fn dkp(args: DkpArgs) -> Result<i32, CliError> {
-    use crate::pose::direct;
-    let outs: Vec<_> = args.out.as_deref().map(|p| file("--out", p)).into_iter().collect();
-    let outputs = Outputs::plan(&[args.design.as_path()], &outs)?;
-    let design = load_design(&args.design)?;
-    let lengths = crate::spec::parse_numbers::<6>(&args.lengths, "--lengths", "l1,l2,l3,l4,l5,l6", "lengths")?;
-    if let Some(i) = lengths.iter().position(|&l| l <= 0.0) {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--lengths",
-            format!(
-                "'{}': l{} = {}: cable lengths must be > 0",
-                args.lengths,
-                i + 1,
-                crate::spec::fmt_num(lengths[i])
-            ),
-        )
-        .into());
-    }
-    let guess = match &args.guess {
-        Some(g) => parse_point_arg(g, "--guess")?,
-        None => direct::translational_guess(&design, &lengths),
-    };
-    let s = direct::solve(&design, &lengths, &guess, &direct::DkOptions::default());
-    let report = crate::report::direct::DkReport::new(&design, lengths, guess, &s);
-    ensure_finite(&report)?;
-    outputs.finish_json(&report, args.out.as_deref())?;
-    if s.converged() && !crate::pose::evaluate(&design, &s.position).in_sew {
-        eprintln!(
-            "warning: the pose found is outside the static equilibrium workspace: the robot cannot rest there \
-             (a pose above the exit points is the mirror image of a hanging one); try --guess=x,y,z where the \
-             platform hangs"
-        );
-    }
-    if !s.converged() {
-        eprintln!(
-            "no pose found: {} after {} iteration{}, the lengths are matched only to {} {} (see status)",
-            match s.status {
-                direct::DkStatus::NoPose => "the search stalled at a least-squares minimum",
-                _ => "the iteration cap was reached",
-            },
-            s.iterations,
-            if s.iterations == 1 { "" } else { "s" },
-            crate::spec::fmt_num(s.residual),
-            design.unit()
-        );
-        return Ok(EXIT_NO_POSE);
-    }
-    Ok(0)
-}
 
 /// Warn on stderr when a non-singular pose given by `flag` is one the robot
 /// cannot rest at (outside the static equilibrium workspace: a cable would
