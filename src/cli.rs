@@ -4,7 +4,7 @@
 //! Exit codes: 0 success; 1 invalid input or an output that cannot be written
 //! (the message names the file, field and value); 2 bad command-line usage.
 
-use crate::defaults::{MAX_BENCH_POSES, MAX_GRID_OUT_POINTS};
+use crate::defaults::MAX_GRID_OUT_POINTS;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
@@ -13,10 +13,12 @@ use clap::{Args, Parser, Subcommand};
 use crate::design::{Design, Vec3};
 use crate::spec::{coordinate_flag, parse_point_arg, DesignSpec, PointsSpec, SpecError, COMMAND_LINE};
 
+mod bench;
 mod dkp;
 mod export;
 mod html;
 mod pareto;
+mod schemas;
 mod sweep;
 mod tolerance;
 mod trajectory;
@@ -93,10 +95,10 @@ enum Command {
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
     /// profile, map, dkp, errors, tolerance, trajectory, pareto, sweep) into a folder.
-    Schemas(SchemasArgs),
+    Schemas(schemas::SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
-    Bench(BenchArgs),
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Debug, Args)]
@@ -122,13 +124,6 @@ struct ErrorsArgs {
     /// Also draw the error clouds against the bounds (SVG).
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
-}
-
-#[derive(Debug, Args)]
-struct SchemasArgs {
-    /// Folder to write the *.schema.json files into (made when missing).
-    #[arg(long, value_name = "DIR")]
-    out_dir: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -288,13 +283,6 @@ impl From<FormatChoice> for crate::report::analyse::PoseFormat {
     }
 }
 
-#[derive(Debug, Args)]
-struct BenchArgs {
-    /// Poses per timed batch.
-    #[arg(long, default_value_t = 1_000_000)]
-    poses: usize,
-}
-
 /// Everything that can go wrong after the command line parsed.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
@@ -437,8 +425,8 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
             Command::Html(a) => html::html(a).map(|_| 0),
             Command::Export(a) => export::export(a).map(|_| 0),
-            Command::Schemas(a) => schemas(a).map(|_| 0),
-            Command::Bench(b) => bench(b).map(|_| 0),
+            Command::Schemas(a) => schemas::schemas(a).map(|_| 0),
+            Command::Bench(b) => bench::bench(b).map(|_| 0),
         },
     };
     match result {
@@ -1500,42 +1488,4 @@ fn spinner() -> Option<indicatif::ProgressBar> {
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     Some(bar)
-}
-
-fn schemas(args: SchemasArgs) -> Result<(), CliError> {
-    let all = crate::schemas::all();
-    let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
-    let target = crate::io::Output {
-        flag: "--out-dir",
-        path: &args.out_dir,
-        target: crate::io::Target::Folder(&names),
-    };
-    let mut outputs = Outputs::plan(&[], &[target])?;
-    for (name, text) in &all {
-        outputs
-            .staging
-            .put_in_new_folder(&args.out_dir.join(name), text.as_bytes())?;
-    }
-    outputs.finish("", None)
-}
-
-fn bench(args: BenchArgs) -> Result<(), CliError> {
-    if !(1..=MAX_BENCH_POSES).contains(&args.poses) {
-        return Err(SpecError::invalid(
-            COMMAND_LINE,
-            "--poses",
-            format!("{}: expected 1 to {MAX_BENCH_POSES} poses", args.poses),
-        )
-        .into());
-    }
-    let bar = spinner();
-    let report = crate::bench::run(args.poses, &|what| {
-        if let Some(b) = &bar {
-            b.set_message(format!("measuring: {what}"));
-        }
-    });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    Outputs::plan(&[], &[])?.finish_json(&report, None)
 }
