@@ -59,7 +59,7 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
     ] {
         out.push((dir.join(name), svg.into_bytes()));
     }
-    let task = task_figures(dir, &job.design, &job.grid, &job.requirement)?;
+    let task = task_figures(dir, &job.design, job.objective.grid(), job.objective.requirement())?;
     for (name, bytes) in task {
         out.push((name, bytes));
     }
@@ -203,7 +203,13 @@ pub fn convergence_plot_of(
 /// the task box and the installation space; the initial design dashed.
 pub fn layout_plot(path: &Path, job: &Job) -> Result<String, PlotError> {
     let designs = (&job.design, &job.initial);
-    layout_plot_of(path, &job.name, designs, &job.grid, job.installation)
+    layout_plot_of(
+        path,
+        &job.name,
+        designs,
+        job.objective.grid(),
+        job.objective.installation(),
+    )
 }
 
 /// [`layout_plot`] from its parts: the design name, the (optimum, initial)

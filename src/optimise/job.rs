@@ -27,8 +27,9 @@ use crate::workspace::grid::Grid;
 const RECHECK_CHUNK: usize = 64;
 
 /// What a job produced: the search's outcome (both designs evaluated with
-/// their cable distances), the Clarabel recheck, and the designs and task
-/// the plots draw.
+/// their cable distances), the Clarabel recheck, and the designs the
+/// plots draw (the task grid, requirement and installation space are the
+/// objective's).
 pub struct Job {
     /// the design's name (the spec's)
     pub name: String,
@@ -48,12 +49,6 @@ pub struct Job {
     pub design: Design,
     /// the initial design
     pub initial: Design,
-    /// the task grid
-    pub grid: Grid,
-    /// the requirement at every grid point
-    pub requirement: Requirement,
-    /// the installation space (min, max corners), if the spec has one
-    pub installation: Option<(crate::design::Vec3, crate::design::Vec3)>,
 }
 
 /// Why a job could not run.
@@ -123,9 +118,6 @@ pub fn run(
     let interrupted = outcome.interrupted || interrupt.load(Ordering::Relaxed);
     Ok(Job {
         name: spec.name.clone(),
-        grid: *objective.grid(),
-        requirement: *objective.requirement(),
-        installation: objective.installation(),
         objective,
         settings,
         outcome,

@@ -477,9 +477,6 @@ mod tests {
         assert_eq!(real.holds, Some(true), "{real:?}");
         let job = Job {
             name: spec.name.clone(),
-            grid: *objective.grid(),
-            requirement: *objective.requirement(),
-            installation: objective.installation(),
             objective,
             settings,
             outcome,
