@@ -8,7 +8,9 @@ use clap::Args;
 
 use super::{design_of, file, CliError, Outputs};
 use crate::design::Design;
-use crate::export::html::{self, Figure, Figures, Image, ReportView};
+use crate::export::html::{self, Figure, Figures, Image};
+use crate::report::optimise::OptimiseReport;
+use crate::report::pareto::ParetoReport;
 use crate::spec::{DesignSpec, SpecError};
 use crate::workspace::grid::Grid;
 
@@ -57,7 +59,7 @@ fn design(spec: &DesignSpec, report: &str, field: &str) -> Result<(Design, crate
 /// Every figure of the page, drawn from the report as `cspr optimise` draws
 /// them (the installation space is not in the report: the layout leaves it
 /// out). `out` names the figures in error messages.
-fn figures(r: &ReportView, report: &str, out: &Path) -> Result<Figures, CliError> {
+fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliError> {
     use crate::figures::optimise::{convergence_plot_of, layout_plot_of, task_figures};
     let (optimum, checked) = design(&r.design, report, "design")?;
     let (initial, _) = design(&r.initial_design, report, "initial_design")?;
@@ -69,14 +71,13 @@ fn figures(r: &ReportView, report: &str, out: &Path) -> Result<Figures, CliError
         ))
     })?);
     let dir = out.with_extension("");
-    let starts: Vec<_> = r.trace.iter().map(|s| s.record()).collect();
     let convergence = convergence_plot_of(
         &dir.join("convergence.svg"),
         &r.name,
         r.solver.method,
         r.evaluations,
         r.best_start,
-        &starts,
+        &r.trace,
     )?;
     let layout = layout_plot_of(&dir.join("layout.svg"), &r.name, (&optimum, &initial), &grid, None)?;
     let mut task = task_figures(&dir, &optimum, &grid, &checked.requirement)?;
@@ -154,25 +155,37 @@ fn pareto_figure(path: &Path, name: &str, sha256: &str, out: &Path) -> Result<Fi
         })
     };
     let text = crate::spec::read_text(path)?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(format!("not valid JSON: {e}")))?;
-    let view = FrontView::from_json(&v).map_err(|e| bad(format!("not a `cspr pareto` report: {e}")))?;
-    if view.name != name {
+    let mut de = serde_json::Deserializer::from_str(&text);
+    let front: ParetoReport = serde_path_to_error::deserialize(&mut de).map_err(|e| match e.inner().classify() {
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
+            bad(format!("not valid JSON: {}", e.inner()))
+        }
+        _ => bad(format!("not a `cspr pareto` report: {}: {}", e.path(), e.inner())),
+    })?;
+    if front.knee >= front.front.len() {
+        return Err(bad(format!(
+            "not a `cspr pareto` report: knee: {} is not an index of the {} front points",
+            front.knee,
+            front.front.len()
+        )));
+    }
+    if front.name != name {
         return Err(bad(format!(
             "the front is of the spec '{}', the report of '{}': give the front of the same spec",
-            crate::export::one_line(&view.name),
+            crate::export::one_line(&front.name),
             crate::export::one_line(name)
         )));
     }
     // the same name is not the same spec: both reports carry its digest
-    let front_sha = v.pointer("/spec/sha256").and_then(|s| s.as_str()).unwrap_or("");
-    if front_sha != sha256 {
+    if front.spec.sha256 != sha256 {
         return Err(bad(format!(
             "the front was computed from another spec than the report (spec.sha256 {} against {}): give the front \
              of the same spec file",
-            crate::cli::clip_quoted(&format!("'{front_sha}'")),
+            crate::cli::clip_quoted(&format!("'{}'", front.spec.sha256)),
             crate::cli::clip_quoted(&format!("'{sha256}'"))
         )));
     }
+    let view = FrontView::of(&front);
     let svg = pareto_plot(&out.with_extension("").join("pareto.svg"), &view)?;
     Ok(Figure {
         title: "Pareto front".into(),

@@ -7,14 +7,16 @@
 //! same bytes.
 
 use base64::Engine as _;
-use std::fmt::Write as _;
+use maud::{html, Markup, PreEscaped, DOCTYPE};
+use serde_json::Value;
 
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
-use serde::Deserialize;
-
+use crate::optimise::constraints::ConstraintRow;
 use crate::optimise::solvers::StartRecord;
+use crate::report::optimise::{ObjectiveTerms, OptimiseReport};
+use crate::report::WorkspaceUnits;
 use crate::spec::optimise::MethodSpec;
-use crate::spec::{DesignSpec, Unit};
+use crate::spec::Unit;
+use crate::workspace::robustness::RobustnessCheck;
 
 /// Why a JSON file is not a report this page can be made from.
 #[derive(Debug, thiserror::Error)]
@@ -92,298 +94,9 @@ pub struct Figures {
     pub pareto: Option<Figure>,
 }
 
-/// Names and values in the report's order (a JSON object).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Ordered<T>(pub Vec<(String, T)>);
-
-impl<T> Ordered<T> {
-    /// The value of `name`.
-    pub fn get(&self, name: &str) -> Option<&T> {
-        self.0.iter().find(|(k, _)| k == name).map(|(_, v)| v)
-    }
-}
-
-impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V<T>(std::marker::PhantomData<T>);
-        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
-            type Value = Ordered<T>;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("an object")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
-                let mut out = Vec::new();
-                while let Some(kv) = m.next_entry()? {
-                    out.push(kv);
-                }
-                Ok(Ordered(out))
-            }
-        }
-        d.deserialize_map(V(std::marker::PhantomData))
-    }
-}
-
-/// A JSON value with its objects' keys in the file's order.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Tree {
-    /// null
-    Null,
-    /// true or false
-    Bool(bool),
-    /// a whole number
-    Int(i64),
-    /// any other number
-    Float(f64),
-    /// a string
-    Str(String),
-    /// an array
-    List(Vec<Tree>),
-    /// an object
-    Object(Ordered<Tree>),
-}
-
-impl<'de> Deserialize<'de> for Tree {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Tree;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a JSON value")
-            }
-            fn visit_unit<E: de::Error>(self) -> Result<Tree, E> {
-                Ok(Tree::Null)
-            }
-            fn visit_none<E: de::Error>(self) -> Result<Tree, E> {
-                Ok(Tree::Null)
-            }
-            fn visit_bool<E: de::Error>(self, v: bool) -> Result<Tree, E> {
-                Ok(Tree::Bool(v))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Tree, E> {
-                Ok(Tree::Int(v))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Tree, E> {
-                Ok(i64::try_from(v).map_or(Tree::Float(v as f64), Tree::Int))
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Tree, E> {
-                Ok(Tree::Float(v))
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<Tree, E> {
-                Ok(Tree::Str(v.into()))
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Tree, A::Error> {
-                let mut out = Vec::new();
-                while let Some(v) = s.next_element()? {
-                    out.push(v);
-                }
-                Ok(Tree::List(out))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, m: A) -> Result<Tree, A::Error> {
-                Ordered::deserialize(de::value::MapAccessDeserializer::new(m)).map(Tree::Object)
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-impl Tree {
-    /// The value at a dotted path (`sigma_p.mean`).
-    pub fn at(&self, path: &str) -> Option<&Tree> {
-        path.split('.').try_fold(self, |t, k| match t {
-            Tree::Object(o) => o.get(k),
-            _ => None,
-        })
-    }
-}
-
-/// The parts of an optimise report the page shows (README, "The design
-/// report"); other fields are ignored, timings on purpose.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ReportView {
-    /// version of the report format
-    pub schema_version: u32,
-    /// the program that wrote it
-    pub tool: ToolView,
-    /// the spec's name
-    pub name: String,
-    /// length unit of every length in the report
-    pub unit: Unit,
-    /// the spec it was made from
-    pub spec: SpecView,
-    /// the seed of every random choice
-    pub seed: u64,
-    /// the search settings
-    pub solver: SolverView,
-    /// how tension margins were computed during the search
-    pub tension_solver: String,
-    /// `symmetric` or `free`
-    pub family: String,
-    /// the search was stopped by Ctrl-C / SIGTERM
-    pub interrupted: bool,
-    /// every constraint holds at the optimum
-    pub feasible: bool,
-    /// the best start's cost settled
-    pub converged: bool,
-    /// objective evaluations of the search
-    pub evaluations: u64,
-    /// the optimum as a plain design spec
-    pub design: DesignSpec,
-    /// the initial design
-    pub initial_design: DesignSpec,
-    /// every family parameter at the optimum
-    pub parameters: Ordered<f64>,
-    /// every family parameter of the initial design
-    pub initial_parameters: Ordered<f64>,
-    /// the free parameters: bounds, init, optimum
-    pub free_parameters: Vec<FreeView>,
-    /// the objective and its terms at both designs
-    pub objective: ObjectiveView,
-    /// the workspace summary of the optimum
-    pub metrics: Tree,
-    /// the same for the initial design
-    pub initial_metrics: Tree,
-    /// the constraints at the optimum (null: not set)
-    pub constraints: Ordered<Option<ConstraintView>>,
-    /// the constraints at the initial design
-    pub initial_constraints: Ordered<Option<ConstraintView>>,
-    /// the optimum's tension margins by the Clarabel LP
-    pub clarabel_check: Tree,
-    /// the placement-tolerance rotation of both designs (absent or null
-    /// without a `robustness` section)
-    #[serde(default)]
-    pub robustness: Option<Tree>,
-    /// the start whose result was taken
-    pub best_start: usize,
-    /// every start
-    pub trace: Vec<StartView>,
-    /// units of the reported quantities
-    pub units: Ordered<String>,
-}
-
-/// `tool`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ToolView {
-    /// `cspr`
-    pub name: String,
-    /// its version
-    pub version: String,
-}
-
-/// `spec`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct SpecView {
-    /// as given on the command line
-    pub path: String,
-    /// SHA-256 of the file's bytes, hex
-    pub sha256: String,
-}
-
-/// `solver`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct SolverView {
-    /// the search method
-    pub method: MethodSpec,
-    /// starts of the multi-start
-    pub starts: usize,
-    /// iteration cap per start
-    pub max_iterations: usize,
-    /// particles per swarm (particle swarm only)
-    pub particles: Option<usize>,
-    /// cost change that ends a start
-    pub tolerance: f64,
-}
-
-/// An entry of `free_parameters`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct FreeView {
-    /// its name (JSON path inside `family`)
-    pub name: String,
-    /// lower bound
-    pub min: f64,
-    /// upper bound
-    pub max: f64,
-    /// start value
-    pub init: f64,
-    /// at the optimum
-    pub value: f64,
-    /// `"min"` or `"max"` when the optimum is at a bound
-    pub at_bound: Option<String>,
-}
-
-/// `objective`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ObjectiveView {
-    /// the statistic over the task grid
-    pub statistic: String,
-    /// at the initial design
-    pub initial: Tree,
-    /// at the optimum
-    pub optimum: Tree,
-}
-
-/// A row of `constraints`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ConstraintView {
-    /// what it asks
-    pub description: String,
-    /// the value at the design
-    pub value: f64,
-    /// the bound
-    pub bound: f64,
-    /// `<=` or `>=`
-    pub relation: String,
-    /// unit of value and bound
-    pub unit: String,
-    /// it holds
-    pub holds: bool,
-}
-
-/// An entry of `trace`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct StartView {
-    /// the start's number
-    pub start: usize,
-    /// free parameters it started from
-    pub initial: Vec<f64>,
-    /// the best free parameters it found
-    pub best: Vec<f64>,
-    /// the cost there
-    pub cost: f64,
-    /// iterations done
-    pub iterations: usize,
-    /// Nelder-Mead restarts
-    pub restarts: usize,
-    /// cost evaluations of this start
-    pub evaluations: u64,
-    /// why it stopped
-    pub termination: String,
-    /// the best cost so far after each (stride-th) iteration
-    pub trace: Vec<f64>,
-    /// iterations between trace entries
-    pub trace_stride: usize,
-}
-
-impl StartView {
-    /// As the optimiser's record (for [`crate::figures::optimise::convergence_plot_of`]).
-    pub fn record(&self) -> StartRecord {
-        StartRecord {
-            start: self.start,
-            initial: self.initial.clone(),
-            best: self.best.clone(),
-            cost: self.cost,
-            iterations: self.iterations,
-            restarts: self.restarts,
-            evaluations: self.evaluations,
-            termination: self.termination.clone(),
-            trace: self.trace.clone(),
-            trace_stride: self.trace_stride,
-        }
-    }
-}
-
 /// Read an optimise report from its JSON text: refused, naming what was
 /// expected, when it is another kind of JSON (another cspr report, a spec).
-pub fn parse_report(text: &str) -> Result<ReportView, ReportError> {
+pub fn parse_report(text: &str) -> Result<OptimiseReport, ReportError> {
     let value: serde_json::Value = serde_json::from_str(text).map_err(|e| ReportError::Json(e.to_string()))?;
     let expected = OPTIMISE_KEYS.map(|k| format!("\"{k}\"")).join(", ");
     let Some(top) = value.as_object() else {
@@ -436,39 +149,59 @@ pub fn parse_report(text: &str) -> Result<ReportView, ReportError> {
     })
 }
 
-/// Escape text for HTML (element content and quoted attribute values).
-pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
 /// A number as the page writes it: 7 significant digits, exponent form
 /// outside 1e-3 to 1e5.
 pub fn number(v: f64) -> String {
     crate::plot::fmt_sig(v, 7)
 }
 
-/// A value of the report as the page writes it (null: "n/a").
-fn value(t: Option<&Tree>) -> String {
-    match t {
-        None | Some(Tree::Null) => "n/a".into(),
-        Some(Tree::Bool(b)) => if *b { "yes" } else { "no" }.into(),
-        Some(Tree::Int(i)) => i.to_string(),
-        Some(Tree::Float(f)) => number(*f),
-        Some(Tree::Str(s)) => escape(s),
-        Some(Tree::List(l)) => format!("({})", l.iter().map(|t| value(Some(t))).collect::<Vec<_>>().join(", ")),
-        Some(Tree::Object(_)) => "…".into(),
+/// A number of the page, or "n/a" where the report has null (a value that
+/// is infinite at a singular pose).
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        number(v)
+    } else {
+        "n/a".into()
     }
+}
+
+/// An optional number of the page (null: "n/a").
+fn opt(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), num)
+}
+
+/// A list of numbers as the page writes it: "(1, 2, 3)".
+fn list(v: &[f64]) -> String {
+    format!("({})", v.iter().map(|&x| num(x)).collect::<Vec<_>>().join(", "))
+}
+
+/// A value of the report walked generically (the metric table) as the page
+/// writes it, unescaped (null: "n/a").
+fn value(v: Option<&Value>) -> String {
+    match v {
+        None | Some(Value::Null) => "n/a".into(),
+        Some(Value::Bool(b)) => if *b { "yes" } else { "no" }.into(),
+        Some(Value::Number(n)) => match n.as_i64() {
+            Some(i) => i.to_string(),
+            None => n.as_f64().map_or("n/a".into(), num),
+        },
+        Some(Value::String(s)) => s.clone(),
+        Some(Value::Array(l)) => format!("({})", l.iter().map(|t| value(Some(t))).collect::<Vec<_>>().join(", ")),
+        Some(Value::Object(_)) => "…".into(),
+    }
+}
+
+/// The value at a dotted path (`sigma_p.mean`) of a JSON object.
+fn at<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    path.split('.').try_fold(v, |t, k| t.as_object().and_then(|o| o.get(k)))
+}
+
+/// The name a value of an enum has in the report (`closed-form`).
+fn serde_name<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// The unit of a family parameter: angles in degrees, the rest lengths.
@@ -486,17 +219,16 @@ pub fn parameter_unit(name: &str, unit: Unit) -> &'static str {
 
 /// The unit of a metric (a dotted path inside `metrics`), from the report's
 /// `units`.
-fn metric_unit(path: &str, units: &Ordered<String>) -> String {
-    let u = |k: &str| units.get(k).cloned().unwrap_or_default();
+fn metric_unit(path: &str, units: &WorkspaceUnits) -> String {
     let head = path.split('.').next().unwrap_or(path);
     match head {
-        "sigma_p" | "worst_sigma_p" => u("sigma_p"),
-        "sigma_r" | "worst_sigma_r" => u("sigma_r"),
-        "sew_volume" => u("volume"),
-        "min_tension_margin" => u("tension"),
+        "sigma_p" | "worst_sigma_p" => units.sigma_p.clone(),
+        "sigma_r" | "worst_sigma_r" => units.sigma_r.clone(),
+        "sew_volume" => units.volume.clone(),
+        "min_tension_margin" => units.tension.clone(),
         "sew_fraction" | "min_det_m_sup" | "min_pi_a_ratio" => "1".into(),
         "points" | "in_sew" | "wrench_feasible" | "unsolved" | "singular" => "points".into(),
-        "min_cable_distance" | "min_body_clearance" => u("length"),
+        "min_cable_distance" | "min_body_clearance" => units.length.clone(),
         "min_cable_distance_cables" | "crossing_cables" => "cables (1-based)".into(),
         "min_body_clearance_cable" => "cable (1-based)".into(),
         _ => String::new(),
@@ -506,10 +238,10 @@ fn metric_unit(path: &str, units: &Ordered<String>) -> String {
 /// The metric rows: (dotted path, path of where it occurs), every scalar of
 /// `metrics` in the report's order; a position (`X_at`, `X.position`) is
 /// the "where" of its value, not a row.
-fn metric_rows(metrics: &Tree) -> Vec<(String, Option<String>)> {
-    fn walk(t: &Tree, prefix: &str, out: &mut Vec<(String, Option<String>)>) {
-        let Tree::Object(o) = t else { return };
-        for (k, v) in &o.0 {
+fn metric_rows(metrics: &Value) -> Vec<(String, Option<String>)> {
+    fn walk(t: &Value, prefix: &str, out: &mut Vec<(String, Option<String>)>) {
+        let Value::Object(o) = t else { return };
+        for (k, v) in o {
             let path = if prefix.is_empty() {
                 k.clone()
             } else {
@@ -519,8 +251,8 @@ fn metric_rows(metrics: &Tree) -> Vec<(String, Option<String>)> {
                 continue;
             }
             match v {
-                Tree::Object(inner) => {
-                    if inner.get("value").is_some() && inner.get("position").is_some() {
+                Value::Object(inner) => {
+                    if inner.contains_key("value") && inner.contains_key("position") {
                         out.push((format!("{path}.value"), Some(format!("{path}.position"))));
                     } else {
                         walk(v, &path, out);
@@ -528,7 +260,7 @@ fn metric_rows(metrics: &Tree) -> Vec<(String, Option<String>)> {
                 }
                 _ => {
                     let at = format!("{k}_at");
-                    let at = o.get(&at).map(|_| {
+                    let at = o.contains_key(&at).then(|| {
                         if prefix.is_empty() {
                             at.clone()
                         } else {
@@ -556,47 +288,52 @@ figcaption{font-size:.9em;color:#555}";
 
 /// The page: header (design name, unit, tool, spec hash, seed, status),
 /// parameters, metrics and objective, constraints, the starts, the figures
-/// and, with `figures.pareto`, the Pareto front. Every text taken from the
-/// report is escaped.
-pub fn html(r: &ReportView, figures: &Figures) -> String {
-    let mut h = String::new();
-    let name = escape(&r.name);
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <meta name=\"generator\" content=\"{} {}\">\n<title>{name}: cspr design report</title>\n\
-         <style>{STYLE}</style>\n</head>\n<body>\n",
-        escape(&r.tool.name),
-        escape(&r.tool.version)
-    );
-    header(&mut h, r);
-    parameters(&mut h, r);
-    metrics(&mut h, r);
-    robustness(&mut h, r);
-    constraints(&mut h, r);
-    starts(&mut h, r);
+/// and, with `figures.pareto`, the Pareto front. The template escapes every
+/// text (maud); only the stylesheet and the SVG figures, which cspr writes,
+/// go in as they are.
+pub fn html(r: &OptimiseReport, figures: &Figures) -> String {
     let f = figures;
-    section_figures(&mut h, "layout", "Layout", &[&f.layout]);
-    section_figures(&mut h, "maps", "Sensitivity maps", &[&f.sigma_r_map, &f.sigma_p_map]);
-    section_figures(&mut h, "profile", "Profile", &[&f.profile]);
-    section_figures(&mut h, "convergence", "Convergence", &[&f.convergence]);
-    if let Some(p) = &f.pareto {
-        section_figures(&mut h, "pareto", "Pareto front", &[p]);
-    }
-    h.push_str("</body>\n</html>\n");
-    h
+    let page = html! {
+        (DOCTYPE) "\n"
+        html lang="en" {
+            "\n" head {
+                "\n" meta charset="utf-8";
+                "\n" meta name="viewport" content="width=device-width, initial-scale=1";
+                "\n" meta name="generator" content={ (r.tool.name) " " (r.tool.version) };
+                "\n" title { (r.name) ": cspr design report" }
+                "\n" style { (PreEscaped(STYLE)) }
+                "\n"
+            }
+            "\n" body {
+                "\n"
+                (header(r))
+                (parameters(r))
+                (metrics(r))
+                (robustness(r))
+                (constraints(r))
+                (starts(r))
+                (section_figures("layout", "Layout", &[&f.layout]))
+                (section_figures("maps", "Sensitivity maps", &[&f.sigma_r_map, &f.sigma_p_map]))
+                (section_figures("profile", "Profile", &[&f.profile]))
+                (section_figures("convergence", "Convergence", &[&f.convergence]))
+                @if let Some(p) = &f.pareto {
+                    (section_figures("pareto", "Pareto front", &[p]))
+                }
+            }
+            "\n"
+        }
+        "\n"
+    };
+    page.into_string()
 }
 
-fn yes_no(ok: bool, yes: &str, no: &str) -> String {
-    if ok {
-        format!("<span class=\"ok\">{yes}</span>")
-    } else {
-        format!("<span class=\"bad\">{no}</span>")
+fn yes_no(ok: bool, yes: &str, no: &str) -> Markup {
+    html! {
+        @if ok { span class="ok" { (yes) } } @else { span class="bad" { (no) } }
     }
 }
 
-fn header(h: &mut String, r: &ReportView) {
+fn header(r: &OptimiseReport) -> Markup {
     let method = match r.solver.method {
         MethodSpec::NelderMead => "Nelder-Mead".to_string(),
         MethodSpec::ParticleSwarm => format!(
@@ -604,295 +341,345 @@ fn header(h: &mut String, r: &ReportView) {
             r.solver.particles.map_or("default".into(), |p| p.to_string())
         ),
     };
-    let status = format!(
-        "{}; {}{}",
-        yes_no(r.feasible, "feasible", "INFEASIBLE"),
-        yes_no(r.converged, "converged", "not converged"),
-        if r.interrupted {
-            "; <span class=\"bad\">interrupted</span>"
-        } else {
-            ""
-        }
+    let status = html! {
+        (yes_no(r.feasible, "feasible", "INFEASIBLE")) "; " (yes_no(r.converged, "converged", "not converged"))
+        @if r.interrupted { "; " span class="bad" { "interrupted" } }
+    };
+    let search = format!(
+        "{method}, {} starts, at most {} iterations each, tolerance {}; {} evaluations; best start {}",
+        r.solver.starts,
+        r.solver.max_iterations,
+        number(r.solver.tolerance),
+        r.evaluations,
+        r.best_start
     );
-    let _ = write!(
-        h,
-        "<header id=\"summary\">\n<h1 id=\"design-name\">{}</h1>\n<p>cspr design report: the optimum of a {} \
-         family beside the initial design.</p>\n<dl>\n",
-        escape(&r.name),
-        escape(&r.family)
+    let objective = format!(
+        "{} over the task grid: {} at the optimum, {} at the initial design",
+        r.objective.statistic.name(),
+        num(r.objective.optimum.objective),
+        num(r.objective.initial.objective)
     );
-    let rows: [(&str, String); 9] = [
+    let rows: [(&str, Markup); 9] = [
         ("status", status),
-        ("unit", escape(r.unit.symbol())),
-        ("tool", format!("{} {}", escape(&r.tool.name), escape(&r.tool.version))),
-        ("spec", format!("<code>{}</code>", escape(&r.spec.path))),
-        ("spec SHA-256", format!("<code>{}</code>", escape(&r.spec.sha256))),
-        ("seed", r.seed.to_string()),
-        (
-            "search",
-            format!(
-                "{method}, {} starts, at most {} iterations each, tolerance {}; {} evaluations; best start {}",
-                r.solver.starts,
-                r.solver.max_iterations,
-                number(r.solver.tolerance),
-                r.evaluations,
-                r.best_start
-            ),
-        ),
-        ("tension margins", escape(&r.tension_solver)),
-        (
-            "objective",
-            format!(
-                "{} over the task grid: {} at the optimum, {} at the initial design",
-                escape(&r.objective.statistic),
-                value(r.objective.optimum.at("objective")),
-                value(r.objective.initial.at("objective"))
-            ),
-        ),
+        ("unit", html! { (r.unit.symbol()) }),
+        ("tool", html! { (r.tool.name) " " (r.tool.version) }),
+        ("spec", html! { code { (r.spec.path) } }),
+        ("spec SHA-256", html! { code { (r.spec.sha256) } }),
+        ("seed", html! { (r.seed) }),
+        ("search", html! { (search) }),
+        ("tension margins", html! { (serde_name(&r.tension_solver)) }),
+        ("objective", html! { (objective) }),
     ];
-    for (k, v) in rows {
-        let _ = writeln!(h, "<dt>{k}</dt><dd>{v}</dd>");
+    html! {
+        header id="summary" {
+            "\n" h1 id="design-name" { (r.name) }
+            "\n" p { "cspr design report: the optimum of a " (r.family) " family beside the initial design." }
+            "\n" dl {
+                "\n"
+                @for (k, v) in rows { dt { (k) } dd { (v) } "\n" }
+            }
+            "\n"
+        }
+        "\n"
     }
-    h.push_str("</dl>\n</header>\n");
 }
 
-fn parameters(h: &mut String, r: &ReportView) {
-    h.push_str(
-        "<section id=\"parameters\">\n<h2>Parameters</h2>\n<table>\n<thead><tr><th>name</th><th>initial</th>\
-         <th>optimum</th><th>unit</th><th>min</th><th>max</th><th>at bound</th></tr></thead>\n<tbody>\n",
-    );
-    for (name, v) in &r.parameters.0 {
-        let free = r.free_parameters.iter().find(|p| &p.name == name);
-        let init = r.initial_parameters.get(name).copied();
-        let cell = |x: Option<f64>| x.map_or("fixed".into(), number);
-        let _ = writeln!(
-            h,
-            "<tr><td><code>{}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td>\
-             <td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
-            escape(name),
-            init.map_or("n/a".into(), number),
-            number(*v),
-            parameter_unit(name, r.unit),
-            cell(free.map(|p| p.min)),
-            cell(free.map(|p| p.max)),
-            free.and_then(|p| p.at_bound.as_deref()).map_or(String::new(), escape)
-        );
+fn parameters(r: &OptimiseReport) -> Markup {
+    let cell = |x: Option<f64>| x.map_or("fixed".into(), num);
+    html! {
+        section id="parameters" {
+            "\n" h2 { "Parameters" }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "name" } th { "initial" } th { "optimum" } th { "unit" } th { "min" } th { "max" }
+                    th { "at bound" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for (name, v) in &r.parameters.0 {
+                        @let free = r.free_parameters.iter().find(|p| &p.name == name);
+                        @let init = r.initial_parameters.0.iter().find(|(k, _)| k == name).map(|(_, v)| *v);
+                        tr {
+                            td { code { (name) } }
+                            td class="n" { (opt(init)) }
+                            td class="n" { (num(*v)) }
+                            td { (parameter_unit(name, r.unit)) }
+                            td class="n" { (cell(free.map(|p| p.min))) }
+                            td class="n" { (cell(free.map(|p| p.max))) }
+                            td { (free.and_then(|p| p.at_bound.as_deref()).unwrap_or("")) }
+                        }
+                        "\n"
+                    }
+                }
+                "\n"
+            }
+            "\n"
+        }
+        "\n"
     }
-    h.push_str("</tbody>\n</table>\n</section>\n");
 }
 
-fn metrics(h: &mut String, r: &ReportView) {
-    h.push_str(
-        "<section id=\"metrics\">\n<h2>Metrics</h2>\n<p>Over the task grid (statistics over the points in the \
-         static equilibrium workspace), as <code>cspr workspace</code> reports them.</p>\n<table>\n<thead><tr>\
-         <th>metric</th><th>initial</th><th>optimum</th><th>unit</th><th>where (optimum)</th></tr></thead>\n<tbody>\n",
-    );
+/// The objective's terms in the order of the metric table.
+fn terms(t: &ObjectiveTerms) -> [(&'static str, f64); 6] {
+    [
+        ("objective", t.objective),
+        ("cost", t.cost),
+        ("sigma_r", t.sigma_r),
+        ("sigma_p", t.sigma_p),
+        ("sigma_r_ratio", t.sigma_r_ratio),
+        ("sigma_p_ratio", t.sigma_p_ratio),
+    ]
+}
+
+fn metrics(r: &OptimiseReport) -> Markup {
+    // the metric table walks the workspace summary generically, in the
+    // report's order, so a new metric shows without a change here
+    let json = |m| serde_json::to_value(m).unwrap_or(Value::Null);
+    let (optimum, initial) = (json(&r.metrics), json(&r.initial_metrics));
     let units = &r.units;
-    for key in [
-        "objective",
-        "cost",
-        "sigma_r",
-        "sigma_p",
-        "sigma_r_ratio",
-        "sigma_p_ratio",
-    ] {
-        let unit = match key {
-            "sigma_r" => units.get("sigma_r").cloned().unwrap_or_default(),
-            _ => "1".into(),
-        };
-        let _ = writeln!(
-            h,
-            "<tr><td><code>objective.{key}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td>\
-             <td></td></tr>",
-            value(r.objective.initial.at(key)),
-            value(r.objective.optimum.at(key)),
-            escape(&unit)
-        );
-    }
-    for (path, at) in metric_rows(&r.metrics) {
-        let _ = writeln!(
-            h,
-            "<tr><td><code>{}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td></tr>",
-            escape(&path),
-            value(r.initial_metrics.at(&path)),
-            value(r.metrics.at(&path)),
-            escape(&metric_unit(&path, units)),
-            at.map_or(String::new(), |a| value(r.metrics.at(&a)))
-        );
-    }
-    h.push_str("</tbody>\n</table>\n<p>Clarabel recheck of the optimum's tension margins: ");
     let c = &r.clarabel_check;
-    let _ = write!(
-        h,
-        "complete {}, holds {}, smallest margin {} {}, largest difference from the closed form {} {}, unsolved \
-         {}.</p>\n</section>\n",
-        value(c.at("complete")),
-        value(c.at("holds")),
-        value(c.at("min_tension_margin")),
-        escape(units.get("tension").map_or("", |s| s.as_str())),
-        value(c.at("largest_difference")),
-        escape(units.get("tension").map_or("", |s| s.as_str())),
-        value(c.at("unsolved"))
-    );
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    html! {
+        section id="metrics" {
+            "\n" h2 { "Metrics" }
+            "\n" p {
+                "Over the task grid (statistics over the points in the static equilibrium workspace), as "
+                code { "cspr workspace" } " reports them."
+            }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "metric" } th { "initial" } th { "optimum" } th { "unit" } th { "where (optimum)" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for ((key, i), (_, o)) in terms(&r.objective.initial).into_iter().zip(terms(&r.objective.optimum)) {
+                        tr {
+                            td { code { "objective." (key) } }
+                            td class="n" { (num(i)) }
+                            td class="n" { (num(o)) }
+                            td { (if key == "sigma_r" { units.sigma_r.as_str() } else { "1" }) }
+                            td {}
+                        }
+                        "\n"
+                    }
+                    @for (path, where_) in metric_rows(&optimum) {
+                        tr {
+                            td { code { (path) } }
+                            td class="n" { (value(at(&initial, &path))) }
+                            td class="n" { (value(at(&optimum, &path))) }
+                            td { (metric_unit(&path, units)) }
+                            td { (where_.map_or(String::new(), |w| value(at(&optimum, &w)))) }
+                        }
+                        "\n"
+                    }
+                }
+                "\n"
+            }
+            "\n" p {
+                "Clarabel recheck of the optimum's tension margins: complete " (yes(c.complete))
+                ", holds " (c.holds.map_or("n/a", yes))
+                ", smallest margin " (opt(c.min_tension_margin)) " " (units.tension)
+                ", largest difference from the closed form " (opt(c.largest_difference)) " " (units.tension)
+                ", unsolved " (c.unsolved) "."
+            }
+            "\n"
+        }
+        "\n"
+    }
+}
+
+/// The rows of the robustness table at one design.
+fn robustness_rows(c: &RobustnessCheck) -> [String; 6] {
+    [
+        num(c.rotation),
+        c.worst_at.map_or("n/a".into(), |p| list(&p)),
+        opt(c.first_order),
+        opt(c.nonlinear),
+        opt(c.ratio),
+        c.unconverged.to_string(),
+    ]
 }
 
 /// The robustness section: the spec's settings, both designs' statistics
 /// and their nonlinear checks.
-fn robustness(h: &mut String, r: &ReportView) {
-    let Some(t) = r.robustness.as_ref().filter(|t| !matches!(t, Tree::Null)) else {
-        return;
+fn robustness(r: &OptimiseReport) -> Markup {
+    let Some(t) = &r.robustness else {
+        return html! {};
     };
-    let s = |k: &str| value(t.at(&format!("settings.{k}")));
-    let _ = write!(
-        h,
-        "<section id=\"robustness\">\n<h2>Robustness</h2>\n<p>Placement errors up to {} {} on every coordinate \
-         of every exit and attachment point, nominal cable lengths: the first-order {} platform rotation, its {} over \
-         the task grid (weight {}, {}).</p>\n<table>\n<thead><tr><th></th><th>initial</th><th>optimum</th>\
-         <th>unit</th></tr></thead>\n<tbody>\n",
-        s("placement_error"),
-        escape(r.unit.symbol()),
-        s("rotation"),
-        s("statistic"),
-        s("weight"),
-        match t.at("settings.max_rotation") {
-            None | Some(Tree::Null) => "no bound".to_string(),
-            b => format!("bound {} rad", value(b)),
-        },
-    );
-    for (key, label, unit) in [
-        ("rotation", "statistic over the grid (first order)", "rad"),
-        ("worst_at", "the worst grid point", r.unit.symbol()),
-        ("first_order", "there, first order", "rad"),
-        ("nonlinear", "there by the direct kinematics", "rad"),
-        ("ratio", "nonlinear / first order", "1"),
-        ("unconverged", "direct-kinematics solves unconverged", "solves"),
-    ] {
-        let _ = writeln!(
-            h,
-            "<tr><td>{label}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{unit}</td></tr>",
-            value(t.at(&format!("initial.{key}"))),
-            value(t.at(&format!("optimum.{key}"))),
-        );
+    let s = &t.settings;
+    let bound = s
+        .max_rotation
+        .map_or("no bound".to_string(), |b| format!("bound {} rad", num(b)));
+    let labels = [
+        ("statistic over the grid (first order)", "rad"),
+        ("the worst grid point", r.unit.symbol()),
+        ("there, first order", "rad"),
+        ("there by the direct kinematics", "rad"),
+        ("nonlinear / first order", "1"),
+        ("direct-kinematics solves unconverged", "solves"),
+    ];
+    let rows = labels
+        .into_iter()
+        .zip(robustness_rows(&t.initial).into_iter().zip(robustness_rows(&t.optimum)));
+    html! {
+        section id="robustness" {
+            "\n" h2 { "Robustness" }
+            "\n" p {
+                "Placement errors up to " (num(s.placement_error)) " " (r.unit.symbol())
+                " on every coordinate of every exit and attachment point, nominal cable lengths: the first-order "
+                (s.rotation.name()) " platform rotation, its " (s.statistic.name()) " over the task grid (weight "
+                (num(s.weight)) ", " (bound) ")."
+            }
+            "\n" table {
+                "\n" thead { tr { th {} th { "initial" } th { "optimum" } th { "unit" } } }
+                "\n" tbody {
+                    "\n"
+                    @for ((label, unit), (i, o)) in rows {
+                        tr { td { (label) } td class="n" { (i) } td class="n" { (o) } td { (unit) } }
+                        "\n"
+                    }
+                }
+                "\n"
+            }
+            "\n"
+        }
+        "\n"
     }
-    h.push_str("</tbody>\n</table>\n</section>\n");
 }
 
-fn constraints(h: &mut String, r: &ReportView) {
-    h.push_str(
-        "<section id=\"constraints\">\n<h2>Constraints</h2>\n<table>\n<thead><tr><th>constraint</th>\
-         <th>requirement</th><th>initial</th><th>optimum</th><th>unit</th><th>holds (initial)</th>\
-         <th>holds (optimum)</th></tr></thead>\n<tbody>\n",
-    );
-    for (name, row) in &r.constraints.0 {
-        let initial = r.initial_constraints.get(name).and_then(|c| c.as_ref());
-        match row {
-            None => {
-                let _ = writeln!(
-                    h,
-                    "<tr><td><code>{}</code></td><td colspan=\"6\">not set in the spec</td></tr>",
-                    escape(name)
-                );
-            }
+fn constraint_row(name: &str, c: Option<&ConstraintRow>, initial: Option<&ConstraintRow>) -> Markup {
+    html! {
+        @match c {
+            None => { tr { td { code { (name) } } td colspan="6" { "not set in the spec" } } }
             Some(c) => {
-                let _ = writeln!(
-                    h,
-                    "<tr><td><code>{}</code></td><td>{}: value {} {}</td><td class=\"n\">{}</td>\
-                     <td class=\"n\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                    escape(name),
-                    escape(&c.description),
-                    escape(&c.relation),
-                    number(c.bound),
-                    initial.map_or("n/a".into(), |i| number(i.value)),
-                    number(c.value),
-                    escape(&c.unit),
-                    initial.map_or("n/a".into(), |i| yes_no(i.holds, "yes", "no")),
-                    yes_no(c.holds, "yes", "no")
-                );
+                tr {
+                    td { code { (name) } }
+                    td { (c.description) ": value " (c.relation) " " (num(c.bound)) }
+                    td class="n" { (opt(initial.and_then(|i| i.value))) }
+                    td class="n" { (opt(c.value)) }
+                    td { (c.unit) }
+                    td {
+                        @match initial {
+                            Some(i) => { (yes_no(i.holds, "yes", "no")) }
+                            None => { "n/a" }
+                        }
+                    }
+                    td { (yes_no(c.holds, "yes", "no")) }
+                }
             }
         }
+        "\n"
     }
-    h.push_str("</tbody>\n</table>\n</section>\n");
 }
 
-fn starts(h: &mut String, r: &ReportView) {
-    let names: Vec<String> = r.free_parameters.iter().map(|p| escape(&p.name)).collect();
-    let _ = write!(
-        h,
-        "<section id=\"starts\">\n<h2>Starts</h2>\n<p>Free parameters in the order {}.</p>\n<table>\n<thead><tr>\
-         <th>start</th><th>from</th><th>to</th><th>cost</th><th>iterations</th><th>restarts</th>\
-         <th>evaluations</th><th>stopped</th></tr></thead>\n<tbody>\n",
-        names.join(", ")
-    );
-    let list = |v: &[f64]| v.iter().map(|&x| number(x)).collect::<Vec<_>>().join(", ");
-    for s in &r.trace {
-        let _ = writeln!(
-            h,
-            "<tr><td>{}{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
-            s.start,
-            if s.start == r.best_start { " (best)" } else { "" },
-            list(&s.initial),
-            list(&s.best),
-            number(s.cost),
-            s.iterations,
-            s.restarts,
-            s.evaluations,
-            escape(&s.termination)
-        );
-    }
-    h.push_str("</tbody>\n</table>\n</section>\n");
-}
-
-fn section_figures(h: &mut String, id: &str, title: &str, figures: &[&Figure]) {
-    let _ = writeln!(h, "<section id=\"{id}\">\n<h2>{title}</h2>");
-    for f in figures {
-        let _ = writeln!(h, "<figure>\n<h3>{}</h3>", escape(&f.title));
-        match &f.image {
-            Image::Svg(svg) => {
-                h.push_str(&inline_svg(svg, &f.title));
-                h.push('\n');
+fn constraints(r: &OptimiseReport) -> Markup {
+    let initial = r.initial_constraints.rows();
+    html! {
+        section id="constraints" {
+            "\n" h2 { "Constraints" }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "constraint" } th { "requirement" } th { "initial" } th { "optimum" } th { "unit" }
+                    th { "holds (initial)" } th { "holds (optimum)" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for (name, row) in r.constraints.rows() {
+                        @let before = initial.iter().find(|(n, _)| *n == name).and_then(|(_, c)| *c);
+                        (constraint_row(name, row, before))
+                    }
+                }
+                "\n"
             }
-            Image::Png(png) => {
-                let _ = writeln!(
-                    h,
-                    "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
-                    escape(&f.title),
-                    base64::engine::general_purpose::STANDARD.encode(png)
-                );
+            "\n"
+        }
+        "\n"
+    }
+}
+
+fn start_row(s: &StartRecord, best: usize) -> Markup {
+    let list = |v: &[f64]| v.iter().map(|&x| num(x)).collect::<Vec<_>>().join(", ");
+    html! {
+        tr {
+            td { (s.start) @if s.start == best { " (best)" } }
+            td { (list(&s.initial)) }
+            td { (list(&s.best)) }
+            td class="n" { (num(s.cost)) }
+            td class="n" { (s.iterations) }
+            td class="n" { (s.restarts) }
+            td class="n" { (s.evaluations) }
+            td { (s.termination) }
+        }
+        "\n"
+    }
+}
+
+fn starts(r: &OptimiseReport) -> Markup {
+    let names: Vec<&str> = r.free_parameters.iter().map(|p| p.name.as_str()).collect();
+    html! {
+        section id="starts" {
+            "\n" h2 { "Starts" }
+            "\n" p { "Free parameters in the order " (names.join(", ")) "." }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "start" } th { "from" } th { "to" } th { "cost" } th { "iterations" } th { "restarts" }
+                    th { "evaluations" } th { "stopped" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for s in &r.trace { (start_row(s, r.best_start)) }
+                }
+                "\n"
+            }
+            "\n"
+        }
+        "\n"
+    }
+}
+
+fn section_figures(id: &str, title: &str, figures: &[&Figure]) -> Markup {
+    html! {
+        section id=(id) {
+            "\n" h2 { (title) }
+            "\n"
+            @for f in figures {
+                figure {
+                    "\n" h3 { (f.title) }
+                    "\n"
+                    @match &f.image {
+                        Image::Svg(svg) => { (PreEscaped(inline_svg(svg, &f.title))) }
+                        Image::Png(png) => {
+                            img alt=(f.title)
+                                src={ "data:image/png;base64," (base64::engine::general_purpose::STANDARD.encode(png)) };
+                        }
+                    }
+                    "\n" figcaption { (f.caption) }
+                    "\n"
+                }
+                "\n"
             }
         }
-        let _ = writeln!(h, "<figcaption>{}</figcaption>\n</figure>", escape(&f.caption));
+        "\n"
     }
-    h.push_str("</section>\n");
 }
 
 /// An SVG document as an element of the page: without an XML declaration
 /// and without the namespace attribute (HTML gives `<svg>` its namespace),
-/// so the page names no URL; labelled for screen readers.
+/// so the page names no URL; labelled for screen readers (the label escaped
+/// by the template).
 fn inline_svg(svg: &str, title: &str) -> String {
     let mut s = svg.trim();
     if s.starts_with("<?xml") {
         s = s.find("?>").map_or(s, |i| s[i + 2..].trim_start());
     }
     let s = s.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1);
-    s.replacen(
-        "<svg ",
-        &format!("<svg role=\"img\" aria-label=\"{}\" ", escape(title)),
-        1,
-    )
+    let open = format!("<svg role=\"img\" aria-label=\"{}\" ", html! { (title) }.into_string());
+    s.replacen("<svg ", &open, 1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn escape_covers_the_markup_characters() {
-        assert_eq!(
-            escape("<script>alert('x')</script> & \"q\""),
-            "&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;q&quot;"
-        );
-    }
 
     #[test]
     fn parameter_units() {
@@ -916,7 +703,7 @@ mod tests {
 
     #[test]
     fn metric_rows_follow_the_report_and_attach_positions() {
-        let t: Tree = serde_json::from_str(
+        let t: Value = serde_json::from_str(
             r#"{"points": 8, "sigma_p": {"mean": 1.5, "p95": 2, "max": 3}, "worst_sigma_p": {"value": 3,
                 "position": [1, 2, 3]}, "min_det_m_sup": 0.5, "min_det_m_sup_at": [0, 0, -1], "sew_volume": null}"#,
         )
@@ -937,13 +724,77 @@ mod tests {
         );
         assert_eq!(rows[4].1.as_deref(), Some("worst_sigma_p.position"));
         assert_eq!(rows[5].1.as_deref(), Some("min_det_m_sup_at"));
-        assert_eq!(value(t.at("min_det_m_sup_at")), "(0, 0, -1)");
-        assert_eq!(value(t.at("sew_volume")), "n/a");
-        assert_eq!(value(t.at("points")), "8");
+        assert_eq!(value(at(&t, "min_det_m_sup_at")), "(0, 0, -1)");
+        assert_eq!(value(at(&t, "sew_volume")), "n/a");
+        assert_eq!(value(at(&t, "points")), "8");
+        assert_eq!(value(at(&t, "sigma_p.p95")), "2");
+        assert_eq!(value(at(&t, "sigma_p.mean")), "1.5");
+    }
+
+    /// The report of a run, and its text as `cspr optimise` writes it.
+    fn report_text(name: &str) -> (OptimiseReport, String) {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/prototype-mm-opt.json"))
+            .unwrap()
+            .replace(
+                "\"name\": \"prototype\"",
+                &format!("\"name\": {}", serde_json::to_string(name).unwrap()),
+            );
+        let spec = crate::optimise::job::parse_spec(&text, "t.json", None).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let job = crate::optimise::job::run(&spec, "t.json", &stop, |_| {}).unwrap();
+        let report = crate::report::optimise::report_of(&spec, &text, "t.json", &job);
+        let json = crate::report::to_json(&report);
+        (report, json)
+    }
+
+    #[test]
+    fn the_report_type_reads_back_what_it_wrote() {
+        let (_, json) = report_text("prototype");
+        let read = parse_report(&json).unwrap();
+        // the same type both ways: every field read, none left over
+        assert_eq!(crate::report::to_json(&read), json);
+        // a field the type does not know is refused by name
+        let extra = json.replacen("\"seed\":", "\"sede\": 1,\n  \"seed\":", 1);
+        let e = parse_report(&extra).unwrap_err().to_string();
+        assert!(e.contains("sede"), "{e}");
+        // as is a report of another version
+        let v2 = json.replacen("\"schema_version\": 1", "\"schema_version\": 2", 1);
+        let e = parse_report(&v2).unwrap_err().to_string();
+        assert!(
+            e.starts_with("schema_version: 2: this cspr reads optimise reports of version 1"),
+            "{e}"
+        );
+        // and a field of the wrong type, by its path
+        let bad = json.replacen("\"best_start\": ", "\"best_start\": \"x\", \"was\": ", 1);
+        assert!(parse_report(&bad).is_err());
+        let v: Value = serde_json::from_str(&json).unwrap();
+        let mut v = v;
+        v["trace"][0]["cost"] = Value::String("low".into());
+        let e = parse_report(&serde_json::to_string(&v).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("trace[0].cost: "), "{e}");
+    }
+
+    #[test]
+    fn the_constraint_rows_are_the_reported_keys_in_order() {
+        let (report, json) = report_text("prototype");
+        let v: Value = serde_json::from_str(&json).unwrap();
+        for (rows, key) in [
+            (report.constraints.rows(), "constraints"),
+            (report.initial_constraints.rows(), "initial_constraints"),
+        ] {
+            let keys: Vec<&str> = v[key].as_object().unwrap().keys().map(String::as_str).collect();
+            let names: Vec<&str> = rows.iter().map(|(n, _)| *n).collect();
+            assert_eq!(names, keys);
+            for (n, r) in rows {
+                assert_eq!(r.is_none(), v[key][n].is_null(), "{n}");
+            }
+        }
     }
 
     /// A report made by the optimiser itself, with a hostile design name.
-    fn hostile_report() -> ReportView {
+    fn hostile_report() -> OptimiseReport {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/prototype-mm-opt.json"))
             .unwrap()
             .replace(
@@ -984,9 +835,9 @@ mod tests {
         assert_eq!(r.name, "<script>alert('x')</script> & \"co\"");
         let page = html(&r, &figures(false));
         assert!(!page.to_lowercase().contains("<script"), "raw markup from the name");
-        assert!(page.contains(
-            "<h1 id=\"design-name\">&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;co&quot;</h1>"
-        ));
+        assert!(
+            page.contains("<h1 id=\"design-name\">&lt;script&gt;alert('x')&lt;/script&gt; &amp; &quot;co&quot;</h1>")
+        );
         assert!(page.contains("<title>&lt;script&gt;"));
         assert!(!page.contains("http:") && !page.contains("https:"));
         // deterministic, and the Pareto hook adds its section only when given

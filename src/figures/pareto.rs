@@ -1,11 +1,9 @@
 //! The figure of `cspr pareto`: the front of sigma_r against sigma_p (the
 //! spec's statistic over the task grid), its knee, the initial design and
 //! the weighted optimum. Drawn from a [`FrontView`], made from the report
-//! in memory or read back from its JSON (for `cspr html --pareto`).
+//! (in memory, or read back from its JSON by `cspr html --pareto`).
 
 use std::path::Path;
-
-use serde_json::Value;
 
 use super::BLUE;
 use crate::plot::{fmt_sig, line_svg, LinePlot, OverlayStyle, PlotError, Series};
@@ -57,69 +55,6 @@ impl FrontView {
             points: r.points,
             dropped: r.dropped,
         }
-    }
-
-    /// The view of a report's JSON (the error names the key that is missing
-    /// or wrong).
-    pub fn from_json(v: &Value) -> Result<Self, String> {
-        let num = |x: &Value, at: &str| x.as_f64().ok_or_else(|| format!("{at}: expected a number"));
-        let pair = |e: &Value, at: &str| -> Result<(f64, f64), String> {
-            Ok((
-                num(&e["sigma_p"], &format!("{at}.sigma_p"))?,
-                num(&e["sigma_r"], &format!("{at}.sigma_r"))?,
-            ))
-        };
-        let text = |k: &str| {
-            v[k].as_str()
-                .map(str::to_string)
-                .ok_or_else(|| format!("{k}: expected a string"))
-        };
-        let count = |k: &str| {
-            v[k].as_u64()
-                .map(|n| n as usize)
-                .ok_or_else(|| format!("{k}: expected a count"))
-        };
-        let front: Vec<(f64, f64)> = v["front"]
-            .as_array()
-            .ok_or("front: expected the list of a `cspr pareto` report")?
-            .iter()
-            .enumerate()
-            .map(|(k, e)| pair(e, &format!("front[{k}]")))
-            .collect::<Result<_, _>>()?;
-        let levels = if v["third_axis"].is_object() {
-            v["front"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .map(|e| {
-                    (
-                        e["margin_floor"].as_f64(),
-                        e["largest_margin"].as_bool().unwrap_or(false),
-                    )
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let knee = count("knee")?;
-        if knee >= front.len() {
-            return Err(format!(
-                "knee: {knee} is not an index of the {} front points",
-                front.len()
-            ));
-        }
-        Ok(FrontView {
-            name: text("name")?,
-            unit: text("unit")?,
-            statistic: text("statistic")?,
-            front,
-            levels,
-            knee,
-            initial: pair(&v["initial"], "initial")?,
-            weighted: pair(&v["weighted"], "weighted")?,
-            points: count("points")?,
-            dropped: count("dropped")?,
-        })
     }
 }
 

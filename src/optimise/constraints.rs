@@ -12,12 +12,14 @@
 //! placement-tolerance rotation at or below it.
 
 use serde::Serialize;
+use std::borrow::Cow;
 
 use crate::spec::Unit;
 use crate::workspace::evaluator::{TaskCriteria, TaskMetrics};
 
 /// One constraint as reported.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ConstraintRow {
     /// what must hold
     pub description: String,
@@ -27,7 +29,7 @@ pub struct ConstraintRow {
     /// the bound
     pub bound: f64,
     /// `">="` (value must be at least the bound) or `"<="`
-    pub relation: &'static str,
+    pub relation: Cow<'static, str>,
     /// unit of value and bound
     pub unit: String,
     /// whether it holds
@@ -35,7 +37,8 @@ pub struct ConstraintRow {
 }
 
 /// Every constraint of a design, as reported.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ConstraintsReport {
     /// singular task grid points (either kind)
     pub non_singular: ConstraintRow,
@@ -66,9 +69,12 @@ pub struct ConstraintsReport {
 }
 
 impl ConstraintsReport {
-    /// The names of the constraints that do not hold, in report order.
-    pub fn failing(&self) -> Vec<&'static str> {
-        [
+    /// Every constraint as the report writes it, in its order: (key, row),
+    /// the row None where the report has null (not set in the spec); the
+    /// body clearance only with a platform body, as the report leaves it out
+    /// without one.
+    pub fn rows(&self) -> Vec<(&'static str, Option<&ConstraintRow>)> {
+        let mut rows = vec![
             ("non_singular", Some(&self.non_singular)),
             ("min_det_m_sup", Some(&self.min_det_m_sup)),
             ("min_pi_a_ratio", Some(&self.min_pi_a_ratio)),
@@ -78,12 +84,20 @@ impl ConstraintsReport {
             ("robustness", self.robustness.as_ref()),
             ("cable_distance", Some(&self.cable_distance)),
             ("cable_crossings", Some(&self.cable_crossings)),
-            ("body_clearance", self.body_clearance.as_ref()),
-        ]
-        .into_iter()
-        .filter(|(_, r)| r.is_some_and(|r| !r.holds))
-        .map(|(n, _)| n)
-        .collect()
+        ];
+        if let Some(b) = &self.body_clearance {
+            rows.push(("body_clearance", Some(b)));
+        }
+        rows
+    }
+
+    /// The names of the constraints that do not hold, in report order.
+    pub fn failing(&self) -> Vec<&'static str> {
+        self.rows()
+            .into_iter()
+            .filter(|(_, r)| r.is_some_and(|r| !r.holds))
+            .map(|(n, _)| n)
+            .collect()
     }
 
     /// True when every constraint holds.
@@ -184,13 +198,15 @@ pub fn report(
     bounds_excess: f64,
 ) -> ConstraintsReport {
     let holds = Holds::of(t, c, explicit, installation_excess);
-    let row = |description: String, value: Option<f64>, bound: f64, relation, unit: String, holds| ConstraintRow {
-        description,
-        value,
-        bound,
-        relation,
-        unit,
-        holds,
+    let row = |description: String, value: Option<f64>, bound: f64, relation: &'static str, unit: String, holds| {
+        ConstraintRow {
+            description,
+            value,
+            bound,
+            relation: relation.into(),
+            unit,
+            holds,
+        }
     };
     let margin_text = if explicit {
         "every non-singular grid point is wrench-feasible with at least this tension margin (tension limits and \

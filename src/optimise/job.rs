@@ -205,7 +205,8 @@ struct ChunkCheck {
 }
 
 /// The optimum's tension margins by the Clarabel LP over the task grid.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ClarabelCheck {
     /// every grid point was checked (false when Ctrl-C stopped the recheck)
     pub complete: bool,

@@ -15,6 +15,7 @@
 //! allocated per call with the closed-form margins), so starts and particles
 //! run in parallel.
 
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -38,7 +39,8 @@ use crate::workspace::grid::Grid;
 use crate::workspace::interference::{crossing_mask, Region};
 
 /// The scales that make the two terms of J dimensionless.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Scales {
     /// s_p: the statistic of sigma_p at the initial design (dimensionless)
     pub sigma_p: f64,
@@ -47,21 +49,22 @@ pub struct Scales {
     /// how s_p was found: `"initial design, all points"`, `"initial design,
     /// finite points"` (it is infinite somewhere) or `"fallback: 1"` (infinite
     /// everywhere)
-    pub sigma_p_source: &'static str,
+    pub sigma_p_source: Cow<'static, str>,
     /// how s_r was found: as `sigma_p_source`, the fallback being
     /// `"fallback: 1 / largest |b_i|"`
-    pub sigma_r_source: &'static str,
+    pub sigma_r_source: Cow<'static, str>,
     /// s_t: the robustness statistic at the initial design, rad (null
     /// without a `robustness` section)
     pub tolerance_rotation: Option<f64>,
     /// how s_t was found: as `sigma_p_source`, the fallback being
     /// `"fallback: 2 E s_r"` (null without a `robustness` section)
-    pub tolerance_rotation_source: Option<&'static str>,
+    pub tolerance_rotation_source: Option<Cow<'static, str>>,
 }
 
 /// The constraint violation of one design, term by term (all dimensionless,
 /// >= 0, 0 where the constraint holds).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Violation {
     /// the fraction of grid points that are singular
     pub singular: f64,
@@ -260,10 +263,10 @@ impl Objective {
         let scales = Scales {
             sigma_p: sp.map_or(1.0, |s| s.value),
             sigma_r: sigma_r_scale,
-            sigma_p_source: source(&sp, "fallback: 1"),
-            sigma_r_source: source(&sr, "fallback: 1 / largest |b_i|"),
+            sigma_p_source: source(&sp, "fallback: 1").into(),
+            sigma_r_source: source(&sr, "fallback: 1 / largest |b_i|").into(),
             tolerance_rotation: st.map(|(s, fallback)| s.map_or(fallback, |s| s.value)),
-            tolerance_rotation_source: st.map(|(s, _)| source(&s, "fallback: 2 E s_r")),
+            tolerance_rotation_source: st.map(|(s, _)| source(&s, "fallback: 2 E s_r").into()),
         };
         // a capped (singular) point must break any bound
         let tolerance = tolerance.map(|t| ToleranceCriterion {
@@ -379,7 +382,7 @@ impl Objective {
 
     /// The scales of J.
     pub fn scales(&self) -> Scales {
-        self.scales
+        self.scales.clone()
     }
 
     /// The platform body the cables must clear, if the spec has one.
@@ -704,7 +707,10 @@ mod tests {
         let e = at(&o, [1700.0, 150.0, 30.0]);
         assert_eq!((e.objective, e.tolerance_ratio), (1.0, Some(1.0)));
         let (t, sr) = (o.scales().tolerance_rotation.unwrap(), o.scales().sigma_r);
-        assert_eq!(o.scales().tolerance_rotation_source, Some("initial design, all points"));
+        assert_eq!(
+            o.scales().tolerance_rotation_source.as_deref(),
+            Some("initial design, all points")
+        );
         assert!(t >= 2.0 * 0.5 * sr && t <= 2.0 * 3f64.sqrt() * 0.5 * sr, "{t} {sr}");
         let other = at(&o, [1300.0, 150.0, 30.0]);
         assert_eq!(other.objective, other.tolerance_ratio.unwrap());

@@ -59,7 +59,8 @@ pub fn evaluation_bound(s: &SolverSettings, free: usize) -> u64 {
 }
 
 /// The search settings (the spec's `optimiser` section, seed resolved).
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SolverSettings {
     /// `nelder-mead` or `particle-swarm`
     pub method: MethodSpec,
@@ -180,7 +181,8 @@ pub fn start_points(init: &[f64], bounds: &Bounds, count: usize, seed: u64) -> V
 }
 
 /// How a start ended.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct StartRecord {
     /// 0 is the spec's init, then the Latin hypercube points
     pub start: usize,

@@ -376,7 +376,7 @@ impl WorkspaceReport {
 
 /// The summary of a design over a workspace grid, as `cspr workspace`
 /// reports it (and the optimiser's `metrics`, with the same keys and meaning).
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct WorkspaceMetrics {
     /// Grid points.
     pub points: usize,
@@ -507,22 +507,23 @@ impl WorkspaceMetrics {
 }
 
 /// Units of a workspace report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct WorkspaceUnits {
     /// positions
     pub length: String,
     /// sew_volume
     pub volume: String,
     /// sigma_p
-    pub sigma_p: &'static str,
+    pub sigma_p: String,
     /// sigma_r
     pub sigma_r: String,
     /// margins, limits
-    pub tension: &'static str,
+    pub tension: String,
     /// payload
-    pub payload: &'static str,
+    pub payload: String,
     /// acceleration
-    pub acceleration: &'static str,
+    pub acceleration: String,
 }
 
 impl WorkspaceUnits {
@@ -531,11 +532,11 @@ impl WorkspaceUnits {
         WorkspaceUnits {
             length: u.symbol().into(),
             volume: format!("{u}^3"),
-            sigma_p: "1 (dimensionless)",
+            sigma_p: "1 (dimensionless)".into(),
             sigma_r: format!("rad/{u}"),
-            tension: "N",
-            payload: "kg",
-            acceleration: "m/s^2",
+            tension: "N".into(),
+            payload: "kg".into(),
+            acceleration: "m/s^2".into(),
         }
     }
 }
@@ -561,7 +562,8 @@ pub struct WrenchReport {
 }
 
 /// Singular grid points by kind.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SingularCounts {
     /// on plane Pi
     pub actuation: usize,

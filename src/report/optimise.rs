@@ -32,7 +32,8 @@ use crate::workspace::summary::summarise;
 pub const SCHEMA_VERSION: u32 = 1;
 
 /// The report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct OptimiseReport {
     /// version of this format (see [`SCHEMA_VERSION`])
     pub schema_version: u32,
@@ -107,7 +108,8 @@ pub struct OptimiseReport {
 }
 
 /// The program that wrote a report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ToolInfo {
     /// `cspr`
     pub name: String,
@@ -126,7 +128,8 @@ impl ToolInfo {
 }
 
 /// The input spec of a report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SpecInfo {
     /// as given on the command line
     pub path: String,
@@ -159,6 +162,13 @@ impl Serialize for NamedValues {
     }
 }
 
+impl<'de> serde::Deserialize<'de> for NamedValues {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        <indexmap::IndexMap<String, f64> as serde::Deserialize>::deserialize(d)
+            .map(|m| NamedValues(m.into_iter().collect()))
+    }
+}
+
 impl schemars::JsonSchema for NamedValues {
     fn schema_name() -> std::borrow::Cow<'static, str> {
         "NamedValues".into()
@@ -173,7 +183,8 @@ impl schemars::JsonSchema for NamedValues {
 }
 
 /// A free parameter of the search.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct FreeParameter {
     /// its name (JSON path inside `family`)
     pub name: String,
@@ -190,7 +201,8 @@ pub struct FreeParameter {
 }
 
 /// The objective and its terms.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ObjectiveReport {
     /// the statistic over all task grid points
     pub statistic: Statistic,
@@ -209,7 +221,8 @@ pub struct ObjectiveReport {
 }
 
 /// The objective's terms at one design.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ObjectiveTerms {
     /// what the solvers minimise: objective + penalty_weight x violation
     pub cost: f64,
@@ -254,7 +267,8 @@ impl ObjectiveTerms {
 }
 
 /// The `robustness` section's rotation at both designs.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct RobustnessReport {
     /// the spec's section, defaults filled in
     pub settings: RobustnessSpec,
@@ -265,7 +279,8 @@ pub struct RobustnessReport {
 }
 
 /// The plots beside a report (relative paths).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct PlotFiles {
     /// best cost per iteration of every start (SVG)
     pub convergence: String,

@@ -16,7 +16,8 @@ use crate::spec::{DesignSpec, Unit};
 use crate::workspace::evaluator::Statistic;
 
 /// One design of the front (or the weighted optimum, or the initial design).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct FrontEntry {
     /// every family parameter, name -> value
     pub parameters: NamedValues,
@@ -57,7 +58,8 @@ pub struct FrontEntry {
 }
 
 /// `cspr pareto`'s report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ParetoReport {
     /// the program that wrote it
     pub tool: ToolInfo,
@@ -101,7 +103,8 @@ pub struct ParetoReport {
 }
 
 /// The third axis of a front.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ThirdAxisReport {
     /// the spec's `pareto` section, defaults filled in
     pub settings: ParetoSpec,

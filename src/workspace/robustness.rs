@@ -17,7 +17,8 @@ use crate::workspace::grid::Grid;
 
 /// The first-order model against the nonlinear one at a design's worst grid
 /// point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct RobustnessCheck {
     /// the statistic of the first-order rotation over the task grid, rad
     /// (what the optimiser saw)

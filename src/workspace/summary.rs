@@ -13,7 +13,7 @@ use crate::workspace::grid::Grid;
 pub use crate::task::Statistic;
 
 /// mean, 95th percentile (nearest rank) and maximum of an index.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Stats {
     /// arithmetic mean
     pub mean: f64,
@@ -24,7 +24,8 @@ pub struct Stats {
 }
 
 /// A value and where it occurs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Located {
     /// the value
     pub value: f64,
