@@ -6,7 +6,7 @@
 //!
 //! One file per command: `analyse.rs`, `workspace.rs`, `profile.rs`,
 //! `map.rs`, `optimise.rs`, `pareto.rs`, `sweep.rs`, `dkp.rs`, `errors.rs`,
-//! `tolerance.rs`, `trajectory.rs` (with `simulate`), `html.rs`, `export.rs`,
+//! `tolerance.rs`, `trajectory.rs`, `simulate.rs`, `html.rs`, `export.rs`,
 //! `schemas.rs`, `bench.rs`; the helpers they share in `common.rs`,
 //! `outputs.rs` and `warnings.rs`.
 
@@ -30,6 +30,7 @@ mod outputs;
 mod pareto;
 mod profile;
 mod schemas;
+mod simulate;
 mod sweep;
 mod tolerance;
 mod trajectory;
@@ -105,7 +106,7 @@ enum Command {
     Trajectory(trajectory::TrajectoryArgs),
     /// Write such a log (CSV) for a rest-to-rest motion through given points:
     /// minimum-jerk profile, encoder noise, bias and quantisation, seeded.
-    Simulate(trajectory::SimulateArgs),
+    Simulate(simulate::SimulateArgs),
     /// One-page HTML report of an optimise report: parameters, metrics,
     /// constraints, layout, maps, profile, convergence, in one self-contained
     /// file (inline SVG and PNG, no network).
@@ -171,7 +172,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Errors(a) => errors::errors(a).map(|_| 0),
             Command::Tolerance(a) => tolerance::tolerance(a).map(|_| 0),
             Command::Trajectory(a) => trajectory::trajectory(a),
-            Command::Simulate(a) => trajectory::simulate(a).map(|_| 0),
+            Command::Simulate(a) => simulate::simulate(a).map(|_| 0),
             Command::Html(a) => html::html(a).map(|_| 0),
             Command::Export(a) => export::export(a).map(|_| 0),
             Command::Schemas(a) => schemas::schemas(a).map(|_| 0),
