@@ -22,7 +22,8 @@ use crate::workspace::summary::summarise;
 use crate::fixtures::{bench_grid, bench_points, bench_requirement, reference_design};
 
 /// What `cspr bench` prints.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BenchReport {
     /// rayon threads used for the parallel figures
     pub threads: usize,
@@ -94,7 +95,7 @@ pub struct BenchReport {
     /// the same on one thread
     pub dkp_solves_per_second_1_thread: f64,
     /// timing rule
-    pub method: &'static str,
+    pub method: crate::report::Text,
 }
 
 const REPEATS: usize = 7;
@@ -392,7 +393,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
                  LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid, \
                  objective on poses/50 (at least 64) designs of the default spec; \
                  direct kinematics on poses/20 (1000 to 200000) rotated poses; \
-                 FMA peak: 12 independent chains per thread on every thread at once, best of 3",
+                 FMA peak: 12 independent chains per thread on every thread at once, best of 3"
+            .into(),
     }
 }
 

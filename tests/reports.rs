@@ -7,7 +7,10 @@
 //!   has exactly the keys of its published schema in
 //!   `schemas/` (checked strictly: no key missing, none extra, at every
 //!   level), and each schema's keys are the ones the README documents (the
-//!   lists below are written from the README, not from the code).
+//!   lists below are written from the README, not from the code); and it
+//!   reads back through its Rust report type (`cspr::report::...`, what
+//!   `cspr html` reads) to the same JSON, key order included: the type that
+//!   writes a report describes it completely.
 //! - Every report's `units` is the documented one for its design unit, and
 //!   the unit strings agree with the numbers (the same robot written in m and
 //!   in mm reports values whose ratios are what the unit strings say).
@@ -842,9 +845,43 @@ fn published_schemas_have_the_documented_keys() {
     }
 }
 
+/// A report read through its type and written again: the same text.
+fn reads_back<T: serde::Serialize + serde::de::DeserializeOwned>(m: &Made) {
+    let text = serde_json::to_string_pretty(&m.report).unwrap();
+    let typed: T = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
+        .unwrap_or_else(|e| panic!("{} report of {}: not read by its type: {e}", m.kind, m.what));
+    let again = serde_json::to_string_pretty(&typed).unwrap();
+    assert!(
+        again == text,
+        "{} report of {}: written again by its type, it differs",
+        m.kind,
+        m.what
+    );
+}
+
+/// Every report read back through its report type.
+fn read_back(m: &Made) {
+    use cspr::report as r;
+    match m.kind {
+        "analyse" => reads_back::<r::AnalyseReport>(m),
+        "workspace" => reads_back::<r::WorkspaceReport>(m),
+        "profile" => reads_back::<r::ProfileReport>(m),
+        "map" => reads_back::<r::MapReport>(m),
+        "optimise" => reads_back::<r::optimise::OptimiseReport>(m),
+        "dkp" => reads_back::<r::direct::DkReport>(m),
+        "errors" => reads_back::<r::errors::ErrorReport>(m),
+        "tolerance" => reads_back::<r::tolerance::ToleranceReport>(m),
+        "tolerance-grid" => reads_back::<r::tolerance::ToleranceGridReport>(m),
+        "trajectory" => reads_back::<r::trajectory::TrajectoryReport>(m),
+        "sweep" => reads_back::<r::sweep::SweepReport>(m),
+        "pareto" => reads_back::<r::pareto::ParetoReport>(m),
+        k => panic!("no report type for {k}"),
+    }
+}
+
 /// Every report the binary writes validates against its published schema
 /// made strict: no documented key missing, no undocumented key, at every
-/// level.
+/// level; and reads back through its report type to the same JSON.
 #[test]
 fn every_report_has_exactly_the_keys_of_its_published_schema() {
     let dir = TempDir::new().unwrap();
@@ -874,6 +911,7 @@ fn every_report_has_exactly_the_keys_of_its_published_schema() {
                 .collect();
             assert!(errors.is_empty(), "{kind} report of {}: {errors:#?}", m.what);
             assert!(plain.is_valid(&m.report));
+            read_back(m);
             // the strict schema can fail: a renamed key does not validate
             let mut renamed = m.report.clone();
             let obj = renamed.as_object_mut().unwrap();

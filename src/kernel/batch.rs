@@ -27,7 +27,7 @@ pub struct Sensitivity {
 }
 
 /// The instruction set a batch runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SimdLevel {
     /// AVX-512F/VL/DQ: one lane-set per register

@@ -27,7 +27,8 @@ use crate::norms::norm_inf2;
 use crate::pose::JacobianBlocks;
 
 /// The sensitivities of a pose to common-mode and mismatch errors.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct CoupledIndices {
     /// |J_p T_c|_(inf,2): worst |dp|_2 for common-mode errors |c_k| <= 1
     /// (unit/unit).

@@ -18,7 +18,7 @@ use crate::design::{Design, Vec3, PAIRS};
 use crate::pose::jacobian::m_matrix;
 
 /// How a solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum DkStatus {
     /// every length matched to the tolerance

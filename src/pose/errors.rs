@@ -15,7 +15,8 @@ use crate::pose::Singularity;
 
 /// The worst of a set of length-error samples; every statistic is over the
 /// converged samples (None when none converged).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ErrorStats {
     /// samples solved
     pub samples: usize,

@@ -5,7 +5,7 @@ use serde::Serialize;
 use crate::design::{Design, Vec3};
 
 /// The kind of singularity at a pose.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Singularity {
     /// det(M_sup) = 0: P on the plane Pi through A*_12, A*_34, A*_56 (eq. 7a).

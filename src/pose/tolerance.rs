@@ -63,7 +63,8 @@ impl ToleranceOptions {
 
 /// One set of placement errors: da_i of the exit points, db_i of the
 /// attachment points (platform frame), design unit.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Placement {
     /// da_1..da_6
     pub a: [[f64; 3]; 6],
@@ -110,7 +111,8 @@ impl Placement {
 }
 
 /// The first-order model of placement errors at a pose.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct FirstOrder {
     /// 2 |J_p W|_(inf,2), W = diag(|e_i|_1): the worst position error per
     /// unit of E (dimensionless)
@@ -128,7 +130,8 @@ pub struct FirstOrder {
 }
 
 /// The nonlinear errors of a set of placements.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ToleranceStats {
     /// placements solved
     pub samples: usize,
@@ -464,7 +467,8 @@ pub fn tolerance_batch(
 }
 
 /// The worst of a quantity over a grid, its mean, and where it is worst.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct GridExtreme {
     /// the largest value
     pub max: f64,
@@ -475,7 +479,7 @@ pub struct GridExtreme {
 }
 
 /// Statistics of a tolerance batch over its points.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ToleranceSummary {
     /// points of the batch
     pub points: usize,

@@ -372,7 +372,7 @@ pub fn write_log(log: &Log, unit: Unit, comments: &[String]) -> String {
 }
 
 /// How a row's analysis ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum RowStatus {
     /// both poses found, the commanded one regular: errors, bounds, ratios
@@ -448,7 +448,8 @@ fn ratio(value: Option<f64>, bound: Option<f64>, below_resolution: bool) -> Opti
 }
 
 /// A value and the time of the row it came from.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct AtTime {
     /// the value
     pub value: f64,
@@ -457,7 +458,8 @@ pub struct AtTime {
 }
 
 /// The worst of a trajectory.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct TrajectorySummary {
     /// rows of the log
     pub rows: usize,

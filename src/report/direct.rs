@@ -8,17 +8,18 @@ use crate::pose::direct::{DkSolution, DkStatus};
 use crate::pose::Singularity;
 
 /// Units of a direct-kinematics report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct DkUnits {
     /// lengths, guess, position, residual
     pub length: String,
     /// rotation_vector, rotation_angle
-    pub rotation: &'static str,
+    pub rotation: crate::report::Text,
 }
 
 /// `cspr dkp`'s report. `position`, `rotation_vector`, `residual`,
 /// `iterations` and `converged` are a fixed interface.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct DkReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -61,7 +62,7 @@ impl DkReport {
                 design,
                 DkUnits {
                     length: design.unit().symbol().to_string(),
-                    rotation: "rad",
+                    rotation: "rad".into(),
                 },
             ),
             lengths,

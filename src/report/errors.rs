@@ -8,20 +8,22 @@ use crate::design::{Design, Vec3};
 use crate::pose::errors::{ErrorAnalysis, ErrorStats};
 
 /// Units of an error report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ErrorUnits {
     /// position, delta, patterns, the position bound
     pub length: String,
     /// sigma_r
     pub sigma_r: String,
     /// the rotation bound
-    pub rotation: &'static str,
+    pub rotation: crate::report::Text,
     /// sigma_p and every ratio
-    pub ratio: &'static str,
+    pub ratio: crate::report::Text,
 }
 
 /// The first-order bounds sigma_p D and sigma_r D.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Bounds {
     /// sigma_p D, design unit
     pub position: f64,
@@ -31,7 +33,7 @@ pub struct Bounds {
 
 /// `cspr errors`'s report; `sigma_p`, `sigma_r`, `vertex` and `random` (each
 /// with `max_position_ratio` and `max_rotation_ratio`) are a fixed interface.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ErrorReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -64,8 +66,8 @@ impl ErrorReport {
                 ErrorUnits {
                     length: u.symbol().to_string(),
                     sigma_r: format!("rad/{u}"),
-                    rotation: "rad",
-                    ratio: "1 (dimensionless)",
+                    rotation: "rad".into(),
+                    ratio: "1 (dimensionless)".into(),
                 },
             ),
             position: p.into(),

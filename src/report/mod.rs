@@ -18,12 +18,16 @@ pub mod sweep;
 pub mod tolerance;
 pub mod trajectory;
 
+/// A fixed text of a report (a unit, a method's name): written from a
+/// literal, read back owned.
+pub type Text = std::borrow::Cow<'static, str>;
+
 /// Report format version, bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
 
 /// What every report of a design begins with: the design's name, the unit
 /// of its lengths, the format version and the unit of each quantity.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Header<U> {
     /// Design name.
     pub design: String,
@@ -62,7 +66,7 @@ impl Header<WorkspaceUnits> {
 }
 
 /// The output of `cspr analyse`.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct AnalyseReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -72,20 +76,21 @@ pub struct AnalyseReport {
 }
 
 /// Units of the reported quantities.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Units {
     /// positions and lengths
     pub length: String,
     /// J_p entries, sigma_p, spectral_p, inf_p
-    pub position_sensitivity: &'static str,
+    pub position_sensitivity: crate::report::Text,
     /// J_r entries, sigma_r, spectral_r, inf_r
     pub rotation_sensitivity: String,
     /// det_m_sup
-    pub det_m_sup: &'static str,
+    pub det_m_sup: crate::report::Text,
     /// pi_a
     pub pi_a: String,
     /// pair_tensions, tensions
-    pub tension: &'static str,
+    pub tension: crate::report::Text,
 }
 
 impl Units {
@@ -93,17 +98,18 @@ impl Units {
     pub fn for_unit(u: Unit) -> Self {
         Units {
             length: u.symbol().to_string(),
-            position_sensitivity: "1 (unit/unit, dimensionless)",
+            position_sensitivity: "1 (unit/unit, dimensionless)".into(),
             rotation_sensitivity: format!("rad/{u}"),
-            det_m_sup: "1 (dimensionless)",
+            det_m_sup: "1 (dimensionless)".into(),
             pi_a: format!("{u}^3"),
-            tension: "N",
+            tension: "N".into(),
         }
     }
 }
 
 /// The worst actuator-error patterns (sign vectors, s_1 = +1).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct WorstErrors {
     /// maximises |J_p s|_2 (null when J_p is infinite)
     pub position: Option<[f64; 6]>,
@@ -112,7 +118,8 @@ pub struct WorstErrors {
 }
 
 /// One pose of `cspr analyse`.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct PoseReport {
     /// position of P
     pub position: [f64; 3],
@@ -319,7 +326,7 @@ impl PoseReport {
 }
 
 /// The output of `cspr workspace`.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct WorkspaceReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -327,7 +334,7 @@ pub struct WorkspaceReport {
     /// The grid evaluated.
     pub grid: crate::workspace::grid::Grid,
     /// "closed-form" or "clarabel"
-    pub tension_solver: &'static str,
+    pub tension_solver: crate::report::Text,
     /// Tension limits in force, N (max null: unbounded); null when none given.
     pub tension_limits: Option<LimitsReport>,
     /// The wrench set in force; null when none given (gravity alone).
@@ -357,7 +364,7 @@ impl WorkspaceReport {
         WorkspaceReport {
             header: Header::of_workspace(design),
             grid,
-            tension_solver,
+            tension_solver: tension_solver.into(),
             tension_limits: given.0.then(|| LimitsReport {
                 min: req.limits.min,
                 max: req.limits.max.is_finite().then_some(req.limits.max),
@@ -542,7 +549,8 @@ impl WorkspaceUnits {
 }
 
 /// Tension limits as reported.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct LimitsReport {
     /// N
     pub min: f64,
@@ -551,7 +559,8 @@ pub struct LimitsReport {
 }
 
 /// Wrench set as reported.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct WrenchReport {
     /// kg
     pub payload: [f64; 2],
@@ -620,7 +629,7 @@ pub fn grid_csv(
 }
 
 /// The output of `cspr profile`.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ProfileReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -642,7 +651,7 @@ impl ProfileReport {
 
 /// The output of `cspr map`: rows of values (y varying over rows, x within a
 /// row), null where infinite or undefined.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct MapReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -667,7 +676,8 @@ pub struct MapReport {
 }
 
 /// Where two cables cross on a map's slice.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SliceCrossingReport {
     /// the pair, 1-based
     pub cables: [usize; 2],

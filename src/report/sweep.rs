@@ -13,20 +13,21 @@ use crate::spec::optimise::{ConstraintsSpec, OptimiseSpec, TensionSolverSpec};
 use crate::workspace::evaluator::Statistic;
 
 /// Units of a sweep report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SweepUnits {
     /// the swept values: each axis states its own (`axes[k].unit`)
-    pub parameters: &'static str,
+    pub parameters: crate::report::Text,
     /// J and the ratios
-    pub objective: &'static str,
+    pub objective: crate::report::Text,
     /// sigma_r statistics
     pub sigma_r: String,
     /// sigma_p statistics
-    pub sigma_p: &'static str,
+    pub sigma_p: crate::report::Text,
     /// tension margins
-    pub tension_margin: &'static str,
+    pub tension_margin: crate::report::Text,
     /// min_det_m_sup and min_pi_a_ratio
-    pub clearance: &'static str,
+    pub clearance: crate::report::Text,
     /// installation_excess and min_cable_distance
     pub length: String,
 }
@@ -35,19 +36,20 @@ impl SweepUnits {
     fn of(design: &Design) -> Self {
         let u = design.unit();
         SweepUnits {
-            parameters: "per axis (axes[k].unit): the design unit for lengths, deg for angles",
-            objective: "1 (dimensionless, 1 at the initial design)",
+            parameters: "per axis (axes[k].unit): the design unit for lengths, deg for angles".into(),
+            objective: "1 (dimensionless, 1 at the initial design)".into(),
             sigma_r: format!("rad/{u}"),
-            sigma_p: "1 (unit/unit, dimensionless)",
-            tension_margin: "N",
-            clearance: "1 (dimensionless, 0 to 1)",
+            sigma_p: "1 (unit/unit, dimensionless)".into(),
+            tension_margin: "N".into(),
+            clearance: "1 (dimensionless, 0 to 1)".into(),
             length: u.symbol().to_string(),
         }
     }
 }
 
 /// One swept parameter.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SweepAxis {
     /// the parameter's name (its JSON path inside the spec's family)
     pub name: String,
@@ -77,7 +79,8 @@ impl From<&Axis> for SweepAxis {
 }
 
 /// One design of the sweep.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SweepPointReport {
     /// the swept parameters' values (every other parameter is at its
     /// initial value, `initial_parameters`)
@@ -125,7 +128,7 @@ pub struct SweepPointReport {
     /// the constraints that fail: `non_singular`, `min_det_m_sup`,
     /// `min_pi_a_ratio`, `min_tension_margin`, `installation_space`,
     /// `robustness`, `cable_distance`, `cable_crossings`
-    pub failing: Vec<&'static str>,
+    pub failing: Vec<crate::report::Text>,
     /// the swept parameters whose value lies outside their spec bounds
     /// (`cspr optimise` would not go there; not counted as infeasible)
     pub outside_bounds: Vec<String>,
@@ -161,14 +164,15 @@ impl SweepPointReport {
             in_sew: t.in_sew,
             installation_excess: e.installation_excess,
             feasible: e.feasible,
-            failing: p.failing(),
+            failing: p.failing().into_iter().map(Into::into).collect(),
             outside_bounds: p.outside_bounds.clone(),
         }
     }
 }
 
 /// The feasible design with the smallest J.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct SweepBest {
     /// its index in `points`
     pub index: usize,
@@ -179,7 +183,7 @@ pub struct SweepBest {
 }
 
 /// `cspr sweep`'s report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct SweepReport {
     /// Design (the spec's name), unit, format version and units.
     #[serde(flatten)]
@@ -203,7 +207,7 @@ pub struct SweepReport {
     /// the swept parameters: one (a line) or two (a map)
     pub axes: Vec<SweepAxis>,
     /// how `points` is ordered
-    pub order: &'static str,
+    pub order: crate::report::Text,
     /// the initial design's values
     pub initial: SweepPointReport,
     /// every design swept
@@ -251,10 +255,11 @@ impl SweepReport {
             ),
             axes: r.axes.iter().map(SweepAxis::from).collect(),
             order: if r.axes.len() == 1 {
-                "points[i] has axes[0].values[i]"
+                "points[i] has axes[0].values[i]".into()
             } else {
                 "the first axis varies fastest: points[i] has axes[0].values[i % n0] and axes[1].values[i / n0], \
                  n0 = the length of axes[0].values"
+                    .into()
             },
             initial: SweepPointReport::new(&r.axes, &r.initial),
             feasible_points: points.iter().filter(|p| p.feasible).count(),

@@ -10,18 +10,19 @@ use crate::pose::tolerance::{FirstOrder, ToleranceAnalysis, ToleranceStats, Tole
 use crate::workspace::grid::Grid;
 
 /// Units of a tolerance report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ToleranceUnits {
     /// positions, the placement bound, placements, position errors
     pub length: String,
     /// rotation errors (angles of R')
-    pub rotation: &'static str,
+    pub rotation: crate::report::Text,
     /// first_order.position_sensitivity
-    pub position_sensitivity: &'static str,
+    pub position_sensitivity: crate::report::Text,
     /// first_order.rotation_sensitivity
     pub rotation_sensitivity: String,
     /// the ratios
-    pub ratio: &'static str,
+    pub ratio: crate::report::Text,
 }
 
 impl ToleranceUnits {
@@ -29,16 +30,17 @@ impl ToleranceUnits {
         let u = design.unit();
         ToleranceUnits {
             length: u.symbol().to_string(),
-            rotation: "rad",
-            position_sensitivity: "1 (unit/unit, dimensionless)",
+            rotation: "rad".into(),
+            position_sensitivity: "1 (unit/unit, dimensionless)".into(),
             rotation_sensitivity: format!("rad/{u}"),
-            ratio: "1 (dimensionless)",
+            ratio: "1 (dimensionless)".into(),
         }
     }
 }
 
 /// The worst errors found, vertices and random placements together.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Worst {
     /// max |p' - p| (null when no solve converged)
     pub position_error: Option<f64>,
@@ -47,7 +49,7 @@ pub struct Worst {
 }
 
 /// `cspr tolerance --point`'s report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ToleranceReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -88,7 +90,7 @@ impl ToleranceReport {
 }
 
 /// `cspr tolerance --box/--n`'s report: statistics over the grid.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ToleranceGridReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]

@@ -11,26 +11,28 @@ use crate::pose::trajectory::{RowAnalysis, RowStatus, TrajectoryAnalysis, Trajec
 use crate::pose::Singularity;
 
 /// Units of a trajectory report.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct TrajectoryUnits {
     /// time t
-    pub time: &'static str,
+    pub time: crate::report::Text,
     /// positions, length errors, position errors and bounds
     pub length: String,
     /// rotation angles and bounds
-    pub rotation: &'static str,
+    pub rotation: crate::report::Text,
     /// sigma_p
-    pub sigma_p: &'static str,
+    pub sigma_p: crate::report::Text,
     /// sigma_r
     pub sigma_r: String,
     /// every ratio
-    pub ratio: &'static str,
+    pub ratio: crate::report::Text,
 }
 
 /// One row of the log, analysed. A quantity that is undefined for the row
 /// (no pose found, a singular commanded pose, d rho at the solver's
 /// resolution) is null.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct RowReport {
     /// time
     pub t: f64,
@@ -91,7 +93,7 @@ impl RowReport {
 }
 
 /// `cspr trajectory`'s report.
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct TrajectoryReport {
     /// Design, unit, format version and units.
     #[serde(flatten)]
@@ -112,12 +114,12 @@ impl TrajectoryReport {
             header: Header::with_units(
                 design,
                 TrajectoryUnits {
-                    time: "s",
+                    time: "s".into(),
                     length: u.symbol().to_string(),
-                    rotation: "rad",
-                    sigma_p: "1 (unit/unit, dimensionless)",
+                    rotation: "rad".into(),
+                    sigma_p: "1 (unit/unit, dimensionless)".into(),
                     sigma_r: format!("rad/{u}"),
-                    ratio: "1 (dimensionless)",
+                    ratio: "1 (dimensionless)".into(),
                 },
             ),
             log: log.to_string(),

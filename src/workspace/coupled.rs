@@ -11,7 +11,8 @@ use crate::workspace::grid::Grid;
 use crate::workspace::summary::{stats, Located, Stats};
 
 /// One coupled index over the SEW points of a grid.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct CoupledStat {
     /// mean, p95 and max over the SEW points
     #[serde(flatten)]
@@ -22,7 +23,7 @@ pub struct CoupledStat {
 }
 
 /// The coupled-actuation indices over a grid (None: no point in the SEW).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct CoupledSummary {
     /// SEW points the statistics are over
     pub in_sew: usize,

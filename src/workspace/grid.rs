@@ -7,7 +7,7 @@ use crate::spec::GridSpec;
 
 /// A box sampled by `n[k]` inclusive, evenly spaced values per axis
 /// (`n = 1` means the min value only).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Grid {
     /// lower corner, design unit
     pub min: [f64; 3],

@@ -14,7 +14,8 @@ use crate::design::{Design, Vec3};
 use crate::pose::{evaluate, PoseResult, Singularity};
 
 /// One sample of a profile. Indices are null where infinite.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct ProfilePoint {
     /// height of P, design unit
     pub z: f64,
@@ -43,7 +44,8 @@ pub struct ProfilePoint {
 }
 
 /// Where an index is smallest along the line.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Minimum {
     /// height, design unit
     pub z: f64,
@@ -58,7 +60,7 @@ pub struct Minimum {
 }
 
 /// A sampled profile and its located minima.
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Profile {
     /// x of the line, design unit
     pub x: f64,

@@ -34,7 +34,7 @@ pub struct Located {
 }
 
 /// What a grid summary finds.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
     /// grid points
     pub points: usize,
