@@ -573,6 +573,11 @@ pub fn read_text(path: &Path) -> Result<String, SpecError> {
     })
 }
 
+/// Version of the optimise report format (its `schema_version`): the
+/// reports whose `design` section this parser reads, and what `cspr
+/// optimise` writes ([`crate::report::optimise::SCHEMA_VERSION`]).
+pub const OPTIMISE_REPORT_VERSION: u32 = 1;
+
 impl DesignSpec {
     /// Read and parse a design spec; the semantic checks are in
     /// [`DesignSpec::validate`] and in [`crate::design::Design::new`].
@@ -583,12 +588,23 @@ impl DesignSpec {
 
     /// Parse a design spec from JSON text; `origin` names it in errors.
     ///
-    /// A design report of `cspr optimise` is read as its `design` section,
+    /// A design report of `cspr optimise` (of version
+    /// [`OPTIMISE_REPORT_VERSION`]) is read as its `design` section,
     /// so the optimum can be analysed as it is; an optimisation spec gets a
     /// message that says what to do with it.
     pub fn from_json(text: &str, origin: &str) -> Result<Self, SpecError> {
         if let Ok(serde_json::Value::Object(top)) = serde_json::from_str::<serde_json::Value>(text) {
             if top.contains_key("schema_version") && top.get("design").is_some_and(|d| d.is_object()) {
+                if top["schema_version"].as_u64() != Some(u64::from(OPTIMISE_REPORT_VERSION)) {
+                    return Err(SpecError::invalid(
+                        origin,
+                        "schema_version",
+                        format!(
+                            "{}: this cspr reads optimise reports of version {OPTIMISE_REPORT_VERSION}",
+                            top["schema_version"]
+                        ),
+                    ));
+                }
                 let inner = serde_json::to_string(&top["design"]).map_err(|e| SpecError::Json {
                     path: origin.to_string(),
                     message: e.to_string(),

@@ -632,7 +632,22 @@ fn bad_command_lines_and_inputs_are_refused() {
         "profile.json",
         &json!({"schema_version": 1, "kind": "profile", "samples": []}),
     );
-    for input in [&points, &opt, &other] {
+    // a report of another format version: refused by its version, not read
+    let design: Value =
+        serde_json::from_str(&std::fs::read_to_string(manifest("designs/prototype-mm.json")).unwrap()).unwrap();
+    let newer = write_json(
+        dir.path(),
+        "newer.json",
+        &json!({"schema_version": 2, "name": "prototype", "design": design}),
+    );
+    let r = run(&["export", newer.to_str().unwrap(), "--format", "dxf", "--out", o]);
+    assert_eq!(r.status.code(), Some(1), "{}", text(&r.stderr));
+    assert!(
+        text(&r.stderr).contains("schema_version: 2: this cspr reads optimise reports of version 1"),
+        "{}",
+        text(&r.stderr)
+    );
+    for input in [&points, &opt, &other, &newer] {
         let args = [
             "export".as_ref(),
             input.as_os_str(),

@@ -28,8 +28,9 @@ use crate::workspace::grid::Grid;
 use crate::workspace::robustness::RobustnessCheck;
 use crate::workspace::summary::summarise;
 
-/// Version of the report format, bumped on any incompatible change.
-pub const SCHEMA_VERSION: u32 = 1;
+/// Version of the report format, bumped on any incompatible change (the
+/// design spec parser reads the `design` section of this version only).
+pub const SCHEMA_VERSION: u32 = crate::spec::OPTIMISE_REPORT_VERSION;
 
 /// The report.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, schemars::JsonSchema)]
