@@ -19,7 +19,7 @@ use crate::defaults::{
     ACCELERATION_MAX, GRAVITY, GRAVITY_RANGE, MASS, MAX_ANALYSE_POINTS, MAX_COORDINATE, MAX_GRID_POINTS,
     MAX_INPUT_BYTES, PAYLOAD_MAX, TENSION,
 };
-use crate::task::{Requirement, TensionLimits, WrenchSet};
+use crate::task::{Accuracy, Requirement, TensionLimits, WrenchSet};
 
 pub mod optimise;
 
@@ -102,6 +102,71 @@ pub struct DesignSpec {
     /// except at its own attachment point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform_body: Option<PlatformBodySpec>,
+    /// The accuracy asked of the platform over the task box (optional): the
+    /// reports give the actuator accuracy it needs, and the platform errors
+    /// of a given actuator accuracy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<AccuracySpec>,
+}
+
+/// `"accuracy"`: what the platform must hold, or how good the actuators are
+/// (at least one value; each > 0).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AccuracySpec {
+    /// the largest position error of P allowed, design unit
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<f64>,
+    /// the largest platform rotation allowed, rad (at most pi)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<f64>,
+    /// the actuators' accuracy: the largest error of any cable length,
+    /// design unit
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator_error: Option<f64>,
+}
+
+impl AccuracySpec {
+    /// Check every given value (> 0, a length within the coordinate range,
+    /// a rotation at most pi) and that one is given.
+    pub fn validate(&self, origin: &str) -> Result<Accuracy, SpecError> {
+        let length = |v: Option<f64>, field: &str| -> Result<Option<f64>, SpecError> {
+            match v {
+                Some(x) if x.is_nan() || x <= 0.0 => Err(SpecError::invalid(
+                    origin,
+                    field,
+                    format!("{}: expected a length > 0 in the design unit", fmt_num(x)),
+                )),
+                Some(x) => check_length(x, field, origin).map(Some),
+                None => Ok(None),
+            }
+        };
+        let position = length(self.position, "accuracy.position")?;
+        let actuator_error = length(self.actuator_error, "accuracy.actuator_error")?;
+        let rotation = match self.rotation {
+            Some(r) if !(r.is_finite() && r > 0.0 && r <= std::f64::consts::PI) => {
+                return Err(SpecError::invalid(
+                    origin,
+                    "accuracy.rotation",
+                    format!("{}: expected a rotation in rad, > 0 and at most pi", fmt_num(r)),
+                ))
+            }
+            r => r,
+        };
+        if position.is_none() && rotation.is_none() && actuator_error.is_none() {
+            return Err(SpecError::invalid(
+                origin,
+                "accuracy",
+                "empty: give position (design unit) and / or rotation (rad) the platform must hold, or the \
+                 actuators' actuator_error (design unit)",
+            ));
+        }
+        Ok(Accuracy {
+            position,
+            rotation,
+            actuator_error,
+        })
+    }
 }
 
 /// `"platform_body": {"vertices": [[x, y, z], ...]}`: the corners of a
@@ -640,7 +705,7 @@ impl DesignSpec {
         parse_json_with_sections(
             text,
             origin,
-            &["workspace", "workspace.box", "tension_limits", "wrench_set"],
+            &["workspace", "workspace.box", "tension_limits", "wrench_set", "accuracy"],
         )
     }
 
@@ -669,6 +734,7 @@ impl DesignSpec {
             None => 0.0,
         };
         let platform_body = self.platform_body.as_ref().map(|b| b.validate(origin)).transpose()?;
+        let accuracy = self.accuracy.as_ref().map(|a| a.validate(origin)).transpose()?;
         let limits = self.tension_limits.as_ref().map(|t| t.validate(origin)).transpose()?;
         let wrench = self
             .wrench_set
@@ -686,6 +752,7 @@ impl DesignSpec {
             requirement: Requirement::from_sections(mass, gravity, limits, wrench),
             cable_diameter,
             platform_body,
+            accuracy,
         })
     }
 }
@@ -715,6 +782,8 @@ pub struct CheckedSpec {
     pub cable_diameter: f64,
     /// the platform's body, if the spec has one
     pub platform_body: Option<crate::hull::PlatformBody>,
+    /// the `accuracy` section, if given
+    pub accuracy: Option<Accuracy>,
 }
 
 impl PointsSpec {

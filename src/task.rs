@@ -111,29 +111,45 @@ impl WrenchSet {
         }
     }
 
-    /// The vertex forces f_k = (m + payload)(a + g z_hat), N: every payload
-    /// endpoint times every sign pattern of the acceleration bounds
-    /// (duplicates removed where a bound or the payload range is zero).
-    pub fn vertex_forces(&self) -> Vec<Vector3<f64>> {
-        let mut out: Vec<Vector3<f64>> = Vec::with_capacity(16);
+    /// The load cases at the vertices, with their forces f_k = (m +
+    /// payload)(a + g z_hat), N: every payload endpoint times every sign
+    /// pattern of the acceleration bounds (duplicate forces removed where a
+    /// bound or the payload range is zero), in the order of
+    /// [`WrenchSet::vertex_forces`].
+    pub fn vertex_loads(&self) -> Vec<(Load, Vector3<f64>)> {
+        let mut out: Vec<(Load, Vector3<f64>)> = Vec::with_capacity(16);
         for &dm in &self.payload {
             for sx in [-1.0, 1.0] {
                 for sy in [-1.0, 1.0] {
                     for sz in [-1.0, 1.0] {
-                        let a = Vector3::new(
+                        let acc = [
                             sx * self.acceleration[0],
                             sy * self.acceleration[1],
-                            sz * self.acceleration[2] + self.gravity,
-                        );
+                            sz * self.acceleration[2],
+                        ];
+                        let a = Vector3::new(acc[0], acc[1], acc[2] + self.gravity);
                         let f = a * (self.mass + dm);
-                        if !out.contains(&f) {
-                            out.push(f);
+                        if !out.iter().any(|(_, g)| *g == f) {
+                            out.push((
+                                Load {
+                                    payload: dm,
+                                    // a zero bound is 0, not -0
+                                    acceleration: acc.map(|x| x + 0.0),
+                                },
+                                f,
+                            ));
                         }
                     }
                 }
             }
         }
         out
+    }
+
+    /// The vertex forces f_k = (m + payload)(a + g z_hat), N (see
+    /// [`WrenchSet::vertex_loads`]).
+    pub fn vertex_forces(&self) -> Vec<Vector3<f64>> {
+        self.vertex_loads().into_iter().map(|(_, f)| f).collect()
     }
 
     /// The vertex wrenches W_k = [f_k; 0], N and N·unit.
@@ -143,6 +159,30 @@ impl WrenchSet {
             .map(|f| Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0))
             .collect()
     }
+}
+
+/// A load case of the wrench set: the payload carried and the platform's
+/// acceleration (a vertex of the set; gravity comes on top).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// payload beside the platform's own mass, kg
+    pub payload: f64,
+    /// platform acceleration, m/s^2 (x, y, z; gravity not included)
+    pub acceleration: [f64; 3],
+}
+
+/// The accuracy asked of the platform (the spec's optional `accuracy`
+/// section), checked: each given value > 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Accuracy {
+    /// the largest position error allowed, design unit
+    pub position: Option<f64>,
+    /// the largest rotation allowed, rad
+    pub rotation: Option<f64>,
+    /// the actuators' accuracy (largest error of any cable length), design
+    /// unit: the platform errors it gives are reported
+    pub actuator_error: Option<f64>,
 }
 
 /// The feasibility requirement at every pose.

@@ -225,6 +225,8 @@ fn entries_re_evaluate_and_the_front_is_deterministic() {
                 "tension_limits",
                 "wrench_set",
                 "coupled",
+                "build",
+                "accuracy",
                 "elapsed_s",
             ] {
                 m.remove(key);

@@ -615,7 +615,7 @@ const PROFILE_POINT: [&str; 11] = [
     "det_m_sup",
     "pi_a",
 ];
-const OPTIMISE: [&str; 32] = [
+const OPTIMISE: [&str; 34] = [
     "schema_version",
     "tool",
     "name",
@@ -648,7 +648,85 @@ const OPTIMISE: [&str; 32] = [
     "trace",
     "units",
     "plots",
+    "build",
+    "accuracy",
 ];
+/// The build sheet (README, "Build sheet and accuracy budget"): the names
+/// are a fixed interface.
+const BUILD: [&str; 5] = ["points", "tension_points", "loads", "cables", "pairs"];
+const BUILD_CABLE: [&str; 15] = [
+    "cable",
+    "pair",
+    "exit_point",
+    "attachment_point",
+    "length_min",
+    "length_min_at",
+    "length_max",
+    "length_max_at",
+    "stroke",
+    "tension_min",
+    "tension_min_at",
+    "tension_min_load",
+    "tension_max",
+    "tension_max_at",
+    "tension_max_load",
+];
+const BUILD_PAIR: [&str; 8] = [
+    "pair",
+    "cables",
+    "tension_min",
+    "tension_min_at",
+    "tension_min_load",
+    "tension_max",
+    "tension_max_at",
+    "tension_max_load",
+];
+const ACCURACY: [&str; 16] = [
+    "position",
+    "rotation",
+    "actuator_error",
+    "points",
+    "singular_points",
+    "sigma_p_max",
+    "sigma_p_max_at",
+    "sigma_r_max",
+    "sigma_r_max_at",
+    "required_actuator_error",
+    "required_actuator_error_at",
+    "required_actuator_error_by",
+    "position_error",
+    "position_error_at",
+    "rotation_error",
+    "rotation_error_at",
+];
+
+/// The build sheet and the accuracy budget of a workspace or optimise
+/// report's schema have the documented keys.
+fn check_build_and_accuracy(s: &Value, kind: &str) {
+    let b = resolve(s, &s["properties"]["build"]);
+    assert_eq!(schema_keys(s, b), sorted(&BUILD), "{kind}: build");
+    assert_eq!(
+        schema_keys(s, &b["properties"]["cables"]),
+        sorted(&BUILD_CABLE),
+        "{kind}: build.cables"
+    );
+    assert_eq!(
+        schema_keys(s, &b["properties"]["pairs"]),
+        sorted(&BUILD_PAIR),
+        "{kind}: build.pairs"
+    );
+    let c = resolve(s, &b["properties"]["cables"]);
+    assert_eq!(
+        schema_keys(s, &c["properties"]["tension_max_load"]),
+        sorted(&["payload", "acceleration"]),
+        "{kind}: a load case"
+    );
+    assert_eq!(
+        schema_keys(s, &s["properties"]["accuracy"]),
+        sorted(&ACCURACY),
+        "{kind}: accuracy"
+    );
+}
 
 fn metrics_keys() -> Vec<&'static str> {
     WORKSPACE_METRICS.to_vec()
@@ -692,9 +770,12 @@ fn published_schemas_have_the_documented_keys() {
         "tension_limits",
         "wrench_set",
         "coupled",
+        "build",
+        "accuracy",
         "elapsed_s",
     ]);
     assert_eq!(schema_keys(&s, &s), with(&top), "workspace: top level");
+    check_build_and_accuracy(&s, "workspace");
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
     assert_eq!(schema_keys(&s, &s["properties"]["grid"]), sorted(&["min", "max", "n"]));
     assert_eq!(
@@ -835,6 +916,7 @@ fn published_schemas_have_the_documented_keys() {
 
     let s = read_json(&manifest("schemas/optimise-report.schema.json"));
     assert_eq!(schema_keys(&s, &s), sorted(&OPTIMISE), "optimise: top level");
+    check_build_and_accuracy(&s, "optimise");
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
     for k in ["metrics", "initial_metrics"] {
         assert_eq!(

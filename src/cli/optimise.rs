@@ -186,6 +186,9 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
     if let Some(r) = &report.robustness {
         warn_about_robustness(r, report.unit);
     }
+    if let Some(a) = &report.accuracy {
+        super::warnings::tell_accuracy(a, report.unit, "the task grid");
+    }
     if report.interrupted {
         return Ok(EXIT_INTERRUPTED);
     }

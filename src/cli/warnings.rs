@@ -108,3 +108,11 @@ pub(super) fn warn_about_pose(design: &Design, p: &Vec3, flag: &str) {
         );
     }
 }
+
+/// The accuracy budget on stderr, one line per sentence (see
+/// [`crate::report::accuracy::sentences`]).
+pub(super) fn tell_accuracy(a: &crate::workspace::accuracy::AccuracyBudget, unit: crate::spec::Unit, over: &str) {
+    for s in crate::report::accuracy::sentences(a, unit, over) {
+        eprintln!("accuracy: {s}");
+    }
+}

@@ -163,6 +163,12 @@ pub(super) fn workspace(args: WorkspaceArgs) -> Result<(), CliError> {
     let given = (spec.tension_limits.is_some(), spec.wrench_set.is_some());
     let mut report = crate::report::WorkspaceReport::new(&design, grid, &req, given, solver, &summary, elapsed_s);
     report.coupled = coupled.flatten();
+    report.accuracy = checked
+        .accuracy
+        .map(|a| crate::workspace::accuracy::accuracy_budget(&design, &grid, &a));
+    if let Some(a) = &report.accuracy {
+        super::warnings::tell_accuracy(a, design.unit(), "the grid");
+    }
     if let Some(body) = &checked.platform_body {
         report.metrics.measure_body(&design, body, &grid);
         let m = &report.metrics;

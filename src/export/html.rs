@@ -311,6 +311,8 @@ pub fn html(r: &OptimiseReport, figures: &Figures) -> String {
                 (metrics(r))
                 (robustness(r))
                 (constraints(r))
+                (build(r))
+                (accuracy(r))
                 (starts(r))
                 (section_figures("layout", "Layout", &[&f.layout]))
                 (section_figures("maps", "Sensitivity maps", &[&f.sigma_r_map, &f.sigma_p_map]))
@@ -587,6 +589,119 @@ fn constraints(r: &OptimiseReport) -> Markup {
                     @for (name, row) in r.constraints.rows() {
                         @let before = initial.iter().find(|(n, _)| *n == name).and_then(|(_, c)| *c);
                         (constraint_row(name, row, before))
+                    }
+                }
+                "\n"
+            }
+            "\n"
+        }
+        "\n"
+    }
+}
+
+/// A point as the page writes it: "(1, 2, 3)".
+fn point(p: &[f64; 3]) -> String {
+    list(p)
+}
+
+/// The build sheet: per cable its points, length range, stroke and tension
+/// range; per pair its total's range (absent from older reports).
+fn build(r: &OptimiseReport) -> Markup {
+    let Some(b) = &r.build else {
+        return html! {};
+    };
+    let u = r.unit.symbol();
+    let at = |p: Option<[f64; 3]>| p.map_or("n/a".into(), |p| point(&p));
+    html! {
+        section id="build" {
+            "\n" h2 { "Build sheet" }
+            "\n" p {
+                "What to build, for the optimum: cable lengths over the " (b.points) " task grid points, tensions over the "
+                (b.tension_points) " non-singular ones under each of the " (b.loads)
+                " load cases of the wrench set (a negative tension: the cable goes slack there)."
+            }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "cable" } th { "pair" } th { "exit point a_i (" (u) ")" } th { "attachment point b_i (" (u) ")" }
+                    th { "length min (" (u) ")" } th { "length max (" (u) ")" } th { "stroke (" (u) ")" }
+                    th { "tension min (N)" } th { "tension max (N)" } th { "tension max at (" (u) ")" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for c in &b.cables {
+                        tr {
+                            td class="n" { (c.cable) } td class="n" { (c.pair) }
+                            td { (point(&c.exit_point)) } td { (point(&c.attachment_point)) }
+                            td class="n" { (num(c.length_min)) } td class="n" { (num(c.length_max)) }
+                            td class="n" { (num(c.stroke)) }
+                            td class="n" { (opt(c.tension_min)) } td class="n" { (opt(c.tension_max)) }
+                            td { (at(c.tension_max_at)) }
+                        }
+                        "\n"
+                    }
+                }
+                "\n"
+            }
+            "\n" table {
+                "\n" thead { tr {
+                    th { "pair" } th { "cables" } th { "total tension min (N)" } th { "total tension max (N)" }
+                    th { "max at (" (u) ")" }
+                } }
+                "\n" tbody {
+                    "\n"
+                    @for p in &b.pairs {
+                        tr {
+                            td class="n" { (p.pair) } td { (p.cables[0]) ", " (p.cables[1]) }
+                            td class="n" { (opt(p.tension_min)) } td class="n" { (opt(p.tension_max)) }
+                            td { (at(p.tension_max_at)) }
+                        }
+                        "\n"
+                    }
+                }
+                "\n"
+            }
+            "\n"
+        }
+        "\n"
+    }
+}
+
+/// The accuracy budget: the spec's `accuracy` section answered in words and
+/// numbers (only with the section).
+fn accuracy(r: &OptimiseReport) -> Markup {
+    let Some(a) = &r.accuracy else {
+        return html! {};
+    };
+    let u = r.unit.symbol();
+    let rows: [(&str, String, String); 5] = [
+        ("largest sigma_p over the grid", opt(a.sigma_p_max), "1".into()),
+        ("largest sigma_r over the grid", opt(a.sigma_r_max), format!("rad/{u}")),
+        ("actuator accuracy needed", opt(a.required_actuator_error), u.into()),
+        (
+            "worst position error of the given actuators",
+            opt(a.position_error),
+            u.into(),
+        ),
+        (
+            "worst rotation of the given actuators",
+            opt(a.rotation_error),
+            "rad".into(),
+        ),
+    ];
+    html! {
+        section id="accuracy" {
+            "\n" h2 { "Accuracy" }
+            "\n"
+            @for s in crate::report::accuracy::sentences(a, r.unit, "the task grid") {
+                p { (s) "." } "\n"
+            }
+            table {
+                "\n" thead { tr { th { "quantity" } th { "value" } th { "unit" } } }
+                "\n" tbody {
+                    "\n"
+                    @for (label, value, unit) in rows {
+                        tr { td { (label) } td class="n" { (value) } td { (unit) } }
+                        "\n"
                     }
                 }
                 "\n"

@@ -8,6 +8,7 @@ use crate::design::Design;
 use crate::pose::{PoseResult, Singularity};
 use crate::spec::Unit;
 
+pub mod accuracy;
 pub mod analyse;
 pub mod direct;
 pub mod errors;
@@ -345,6 +346,13 @@ pub struct WorkspaceReport {
     /// Coupled-actuation indices (one motor per pair: common-mode and
     /// mismatch errors) over the SEW points; null without `--coupled`.
     pub coupled: Option<crate::workspace::coupled::CoupledSummary>,
+    /// What to build: per cable its points, length range and stroke over the
+    /// grid, tension range over the grid and every load case; per pair its
+    /// total's range.
+    pub build: crate::workspace::build::BuildSheet,
+    /// The spec's `accuracy` section over the grid: the actuator accuracy it
+    /// needs, the platform errors of a given one (null without the section).
+    pub accuracy: Option<crate::workspace::accuracy::AccuracyBudget>,
     /// Wall-clock time of the evaluation, s.
     pub elapsed_s: f64,
 }
@@ -376,6 +384,8 @@ impl WorkspaceReport {
             }),
             metrics: WorkspaceMetrics::new(design, &grid, summary, req.explicit),
             coupled: None,
+            build: crate::workspace::build::build_sheet(design, &grid, req),
+            accuracy: None,
             elapsed_s,
         }
     }

@@ -106,6 +106,17 @@ pub struct OptimiseReport {
     pub units: WorkspaceUnits,
     /// the plots written beside the report (paths relative to the report's folder)
     pub plots: Option<PlotFiles>,
+    /// what to build, for the optimum over the task grid: per cable its
+    /// points, length range and stroke, tension range over the grid and every
+    /// load case; per pair its total's range (absent from reports of cspr
+    /// before 0.1.0's build sheet)
+    #[serde(default)]
+    pub build: Option<crate::workspace::build::BuildSheet>,
+    /// the spec's `accuracy` section for the optimum over the task grid: the
+    /// actuator accuracy it needs, the platform errors of a given one (null
+    /// without the section)
+    #[serde(default)]
+    pub accuracy: Option<crate::workspace::accuracy::AccuracyBudget>,
 }
 
 /// The program that wrote a report.
@@ -452,6 +463,12 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
         trace: outcome.starts.clone(),
         units: WorkspaceUnits::for_unit(spec.unit),
         plots: None,
+        build: Some(crate::workspace::build::build_sheet(design, grid, req)),
+        accuracy: spec
+            .accuracy
+            .as_ref()
+            .and_then(|a| a.validate(origin).ok())
+            .map(|a| crate::workspace::accuracy::accuracy_budget(design, grid, &a)),
     }
 }
 

@@ -524,6 +524,10 @@ pub struct OptimiseSpec {
     /// A third axis for `cspr pareto` (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pareto: Option<ParetoSpec>,
+    /// The accuracy asked of the platform over the task box (optional; as
+    /// in a design spec): the report gives the actuator accuracy it needs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<crate::spec::AccuracySpec>,
 }
 
 /// An optimisation spec checked by [`OptimiseSpec::validate`]: the values of
@@ -548,6 +552,8 @@ pub struct CheckedOptimiseSpec {
     /// the smallest cable-body clearance at every task grid point, design
     /// unit (`constraints.min_body_clearance`, else half the cable diameter)
     pub min_body_clearance: f64,
+    /// the `accuracy` section, if given
+    pub accuracy: Option<crate::task::Accuracy>,
 }
 
 /// The sections that must be JSON objects (serde's derived readers would
@@ -565,6 +571,7 @@ const OBJECT_SECTIONS: &[&str] = &[
     "optimiser",
     "robustness",
     "pareto",
+    "accuracy",
 ];
 
 impl OptimiseSpec {
@@ -623,6 +630,7 @@ impl OptimiseSpec {
             wrench_set: self.wrench_set.clone(),
             cable_diameter: self.cable_diameter,
             platform_body: self.platform_body.clone(),
+            accuracy: self.accuracy.clone(),
         }
     }
 
@@ -780,6 +788,7 @@ impl OptimiseSpec {
             min_cable_distance,
             platform_body: shared.platform_body,
             min_body_clearance,
+            accuracy: shared.accuracy,
         })
     }
 

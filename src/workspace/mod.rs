@@ -1,7 +1,9 @@
 //! The workspace layer: grids of poses, tension feasibility, statistics
 //! (the kernel that evaluates grid rows is [`crate::kernel::WorkspaceKernel`]).
 
+pub mod accuracy;
 pub mod body;
+pub mod build;
 pub mod coupled;
 pub mod evaluator;
 pub mod feasibility;
