@@ -615,7 +615,7 @@ const PROFILE_POINT: [&str; 11] = [
     "det_m_sup",
     "pi_a",
 ];
-const OPTIMISE: [&str; 34] = [
+const OPTIMISE: [&str; 36] = [
     "schema_version",
     "tool",
     "name",
@@ -650,6 +650,8 @@ const OPTIMISE: [&str; 34] = [
     "plots",
     "build",
     "accuracy",
+    "failures",
+    "hints",
 ];
 /// The build sheet (README, "Build sheet and accuracy budget"): the names
 /// are a fixed interface.
@@ -917,6 +919,16 @@ fn published_schemas_have_the_documented_keys() {
     let s = read_json(&manifest("schemas/optimise-report.schema.json"));
     assert_eq!(schema_keys(&s, &s), sorted(&OPTIMISE), "optimise: top level");
     check_build_and_accuracy(&s, "optimise");
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["failures"]),
+        sorted(&["constraint", "message", "at", "cables", "load", "value", "limit"]),
+        "optimise: failures"
+    );
+    assert_eq!(
+        schema_keys(&s, &s["properties"]["hints"]),
+        sorted(&["kind", "message"]),
+        "optimise: hints"
+    );
     assert_eq!(schema_keys(&s, &s["properties"]["units"]), sorted(&WORKSPACE_UNITS));
     for k in ["metrics", "initial_metrics"] {
         assert_eq!(

@@ -88,6 +88,21 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
     // still written), a second one exits at once
     signals.graceful.store(true, Ordering::SeqCst);
     let interrupt = &signals.interrupt;
+    let to_cli = |e| match e {
+        JobError::Spec(s) => CliError::Spec(s),
+        JobError::Failed(m) => CliError::Other(m),
+    };
+    let prepared = job::prepare(&spec, &origin).map_err(to_cli)?;
+    if let Some(w) = &prepared.size_warning {
+        eprintln!(
+            "warning: {}: the initial {}",
+            args.spec.display(),
+            crate::export::one_line(w)
+        );
+    }
+    for h in &prepared.hints {
+        eprintln!("hint: {}", crate::export::one_line(&h.message));
+    }
     let bar = spinner();
     if bar.is_none() {
         log_stage(&format!(
@@ -111,10 +126,14 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
             (None, Stage::Search(_)) => {}
         }
     };
-    let job = job::run(&spec, &origin, interrupt, progress).map_err(|e| match e {
-        JobError::Spec(s) => CliError::Spec(s),
-        JobError::Failed(m) => CliError::Other(m),
-    })?;
+    let job = prepared.run(interrupt, progress).map_err(to_cli)?;
+    if let Some(w) = job.design.unit_warning() {
+        eprintln!(
+            "warning: {}: the optimum's {}",
+            args.spec.display(),
+            crate::export::one_line(&w)
+        );
+    }
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -198,10 +217,13 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
             failing.push("clarabel_check");
         }
         eprintln!(
-            "warning: no design found satisfies every constraint; the best violates {} (see \"constraints\" in \
-             the report)",
+            "warning: no design found satisfies every constraint; the best violates {} (see \"constraints\" and \
+             \"failures\" in the report)",
             failing.join(", ")
         );
+        for f in &report.failures {
+            eprintln!("  {}: {}", f.constraint, crate::export::one_line(&f.message));
+        }
         if report
             .robustness
             .as_ref()

@@ -594,6 +594,22 @@ fn constraints(r: &OptimiseReport) -> Markup {
                 "\n"
             }
             "\n"
+            @if !r.failures.is_empty() {
+                p { "Why the optimum fails:" } "\n"
+                ul id="failures" {
+                    "\n"
+                    @for f in &r.failures { li { code { (f.constraint) } ": " (f.message) } "\n" }
+                }
+                "\n"
+            }
+            @if !r.hints.is_empty() {
+                p { "Found before the search:" } "\n"
+                ul id="hints" {
+                    "\n"
+                    @for h in &r.hints { li { code { (h.kind) } ": " (h.message) } "\n" }
+                }
+                "\n"
+            }
         }
         "\n"
     }

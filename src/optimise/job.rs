@@ -13,6 +13,7 @@ use serde::Serialize;
 use crate::design::Design;
 use crate::kernel::WorkspaceKernel;
 use crate::optimise::constraints;
+use crate::optimise::hints::{hints, Hint};
 use crate::optimise::objective::Objective;
 use crate::optimise::solvers::SolverSettings;
 use crate::optimise::{optimise, Outcome};
@@ -49,6 +50,44 @@ pub struct Job {
     pub design: Design,
     /// the initial design
     pub initial: Design,
+    /// what looked impossible before the search (see [`crate::optimise::hints`])
+    pub hints: Vec<Hint>,
+}
+
+/// A job ready to search: its objective built (the task grid laid out once)
+/// and the geometric impossibilities of its spec found.
+pub struct Prepared {
+    spec: OptimiseSpec,
+    started: Instant,
+    objective: Objective,
+    /// what looks impossible before any search: show it first
+    pub hints: Vec<Hint>,
+    /// the initial design's size warning (an implausible size for its
+    /// unit: 3 km or 3 mm across), if any
+    pub size_warning: Option<String>,
+}
+
+/// Build the objective of a parsed spec and look for impossibilities.
+pub fn prepare(spec: &OptimiseSpec, origin: &str) -> Result<Prepared, JobError> {
+    let started = Instant::now();
+    let objective = Objective::new(spec, origin)?;
+    let initial = objective
+        .design(&objective.family().initial(), &spec.name)
+        .map_err(|e| JobError::Failed(format!("internal error: the initial design is not valid: {e}")))?;
+    let hints = hints(
+        &initial,
+        objective.requirement(),
+        objective.grid(),
+        objective.installation(),
+    );
+    let size_warning = initial.unit_warning();
+    Ok(Prepared {
+        spec: spec.clone(),
+        started,
+        objective,
+        hints,
+        size_warning,
+    })
 }
 
 /// Why a job could not run.
@@ -90,10 +129,37 @@ pub fn run(
     interrupt: &AtomicBool,
     progress: impl Fn(Stage) + Send + Sync + 'static,
 ) -> Result<Job, JobError> {
-    let started = Instant::now();
+    prepare(spec, origin)?.run(interrupt, progress)
+}
+
+impl Prepared {
+    /// Search, evaluate both designs again and recheck the optimum (see
+    /// [`run`]).
+    pub fn run(
+        self,
+        interrupt: &AtomicBool,
+        progress: impl Fn(Stage) + Send + Sync + 'static,
+    ) -> Result<Job, JobError> {
+        search(self, interrupt, progress)
+    }
+}
+
+fn search(
+    prepared: Prepared,
+    interrupt: &AtomicBool,
+    progress: impl Fn(Stage) + Send + Sync + 'static,
+) -> Result<Job, JobError> {
+    let Prepared {
+        spec,
+        started,
+        objective,
+        hints,
+        size_warning: _,
+    } = prepared;
+    let spec = &spec;
     let progress = std::sync::Arc::new(progress);
     let search = progress.clone();
-    let objective = Objective::new(spec, origin)?.with_progress(move |n| search(Stage::Search(n)));
+    let objective = objective.with_progress(move |n| search(Stage::Search(n)));
     let settings = SolverSettings::of(spec);
     let mut outcome = optimise(&objective, &settings, interrupt).map_err(JobError::Failed)?;
     // both designs again with their cable distances, for the report (the
@@ -126,6 +192,7 @@ pub fn run(
         started,
         design,
         initial,
+        hints,
     })
 }
 

@@ -6,6 +6,7 @@
 //! trace). The same objective serves Pareto fronts and parameter sweeps.
 
 pub mod constraints;
+pub mod hints;
 pub mod job;
 pub mod objective;
 pub mod solvers;

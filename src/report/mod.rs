@@ -12,6 +12,7 @@ pub mod accuracy;
 pub mod analyse;
 pub mod direct;
 pub mod errors;
+pub mod failures;
 pub mod finite;
 pub mod optimise;
 pub mod pareto;

@@ -117,6 +117,16 @@ pub struct OptimiseReport {
     /// without the section)
     #[serde(default)]
     pub accuracy: Option<crate::workspace::accuracy::AccuracyBudget>,
+    /// why the optimum is infeasible: each failing constraint (and a
+    /// Clarabel recheck that disagrees) with its worst point, cable(s), load
+    /// case and limit; empty when it is feasible
+    #[serde(default)]
+    pub failures: Vec<crate::report::failures::Failure>,
+    /// what looked impossible before the search (a task box above the exit
+    /// points, a load the tension limits cannot carry, ...); empty when
+    /// nothing did
+    #[serde(default)]
+    pub hints: Vec<crate::optimise::hints::Hint>,
 }
 
 /// The program that wrote a report.
@@ -422,7 +432,7 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
     let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
     let feasible = constraints.all_hold() && clarabel.holds == Some(true);
     let converged = outcome.starts[outcome.best_start].termination == CONVERGED;
-    OptimiseReport {
+    let mut report = OptimiseReport {
         schema_version: SCHEMA_VERSION,
         tool: ToolInfo::this(),
         name: spec.name.clone(),
@@ -469,7 +479,18 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
             .as_ref()
             .and_then(|a| a.validate(origin).ok())
             .map(|a| crate::workspace::accuracy::accuracy_budget(design, grid, &a)),
-    }
+        failures: Vec::new(),
+        hints: job.hints.clone(),
+    };
+    let evidence = crate::report::failures::Evidence {
+        unit: report.unit,
+        metrics: &report.metrics,
+        constraints: &report.constraints,
+        clarabel_check: &report.clarabel_check,
+        robustness_worst_at: report.robustness.as_ref().and_then(|r| r.optimum.worst_at),
+    };
+    report.failures = crate::report::failures::failures_of(&evidence, design, req, objective.installation());
+    report
 }
 
 #[cfg(test)]
@@ -518,6 +539,7 @@ mod tests {
             started: std::time::Instant::now(),
             design,
             initial,
+            hints: Vec::new(),
         };
         let report = |check: ClarabelCheck| assemble(&spec, text, "p.json", &job, check);
         let r = report(real.clone());

@@ -14,9 +14,11 @@ use nalgebra::{Matrix6, Matrix6x3, Vector6, LU, U6};
 
 use crate::task::TensionLimits;
 
+mod cause;
 mod clarabel;
 mod closed_form;
 
+pub use cause::{margin_cause, Limit, MarginCause};
 pub use clarabel::{clarabel_margin_fn, lp_settings, ClarabelSolver};
 pub use closed_form::{closed_form_margin_from_jp, ClosedForm};
 
