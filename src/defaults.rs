@@ -90,6 +90,12 @@ pub const PENALTY_WEIGHT: f64 = 100.0;
 /// constraints themselves and not just to within the solver's precision.
 pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
 
+/// A start whose iterations ran out has still converged when its best cost
+/// fell by at most the tolerance (times max(1, |cost|)) over the last fifth
+/// of its iterations, and at least this many
+/// ([`crate::optimise::solvers::settling`]).
+pub const SETTLE_MIN_ITERATIONS: usize = 20;
+
 /// Inside the optimiser's statistics an index counts at most this many times
 /// its scale (its statistic at the initial design): infinite values at
 /// singular points stay finite and graded (their count raises the mean).

@@ -196,10 +196,22 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
         out.display()
     );
     if !report.converged && !report.interrupted {
+        let best = &report.trace[report.best_start];
+        let s = crate::optimise::solvers::settling(best, report.solver.tolerance);
+        let fall = if s.change.is_finite() {
+            format!(
+                "its cost still fell by {} over its last {} iterations",
+                crate::plot::fmt_sig(s.change, 3),
+                s.window
+            )
+        } else {
+            format!("it ran only {} iterations", best.iterations)
+        };
         eprintln!(
-            "warning: every start stopped at optimiser.max_iterations = {} before its cost settled: the result may \
-             not be converged (raise max_iterations, or try the other method)",
-            report.solver.max_iterations
+            "warning: the best start stopped at optimiser.max_iterations = {} before its cost settled ({fall}, more \
+             than the tolerance {}): the result may not be converged (raise max_iterations, or try the other method)",
+            report.solver.max_iterations,
+            crate::plot::fmt_sig(report.solver.tolerance, 3)
         );
     }
     if let Some(r) = &report.robustness {

@@ -351,6 +351,41 @@ impl Trace {
 /// The termination text of a start whose cost settled to the tolerance.
 pub const CONVERGED: &str = "converged (cost change below tolerance)";
 
+/// How much a start's best cost still fell at its end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settling {
+    /// it ended by the tolerance, or its best cost fell by at most
+    /// tolerance x max(1, |cost|) over its last `window` iterations
+    pub settled: bool,
+    /// the iterations looked back over: a fifth of them, at least
+    /// [`crate::defaults::SETTLE_MIN_ITERATIONS`]
+    pub window: usize,
+    /// the best cost's fall over them (infinite when the start ran fewer)
+    pub change: f64,
+}
+
+/// Whether a start's cost settled (restarts included: the trace runs over
+/// them all). A start that used up its iterations while its cost no longer
+/// moved has converged as much as one the tolerance stopped; one whose cost
+/// still fell at the end, or that was interrupted, has not.
+pub fn settling(r: &StartRecord, tolerance: f64) -> Settling {
+    let window = (r.iterations / 5).max(crate::defaults::SETTLE_MIN_ITERATIONS);
+    let change = match r.trace.last() {
+        Some(&last) if r.iterations > window => {
+            let j = ((r.iterations - window) / r.trace_stride.max(1)).min(r.trace.len() - 1);
+            r.trace[j] - last
+        }
+        _ => f64::INFINITY,
+    };
+    let settled =
+        r.termination == CONVERGED || (r.termination != "interrupted" && change <= tolerance * r.cost.abs().max(1.0));
+    Settling {
+        settled,
+        window,
+        change,
+    }
+}
+
 fn reason_text(r: Option<&TerminationReason>) -> String {
     match r {
         Some(TerminationReason::Interrupt) => "interrupted".into(),
@@ -609,6 +644,56 @@ pub fn run_starts(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A start of `iterations` whose best cost falls by `fall` over its last
+    /// `tail` iterations and is flat before, traced every `stride`.
+    fn record(iterations: usize, tail: usize, fall: f64, stride: usize, termination: &str) -> StartRecord {
+        let cost = |i: usize| {
+            let into = (i + tail).saturating_sub(iterations) as f64;
+            1.0 + fall - fall * into / tail as f64
+        };
+        let mut trace: Vec<f64> = (0..=iterations).step_by(stride).map(cost).collect();
+        if !iterations.is_multiple_of(stride) {
+            trace.push(cost(iterations));
+        }
+        StartRecord {
+            start: 0,
+            initial: vec![0.0],
+            best: vec![0.0],
+            cost: cost(iterations),
+            iterations,
+            restarts: 0,
+            evaluations: 0,
+            termination: termination.into(),
+            trace,
+            trace_stride: stride,
+        }
+    }
+
+    #[test]
+    fn a_start_settled_when_its_cost_stopped_falling_over_its_last_fifth() {
+        let max = "maximum iterations reached";
+        // flat over the last fifth (the fall is before it): settled
+        let mut r = record(300, 100, 1e-3, 1, max);
+        let last = r.cost;
+        r.trace.extend([last; 100]);
+        r.iterations = 400;
+        let s = settling(&r, 1e-9);
+        assert!(s.settled && s.window == 80 && s.change.abs() <= 1e-15, "{s:?}");
+        // still falling in it by more than the tolerance: not
+        for stride in [1, 3, 7] {
+            let s = settling(&record(400, 40, 1e-6, stride, max), 1e-9);
+            assert!(!s.settled, "stride {stride}: {s:?}");
+            assert!((s.change - 1e-6).abs() < 1e-9, "stride {stride}: {s:?}");
+        }
+        // by less than the tolerance (x max(1, |cost|)): settled
+        assert!(settling(&record(400, 40, 5e-10, 1, max), 1e-9).settled);
+        assert!(!settling(&record(400, 40, 5e-10, 1, max), 1e-10).settled);
+        // too short to tell, or interrupted: not; the tolerance's own stop: yes
+        assert!(!settling(&record(15, 5, 0.0, 1, max), 1e-9).settled);
+        assert!(!settling(&record(400, 40, 0.0, 1, "interrupted"), 1e-9).settled);
+        assert!(settling(&record(15, 5, 1.0, 1, CONVERGED), 1e-9).settled);
+    }
 
     /// The shipped optimisation spec on a 3^3 grid, and the settings of a
     /// long search: 100 starts, 10^4 particles, no iteration or tolerance

@@ -16,7 +16,7 @@ use crate::optimise::constraints::{self, ConstraintsReport};
 use crate::optimise::job::Job;
 use crate::optimise::objective::Objective;
 use crate::optimise::objective::{Evaluation, Scales, Violation};
-use crate::optimise::solvers::CONVERGED;
+use crate::optimise::solvers::settling;
 use crate::optimise::solvers::{SolverSettings, StartRecord};
 use crate::optimise::Outcome;
 use crate::report::{WorkspaceMetrics, WorkspaceUnits};
@@ -59,8 +59,10 @@ pub struct OptimiseReport {
     /// every constraint holds at the optimum and Clarabel's recheck is
     /// complete and agrees (false when an interrupt cut the recheck short)
     pub feasible: bool,
-    /// the best start ended because its cost settled (to `solver.tolerance`),
-    /// not at `solver.max_iterations` or by an interrupt
+    /// the best start's cost settled: it ended by `solver.tolerance`, or it
+    /// reached `solver.max_iterations` with its best cost falling by at most
+    /// the tolerance x max(1, |cost|) over its last fifth of iterations (at
+    /// least 20); false after an interrupt
     pub converged: bool,
     /// objective evaluations of the search
     pub evaluations: u64,
@@ -431,7 +433,7 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
         .collect();
     let constraints = constraints_of(objective, &outcome.best_evaluation, outcome.bounds_excess);
     let feasible = constraints.all_hold() && clarabel.holds == Some(true);
-    let converged = outcome.starts[outcome.best_start].termination == CONVERGED;
+    let converged = settling(&outcome.starts[outcome.best_start], settings.tolerance).settled;
     let mut report = OptimiseReport {
         schema_version: SCHEMA_VERSION,
         tool: ToolInfo::this(),
