@@ -1034,6 +1034,12 @@ fn interrupt_during_the_recheck_is_honoured() {
     }
     assert!(constraints.values().filter(|c| !c.is_null()).count() >= 5);
     assert_eq!(r["feasible"], false, "an unchecked optimum is not reported feasible");
+    // nor called INFEASIBLE on stderr, when every constraint holds
+    assert!(
+        stderr.contains("feasible by the closed form (the Clarabel recheck was cut short)")
+            && !stderr.contains("INFEASIBLE"),
+        "{stderr}"
+    );
 }
 
 // ---------------------------------------------------------- rejections

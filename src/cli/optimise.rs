@@ -188,7 +188,14 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
         o.optimum.objective,
         o.optimum.sigma_r_ratio,
         o.optimum.sigma_p_ratio,
-        if report.feasible { "feasible" } else { "INFEASIBLE" },
+        if report.feasible {
+            "feasible"
+        } else if report.interrupted && report.constraints.all_hold() && !report.clarabel_check.complete {
+            // Ctrl-C cut the recheck short: the closed form's verdict stands alone
+            "feasible by the closed form (the Clarabel recheck was cut short)"
+        } else {
+            "INFEASIBLE"
+        },
         if report.interrupted { ", interrupted" } else { "" },
         report.evaluations,
         report.search_s,
