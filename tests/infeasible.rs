@@ -6,7 +6,8 @@
 //! the explanation is checked against the numbers (the named cable's
 //! tension at that point and load, from `cspr analyse`-independent statics
 //! here: the report's own build sheet of the same design). A design of an
-//! implausible size gets the design spec's warning.
+//! implausible size gets the design spec's warning, in optimise, sweep and
+//! pareto.
 
 mod common;
 use common::{manifest, num, read_json, run, text, write_json};
@@ -217,4 +218,23 @@ fn a_design_of_an_implausible_size_is_warned_about() {
     assert!(stderr.contains("the optimum's design prototype"), "{stderr}");
     let (_, stderr, _) = optimise(&base());
     assert!(!stderr.contains("implausible"), "{stderr}");
+    // sweeps and fronts of the same family say it too, before their searches
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_json(dir.path(), "km.json", &s);
+    let out = dir.path().join("out.json");
+    for args in [
+        vec!["sweep", "--param", "frame_radius=800:3000:2"],
+        vec!["pareto", "--points", "2"],
+    ] {
+        let mut a = vec![args[0], path.to_str().unwrap()];
+        a.extend(&args[1..]);
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = run(&a);
+        assert!(
+            text(&o.stderr).contains("the initial design prototype: it is"),
+            "{}: {}",
+            args[0],
+            text(&o.stderr)
+        );
+    }
 }

@@ -53,6 +53,7 @@ pub(super) fn pareto(args: ParetoArgs, signals: &super::Signals) -> Result<i32, 
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = job::parse_spec(&text, &origin, args.seed)?;
+    super::warnings::warn_before_search(&args.spec, &spec)?;
     // every search of every level
     let levels = spec.pareto.as_ref().map_or(1, |p| p.levels);
     let searches = 1 + (args.points + 2) * levels + usize::from(levels > 1);

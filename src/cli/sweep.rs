@@ -81,6 +81,7 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = crate::optimise::job::parse_spec(&text, &origin, None)?;
+    super::warnings::warn_before_search(&args.spec, &spec)?;
     // the cable distances are reported even where the spec sets no bound
     let objective = crate::optimise::objective::Objective::new(&spec, &origin)?.with_cable_distances();
     let axes = sweep::axes(objective.family(), &requests)?;

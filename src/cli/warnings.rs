@@ -116,3 +116,27 @@ pub(super) fn tell_accuracy(a: &crate::workspace::accuracy::AccuracyBudget, unit
         eprintln!("accuracy: {s}");
     }
 }
+
+/// The size warning of a family's initial design and the impossibility
+/// hints of its spec, before a sweep or a front (what `cspr optimise` says
+/// before its search).
+pub(super) fn warn_before_search(
+    path: &Path,
+    spec: &crate::spec::optimise::OptimiseSpec,
+) -> Result<(), super::CliError> {
+    let prepared = crate::optimise::job::prepare(spec, &path.display().to_string()).map_err(|e| match e {
+        crate::optimise::job::JobError::Spec(s) => super::CliError::Spec(s),
+        crate::optimise::job::JobError::Failed(m) => super::CliError::Other(m),
+    })?;
+    if let Some(w) = &prepared.size_warning {
+        eprintln!(
+            "warning: {}: the initial {}",
+            path.display(),
+            crate::export::one_line(w)
+        );
+    }
+    for h in &prepared.hints {
+        eprintln!("hint: {}", crate::export::one_line(&h.message));
+    }
+    Ok(())
+}
