@@ -251,15 +251,18 @@ fn dxf_entities(path: &Path) -> (Vec<String>, Vec<String>) {
 /// the comments gone.
 fn csg(scad: &Path) -> String {
     let bin = openscad().expect("openscad is not installed: run `make openscad` (apt-get install -y openscad)");
-    let out = scad.with_extension("csg");
+    // a file of its own per call: tests running at once read the shared
+    // plain model's tree, and one path beside it would be written by one
+    // while the other reads it
+    let out = tempfile::Builder::new().suffix(".csg").tempfile().unwrap();
     let o = std::process::Command::new(bin)
         .arg("-o")
-        .arg(&out)
+        .arg(out.path())
         .arg(scad)
         .output()
         .unwrap();
     assert!(o.status.success(), "openscad {}: {}", scad.display(), text(&o.stderr));
-    std::fs::read_to_string(out).unwrap()
+    std::fs::read_to_string(out.path()).unwrap()
 }
 
 /// The tags of an HTML document as Chromium parsed it (its serialised DOM:
