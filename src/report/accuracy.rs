@@ -6,8 +6,9 @@ use crate::plot::fmt_sig;
 use crate::spec::Unit;
 use crate::workspace::accuracy::{AccuracyBudget, Binding};
 
-/// A point as the sentences write it: "(250, 250, -500) mm".
-fn point(p: &[f64; 3], unit: Unit) -> String {
+/// A point as the sentences (and the failures' messages) write it:
+/// "(250, 250, -500) mm".
+pub(crate) fn point(p: &[f64; 3], unit: Unit) -> String {
     format!(
         "({}, {}, {}) {unit}",
         fmt_sig(p[0], 6),

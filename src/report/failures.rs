@@ -10,6 +10,7 @@ use crate::design::{Design, Vec3};
 use crate::optimise::constraints::ConstraintsReport;
 use crate::optimise::job::ClarabelCheck;
 use crate::plot::fmt_sig;
+use crate::report::accuracy::point;
 use crate::report::WorkspaceMetrics;
 use crate::spec::Unit;
 use crate::task::{Load, Requirement};
@@ -49,16 +50,6 @@ fn apart(value: f64, bound: f64) -> (String, String) {
         .map(|d| (fmt_sig(value, d), fmt_sig(bound, d)))
         .find(|(a, b)| a != b)
         .unwrap_or_else(|| (fmt_sig(value, 10), fmt_sig(bound, 10)))
-}
-
-/// A point of a message: "(250, 250, -500) mm".
-fn point(p: &[f64; 3], unit: Unit) -> String {
-    format!(
-        "({}, {}, {}) {unit}",
-        fmt_sig(p[0], 6),
-        fmt_sig(p[1], 6),
-        fmt_sig(p[2], 6)
-    )
 }
 
 /// A load case of a message: "payload 0.5 kg, acceleration (+0.5, +0.5, +1) m/s^2".
