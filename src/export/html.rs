@@ -615,11 +615,6 @@ fn constraints(r: &OptimiseReport) -> Markup {
     }
 }
 
-/// A point as the page writes it: "(1, 2, 3)".
-fn point(p: &[f64; 3]) -> String {
-    list(p)
-}
-
 /// The build sheet: per cable its points, length range, stroke and tension
 /// range; per pair its total's range (absent from older reports).
 fn build(r: &OptimiseReport) -> Markup {
@@ -627,7 +622,7 @@ fn build(r: &OptimiseReport) -> Markup {
         return html! {};
     };
     let u = r.unit.symbol();
-    let at = |p: Option<[f64; 3]>| p.map_or("n/a".into(), |p| point(&p));
+    let at = |p: Option<[f64; 3]>| p.map_or("n/a".into(), |p| list(&p));
     html! {
         section id="build" {
             "\n" h2 { "Build sheet" }
@@ -647,7 +642,7 @@ fn build(r: &OptimiseReport) -> Markup {
                     @for c in &b.cables {
                         tr {
                             td class="n" { (c.cable) } td class="n" { (c.pair) }
-                            td { (point(&c.exit_point)) } td { (point(&c.attachment_point)) }
+                            td { (list(&c.exit_point)) } td { (list(&c.attachment_point)) }
                             td class="n" { (num(c.length_min)) } td class="n" { (num(c.length_max)) }
                             td class="n" { (num(c.stroke)) }
                             td class="n" { (opt(c.tension_min)) } td class="n" { (opt(c.tension_max)) }

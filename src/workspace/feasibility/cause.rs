@@ -57,11 +57,11 @@ pub fn margin_cause(design: &Design, req: &Requirement, p: &Vec3) -> Option<Marg
     for (load, f) in req.wrench.vertex_loads() {
         let tau = statics::tensions(&jp, &jr, &Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0));
         for (cable, &t) in tau.iter().enumerate() {
-            let mut candidates = vec![(Limit::Min, limits.min, t - limits.min)];
-            if limits.max.is_finite() {
-                candidates.push((Limit::Max, limits.max, limits.max - t));
-            }
-            for (limit, bound, margin) in candidates {
+            let max = limits
+                .max
+                .is_finite()
+                .then_some((Limit::Max, limits.max, limits.max - t));
+            for (limit, bound, margin) in std::iter::once((Limit::Min, limits.min, t - limits.min)).chain(max) {
                 if best.is_none_or(|b| margin < b.margin) {
                     best = Some(MarginCause {
                         cable,
