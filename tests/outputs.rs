@@ -286,6 +286,22 @@ fn plot_paths_of_the_wrong_kind_and_huge_inputs_are_refused() {
     assert!(stderr(&o).contains("larger than 64 MiB"), "{}", stderr(&o));
 }
 
+/// Issue 20: an existing folder given as `optimise --out` is an output
+/// error (exit 1, "it is a folder"), as in every other command, not a
+/// command-line error about the plot folder; nothing is written into it.
+#[test]
+fn optimise_out_an_existing_folder_is_an_output_error() {
+    let dir = TempDir::new().unwrap();
+    let folder = dir.path().join("reports");
+    std::fs::create_dir(&folder).unwrap();
+    let spec = manifest("designs/prototype-mm-opt.json");
+    let o = run(&["optimise", spec.to_str().unwrap(), "--out", folder.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("--out") && e.contains("it is a folder"), "{e}");
+    assert!(listing(&folder).is_empty(), "{:?}", listing(&folder));
+}
+
 /// Item 14: numbers print as the shortest decimal that reads back, in
 /// exponent form when extreme: in CSV rows and in error messages.
 #[test]

@@ -52,7 +52,8 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
         }
     };
     let plots = (!args.no_plots).then(|| args.plots.clone().unwrap_or_else(|| out.with_extension("")));
-    if plots.as_ref() == Some(&out) {
+    // an existing folder as --out is refused by the output plan (exit 1)
+    if plots.as_ref() == Some(&out) && !out.is_dir() {
         return Err(CliError::Usage(format!(
             "{}: the plot folder would be the report itself: give --plots DIR or an --out ending in .json",
             out.display()
