@@ -82,13 +82,18 @@ pub const MIN_PAIR_RATIO: f64 = 1e-5;
 /// feasible design exists.
 pub const PENALTY_WEIGHT: f64 = 100.0;
 
-/// The penalty of the optimiser aims this far inside every constraint
-/// (relative to the bound's scale: the clearance minima times 1 + this, the
-/// margin bound plus this times m g, the installation space shrunk by this
-/// times the design size), so that the optimum of the penalised objective,
-/// which an exact penalty puts on the boundary it aims at, satisfies the
-/// constraints themselves and not just to within the solver's precision.
+/// The penalty of the optimiser aims this far inside every geometric
+/// constraint (relative to the bound: the clearance minima times 1 + this,
+/// the installation space shrunk by this times the design size), so that
+/// the optimum of the penalised objective, which an exact penalty puts on
+/// the boundary it aims at, satisfies the constraints themselves and not
+/// just to within the solver's precision.
 pub const CONSTRAINT_BACKOFF: f64 = 1e-6;
+
+/// The penalty aims this many newtons above the tension margin bound
+/// (absolute: the Clarabel recheck passes with it on every shipped spec,
+/// and it costs the objective nothing measurable).
+pub const MARGIN_BACKOFF_N: f64 = 1e-6;
 
 /// A start whose iterations ran out has still converged when its best cost
 /// fell by at most the tolerance (times max(1, |cost|)) over the last fifth
@@ -296,3 +301,45 @@ pub const NEAR_SINGULAR_CLEARANCE: f64 = 1e-3;
 /// Most points of a Pareto front (`cspr pareto --points`), each one
 /// optimisation.
 pub const MAX_FRONT_POINTS: usize = 50;
+
+// The starter spec of `cspr init` (`spec::starter`): fractions of the room
+// and of the weight, chosen so that the spec optimises as written to a
+// feasible design for a room of a lab or a hall around a task box that
+// leaves a third of the room's width and depth free (tests/init.rs).
+
+/// Half length of each pair's segment (the platform's size): [min, init,
+/// max] as fractions of the room's smaller horizontal side.
+pub const STARTER_HALF_LENGTH: [f64; 3] = [0.01, 0.025, 0.05];
+/// The pair points A*_k keep this fraction of the room's smaller horizontal
+/// side from the walls, beyond the largest half length.
+pub const STARTER_WALL_GAP: f64 = 0.02;
+/// The exit points hang at most this fraction of the room's height below
+/// the ceiling (and at least halfway between the task box top and there).
+pub const STARTER_CEILING_GAP: f64 = 0.02;
+/// Grid points along the task box's longest side (at least 3 on each).
+pub const STARTER_GRID_POINTS: usize = 9;
+/// The smallest cable tension, as a fraction of the platform's weight m g.
+pub const STARTER_MIN_TENSION: f64 = 0.02;
+/// The largest cable tension, as a multiple of the weight with the payload
+/// (a placeholder for the motors' rating).
+pub const STARTER_MAX_TENSION: f64 = 5.0;
+/// The tension margin bound, as a fraction of the platform's weight m g.
+pub const STARTER_MARGIN: f64 = 0.005;
+/// Where A*_1 starts along the +y wall and A*_2 along the +x wall, as
+/// fractions of the walls (inside the gaps): the largest triangle of pair
+/// points around a box centred in a 4 m x 3 m room (a random search).
+pub const STARTER_APEX: [f64; 2] = [0.45, 0.375];
+/// The acceleration bounds of the wrench set, m/s^2 per axis.
+pub const STARTER_ACCELERATION: [f64; 3] = [0.3, 0.3, 0.5];
+/// The cable diameter, m (2 mm).
+pub const STARTER_CABLE_DIAMETER_M: f64 = 0.002;
+/// The smallest distance between cables, in cable diameters.
+pub const STARTER_CABLE_DISTANCE: f64 = 2.5;
+/// The accuracy budget's position target, m (1 mm).
+pub const STARTER_ACCURACY_M: f64 = 0.001;
+/// The accuracy budget's rotation target, rad.
+pub const STARTER_ROTATION_RAD: f64 = 0.01;
+/// The accuracy budget's actuator error, m (0.1 mm).
+pub const STARTER_ACTUATOR_ERROR_M: f64 = 0.0001;
+/// The optimiser: (starts, max_iterations, particles) of a particle swarm.
+pub const STARTER_OPTIMISER: (usize, usize, usize) = (4, 3000, 80);

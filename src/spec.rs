@@ -22,6 +22,7 @@ use crate::defaults::{
 use crate::task::{Accuracy, Requirement, TensionLimits, WrenchSet};
 
 pub mod optimise;
+pub mod starter;
 
 /// The length unit of every length in a design spec, a points file and the
 /// reports made from them.

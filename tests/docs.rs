@@ -68,6 +68,7 @@ fn readme_synopses_match_the_command_line() {
         "tolerance",
         "trajectory",
         "simulate",
+        "init",
         "optimise",
         "pareto",
         "sweep",

@@ -541,7 +541,9 @@ fn free_family_recovers_the_symmetric_layout() {
 }
 
 /// Both solvers on both shipped specs: the same optimum (objective to 1e-3
-/// relative; the prototype's parameters too, its optimum being unique).
+/// relative; the prototype's parameters too, its optimum being unique up to
+/// the mirror s -> -s of the segment angle, which gives the mirror image of
+/// the design, equally good: either solver may land on either).
 #[test]
 fn both_solvers_agree_on_the_shipped_specs() {
     let dir = TempDir::new().unwrap();
@@ -580,6 +582,11 @@ fn both_solvers_agree_on_the_shipped_specs() {
                 ("segment_angle", 1.0),
             ] {
                 let (x, y) = (param(a, name), param(b, name));
+                let (x, y) = if name == "segment_angle" {
+                    (x.abs(), y.abs())
+                } else {
+                    (x, y)
+                };
                 assert!((x - y).abs() < tol, "{name}: {x} vs {y}");
             }
         }

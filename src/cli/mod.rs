@@ -23,6 +23,7 @@ mod dkp;
 mod errors;
 mod export;
 mod html;
+mod init;
 mod map;
 mod optimise;
 mod optimise_warnings;
@@ -72,6 +73,10 @@ enum Command {
     /// Maps of sigma_r and sigma_p on a horizontal slice with the static
     /// workspace boundary and the singularity loci (Figs. 2, 4), JSON and PNGs.
     Map(map::MapArgs),
+    /// Write a starter optimisation spec (JSON) from a room, a task box and
+    /// the platform's mass: the free family fitted under the room's ceiling,
+    /// ready for `cspr optimise`.
+    Init(init::InitArgs),
     /// Optimise a design: search a family of layouts for the smallest
     /// sigma_r / sigma_p over the task workspace under its constraints, write
     /// the design report (JSON) and its plots.
@@ -175,6 +180,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Simulate(a) => simulate::simulate(a).map(|_| 0),
             Command::Html(a) => html::html(a).map(|_| 0),
             Command::Export(a) => export::export(a).map(|_| 0),
+            Command::Init(a) => init::init(a).map(|_| 0),
             Command::Schemas(a) => schemas::schemas(a).map(|_| 0),
             Command::Bench(b) => bench::bench(b).map(|_| 0),
         },

@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde::Serialize;
 use thread_local::ThreadLocal;
 
-use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT, SIGMA_CAP};
+use crate::defaults::{CONSTRAINT_BACKOFF, MARGIN_BACKOFF_N, PENALTY_WEIGHT, SIGMA_CAP};
 use crate::design::family::{Family, MAX_PARAMETERS};
 use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
@@ -291,7 +291,7 @@ impl Objective {
             min_pi_a_ratio: criteria.min_pi_a_ratio * (1.0 + CONSTRAINT_BACKOFF),
             min_cable_distance: criteria.min_cable_distance * (1.0 + CONSTRAINT_BACKOFF),
             min_body_clearance: criteria.min_body_clearance * (1.0 + CONSTRAINT_BACKOFF),
-            min_margin: criteria.min_margin + CONSTRAINT_BACKOFF * criteria.margin_scale,
+            min_margin: criteria.min_margin + MARGIN_BACKOFF_N,
             ..criteria
         };
         let w = &spec.objective.weights;
@@ -335,7 +335,7 @@ impl Objective {
     pub fn with_margin_floor(mut self, floor: f64) -> Self {
         if floor > self.criteria.min_margin {
             self.criteria.min_margin = floor;
-            self.aim.min_margin = floor + CONSTRAINT_BACKOFF * self.criteria.margin_scale;
+            self.aim.min_margin = floor + MARGIN_BACKOFF_N;
         }
         self
     }

@@ -9,7 +9,7 @@ pub use crate::optimise::job::ClarabelCheck;
 
 use sha2::{Digest, Sha256};
 
-use crate::defaults::{CONSTRAINT_BACKOFF, PENALTY_WEIGHT};
+use crate::defaults::{CONSTRAINT_BACKOFF, MARGIN_BACKOFF_N, PENALTY_WEIGHT};
 use crate::design::Design;
 use crate::kernel::{detected_level, WorkspaceKernel};
 use crate::optimise::constraints::{self, ConstraintsReport};
@@ -236,8 +236,11 @@ pub struct ObjectiveReport {
     pub scales: Scales,
     /// cost = objective + penalty_weight x violation
     pub penalty_weight: f64,
-    /// how far inside every bound the penalty aims (relative)
+    /// how far inside every geometric bound the penalty aims (relative to
+    /// the bound; the installation space: to the design size)
     pub constraint_backoff: f64,
+    /// how far above the tension margin bound the penalty aims, N
+    pub margin_backoff_n: f64,
     /// at the initial design
     pub initial: ObjectiveTerms,
     /// at the optimum
@@ -462,6 +465,7 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
             scales: objective.scales(),
             penalty_weight: PENALTY_WEIGHT,
             constraint_backoff: CONSTRAINT_BACKOFF,
+            margin_backoff_n: MARGIN_BACKOFF_N,
             initial: ObjectiveTerms::new(&outcome.initial_evaluation),
             optimum: ObjectiveTerms::new(&outcome.best_evaluation),
         },
