@@ -8,6 +8,7 @@
 use schemars::generate::SchemaSettings;
 use schemars::JsonSchema;
 
+use crate::report::compare::CompareReport;
 use crate::report::direct::DkReport;
 use crate::report::errors::ErrorReport;
 use crate::report::optimise::OptimiseReport;
@@ -61,5 +62,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("trajectory-report.schema.json", pretty(output::<TrajectoryReport>())),
         ("pareto-report.schema.json", pretty(output::<ParetoReport>())),
         ("sweep-report.schema.json", pretty(output::<SweepReport>())),
+        ("compare-report.schema.json", pretty(output::<CompareReport>())),
     ]
 }

@@ -73,6 +73,7 @@ fn readme_synopses_match_the_command_line() {
         "pareto",
         "sweep",
         "html",
+        "compare",
         "export",
         "bench",
     ] {

@@ -19,6 +19,7 @@ use crate::spec::{SpecError, COMMAND_LINE};
 mod analyse;
 mod bench;
 mod common;
+mod compare;
 mod dkp;
 mod errors;
 mod export;
@@ -112,6 +113,10 @@ enum Command {
     /// Write such a log (CSV) for a rest-to-rest motion through given points:
     /// minimum-jerk profile, encoder noise, bias and quantisation, seeded.
     Simulate(simulate::SimulateArgs),
+    /// Optimise reports side by side: parameters, objective, metrics,
+    /// constraints, build sheets and accuracy, with the differences from the
+    /// first (JSON, optionally an HTML page).
+    Compare(compare::CompareArgs),
     /// One-page HTML report of an optimise report: parameters, metrics,
     /// constraints, layout, maps, profile, convergence, in one self-contained
     /// file (inline SVG and PNG, no network).
@@ -122,7 +127,8 @@ enum Command {
     Export(export::ExportArgs),
     /// Write the JSON Schemas of the design spec, the points file, the
     /// optimisation spec and the reports (optimise, analyse, workspace,
-    /// profile, map, dkp, errors, tolerance, trajectory, pareto, sweep) into a folder.
+    /// profile, map, dkp, errors, tolerance, trajectory, pareto, sweep,
+    /// compare) into a folder.
     Schemas(schemas::SchemasArgs),
     /// Measure the kernels, the workspace summary and the optimiser's
     /// objective on this machine (JSON on stdout).
@@ -179,6 +185,7 @@ pub fn run<I: IntoIterator<Item = OsString>>(args: I) -> i32 {
             Command::Trajectory(a) => trajectory::trajectory(a),
             Command::Simulate(a) => simulate::simulate(a).map(|_| 0),
             Command::Html(a) => html::html(a).map(|_| 0),
+            Command::Compare(a) => compare::compare(a).map(|_| 0),
             Command::Export(a) => export::export(a).map(|_| 0),
             Command::Init(a) => init::init(a).map(|_| 0),
             Command::Schemas(a) => schemas::schemas(a).map(|_| 0),

@@ -277,7 +277,7 @@ fn metric_rows(metrics: &Value) -> Vec<(String, Option<String>)> {
     out
 }
 
-const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1100px;\
+pub(crate) const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1100px;\
 color:#222;padding:0 1em}h1{margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;\
 margin-top:1.6em}table{border-collapse:collapse;margin:.5em 0;font-size:.9em}th,td{border:1px solid #ccc;\
 padding:.25em .6em;text-align:left}td.n{text-align:right;font-variant-numeric:tabular-nums}\

@@ -5,6 +5,7 @@
 //! box) to the file's bytes or text, written by `cspr export`; and the
 //! one-page HTML report ([`html`]) of `cspr html`.
 
+pub mod compare_page;
 pub mod csv;
 pub mod dxf;
 pub mod html;

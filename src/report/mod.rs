@@ -10,6 +10,7 @@ use crate::spec::Unit;
 
 pub mod accuracy;
 pub mod analyse;
+pub mod compare;
 pub mod direct;
 pub mod errors;
 pub mod failures;

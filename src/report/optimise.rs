@@ -239,8 +239,10 @@ pub struct ObjectiveReport {
     /// how far inside every geometric bound the penalty aims (relative to
     /// the bound; the installation space: to the design size)
     pub constraint_backoff: f64,
-    /// how far above the tension margin bound the penalty aims, N
-    pub margin_backoff_n: f64,
+    /// how far above the tension margin bound the penalty aims, N (absent
+    /// from the reports of earlier builds, which aimed 10^-6 m g above it)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin_backoff_n: Option<f64>,
     /// at the initial design
     pub initial: ObjectiveTerms,
     /// at the optimum
@@ -465,7 +467,7 @@ fn assemble(spec: &OptimiseSpec, text: &str, origin: &str, job: &Job, clarabel: 
             scales: objective.scales(),
             penalty_weight: PENALTY_WEIGHT,
             constraint_backoff: CONSTRAINT_BACKOFF,
-            margin_backoff_n: MARGIN_BACKOFF_N,
+            margin_backoff_n: Some(MARGIN_BACKOFF_N),
             initial: ObjectiveTerms::new(&outcome.initial_evaluation),
             optimum: ObjectiveTerms::new(&outcome.best_evaluation),
         },
