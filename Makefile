@@ -17,7 +17,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build browser run optimise analyse workspace plots examples schemas test test-full mutants injected tools openscad lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build browser run optimise analyse workspace plots examples schemas test test-full mutants injected tools openscad ezdxf lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -88,9 +88,9 @@ examples: plots
 	cp reports/prototype-mm/profile.svg reports/prototype-mm/sigma_r.png reports/prototype-mm/sigma_p.png reports/examples/
 
 # The test command (.ci/run calls exactly this): format, lints, all tests
-# (tests/html.rs needs the headless browser, tests/export.rs openscad:
-# `browser` and `openscad` install them when missing).
-test: lint browser openscad
+# (tests/html.rs needs the headless browser, tests/export.rs openscad and
+# ezdxf: `browser`, `openscad` and `ezdxf` install them when missing).
+test: lint browser openscad ezdxf
 	$(CARGO) test --release --locked
 
 # Everything `make test` runs, then the heavier tests marked #[ignore] (none
@@ -137,6 +137,17 @@ openscad:
 	  echo "adding openscad for tests/export.rs (apt-get install -y openscad)"; \
 	  { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y openscad; } || \
 	  { echo "could not install the package openscad (needed by tests/export.rs): install it"; exit 1; }; }
+
+# tests/export.rs audits the DXF export with ezdxf (Python): a virtualenv in
+# the target directory, created with ezdxf pinned when it is missing or holds
+# another version; without it that test fails naming `make ezdxf`.
+EZDXF_VERSION ?= 1.4.5
+VENV := $(or $(CARGO_TARGET_DIR),target)/venv
+ezdxf:
+	@$(VENV)/bin/python -c 'import sys, ezdxf; sys.exit(ezdxf.__version__ != "$(EZDXF_VERSION)")' 2>/dev/null || { \
+	  echo "adding ezdxf for tests/export.rs ($(VENV): python3 -m venv, pip install ezdxf==$(EZDXF_VERSION))"; \
+	  python3 -m venv $(VENV) && $(VENV)/bin/python -m pip install --quiet ezdxf==$(EZDXF_VERSION); } || \
+	  { echo "could not install ezdxf==$(EZDXF_VERSION) into $(VENV) (needed by tests/export.rs): it needs python3 with its venv module (Debian: python3-venv) and pip's index"; exit 1; }
 
 lint: tools
 	$(CARGO) fmt --check

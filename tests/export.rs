@@ -1,10 +1,11 @@
 //! `cspr export` through the binary (issue 10): the DXF read back with the
-//! dxf crate, the CSV parsed, the OpenSCAD variables parsed and the model
-//! rendered by openscad; every expected point computed here from the JSON
-//! (the input spec or the report's `design` section), not by cspr's Design.
+//! dxf crate (its three views) and audited by ezdxf, the CSV parsed, the
+//! OpenSCAD variables parsed and the model rendered by openscad; every
+//! expected point computed here from the JSON (the input spec or the
+//! report's `design` section), not by cspr's Design.
 
 mod common;
-use common::{manifest, openscad, read_json, run, show, text, write_json};
+use common::{manifest, openscad, read_json, run, show, text, write_json, BIN};
 
 use std::path::{Path, PathBuf};
 
@@ -209,14 +210,28 @@ fn circles(dr: &Drawing, layer: &str) -> Vec<([f64; 2], f64)> {
         .collect()
 }
 
-fn lines(dr: &Drawing, layer: &str) -> Vec<([f64; 2], [f64; 2])> {
+fn p3(p: &dxf::Point) -> P3 {
+    [p.x, p.y, p.z]
+}
+
+/// Every LINE of a layer, all views, with its z.
+fn lines3(dr: &Drawing, layer: &str) -> Vec<(P3, P3)> {
     on(dr, layer)
         .into_iter()
         .filter_map(|e| match e {
-            EntityType::Line(l) => Some((xy(&l.p1), xy(&l.p2))),
+            EntityType::Line(l) => Some((p3(&l.p1), p3(&l.p2))),
             _ => None,
         })
         .collect()
+}
+
+fn close3(p: P3, q: P3) -> bool {
+    (0..3).all(|k| (p[k] - q[k]).abs() <= 1e-10 + 1e-12 * q[k].abs())
+}
+
+/// Either direction of a 3-D segment.
+fn same_segment3(f: &(P3, P3), e: &(P3, P3)) -> bool {
+    (close3(f.0, e.0) && close3(f.1, e.1)) || (close3(f.0, e.1) && close3(f.1, e.0))
 }
 
 fn texts(dr: &Drawing) -> Vec<(String, [f64; 2])> {
@@ -234,16 +249,20 @@ fn same_segment(f: &([f64; 2], [f64; 2]), e: &([f64; 2], [f64; 2])) -> bool {
     (close(f.0, e.0) && close(f.1, e.1)) || (close(f.0, e.1) && close(f.1, e.0))
 }
 
-/// The number after `dx = ` in the side view's title.
-fn stated_offset(dr: &Drawing) -> f64 {
+/// The number after `key` (e.g. "dx = ") in the one title starting with
+/// `view`.
+fn stated_offset(dr: &Drawing, view: &str, key: &str) -> f64 {
     let titles: Vec<String> = texts(dr)
         .into_iter()
         .map(|(t, _)| t)
-        .filter(|t| t.starts_with("SIDE VIEW"))
+        .filter(|t| t.starts_with(view))
         .collect();
-    assert_eq!(titles.len(), 1, "one side view title: {titles:?}");
-    let rest = titles[0].split("dx = ").nth(1).expect("the title states dx");
-    rest.split(' ').next().unwrap().parse().expect("dx is a number")
+    assert_eq!(titles.len(), 1, "one {view} title: {titles:?}");
+    let rest = titles[0]
+        .split(key)
+        .nth(1)
+        .unwrap_or_else(|| panic!("the title states {key:?}: {}", titles[0]));
+    rest.split(' ').next().unwrap().parse().expect("the offset is a number")
 }
 
 fn check_dxf(path: &Path, e: &Expected) {
@@ -262,12 +281,36 @@ fn check_dxf(path: &Path, e: &Expected) {
     ] {
         assert!(layers.iter().any(|n| n == l), "no layer {l} in {layers:?}");
     }
-    let dx = stated_offset(&dr);
+    let dx = stated_offset(&dr, "SIDE VIEW", "dx = ");
     let (x0, x1) = e.x_range();
     assert!(
         dx > x1 - x0,
         "side view offset {dx} overlaps the top view (x from {x0} to {x1})"
     );
+    let dx3 = stated_offset(&dr, "3-D VIEW", "dx3 = ");
+    assert_eq!(dx3, 2.0 * dx, "the 3-D view's title says dx3 is twice dx");
+    assert!(
+        x0 + dx3 > x1 + dx,
+        "3-D view offset {dx3} overlaps the side view (x from {} to {})",
+        x0 + dx,
+        x1 + dx
+    );
+    // the LINEs of the 3-D view lie right of a cut between it and the side
+    // view; those of the flat views left of it, in the plane z = 0
+    let cut = 0.5 * (x1 + dx + x0 + dx3);
+    let in_3d = |l: &(P3, P3)| l.0[0] > cut && l.1[0] > cut;
+    let flat = |p: P3| {
+        assert_eq!(p[2], 0.0, "a flat view's LINE off the drawing plane at {p:?}");
+        [p[0], p[1]]
+    };
+    let lines = |layer: &str| -> Vec<([f64; 2], [f64; 2])> {
+        lines3(&dr, layer)
+            .into_iter()
+            .filter(|l| !in_3d(l))
+            .map(|(p, q)| (flat(p), flat(q)))
+            .collect()
+    };
+    let lines_3d = |layer: &str| -> Vec<(P3, P3)> { lines3(&dr, layer).into_iter().filter(in_3d).collect() };
     // both views: (x, y) and (x + dx, z)
     let views = |p: P3| [[p[0], p[1]], [p[0] + dx, p[2]]];
     let all = |pts: &[P3]| -> Vec<[f64; 2]> { pts.iter().flat_map(|&p| views(p)).collect() };
@@ -299,11 +342,11 @@ fn check_dxf(path: &Path, e: &Expected) {
         pair_lines.extend(seg(e.a[i], e.a[j]));
         pair_lines.extend(seg(bs[i], bs[j]));
     }
-    match_all("pair segments", &lines(&dr, "PAIR_SEGMENTS"), &pair_lines, same_segment);
+    match_all("pair segments", &lines("PAIR_SEGMENTS"), &pair_lines, same_segment);
     let cables: Vec<_> = (0..6).flat_map(|i| seg(e.a[i], bs[i])).collect();
-    match_all("cables", &lines(&dr, "CABLES"), &cables, same_segment);
+    match_all("cables", &lines("CABLES"), &cables, same_segment);
     let frame: Vec<_> = (0..3).flat_map(|k| seg(e.frame(k), e.frame((k + 1) % 3))).collect();
-    match_all("frame", &lines(&dr, "FRAME"), &frame, same_segment);
+    match_all("frame", &lines("FRAME"), &frame, same_segment);
 
     let boxes: Vec<_> = match e.task_box {
         None => Vec::new(),
@@ -316,11 +359,11 @@ fn check_dxf(path: &Path, e: &Expected) {
             v
         }
     };
-    match_all("task box", &lines(&dr, "TASK_BOX"), &boxes, same_segment);
+    match_all("task box", &lines("TASK_BOX"), &boxes, same_segment);
 
     // the outline: one closed loop through the six attachment points in the
     // top view, going round once; the side view draws the same edges
-    let outline = lines(&dr, "PLATFORM");
+    let outline = lines("PLATFORM");
     assert_eq!(outline.len(), 12, "platform outline: {outline:?}");
     let split = 0.5 * (x1 + x0 + dx);
     let (top, side): (Vec<_>, Vec<_>) = outline.into_iter().partition(|l| l.0[0] < split && l.1[0] < split);
@@ -356,9 +399,58 @@ fn check_dxf(path: &Path, e: &Expected) {
     let side_edges: Vec<_> = (0..6).map(|i| seg(bs[i], bs[next[i]])[1]).collect();
     match_all("side view outline", &side, &side_edges, same_segment);
 
+    // the 3-D view: the same segments at (x + dx3, y, z), z the design's
+    let at3 = |p: P3| [p[0] + dx3, p[1], p[2]];
+    let seg3 = |p: P3, q: P3| (at3(p), at3(q));
+    // every cable from A_i to B_i, in that direction
+    let cables3: Vec<_> = (0..6).map(|i| seg3(e.a[i], bs[i])).collect();
+    match_all("3-D view cables (A_i -> B_i)", &lines_3d("CABLES"), &cables3, |f, x| {
+        close3(f.0, x.0) && close3(f.1, x.1)
+    });
+    let pairs3: Vec<_> = PAIRS
+        .iter()
+        .flat_map(|&(i, j)| [seg3(e.a[i], e.a[j]), seg3(bs[i], bs[j])])
+        .collect();
+    match_all(
+        "3-D view pair segments",
+        &lines_3d("PAIR_SEGMENTS"),
+        &pairs3,
+        same_segment3,
+    );
+    let outline3: Vec<_> = (0..6).map(|i| seg3(bs[i], bs[next[i]])).collect();
+    match_all("3-D view outline", &lines_3d("PLATFORM"), &outline3, same_segment3);
+    let frame3: Vec<_> = (0..3).map(|k| seg3(e.frame(k), e.frame((k + 1) % 3))).collect();
+    match_all("3-D view frame", &lines_3d("FRAME"), &frame3, same_segment3);
+    // the task box: its 8 corners, an edge between every two that differ in
+    // one coordinate alone
+    let box3: Vec<_> = match e.task_box {
+        None => Vec::new(),
+        Some((lo, hi)) => {
+            let corners: Vec<P3> = (0..8)
+                .map(|m: usize| [0, 1, 2].map(|k| if m & (1 << k) == 0 { lo[k] } else { hi[k] }))
+                .collect();
+            let mut v = Vec::new();
+            for (n, p) in corners.iter().enumerate() {
+                for q in &corners[n + 1..] {
+                    if (0..3).filter(|&k| p[k] != q[k]).count() == 1 {
+                        v.push(seg3(*p, *q));
+                    }
+                }
+            }
+            v
+        }
+    };
+    assert_eq!(box3.len(), if e.task_box.is_some() { 12 } else { 0 });
+    match_all("3-D view task box", &lines_3d("TASK_BOX"), &box3, same_segment3);
+    assert!(
+        lines_3d("EXIT_POINTS").is_empty() && lines_3d("TEXT").is_empty(),
+        "LINEs on layers that hold none"
+    );
+
     // labels near their points, both views; titles and the note
     let t = texts(&dr);
-    assert_eq!(t.len(), 2 * 13 + 1, "texts: {t:?}");
+    // 13 per flat view, the 3-D view's title, the note
+    assert_eq!(t.len(), 2 * 13 + 2, "texts: {t:?}");
     for (name, pts) in [("A", &e.a[..]), ("B", &bs[..])] {
         for (i, p) in pts.iter().enumerate() {
             let label = format!("{name}{}", i + 1);
@@ -387,7 +479,7 @@ fn check_dxf(path: &Path, e: &Expected) {
 }
 
 #[test]
-fn dxf_round_trip_shows_every_point_in_both_views() {
+fn dxf_round_trip_shows_every_point_in_all_three_views() {
     let dir = tempdir();
     for input in inputs(dir.path()) {
         let e = Expected::of(&read_json(&input));
@@ -402,6 +494,117 @@ fn dxf_round_trip_shows_every_point_in_both_views() {
             std::fs::read(&out).unwrap(),
             "{}: not reproducible",
             input.display()
+        );
+    }
+}
+
+// ---------------------------------------------------------------- ezdxf
+
+/// The Python of the virtualenv that `make ezdxf` creates (with ezdxf
+/// pinned) in the target directory: `$CARGO_TARGET_DIR/venv` (relative to
+/// the repository when relative), the directory of the binary under test
+/// (TARGET/release/cspr), then `target/venv`. Missing, the test fails
+/// naming `make ezdxf`.
+fn ezdxf_python() -> PathBuf {
+    let mut dirs = Vec::new();
+    if let Some(t) = std::env::var_os("CARGO_TARGET_DIR") {
+        dirs.push(manifest("").join(t));
+    }
+    if let Some(t) = Path::new(BIN).parent().and_then(Path::parent) {
+        dirs.push(t.to_path_buf());
+    }
+    dirs.push(manifest("target"));
+    let mut tried: Vec<PathBuf> = dirs.iter().map(|d| d.join("venv/bin/python")).collect();
+    tried.dedup();
+    tried.iter().find(|p| p.is_file()).cloned().unwrap_or_else(|| {
+        panic!(
+            "ezdxf is not installed: no virtualenv python at {tried:?}; run `make ezdxf` \
+             (python3 -m venv TARGET/venv and pip install ezdxf; `make test` does it)"
+        )
+    })
+}
+
+/// ezdxf's checks of every DXF named on the command line: `readfile` and
+/// `audit()`, then the `recover` loader, and every warning ezdxf logs; one
+/// summary line per file, each finding below it; exit 1 on any finding.
+const AUDIT: &str = r#"
+import logging, sys
+import ezdxf
+from ezdxf import recover
+
+class Keep(logging.Handler):
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.seen = []
+    def emit(self, record):
+        self.seen.append(record.getMessage())
+
+keep = Keep()
+logging.getLogger("ezdxf").addHandler(keep)
+print("ezdxf", ezdxf.__version__)
+bad = 0
+for path in sys.argv[1:]:
+    doc = ezdxf.readfile(path)
+    audit = doc.audit()
+    _, rec = recover.readfile(path)
+    found = [("audit fix", e) for e in audit.fixes] + [("audit error", e) for e in audit.errors]
+    found += [("recover fix", e) for e in rec.fixes] + [("recover error", e) for e in rec.errors]
+    print(f"{path}: audit {len(audit.fixes)} fixes, {len(audit.errors)} errors; "
+          f"recover {len(rec.fixes)} fixes, {len(rec.errors)} errors; {len(keep.seen)} warnings")
+    for kind, e in found:
+        print(f"  {kind} {e.code}: {e.message}")
+    for w in keep.seen:
+        print(f"  warning: {w}")
+    bad += len(found) + len(keep.seen)
+    keep.seen.clear()
+sys.exit(1 if bad else 0)
+"#;
+
+/// ezdxf (the CAD library's own auditor, stricter than the dxf crate's
+/// reader) loads every exported DXF without fixing anything: the shipped
+/// designs in mm and m, and the inputs of the round trip (two optimise
+/// reports, a design without a task box).
+#[test]
+fn ezdxf_audits_every_exported_dxf_with_nothing_to_fix() {
+    let python = ezdxf_python();
+    let dir = tempdir();
+    let mut sources = vec![manifest("designs/prototype-mm.json")];
+    sources.extend(inputs(dir.path()));
+    let mut files = Vec::new();
+    for (k, input) in sources.iter().enumerate() {
+        let out = dir
+            .path()
+            .join(format!("{k}-{}.dxf", input.file_stem().unwrap().to_string_lossy()));
+        export(input, "dxf", &out);
+        files.push(out);
+    }
+    let o = std::process::Command::new(&python)
+        .arg("-c")
+        .arg(AUDIT)
+        .args(&files)
+        .output()
+        .unwrap_or_else(|err| panic!("cannot start {}: {err} (run `make ezdxf`)", python.display()));
+    let (out, err) = (text(&o.stdout), text(&o.stderr));
+    let hint = if err.contains("ModuleNotFoundError") {
+        " (no ezdxf in that virtualenv: run `make ezdxf`)"
+    } else {
+        ""
+    };
+    assert!(
+        o.status.success(),
+        "ezdxf found something to fix in the DXF export ({} exited with {:?}){hint}:\n{out}{err}",
+        python.display(),
+        o.status.code()
+    );
+    for f in &files {
+        let line = format!(
+            "{}: audit 0 fixes, 0 errors; recover 0 fixes, 0 errors; 0 warnings",
+            f.display()
+        );
+        assert!(
+            out.lines().any(|l| l == line),
+            "no clean audit of {}:\n{out}{err}",
+            f.display()
         );
     }
 }

@@ -1,30 +1,42 @@
-//! The DXF drawing: a top view (x-y) and a side view (x-z) of the design,
-//! side by side on named layers, in the design unit (`$INSUNITS` says which).
+//! The DXF drawing: a top view (x-y), a side view (x-z) and a 3-D view of
+//! the design, side by side on named layers, in the design unit
+//! (`$INSUNITS` says which).
 //!
-//! The side view is the top view's neighbour to the right: a point (x, y, z)
-//! is drawn at (x, y) in the top view and at (x + dx, z) in the side view,
-//! dx ([`side_offset`]) stated in the side view's title. Every entity lies
-//! in the drawing plane (z = 0). Layers and what each holds per view:
+//! The side view is the top view's neighbour to the right, the 3-D view the
+//! side view's: a point (x, y, z) is drawn at (x, y, 0) in the top view, at
+//! (x + dx, z, 0) in the side view and at (x + dx3, y, z) in the 3-D view,
+//! dx ([`side_offset`]) stated in the side view's title, dx3 = 2 dx
+//! ([`view3d_offset`]) in the 3-D view's. Seen from above (the plan a CAD
+//! program opens with) the three views lie apart along x, since dx exceeds
+//! the drawing's x extent. Every entity of the two flat views and every TEXT
+//! lies in the drawing plane (z = 0); the 3-D view's LINEs have the design's
+//! own z. Layers and what each holds:
 //!
-//! | layer | entities per view |
-//! |---|---|
-//! | `EXIT_POINTS` | a POINT and a CIRCLE at every exit point A_i |
-//! | `PAIR_SEGMENTS` | a LINE A_iA_j and a LINE B_iB_j for every pair (1,2), (3,4), (5,6) |
-//! | `PLATFORM` | a POINT and a CIRCLE at every attachment point B_i = P + b_i, the outline (6 LINEs, [`super::scene::outline_order`]), a POINT at P |
-//! | `CABLES` | a LINE A_i -> B_i for every cable |
-//! | `FRAME` | the triangle A*_1 A*_2 A*_3 (3 LINEs; A*_k = a_i - b_i of pair k, as in the layout plot of `cspr optimise`) |
-//! | `TASK_BOX` | the task box's outline (4 LINEs; none without a task box) |
-//! | `TEXT` | labels A1..A6 and B1..B6, the view's title; one note below the views |
+//! | layer | per flat view (top, side) | 3-D view (x + dx3, y, z) |
+//! |---|---|---|
+//! | `EXIT_POINTS` | a POINT and a CIRCLE at every exit point A_i | - |
+//! | `PAIR_SEGMENTS` | a LINE A_iA_j and a LINE B_iB_j for every pair (1,2), (3,4), (5,6) | the same 6 LINEs |
+//! | `PLATFORM` | a POINT and a CIRCLE at every attachment point B_i = P + b_i, the outline (6 LINEs, [`super::scene::outline_order`]), a POINT at P | the outline (6 LINEs) |
+//! | `CABLES` | a LINE A_i -> B_i for every cable | the same 6 LINEs, each from A_i to B_i |
+//! | `FRAME` | the triangle A*_1 A*_2 A*_3 (3 LINEs; A*_k = a_i - b_i of pair k, as in the layout plot of `cspr optimise`) | the same 3 LINEs |
+//! | `TASK_BOX` | the task box's outline (4 LINEs; none without a task box) | the box's 12 edges (none without a task box) |
+//! | `TEXT` | labels A1..A6 and B1..B6, the view's title; one note below the views | the view's title (at z = 0) |
 //!
 //! The platform is drawn at P of the [`Scene`]: the task box centre, or below
 //! the exit points when the input has no task box (the note says which).
 //! The file's dates are fixed (1970-01-01) and its GUIDs derive from the
 //! drawing's content, so one design always gives the same bytes.
+//!
+//! Every object of the file has a handle, the symbol tables' heads too: the
+//! `dxf` crate (0.6.2) writes handles for entities and table records but
+//! none for a TABLE head (its generator leaves that as a TODO, and no
+//! setting turns it on), so [`dxf_bytes`] adds them to the saved text (see
+//! `with_table_handles`); ezdxf's audit then finds nothing to fix.
 
 use dxf::entities::{Circle, Entity, EntityType, Line, ModelPoint, Text};
 use dxf::enums::{AcadVersion, DrawingUnits, Units};
 use dxf::tables::Layer;
-use dxf::{Color, Drawing, Point};
+use dxf::{Color, Drawing, Handle, Point};
 
 use super::scene::{Scene, PAIRS};
 use crate::design::Vec3;
@@ -127,6 +139,13 @@ pub fn side_offset(s: &Scene) -> f64 {
     }
 }
 
+/// The 3-D view's shift along x: twice [`side_offset`], so it clears the
+/// side view as the side view clears the top view.
+pub fn view3d_offset(s: &Scene) -> f64 {
+    // exact: doubling a binary float only changes its exponent
+    2.0 * side_offset(s)
+}
+
 fn entity(layer: &str, specific: EntityType) -> Entity {
     let mut e = Entity::new(specific);
     e.common.layer = layer.to_string();
@@ -212,6 +231,48 @@ fn view_entities(s: &Scene, v: View, title: String) -> Vec<Entity> {
     out
 }
 
+/// The entities of the 3-D view: the design's segments as LINEs at
+/// (x + `shift`, y, z), on the layers of the flat views, and its title in
+/// the drawing plane above it (as seen from above).
+fn view3d_entities(s: &Scene, shift: f64, title: String) -> Vec<Entity> {
+    let d = s.design;
+    let at = |p: &Vec3| Point::new(p[0] + shift, p[1], p[2]);
+    let b: Vec<Vec3> = (0..6).map(|i| s.attachment(i)).collect();
+    let mut out = Vec::new();
+    for &(i, j) in &PAIRS {
+        out.push(line(PAIR_SEGMENTS, at(&d.a()[i]), at(&d.a()[j])));
+        out.push(line(PAIR_SEGMENTS, at(&b[i]), at(&b[j])));
+    }
+    let o = s.outline();
+    for k in 0..6 {
+        out.push(line(PLATFORM, at(&b[o[k]]), at(&b[o[(k + 1) % 6]])));
+    }
+    for (i, a) in d.a().iter().enumerate() {
+        out.push(line(CABLES, at(a), at(&b[i])));
+    }
+    let f = d.a_star();
+    for k in 0..3 {
+        out.push(line(FRAME, at(&f[k]), at(&f[(k + 1) % 3])));
+    }
+    if let Some((lo, hi)) = &s.task_box {
+        // corner m takes hi in the axes whose bit is set; an edge joins two
+        // corners that differ in one axis: 12 edges
+        let corner = |m: usize| Vec3::from_fn(|k, _| if (m >> k) & 1 == 1 { hi[k] } else { lo[k] });
+        for m in 0..8 {
+            for k in 0..3 {
+                if (m >> k) & 1 == 0 {
+                    out.push(line(TASK_BOX, at(&corner(m)), at(&corner(m | (1 << k)))));
+                }
+            }
+        }
+    }
+    let h = TEXT_HEIGHT * width(s);
+    let (x0, _) = extent(s, 0);
+    let (_, top) = extent(s, 1);
+    out.push(text(Point::new(x0 + shift, top + 2.0 * h, 0.0), h, title));
+    out
+}
+
 /// Labels sit up and to the right of their point in the view.
 fn label_shift(v: View, r: f64) -> Vec3 {
     let mut s = Vec3::zeros();
@@ -254,6 +315,17 @@ pub fn drawing(s: &Scene) -> Drawing {
             fmt_num(dx)
         ),
     ));
+    // no "dx =" in this title: the side view's title and the note are the
+    // lines that state dx
+    let dx3 = view3d_offset(s);
+    entities.extend(view3d_entities(
+        s,
+        dx3,
+        format!(
+            "3-D VIEW x-y-z [{unit}]: (x, y, z) drawn at (x + dx3, y, z), dx3 = {} {unit} (twice dx)",
+            fmt_num(dx3)
+        ),
+    ));
     let h = TEXT_HEIGHT * width(s);
     let (x0, _) = extent(s, 0);
     let low = extent(s, 1).0.min(extent(s, 2).0);
@@ -271,8 +343,9 @@ pub fn drawing(s: &Scene) -> Drawing {
         dr.add_entity(e);
     }
     let (x1, hi) = (extent(s, 0).1, extent(s, 1).1.max(extent(s, 2).1));
-    dr.header.minimum_drawing_extents = Point::new(x0 - 2.0 * h, low - 4.0 * h, 0.0);
-    dr.header.maximum_drawing_extents = Point::new(x1 + dx + 2.0 * h, hi + 4.0 * h, 0.0);
+    let (z0, z1) = extent(s, 2);
+    dr.header.minimum_drawing_extents = Point::new(x0 - 2.0 * h, low - 4.0 * h, z0.min(0.0));
+    dr.header.maximum_drawing_extents = Point::new(x1 + dx3 + 2.0 * h, hi + 4.0 * h, z1.max(0.0));
     fix_identity(&mut dr, &crate::export::csv::cables_csv(d), s);
     dr
 }
@@ -336,11 +409,50 @@ fn guid(content: &str, salt: &str) -> String {
     )
 }
 
-/// The drawing as DXF text (ASCII DXF, version R2000).
+/// The symbol tables a DXF R2000 file can have (APPID, BLOCK_RECORD,
+/// DIMSTYLE, LAYER, LTYPE, STYLE, UCS, VIEW, VPORT): the handles reserved
+/// for their heads.
+const SYMBOL_TABLES: u64 = 9;
+
+/// The drawing as DXF text (ASCII DXF, version R2000), every TABLE head
+/// with a handle of its own.
 pub fn dxf_bytes(s: &Scene) -> Result<Vec<u8>, dxf::DxfError> {
+    let mut dr = drawing(s);
+    // handles for the table heads, taken before the save writes $HANDSEED
+    // (the next free handle), so that the seed stays above every handle
+    let first = dr.header.next_available_handle;
+    dr.header.next_available_handle = Handle(first.0 + SYMBOL_TABLES);
     let mut out = Vec::new();
-    drawing(s).save(&mut out)?;
-    Ok(out)
+    dr.save(&mut out)?;
+    Ok(with_table_handles(&out, first))
+}
+
+/// The saved ASCII DXF with a handle (group code 5) after the name of every
+/// TABLE head, the k-th head getting `first` + k. Why by hand: the `dxf`
+/// crate (0.6.2) writes `0 TABLE / 2 NAME / 100 AcDbSymbolTable / 70 0`
+/// with no handle (its table writer generator has the handle as a TODO, and
+/// neither a header setting nor `normalize()` adds one), and ezdxf repairs
+/// each such head on loading ("Fixed invalid table head handle", 7 fixes
+/// per file; a reader that checks handles may refuse the file). The text is walked as (code, value) line pairs, so a
+/// value that reads "TABLE" is never taken for a head; only the pair
+/// `2 NAME` right after `0 TABLE` gains a `5 HANDLE` behind it, the place
+/// the DXF reference gives it.
+fn with_table_handles(dxf: &[u8], first: Handle) -> Vec<u8> {
+    let lines: Vec<&[u8]> = dxf.split_inclusive(|&c| c == b'\n').collect();
+    let trim = |l: &[u8]| -> Vec<u8> { l.iter().copied().filter(|c| !c.is_ascii_whitespace()).collect() };
+    let mut out = Vec::with_capacity(dxf.len() + 64);
+    let mut next = first;
+    let mut head = false;
+    for pair in lines.chunks(2) {
+        out.extend(pair.iter().flat_map(|l| l.iter()));
+        let (code, value) = (trim(pair[0]), pair.get(1).map(|v| trim(v)));
+        if head && code == b"2" {
+            out.extend(format!("  5\r\n{}\r\n", next.as_string()).bytes());
+            next = next.next_handle_value();
+        }
+        head = code == b"0" && value.as_deref() == Some(b"TABLE");
+    }
+    out
 }
 
 #[cfg(test)]
@@ -357,18 +469,20 @@ mod tests {
         let lo = Vec3::new(-0.5, -0.5, -2.0);
         let hi = Vec3::new(0.5, 0.5, -1.0);
         let with_box = drawing(&Scene::new(&d, Some((lo, hi))));
+        // (layer, per flat view, in the 3-D view)
         let expected = [
-            (EXIT_POINTS, 12),
-            (PAIR_SEGMENTS, 6),
-            (PLATFORM, 19),
-            (CABLES, 6),
-            (FRAME, 3),
+            (EXIT_POINTS, 12, 0),
+            (PAIR_SEGMENTS, 6, 6),
+            (PLATFORM, 19, 6),
+            (CABLES, 6, 6),
+            (FRAME, 3, 3),
+            (TASK_BOX, 4, 12),
+            (TEXT, 13, 1),
         ];
-        for (layer, n) in expected {
-            assert_eq!(count(&with_box, layer), 2 * n, "{layer}");
+        for (layer, n, n3) in expected {
+            let note = usize::from(layer == TEXT);
+            assert_eq!(count(&with_box, layer), 2 * n + n3 + note, "{layer}");
         }
-        assert_eq!(count(&with_box, TASK_BOX), 8);
-        assert_eq!(count(&with_box, TEXT), 2 * 13 + 1);
         assert_eq!(count(&drawing(&Scene::new(&d, None)), TASK_BOX), 0);
     }
 
@@ -380,6 +494,50 @@ mod tests {
         assert_eq!(first, dxf_bytes(&s).unwrap());
         let back = Drawing::load(&mut first.as_slice()).unwrap();
         assert_eq!(back.header.default_drawing_units, insunits(d.unit()));
+    }
+
+    #[test]
+    fn every_table_head_gets_a_handle_below_the_seed() {
+        let d = crate::fixtures::reference_design(Vec3::zeros());
+        let bytes = dxf_bytes(&Scene::new(&d, None)).unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let pairs: Vec<(&str, &str)> = text
+            .split("\r\n")
+            .collect::<Vec<_>>()
+            .chunks(2)
+            .filter(|p| p.len() == 2)
+            .map(|p| (p[0].trim(), p[1]))
+            .collect();
+        let heads: Vec<usize> = (0..pairs.len()).filter(|&k| pairs[k] == ("0", "TABLE")).collect();
+        assert!(heads.len() >= 7 && heads.len() as u64 <= SYMBOL_TABLES, "{heads:?}");
+        let hex = |v: &str| u64::from_str_radix(v, 16).unwrap();
+        let seed = (0..pairs.len())
+            .find(|&k| pairs[k] == ("9", "$HANDSEED"))
+            .map(|k| hex(pairs[k + 1].1))
+            .unwrap();
+        // the handles of the objects: code 5 after the HEADER section (whose
+        // $HANDSEED is a code 5 too)
+        let header_end = pairs.iter().position(|&p| p == ("0", "ENDSEC")).unwrap();
+        let mut handles: Vec<u64> = pairs[header_end..]
+            .iter()
+            .filter(|p| p.0 == "5")
+            .map(|p| hex(p.1))
+            .collect();
+        for &k in &heads {
+            assert_eq!(pairs[k + 1].0, "2", "a table name after 0 TABLE");
+            assert_eq!(pairs[k + 2].0, "5", "a handle after the name of {}", pairs[k + 1].1);
+        }
+        assert!(handles.iter().all(|&h| h > 0 && h < seed), "seed {seed:X}");
+        let n = handles.len();
+        handles.sort_unstable();
+        handles.dedup();
+        assert_eq!(handles.len(), n, "every handle once");
+        // the crate still reads it, and finds the same drawing
+        let back = Drawing::load(&mut bytes.as_slice()).unwrap();
+        assert_eq!(
+            back.entities().count(),
+            drawing(&Scene::new(&d, None)).entities().count()
+        );
     }
 
     #[test]
