@@ -523,3 +523,42 @@ fn a_margin_axis_adds_levels_and_stays_non_dominated() {
         "legend"
     );
 }
+
+/// Issue 20, item 7: the symmetric family is one robot every 120 deg of
+/// `frame_rotation`; with the rotation free over a full turn, each front
+/// entry has it reduced to one period [0, 120), its metrics are its
+/// design's (re-evaluated by `cspr workspace`), and no two entries are one
+/// layout (the same six exit points, in any order).
+#[test]
+fn rotated_copies_of_a_layout_count_once() {
+    let dir = TempDir::new().unwrap();
+    let mut s = spec();
+    s["family"]["frame_rotation"] = json!({"min": 0.0, "max": 360.0, "init": 200.0});
+    let (o, r) = pareto(dir.path(), &s, &["--points=5"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let front = r["front"].as_array().unwrap();
+    let mut layouts: Vec<Vec<[i64; 3]>> = Vec::new();
+    for (k, e) in front.iter().chain([&r["weighted"]]).enumerate() {
+        let rot = e["parameters"]["frame_rotation"].as_f64().unwrap();
+        assert!((0.0..120.0).contains(&rot), "entry {k}: frame_rotation {rot}");
+        let design = write_json(dir.path(), &format!("r{k}.json"), &e["design"]);
+        let w = run(&["workspace", design.to_str().unwrap()]);
+        assert_eq!(w.status.code(), Some(0), "{}", text(&w.stderr));
+        let got = parse_report(&text(&w.stdout));
+        for key in ["sigma_p", "sigma_r", "min_tension_margin"] {
+            assert_eq!(got[key], e["metrics"][key], "entry {k}: {key}");
+        }
+        if k < front.len() {
+            // the exit points to 1e-3 mm, as a set
+            let mut pts: Vec<[i64; 3]> = e["design"]["exit_points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| std::array::from_fn(|c| (p[c].as_f64().unwrap() * 1e3).round() as i64))
+                .collect();
+            pts.sort();
+            assert!(!layouts.contains(&pts), "entry {k} repeats a layout: {pts:?}");
+            layouts.push(pts);
+        }
+    }
+}

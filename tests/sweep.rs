@@ -456,3 +456,64 @@ fn bad_specs_are_refused() {
         text(&o.stderr)
     );
 }
+
+/// Issue 20, item 7: `--around-optimum REPORT` holds every other parameter
+/// at the report's optimum: `held_at` is its parameters, and the swept
+/// design at the optimum's own value is the optimum (the same objective,
+/// bit for bit, as the report's). Without it they are held at the init
+/// values. A report of another family is refused naming the flag.
+#[test]
+fn around_optimum_holds_the_other_parameters_at_the_reports_optimum() {
+    let dir = TempDir::new().unwrap();
+    let spec_path = manifest("designs/prototype-mm-opt.json");
+    let report = dir.path().join("opt.json");
+    let o = run(&[
+        "optimise",
+        spec_path.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let r = read_json(&report);
+    let s = f(&r["parameters"]["segment_angle"], "segment_angle");
+    let axis = format!("segment_angle={s:?}:{:?}:2", s + 10.0);
+    let around = sweep_ok(
+        dir.path(),
+        &spec_path,
+        &[&axis],
+        "around",
+        &["--around-optimum", report.to_str().unwrap()],
+    );
+    assert_eq!(around["held_at"], r["parameters"]);
+    assert_eq!(around["around_optimum"]["path"], json!(report.display().to_string()));
+    let at_optimum = &around["points"][0];
+    assert_eq!(at_optimum["parameters"]["segment_angle"], json!(s));
+    assert_eq!(at_optimum["objective"], r["objective"]["optimum"]["objective"]);
+    assert_eq!(at_optimum["feasible"], json!(true));
+    // the initial design is still the spec's, and J is scaled by it
+    assert_eq!(around["initial_parameters"]["frame_radius"], json!(1200.0));
+    // without the flag: held at the init values
+    let plain = sweep_ok(dir.path(), &spec_path, &[&axis], "plain", &[]);
+    assert_eq!(plain["held_at"], plain["initial_parameters"]);
+    assert!(plain["around_optimum"].is_null());
+    assert_ne!(plain["points"][0]["objective"], at_optimum["objective"]);
+    // a report of another family
+    let hall = dir.path().join("hall.json");
+    let mut h = read_json(&manifest("designs/hall-m-opt.json"));
+    h["optimiser"]["starts"] = json!(1);
+    h["optimiser"]["max_iterations"] = json!(5);
+    let hs = write_json(dir.path(), "hall-spec.json", &h);
+    let o = run(&["optimise", hs.to_str().unwrap(), "--out", hall.to_str().unwrap(), "--no-plots"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o.stderr));
+    let o = run(&[
+        "sweep",
+        spec_path.to_str().unwrap(),
+        "--param",
+        &axis,
+        "--around-optimum",
+        hall.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("--around-optimum: its free family"), "{}", text(&o.stderr));
+}

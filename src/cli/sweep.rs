@@ -19,7 +19,8 @@ pub(super) struct SweepArgs {
     spec: PathBuf,
     /// A family parameter and its values: NAME=LO:HI:N, N values from LO to
     /// HI in the parameter's unit (design unit, deg for angles); once for a
-    /// line, twice for a map; every other parameter at its init value.
+    /// line, twice for a map; every other parameter at its init value (or at
+    /// the optimum of --around-optimum).
     #[arg(
         long = "param",
         value_name = "NAME=LO:HI:N",
@@ -27,6 +28,10 @@ pub(super) struct SweepArgs {
         required = true
     )]
     params: Vec<String>,
+    /// Hold every other parameter at the optimum of this design report of
+    /// `cspr optimise` on the same spec, instead of at its init value.
+    #[arg(long, value_name = "REPORT.json")]
+    around_optimum: Option<PathBuf>,
     /// Write the report here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -77,7 +82,10 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
             }
         });
     }
-    let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
+    let inputs: Vec<&Path> = std::iter::once(args.spec.as_path())
+        .chain(args.around_optimum.as_deref())
+        .collect();
+    let mut outputs = Outputs::plan(&inputs, &outs)?;
     let origin = args.spec.display().to_string();
     let text = crate::spec::read_text(&args.spec)?;
     let spec = crate::optimise::job::parse_spec(&text, &origin, None)?;
@@ -94,14 +102,21 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
         }
     };
     let started = std::time::Instant::now();
-    let result = sweep::sweep(&objective, &axes, &progress);
+    let (base, around) = match &args.around_optimum {
+        Some(path) => {
+            let (base, info) = optimum_of(path, &spec, &text, objective.family())?;
+            (base, Some(info))
+        }
+        None => (objective.family().initial(), None),
+    };
+    let result = sweep::sweep(&objective, &axes, &base, &progress);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let initial = objective
         .design(&objective.family().initial(), &spec.name)
         .map_err(|e| CliError::Other(format!("internal error: the initial design is not valid: {e}")))?;
-    let report = SweepReport::new(&spec, &text, &origin, &objective, &initial, &result);
+    let report = SweepReport::new(&spec, &text, &origin, &objective, &initial, &result, around);
     ensure_finite(&report)?;
     if let Some(p) = &args.plot {
         if axes.len() == 1 {
@@ -125,4 +140,41 @@ pub(super) fn sweep(args: SweepArgs) -> Result<(), CliError> {
         }
     );
     Ok(())
+}
+
+/// The parameter vector of an optimise report's optimum, for the family of
+/// `spec` (`text` its bytes): refused when the report's parameters are not
+/// the family's; a warning when it was optimised from other spec bytes.
+fn optimum_of(
+    path: &Path,
+    spec: &crate::spec::optimise::OptimiseSpec,
+    text: &str,
+    family: &crate::design::family::Family,
+) -> Result<(Vec<f64>, crate::report::optimise::SpecInfo), CliError> {
+    let shown = path.display().to_string();
+    let report_text = crate::spec::read_text(path)?;
+    let report = crate::export::html::parse_report(&report_text).map_err(|e| crate::spec::SpecError::Json {
+        path: shown.clone(),
+        message: e.to_string(),
+    })?;
+    let names: Vec<&str> = family.parameters().iter().map(|p| p.name.as_str()).collect();
+    let theirs: Vec<&str> = report.parameters.0.iter().map(|(n, _)| n.as_str()).collect();
+    if names != theirs || report.family != spec.family.kind() {
+        return Err(CliError::Other(format!(
+            "{shown}: --around-optimum: its {} family has the parameters {}, and the spec's {} family {}: give a report of this spec",
+            report.family,
+            theirs.join(", "),
+            spec.family.kind(),
+            names.join(", ")
+        )));
+    }
+    let own = crate::report::optimise::SpecInfo::of(&spec.name, text);
+    if report.spec.sha256 != own.sha256 {
+        eprintln!(
+            "warning: {shown}: optimised from other bytes of the spec ({}) than these: holding its optimum anyway",
+            report.spec.path
+        );
+    }
+    let base = report.parameters.0.iter().map(|(_, v)| *v).collect();
+    Ok((base, crate::report::optimise::SpecInfo::of(&shown, &report_text)))
 }

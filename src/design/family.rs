@@ -175,6 +175,27 @@ fn free_points(v: &[f64]) -> ([Vec3; 6], [Vec3; 6]) {
     (a, b)
 }
 
+impl Family {
+    /// The symmetric family is the same robot every 120 deg of
+    /// `frame_rotation` (the same six cables, the pairs renumbered): that
+    /// parameter of `params` reduced into one period from its lowest value,
+    /// [lo, lo + 120). True when it changed; the free family and the other
+    /// parameters are left as they are.
+    pub fn one_period(&self, params: &mut [f64]) -> bool {
+        if self.kind != Kind::Symmetric {
+            return false;
+        }
+        let Some(i) = self.params.iter().position(|p| p.name == "frame_rotation") else {
+            return false;
+        };
+        let lo = self.params[i].spec.lowest();
+        let reduced = lo + (params[i] - lo).rem_euclid(120.0);
+        let changed = reduced != params[i];
+        params[i] = reduced;
+        changed
+    }
+}
+
 /// Check that a spec's family builds a valid design at its init values
 /// (the validated bounds keep every other parameter vector valid too).
 pub fn check_initial(family: &Family, origin: &str) -> Result<Design, SpecError> {
@@ -186,6 +207,47 @@ pub fn check_initial(family: &Family, origin: &str) -> Result<Design, SpecError>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One period of the symmetric family's rotation: the design 120 deg
+    /// on has the same six exit and attachment points (renumbered), and
+    /// the rotation is reduced into [lo, lo + 120).
+    #[test]
+    fn the_symmetric_family_repeats_every_120_degrees() {
+        let f = Family::from_spec(&spec(
+            r#"{"kind": "symmetric", "frame_radius": 1200, "frame_rotation": {"min": 30, "max": 360, "init": 90},
+                "platform_radius": 80, "segment_angle": 20}"#,
+        ));
+        let i = f.parameters().iter().position(|p| p.name == "frame_rotation").unwrap();
+        let set = |x: &[f64]| {
+            let (a, b) = f.points(x);
+            let mut v: Vec<[i64; 6]> = (0..6)
+                .map(|k| {
+                    let r = |t: f64| (t * 1e6).round() as i64;
+                    [r(a[k].x), r(a[k].y), r(a[k].z), r(b[k].x), r(b[k].y), r(b[k].z)]
+                })
+                .collect();
+            v.sort();
+            v
+        };
+        for (given, reduced) in [(90.0, 90.0), (215.0, 95.0), (350.0, 110.0), (149.5, 149.5), (150.0, 30.0)] {
+            let mut x = f.initial();
+            x[i] = given;
+            let before = set(&x);
+            assert_eq!(f.one_period(&mut x), given != reduced, "{given}");
+            assert!((x[i] - reduced).abs() < 1e-9, "{given} -> {}", x[i]);
+            assert_eq!(set(&x), before, "{given}: another layout");
+        }
+        // the free family is left alone
+        let pair = |x: f64| format!(r#"{{"anchor": [{x}, 1000, 0], "azimuth": {{"min": 0, "max": 90, "init": 10}}, "half_length": 50}}"#);
+        let free = Family::from_spec(&spec(&format!(
+            r#"{{"kind": "free", "pairs": [{}, {}, {}]}}"#,
+            pair(0.0),
+            pair(-900.0),
+            pair(900.0)
+        )));
+        let mut x = free.initial();
+        assert!(!free.one_period(&mut x));
+    }
     use crate::spec::optimise::OptimiseSpec;
 
     fn spec(family: &str) -> OptimiseSpec {

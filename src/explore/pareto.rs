@@ -323,6 +323,15 @@ pub fn front(
     // dominates is corrected by it
     all.push(weighted.clone());
     let objective = Objective::new(spec, origin)?;
+    // one layout in another rotation of the symmetric family is one design:
+    // its frame rotation reduced to one period (and evaluated there, so
+    // that the entry's numbers are its parameters')
+    let mut weighted = weighted;
+    for a in all.iter_mut().chain(std::iter::once(&mut weighted)) {
+        if s.family.one_period(&mut a.parameters) {
+            a.evaluation = objective.evaluate(&a.parameters);
+        }
+    }
     let initial = objective.evaluate(&s.family.initial());
     // margins compare in units of the initial design's weight m g
     let scale = objective.criteria().margin_scale;

@@ -304,6 +304,8 @@ pub struct SweepResult {
     pub points: Vec<SweepPoint>,
     /// the initial design (every parameter at its init value)
     pub initial: SweepPoint,
+    /// where the other parameters were held, one value per parameter
+    pub base: Vec<f64>,
 }
 
 impl SweepResult {
@@ -331,13 +333,12 @@ pub fn point_values(axes: &[Axis], mut i: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Evaluate one design: every parameter at its initial value but the swept
-/// ones.
-fn evaluate(objective: &Objective, axes: &[Axis], values: Vec<f64>) -> SweepPoint {
-    let family = objective.family();
+/// Evaluate one design: every parameter at its value in `base` but the
+/// swept ones.
+fn evaluate(objective: &Objective, axes: &[Axis], base: &[f64], values: Vec<f64>) -> SweepPoint {
     let mut full = [0.0; MAX_PARAMETERS];
-    let full = &mut full[..family.parameters().len()];
-    full.copy_from_slice(&family.initial());
+    let full = &mut full[..base.len()];
+    full.copy_from_slice(base);
     for (a, &v) in axes.iter().zip(&values) {
         full[a.index] = v;
     }
@@ -362,25 +363,30 @@ fn evaluate(objective: &Objective, axes: &[Axis], values: Vec<f64>) -> SweepPoin
     }
 }
 
-/// Evaluate every design of the sweep (in parallel, returned in order) and
-/// the initial design. `progress` gets the number of designs done now and
-/// then (from any thread).
-pub fn sweep(objective: &Objective, axes: &[Axis], progress: &(dyn Fn(u64) + Sync)) -> SweepResult {
+/// Evaluate every design of the sweep (in parallel, returned in order),
+/// the other parameters held at `base` (the family's initial values, or an
+/// optimum; one value per parameter of the family), and the initial
+/// design. `progress` gets the number of designs done now and then (from
+/// any thread).
+pub fn sweep(objective: &Objective, axes: &[Axis], base: &[f64], progress: &(dyn Fn(u64) + Sync)) -> SweepResult {
+    assert_eq!(base.len(), objective.family().parameters().len(), "one base value per parameter");
     let total: usize = axes.iter().map(|a| a.values.len()).product();
     let done = AtomicU64::new(0);
     let points = (0..total)
         .into_par_iter()
         .map(|i| {
-            let p = evaluate(objective, axes, point_values(axes, i));
+            let p = evaluate(objective, axes, base, point_values(axes, i));
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             p
         })
         .collect();
-    let initial = evaluate(objective, axes, axes.iter().map(|a| a.initial).collect());
+    let initial = objective.family().initial();
+    let initial = evaluate(objective, axes, &initial, axes.iter().map(|a| a.initial).collect());
     SweepResult {
         axes: axes.to_vec(),
         points,
         initial,
+        base: base.to_vec(),
     }
 }
 
@@ -477,7 +483,7 @@ mod tests {
         let o = Objective::new(&s, "t.json").unwrap();
         let r = |t: &str| parse_axis(t).unwrap();
         let a = axes(o.family(), &[r("platform_radius=30:150:3"), r("frame_height=-50:50:2")]).unwrap();
-        let res = sweep(&o, &a, &|_| {});
+        let res = sweep(&o, &a, &o.family().initial(), &|_| {});
         assert_eq!(res.points.len(), 6);
         let v: Vec<Vec<f64>> = res.points.iter().map(|p| p.values.clone()).collect();
         assert_eq!(v[1], vec![90.0, -50.0]);

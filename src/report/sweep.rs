@@ -204,6 +204,12 @@ pub struct SweepReport {
     pub grid_points: usize,
     /// every family parameter at the initial design
     pub initial_parameters: NamedValues,
+    /// every family parameter where the sweep holds the unswept ones: the
+    /// initial design, or the optimum of `around_optimum`
+    pub held_at: NamedValues,
+    /// the optimise report whose optimum the other parameters are held at
+    /// (`--around-optimum`; null: at the spec's init values)
+    pub around_optimum: Option<SpecInfo>,
     /// the swept parameters: one (a line) or two (a map)
     pub axes: Vec<SweepAxis>,
     /// how `points` is ordered
@@ -229,6 +235,7 @@ impl SweepReport {
         objective: &Objective,
         initial: &Design,
         r: &SweepResult,
+        around_optimum: Option<SpecInfo>,
     ) -> Self {
         let family = objective.family();
         let points: Vec<SweepPointReport> = r.points.iter().map(|p| SweepPointReport::new(&r.axes, p)).collect();
@@ -253,6 +260,15 @@ impl SweepReport {
                     .map(|p| (p.name.clone(), p.spec.init()))
                     .collect(),
             ),
+            held_at: NamedValues(
+                family
+                    .parameters()
+                    .iter()
+                    .zip(&r.base)
+                    .map(|(p, &v)| (p.name.clone(), v))
+                    .collect(),
+            ),
+            around_optimum,
             axes: r.axes.iter().map(SweepAxis::from).collect(),
             order: if r.axes.len() == 1 {
                 "points[i] has axes[0].values[i]".into()
