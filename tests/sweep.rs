@@ -504,7 +504,13 @@ fn around_optimum_holds_the_other_parameters_at_the_reports_optimum() {
     h["optimiser"]["starts"] = json!(1);
     h["optimiser"]["max_iterations"] = json!(5);
     let hs = write_json(dir.path(), "hall-spec.json", &h);
-    let o = run(&["optimise", hs.to_str().unwrap(), "--out", hall.to_str().unwrap(), "--no-plots"]);
+    let o = run(&[
+        "optimise",
+        hs.to_str().unwrap(),
+        "--out",
+        hall.to_str().unwrap(),
+        "--no-plots",
+    ]);
     assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o.stderr));
     let o = run(&[
         "sweep",
@@ -515,5 +521,9 @@ fn around_optimum_holds_the_other_parameters_at_the_reports_optimum() {
         hall.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("--around-optimum: its free family"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("--around-optimum: its free family"),
+        "{}",
+        text(&o.stderr)
+    );
 }

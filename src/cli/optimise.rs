@@ -113,11 +113,12 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
             spec.workspace.points_per_axis.iter().product::<usize>()
         ));
     }
+    let starts = spec.optimiser.starts as u64;
     let progress = {
         let bar = bar.clone();
         let recheck_logged = std::sync::Once::new();
         move |stage: Stage| match (&bar, stage) {
-            (Some(b), Stage::Search(n)) => b.set_message(format!("search: {n} evaluations")),
+            (Some(b), Stage::Search(best)) => b.set_message(search_message(&best, evaluations, starts)),
             (Some(b), Stage::Recheck(done, total)) => {
                 b.set_message(format!("Clarabel recheck of the optimum: {done} of {total} points"))
             }
@@ -259,4 +260,58 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
         return Ok(EXIT_INFEASIBLE);
     }
     Ok(0)
+}
+
+/// The search's line on a terminal: evaluations of the most the settings
+/// allow, the starts ended, the best cost so far and whether a feasible
+/// design has been seen (and its cost, when the best is infeasible).
+fn search_message(b: &crate::optimise::objective::BestSoFar, bound: u64, starts: u64) -> String {
+    let share = if bound > 0 {
+        format!(" ({:.0} %)", 100.0 * b.evaluations as f64 / bound as f64)
+    } else {
+        String::new()
+    };
+    let best = if !b.cost.is_finite() {
+        "no design evaluated yet".to_string()
+    } else {
+        match b.feasible {
+            Some(f) if f == b.cost => format!("best cost {}, feasible", crate::plot::fmt_sig(f, 7)),
+            Some(f) => format!(
+                "best cost {} (infeasible; best feasible {})",
+                crate::plot::fmt_sig(b.cost, 7),
+                crate::plot::fmt_sig(f, 7)
+            ),
+            None => format!("best cost {}, no feasible design yet", crate::plot::fmt_sig(b.cost, 7)),
+        }
+    };
+    format!(
+        "search: {} of at most {} evaluations{share}, {} of {starts} starts done; {best}",
+        b.evaluations, bound, b.starts_done
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::search_message;
+    use crate::optimise::objective::BestSoFar;
+
+    #[test]
+    fn the_search_line_says_the_total_the_best_and_its_feasibility() {
+        let b = |cost: f64, feasible: Option<f64>| BestSoFar {
+            evaluations: 2000,
+            starts_done: 1,
+            cost,
+            feasible,
+        };
+        assert_eq!(
+            search_message(&b(0.8847861, Some(0.8847861)), 8000, 4),
+            "search: 2000 of at most 8000 evaluations (25 %), 1 of 4 starts done; best cost 0.8847861, feasible"
+        );
+        assert_eq!(
+            search_message(&b(0.5, Some(0.9)), 8000, 4),
+            "search: 2000 of at most 8000 evaluations (25 %), 1 of 4 starts done; best cost 0.5 (infeasible; best feasible 0.9)"
+        );
+        assert!(search_message(&b(8.0, None), 8000, 4).ends_with("best cost 8, no feasible design yet"));
+        assert!(search_message(&b(f64::INFINITY, None), 8000, 4).ends_with("no design evaluated yet"));
+    }
 }

@@ -229,7 +229,13 @@ mod tests {
             v.sort();
             v
         };
-        for (given, reduced) in [(90.0, 90.0), (215.0, 95.0), (350.0, 110.0), (149.5, 149.5), (150.0, 30.0)] {
+        for (given, reduced) in [
+            (90.0, 90.0),
+            (215.0, 95.0),
+            (350.0, 110.0),
+            (149.5, 149.5),
+            (150.0, 30.0),
+        ] {
             let mut x = f.initial();
             x[i] = given;
             let before = set(&x);
@@ -238,7 +244,11 @@ mod tests {
             assert_eq!(set(&x), before, "{given}: another layout");
         }
         // the free family is left alone
-        let pair = |x: f64| format!(r#"{{"anchor": [{x}, 1000, 0], "azimuth": {{"min": 0, "max": 90, "init": 10}}, "half_length": 50}}"#);
+        let pair = |x: f64| {
+            format!(
+                r#"{{"anchor": [{x}, 1000, 0], "azimuth": {{"min": 0, "max": 90, "init": 10}}, "half_length": 50}}"#
+            )
+        };
         let free = Family::from_spec(&spec(&format!(
             r#"{{"kind": "free", "pairs": [{}, {}, {}]}}"#,
             pair(0.0),

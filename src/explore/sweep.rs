@@ -369,7 +369,11 @@ fn evaluate(objective: &Objective, axes: &[Axis], base: &[f64], values: Vec<f64>
 /// design. `progress` gets the number of designs done now and then (from
 /// any thread).
 pub fn sweep(objective: &Objective, axes: &[Axis], base: &[f64], progress: &(dyn Fn(u64) + Sync)) -> SweepResult {
-    assert_eq!(base.len(), objective.family().parameters().len(), "one base value per parameter");
+    assert_eq!(
+        base.len(),
+        objective.family().parameters().len(),
+        "one base value per parameter"
+    );
     let total: usize = axes.iter().map(|a| a.values.len()).product();
     let done = AtomicU64::new(0);
     let points = (0..total)

@@ -112,10 +112,10 @@ pub fn parse_spec(text: &str, origin: &str, seed: Option<u64>) -> Result<Optimis
 }
 
 /// Where a job is, for a progress display.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stage {
-    /// searching: objective evaluations so far
-    Search(u64),
+    /// searching: evaluations, starts ended and the best cost so far
+    Search(crate::optimise::objective::BestSoFar),
     /// rechecking the optimum's margins with Clarabel: points done, of all
     Recheck(u64, u64),
 }

@@ -213,7 +213,41 @@ pub struct Objective {
     distances: bool,
     scratch: ThreadLocal<RefCell<TaskScratch>>,
     evaluations: AtomicU64,
-    progress: Option<Box<dyn Fn(u64) + Send + Sync>>,
+    progress: Option<Box<dyn Fn(BestSoFar) + Send + Sync>>,
+    /// the lowest cost evaluated so far, and the lowest among feasible
+    /// designs (as [`order_key`]s), for the progress display
+    best_cost: AtomicU64,
+    best_feasible: AtomicU64,
+    /// starts of a search that have ended
+    starts_done: AtomicU64,
+}
+
+/// A key whose unsigned order is the total order of f64 (negative costs
+/// included: the largest-margin goal's), for an atomic minimum.
+fn order_key(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 {
+        !b
+    } else {
+        b | (1 << 63)
+    }
+}
+
+fn from_order_key(k: u64) -> f64 {
+    f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k })
+}
+
+/// Where a search stands: its best so far (from any thread).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BestSoFar {
+    /// objective evaluations so far
+    pub evaluations: u64,
+    /// starts that have ended
+    pub starts_done: u64,
+    /// the lowest cost evaluated (infinite before the first)
+    pub cost: f64,
+    /// the lowest cost of a design meeting every constraint (None: none yet)
+    pub feasible: Option<f64>,
 }
 
 impl std::fmt::Debug for Objective {
@@ -318,6 +352,9 @@ impl Objective {
             distances: false,
             scratch: ThreadLocal::new(),
             evaluations: AtomicU64::new(0),
+            best_cost: AtomicU64::new(order_key(f64::INFINITY)),
+            best_feasible: AtomicU64::new(order_key(f64::INFINITY)),
+            starts_done: AtomicU64::new(0),
             progress: None,
         })
     }
@@ -353,9 +390,9 @@ impl Objective {
         self.goal
     }
 
-    /// Call `f` with the number of evaluations so far, every 64 evaluations
-    /// (from any thread): for a progress bar.
-    pub fn with_progress(mut self, f: impl Fn(u64) + Send + Sync + 'static) -> Self {
+    /// Call `f` with the evaluations so far and the best of them, every 64
+    /// evaluations (from any thread): for a progress bar.
+    pub fn with_progress(mut self, f: impl Fn(BestSoFar) + Send + Sync + 'static) -> Self {
         self.progress = Some(Box::new(f));
         self
     }
@@ -405,6 +442,22 @@ impl Objective {
         self.evaluations.load(Ordering::Relaxed)
     }
 
+    /// The best evaluated so far (all threads), for a progress display.
+    pub fn best_so_far(&self) -> BestSoFar {
+        let feasible = from_order_key(self.best_feasible.load(Ordering::Relaxed));
+        BestSoFar {
+            evaluations: self.evaluations(),
+            starts_done: self.starts_done.load(Ordering::Relaxed),
+            cost: from_order_key(self.best_cost.load(Ordering::Relaxed)),
+            feasible: feasible.is_finite().then_some(feasible),
+        }
+    }
+
+    /// Count one start of a search as ended (the solvers call it).
+    pub fn start_done(&self) {
+        self.starts_done.fetch_add(1, Ordering::Relaxed);
+    }
+
     /// The design at a full parameter vector (named `name`).
     pub fn design(&self, full: &[f64], name: &str) -> Result<Design, crate::design::DesignError> {
         self.family.design(full, name)
@@ -426,7 +479,10 @@ impl Objective {
         let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(p) = &self.progress {
             if n.is_multiple_of(64) {
-                p(n);
+                p(BestSoFar {
+                    evaluations: n,
+                    ..self.best_so_far()
+                });
             }
         }
         let design = match self.family.design(full, "") {
@@ -470,7 +526,14 @@ impl Objective {
             ..task
         };
         let excess = self.installation_excess(&design);
-        self.assemble(task, excess, design.scale())
+        let e = self.assemble(task, excess, design.scale());
+        if !e.cost.is_nan() {
+            self.best_cost.fetch_min(order_key(e.cost), Ordering::Relaxed);
+            if e.feasible {
+                self.best_feasible.fetch_min(order_key(e.cost), Ordering::Relaxed);
+            }
+        }
+        e
     }
 
     /// The cost at the free parameters (in `family().free()` order).
@@ -607,6 +670,50 @@ impl Objective {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The atomic minimum's key orders like f64 (negative costs of the
+    /// largest-margin goal included) and reads back exactly; an objective
+    /// tracks its lowest cost and its lowest feasible cost.
+    #[test]
+    fn the_best_so_far_is_the_lowest_cost_and_the_lowest_feasible_one() {
+        let xs = [
+            f64::NEG_INFINITY,
+            -3.5,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            0.88,
+            8.0,
+            f64::INFINITY,
+        ];
+        for w in xs.windows(2) {
+            assert!(order_key(w[0]) <= order_key(w[1]), "{w:?}");
+        }
+        for x in xs {
+            assert_eq!(from_order_key(order_key(x)).to_bits(), x.to_bits());
+        }
+        let spec: OptimiseSpec =
+            serde_json::from_str(include_str!("../../designs/prototype-mm-opt.json")).expect("the shipped spec");
+        let o = Objective::new(&spec, "p.json").unwrap();
+        assert_eq!(o.best_so_far().feasible, None);
+        assert!(o.best_so_far().cost.is_infinite());
+        let initial = o.evaluate(&o.family().initial());
+        assert!(!initial.feasible);
+        assert_eq!(o.best_so_far().cost, initial.cost);
+        assert_eq!(o.best_so_far().feasible, None);
+        // the default optimum, as the README gives it
+        let mut x = o.family().initial();
+        x[0] = 1652.3;
+        x[3] = 150.0;
+        x[4] = 4.86;
+        let good = o.evaluate(&x);
+        assert!(good.feasible && good.cost < initial.cost, "{good:?}");
+        let b = o.best_so_far();
+        assert_eq!((b.cost, b.feasible, b.evaluations), (good.cost, Some(good.cost), 2));
+        o.evaluate(&o.family().initial());
+        assert_eq!(o.best_so_far().cost, good.cost);
+    }
 
     /// The shipped default spec's task with every family parameter free, the
     /// segments 30 deg off tangential at the initial design (tangential ones

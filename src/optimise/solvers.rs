@@ -634,9 +634,13 @@ pub fn run_starts(
     starts
         .par_iter()
         .enumerate()
-        .map(|(k, x0)| match settings.method {
-            MethodSpec::NelderMead => nelder_mead(objective, &bounds, k, x0, settings, interrupt),
-            MethodSpec::ParticleSwarm => particle_swarm(objective, &bounds, k, x0, settings, interrupt),
+        .map(|(k, x0)| {
+            let r = match settings.method {
+                MethodSpec::NelderMead => nelder_mead(objective, &bounds, k, x0, settings, interrupt),
+                MethodSpec::ParticleSwarm => particle_swarm(objective, &bounds, k, x0, settings, interrupt),
+            };
+            objective.start_done();
+            r
         })
         .collect()
 }
@@ -748,8 +752,8 @@ mod tests {
             let (spec, settings) = long_search(method);
             let stop = Arc::new(AtomicBool::new(false));
             let flag = stop.clone();
-            let objective = Objective::new(&spec, "p.json").unwrap().with_progress(move |n| {
-                if n >= AT {
+            let objective = Objective::new(&spec, "p.json").unwrap().with_progress(move |b| {
+                if b.evaluations >= AT {
                     flag.store(true, Ordering::Relaxed);
                 }
             });
