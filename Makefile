@@ -17,7 +17,7 @@ BIN ?= $(or $(CARGO_TARGET_DIR),target)/release/cspr
 # target behind that a later make would take as up to date
 .DELETE_ON_ERROR:
 
-.PHONY: all build browser run optimise analyse workspace plots examples schemas test test-full mutants injected tools openscad ezdxf lint doc fmt bench bench-criterion bench-numpy clean
+.PHONY: all build browser run optimise analyse workspace plots examples schemas reference test test-full mutants injected tools openscad ezdxf lint doc fmt bench bench-criterion bench-numpy clean
 
 all: build
 
@@ -60,6 +60,11 @@ reports/%.html: reports/%.json $(BIN)
 # that the committed files match).
 schemas: build
 	$(BIN) schemas --out-dir schemas
+
+# The key reference docs/reference/{specs,reports}.md, regenerated from the
+# schemas (tests/reference.rs compares them otherwise)
+reference:
+	CSPR_WRITE_REFERENCE=1 $(CARGO) test --release --locked --test reference
 
 analyse: build
 	@mkdir -p reports

@@ -145,9 +145,9 @@ impl JsonSchema for ParamSpec {
                 {
                     "type": "object",
                     "properties": {
-                        "min": {"type": "number"},
-                        "max": {"type": "number"},
-                        "init": {"type": "number"}
+                        "min": {"type": "number", "description": "lower bound of the search, in the parameter's unit"},
+                        "max": {"type": "number", "description": "upper bound of the search (> min)"},
+                        "init": {"type": "number", "description": "where the first start begins (min <= init <= max; default the middle)"}
                     },
                     "required": ["min", "max"],
                     "additionalProperties": false
