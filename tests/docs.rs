@@ -1,8 +1,10 @@
-//! The README tells the truth (issue 9, item 19): every flag of its command
-//! synopses exists in `cspr COMMAND --help` and every flag of `--help` is in
-//! the README; the caps and the minimum Rust it states are the code's; every
-//! file it links or names is in the repository; `make test` adds the
-//! components it needs.
+//! The docs tell the truth (issue 9, item 19; issue 20, item 10): every
+//! command of `cspr --help` is in the README's table and the command
+//! reference, whose synopses (and the guides') name exactly the flags of
+//! `cspr COMMAND --help`; the caps and the minimum Rust they state are the
+//! code's; every file a page links (README, docs/, docs/guide/,
+//! docs/reference/) is in the repository; the README stays under 300 lines;
+//! `make test` adds the components it needs.
 
 mod common;
 use common::BIN;
@@ -55,28 +57,52 @@ fn synopsis(readme: &str, command: &str) -> String {
     out
 }
 
+/// Every markdown page of the user docs: the README, the guides, the
+/// references and the background notes, as (path, text).
+fn pages() -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = vec![("README.md".to_string(), file("README.md"))];
+    for dir in ["docs", "docs/guide", "docs/reference"] {
+        let mut names: Vec<String> = std::fs::read_dir(root.join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".md"))
+            .collect();
+        names.sort();
+        for n in names {
+            let rel = format!("{dir}/{n}");
+            out.push((rel.clone(), file(&rel)));
+        }
+    }
+    out
+}
+
+/// The commands of `cspr --help`.
+fn commands() -> Vec<String> {
+    let help = Command::new(BIN).arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    let list = &help[help.find("Commands:").unwrap()..help.find("Options:").unwrap()];
+    list.lines()
+        .skip(1)
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .map(str::to_string)
+        .collect()
+}
+
+/// The command reference's synopsis of every command, and the guides'
+/// wherever they show one, name exactly the flags of its `--help`.
 #[test]
-fn readme_synopses_match_the_command_line() {
-    let readme = file("README.md");
-    for command in [
-        "analyse",
-        "workspace",
-        "profile",
-        "map",
-        "dkp",
-        "errors",
-        "tolerance",
-        "trajectory",
-        "simulate",
-        "init",
-        "optimise",
-        "pareto",
-        "sweep",
-        "html",
-        "compare",
-        "export",
-        "bench",
-    ] {
+fn synopses_match_the_command_line() {
+    let reference = file("docs/reference/commands.md");
+    let guides: String = pages()
+        .into_iter()
+        .filter(|(p, _)| p.starts_with("docs/guide/"))
+        .map(|(_, t)| t)
+        .collect();
+    let commands = commands();
+    assert!(commands.len() >= 18, "{commands:?}");
+    for command in &commands {
         let help = Command::new(BIN).args([command, "--help"]).output().unwrap();
         assert!(help.status.success());
         let mut help = flags(&String::from_utf8_lossy(&help.stdout));
@@ -84,22 +110,35 @@ fn readme_synopses_match_the_command_line() {
         for f in ["--help", "--threads"] {
             help.remove(f);
         }
-        let documented = if command == "bench" {
-            // bench's synopsis is inline in "Speed"
-            flags(&readme[readme.find("`cspr bench [").unwrap()..][..80])
-        } else {
-            flags(&synopsis(&readme, command))
-        };
-        let mut documented = documented;
+        let mut documented = flags(&synopsis(&reference, command));
         documented.remove("--threads");
-        assert_eq!(documented, help, "cspr {command}: README synopsis vs --help");
+        assert_eq!(documented, help, "cspr {command}: docs/reference/commands.md vs --help");
+        if guides.contains(&format!("\ncspr {command} ")) {
+            let mut shown = flags(&synopsis(&guides, command));
+            shown.remove("--threads");
+            assert_eq!(shown, help, "cspr {command}: the guide's synopsis vs --help");
+        }
+        assert!(
+            reference.contains(&format!("| [`cspr {command}`](#cspr-{command}) |")),
+            "cspr {command} is not in the reference's table"
+        );
+        assert!(
+            file("README.md").contains(&format!("`cspr {command}`")),
+            "README's table lacks cspr {command}"
+        );
     }
-    assert!(readme.contains("Every command takes `--threads N`"));
+    assert!(reference.contains("Every command takes `--threads N`"));
 }
 
 #[test]
-fn readme_states_the_codes_limits_and_links() {
+fn docs_state_the_codes_limits_and_links() {
     let readme = file("README.md");
+    assert!(
+        readme.lines().count() <= 300,
+        "README has {} lines",
+        readme.lines().count()
+    );
+    let all: String = pages().into_iter().map(|(_, t)| t).collect();
     let cargo = file("Cargo.toml");
     let version = cargo
         .lines()
@@ -111,23 +150,32 @@ fn readme_states_the_codes_limits_and_links() {
         "README's minimum Rust is not {version}"
     );
     assert_eq!(cspr::defaults::MAX_GRID_POINTS, 100_000_000);
-    assert!(readme.contains("at most 10^8 points"));
+    assert!(all.contains("at most 10^8 points"));
     assert_eq!(cspr::defaults::MAX_ANALYSE_POINTS, 1_000_000);
-    assert!(readme.contains("at\nmost 10^6 positions") || readme.contains("at most 10^6 positions"));
+    assert!(all.contains("at\nmost 10^6 positions") || all.contains("at most 10^6 positions"));
     assert_eq!(cspr::defaults::MAX_INPUT_BYTES, 64 << 20);
-    assert!(readme.contains("larger than 64 MiB"));
+    assert!(all.contains("larger than 64 MiB"));
     assert_eq!(cspr::defaults::MAX_LOG_ROWS, 1_000_000);
-    assert!(readme.contains("At most\n10^6 data rows and 320 MiB"));
+    assert!(all.contains("At most\n10^6 data rows and 320 MiB"));
     assert_eq!(cspr::defaults::MAX_LOG_BYTES, 320 << 20);
-    // every relative link and every docs/ file named exists
+    // every relative link of every page, and every docs/ file the README
+    // names, exists
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut named = Vec::new();
-    for part in readme.split("](").skip(1) {
-        let target = &part[..part.find(')').unwrap()];
-        if !target.starts_with("http") && !target.starts_with('#') {
-            named.push(target.to_string());
+    for (page, text) in pages() {
+        let dir = Path::new(&page).parent().unwrap().to_path_buf();
+        for part in text.split("](").skip(1) {
+            let target = &part[..part.find(')').unwrap()];
+            if target.starts_with("http") || target.starts_with('#') {
+                continue;
+            }
+            let path = target.split('#').next().unwrap();
+            assert!(
+                root.join(&dir).join(path).exists(),
+                "{page} links {target}, which is not in the repository"
+            );
         }
     }
+    let mut named = Vec::new();
     for (i, _) in readme.match_indices("docs/") {
         let rest = &readme[i..];
         let end = rest
@@ -149,19 +197,22 @@ fn readme_states_the_codes_limits_and_links() {
     assert!(make.contains("lint: tools") && make.contains("rustup component add rustfmt clippy"));
 }
 
-/// The README's library snippet is `examples/library.rs` (which `cargo test`
+/// The library guide's snippet is `examples/library.rs` (which `cargo test`
 /// compiles) between its markers, line for line (issue 9, item 27).
 #[test]
-fn readme_library_snippet_is_the_compiled_example() {
-    let readme = file("README.md");
+fn library_snippet_is_the_compiled_example() {
+    let readme = file("docs/guide/library.md");
     let at = readme
         .find("## Library\n\n```rust\n")
-        .expect("README has a Library section with a rust block");
+        .expect("docs/guide/library.md has a Library section with a rust block");
     let rest = &readme[at + "## Library\n\n```rust\n".len()..];
     let shown: Vec<&str> = rest[..rest.find("```").unwrap()].lines().collect();
     let example = file("examples/library.rs");
     let body = &example[example.find("// README begin\n").unwrap() + "// README begin\n".len()..];
     let body = &body[..body.find("    // README end").unwrap()];
     let code: Vec<&str> = body.lines().map(|l| l.strip_prefix("    ").unwrap_or(l)).collect();
-    assert_eq!(shown, code, "README's Library block differs from examples/library.rs");
+    assert_eq!(
+        shown, code,
+        "docs/guide/library.md's block differs from examples/library.rs"
+    );
 }

@@ -68,11 +68,7 @@ fn ty(node: &Value, defs: &Map<String, Value>, depth: usize) -> String {
             _ => "object".into(),
         },
         Some(Value::String(t)) => t.clone(),
-        Some(Value::Array(ts)) => ts
-            .iter()
-            .filter_map(Value::as_str)
-            .collect::<Vec<_>>()
-            .join(" \\| "),
+        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).collect::<Vec<_>>().join(" \\| "),
         _ => "any".into(),
     }
 }
@@ -134,7 +130,11 @@ fn walk(node: &Value, defs: &Map<String, Value>, path: &str, stack: &mut Vec<Str
             let meaning = child
                 .get("description")
                 .and_then(Value::as_str)
-                .or_else(|| def(defs, child).and_then(|(_, d)| d.get("description")).and_then(Value::as_str))
+                .or_else(|| {
+                    def(defs, child)
+                        .and_then(|(_, d)| d.get("description"))
+                        .and_then(Value::as_str)
+                })
                 .unwrap_or("");
             let meaning = match &variant {
                 Some(v) => format!("({v}) {}", one_line(meaning)),
@@ -173,7 +173,11 @@ fn page(title: &str, intro: &str, files: &[&str]) -> String {
     for f in files {
         let schema: Value =
             serde_json::from_str(&std::fs::read_to_string(root().join("schemas").join(f)).unwrap()).unwrap();
-        let defs = schema.get("$defs").and_then(Value::as_object).cloned().unwrap_or_default();
+        let defs = schema
+            .get("$defs")
+            .and_then(Value::as_object)
+            .cloned()
+            .unwrap_or_default();
         let mut rows = Vec::new();
         walk(&schema, &defs, "", &mut Vec::new(), &mut rows);
         let name = f.trim_end_matches(".schema.json");
@@ -181,8 +185,15 @@ fn page(title: &str, intro: &str, files: &[&str]) -> String {
             "\n## {name}\n\n[`schemas/{f}`](../../schemas/{f}): {}\n\n| key | type | meaning |\n|---|---|---|\n",
             one_line(schema.get("description").and_then(Value::as_str).unwrap_or(""))
         ));
-        let undocumented: Vec<&str> = rows.iter().filter(|r| r.meaning.is_empty()).map(|r| r.path.as_str()).collect();
-        assert!(undocumented.is_empty(), "{f}: keys without a doc comment: {undocumented:?}");
+        let undocumented: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.meaning.is_empty())
+            .map(|r| r.path.as_str())
+            .collect();
+        assert!(
+            undocumented.is_empty(),
+            "{f}: keys without a doc comment: {undocumented:?}"
+        );
         for r in rows {
             out.push_str(&format!("| `{}` | {} | {} |\n", r.path, r.ty, r.meaning));
         }
@@ -260,7 +271,10 @@ fn the_key_reference_is_the_schemas() {
         "`accuracy.actuator_error`",
         "`family.frame_radius.init`",
     ] {
-        assert!(specs_md.contains(key) || std::env::var_os("CSPR_WRITE_REFERENCE").is_some(), "{key}");
+        assert!(
+            specs_md.contains(key) || std::env::var_os("CSPR_WRITE_REFERENCE").is_some(),
+            "{key}"
+        );
     }
     let reports_md = std::fs::read_to_string(root().join("docs/reference/reports.md")).unwrap_or_default();
     for key in [
@@ -270,6 +284,9 @@ fn the_key_reference_is_the_schemas() {
         "`rows[].difference`",
         "`objective.margin_backoff_n`",
     ] {
-        assert!(reports_md.contains(key) || std::env::var_os("CSPR_WRITE_REFERENCE").is_some(), "{key}");
+        assert!(
+            reports_md.contains(key) || std::env::var_os("CSPR_WRITE_REFERENCE").is_some(),
+            "{key}"
+        );
     }
 }

@@ -88,9 +88,10 @@ pub struct Figures {
     pub profile: Figure,
     /// best cost per iteration of every start
     pub convergence: Figure,
-    /// The Pareto front, when there is one: the hook for a multi-objective
-    /// command (none writes a front yet). `Some` adds a "Pareto front"
-    /// section after the convergence; `None` leaves it out.
+    /// The Pareto front, when there is one (`cspr html --pareto
+    /// FRONT.json` draws it from a `cspr pareto` report of the same spec).
+    /// `Some` adds a "Pareto front" section after the convergence; `None`
+    /// leaves it out.
     pub pareto: Option<Figure>,
 }
 
