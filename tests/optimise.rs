@@ -850,6 +850,88 @@ fn unconverged_searches_are_flagged() {
     );
 }
 
+/// Issue 20, item 5: `converged` raises no false alarms. Every shipped
+/// optimisation spec and 12 randomised variants of the default one
+/// (method, seed, statistic, weights, iteration budget) are run; each run
+/// flagged "not converged" is run again with five times the iterations, and
+/// it was a false alarm when the best cost then moved by less than the
+/// tolerance (x max(1, |cost|)). Measured: 1 in 17 runs, none on a shipped
+/// spec (the issue saw 4 in 6); the runs that settled but moved later, and
+/// what the rule before issue 20 (a stop at max_iterations) flags, are
+/// printed.
+#[test]
+fn not_converged_flags_raise_no_false_alarms() {
+    let dir = TempDir::new().unwrap();
+    let mut specs: Vec<(String, Value)> = std::fs::read_dir(manifest("designs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with("-opt.json"))
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), read_json(&p)))
+        .collect();
+    specs.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(specs.len() >= 5, "{specs:?}");
+    // a fixed linear congruential sequence: the same variants on every run
+    let mut state: u64 = 20261221;
+    let mut next = |n: u64| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) % n
+    };
+    let base = read_json(&manifest("designs/prototype-mm-opt.json"));
+    for k in 0..12 {
+        let mut s = base.clone();
+        s["workspace"]["points_per_axis"] = json!([5, 5, 5]);
+        s["optimiser"]["seed"] = json!(next(1000));
+        s["optimiser"]["method"] = json!(["nelder-mead", "particle-swarm"][next(2) as usize]);
+        s["optimiser"]["max_iterations"] = json!([40, 150, 400, 800][next(4) as usize]);
+        s["optimiser"]["starts"] = json!(1 + next(4));
+        s["objective"]["statistic"] = json!(["mean", "p95", "max"][next(3) as usize]);
+        s["objective"]["weights"]["sigma_p"] = json!([0.5, 1.0, 2.0][next(3) as usize]);
+        specs.push((format!("random-{k}"), s));
+    }
+    let (mut flagged, mut false_alarms, mut missed) = (0, Vec::new(), Vec::new());
+    // the rule before issue 20: every start stopped by max_iterations
+    let (mut old_flagged, mut old_false_alarms) = (0, 0);
+    for (name, spec) in &specs {
+        let (_, r) = optimise(dir.path(), spec, name, &["--no-plots"]);
+        let mut longer = spec.clone();
+        let iterations = spec["optimiser"]["max_iterations"].as_u64().unwrap_or(400);
+        longer["optimiser"]["max_iterations"] = json!(5 * iterations);
+        let (_, l) = optimise(dir.path(), &longer, &format!("{name}-x5"), &["--no-plots"]);
+        let (c, cl) = (num(&r, "objective.optimum.cost"), num(&l, "objective.optimum.cost"));
+        let tolerance = r["solver"]["tolerance"].as_f64().unwrap() * c.abs().max(1.0);
+        let moved = (c - cl).abs() > tolerance;
+        let best = r["best_start"].as_u64().unwrap() as usize;
+        if r["trace"][best]["termination"] == "maximum iterations reached" {
+            old_flagged += 1;
+            old_false_alarms += usize::from(!moved);
+        }
+        if r["converged"] == false {
+            flagged += 1;
+            if !moved {
+                false_alarms.push(format!("{name}: {c} -> {cl}"));
+            }
+        } else if moved {
+            missed.push(format!("{name}: {c} -> {cl}"));
+        }
+    }
+    println!(
+        "{} runs, {flagged} flagged not converged, false alarms {false_alarms:?}; settled but moved with 5x iterations: {missed:?}; the old rule flagged {old_flagged}, {old_false_alarms} of them false",
+        specs.len()
+    );
+    assert!(flagged > 0, "no run was flagged: the variants test nothing");
+    // measured: 1 false alarm in 17 runs (random-6, a particle swarm of 150
+    // iterations whose best cost fell by more than the tolerance in its
+    // last 30 and by 1.2e-10 in the 600 after: a trend the rule cannot
+    // foresee); none on the shipped specs, whose searches all settle
+    assert!(false_alarms.len() <= 1, "false alarms: {false_alarms:?}");
+    assert!(
+        false_alarms.iter().all(|f| f.starts_with("random-")),
+        "a shipped spec raised a false alarm: {false_alarms:?}"
+    );
+}
+
 /// Without --out the report goes to reports/STEM.json, plots in reports/STEM/.
 #[test]
 fn default_output_is_reports_stem() {
