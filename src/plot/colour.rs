@@ -14,6 +14,19 @@ pub(super) const MINOR_GREY: RGBColor = RGBColor(240, 240, 240);
 
 pub(super) const HATCH_GREY: RGBColor = RGBColor(120, 120, 120);
 
+/// The hatch colours of classes of masked cells (e.g. one per failing
+/// constraint), in order; each class also has a pattern of its own.
+pub(super) const CLASS_COLOURS: [RGBColor; 8] = [
+    RGBColor(200, 30, 30),
+    RGBColor(30, 70, 200),
+    RGBColor(20, 130, 50),
+    RGBColor(140, 40, 170),
+    RGBColor(210, 110, 0),
+    RGBColor(0, 130, 140),
+    RGBColor(110, 70, 30),
+    RGBColor(0, 0, 0),
+];
+
 pub(super) fn rgb(c: (u8, u8, u8)) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }

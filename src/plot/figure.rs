@@ -64,9 +64,12 @@ pub struct Heatmap<'a> {
     /// (singular, undefined) are drawn in a neutral grey and listed in the
     /// legend as "singular / undefined".
     pub values: &'a [f64],
-    /// false = outside the region of interest: drawn lighter and hatched.
+    /// false = outside (e.g. outside the static equilibrium workspace, or
+    /// an infeasible design): drawn lighter and hatched as `outside` says.
     /// The colour range is taken from the cells inside when there are any.
     pub mask: Option<&'a [bool]>,
+    /// How the cells outside `mask` are hatched and named in the legend.
+    pub outside: Outside,
     /// Linear or log10 colour scale.
     pub scale: ColourScale,
     /// Zero-level contours drawn over the map.
@@ -76,6 +79,29 @@ pub struct Heatmap<'a> {
     /// numbered and the labels listed in the legend. Points off the map are
     /// listed as "(off the plot)".
     pub markers: Vec<(f64, f64, String)>,
+}
+
+/// How a heatmap hatches the cells outside its mask, and the legend
+/// entries it gives them.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outside {
+    /// One grey hatch, with this legend text.
+    One(String),
+    /// One hatch pattern and colour per class, each class with its legend
+    /// text (listed when some cell of the class is outside the mask).
+    Classes {
+        /// per cell (as the values), its class: an index of `labels`
+        /// (ignored for the cells inside the mask)
+        class: Vec<usize>,
+        /// the legend text of each class
+        labels: Vec<String>,
+    },
+}
+
+impl Default for Outside {
+    fn default() -> Self {
+        Outside::One("outside".into())
+    }
 }
 
 /// One curve of a line plot.
@@ -146,8 +172,9 @@ pub struct LinePlot {
     /// Labelled points (x, y, label), e.g. the located minima; labelled
     /// like [`Heatmap::markers`].
     pub markers: Vec<(f64, f64, String)>,
-    /// Shaded x intervals, if any.
-    pub shading: Option<Shading>,
+    /// Shaded x intervals, each set with its colour and legend entry (e.g.
+    /// one per failing constraint), drawn in order.
+    pub shading: Vec<Shading>,
     /// Vertical lines.
     pub x_marks: Vec<XMark>,
     /// Lines of text under the title (e.g. why something is not drawn).

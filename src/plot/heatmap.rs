@@ -8,13 +8,13 @@ use plotters::style::FontTransform;
 
 use super::annotations::{draw_centred_note, draw_markers, draw_title, marker_entries};
 use super::axes::{fmt_sig, linear_axis, log_axis, robust_range, DataRange};
-use super::colour::{lighten, rgb, viridis, HATCH_GREY, UNDEFINED_GREY};
+use super::colour::{lighten, rgb, viridis, CLASS_COLOURS, HATCH_GREY, UNDEFINED_GREY};
 use super::contour::zero_contour;
 use super::draw::{de, stroke, Sizes};
 use super::geometry::{Frame, IRect, Pt};
-use super::legend::{draw_legend, hatch_at, legend_height, LegendEntry, Swatch};
+use super::legend::{draw_legend, legend_height, Hatch, LegendEntry, Swatch, HATCH_PATTERNS};
 use super::text::{font, max_text_w};
-use super::{ColourScale, Heatmap};
+use super::{ColourScale, Heatmap, Outside};
 
 pub(super) fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &Heatmap) -> Result<(), String> {
     let (w, h) = root.dim_in_pixel();
@@ -93,15 +93,40 @@ pub(super) fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, ma
     }
     if any_undefined {
         entries.push(LegendEntry {
-            swatch: Swatch::Patch(UNDEFINED_GREY, false),
+            swatch: Swatch::Patch(UNDEFINED_GREY, None),
             text: "singular / undefined".into(),
         });
     }
-    if any_outside {
-        entries.push(LegendEntry {
-            swatch: Swatch::Patch(lighten(viridis(0.5), 0.6), true),
-            text: "outside region of interest".into(),
-        });
+    // the hatch of each cell outside the mask, and one legend entry per hatch in use
+    let one = Hatch {
+        pattern: 0,
+        colour: HATCH_GREY,
+    };
+    let class_hatch = |k: usize| Hatch {
+        pattern: k % HATCH_PATTERNS,
+        colour: CLASS_COLOURS[k % CLASS_COLOURS.len()],
+    };
+    let hatch_of = |i: usize| match &map.outside {
+        Outside::One(_) => one,
+        Outside::Classes { class, .. } => class_hatch(class[i]),
+    };
+    let patch = lighten(viridis(0.5), 0.6);
+    match &map.outside {
+        Outside::One(label) if any_outside => entries.push(LegendEntry {
+            swatch: Swatch::Patch(patch, Some(one)),
+            text: label.clone(),
+        }),
+        Outside::One(_) => {}
+        Outside::Classes { class, labels } => {
+            for (k, label) in labels.iter().enumerate() {
+                if (0..n).any(|i| !inside(i) && class[i] == k) {
+                    entries.push(LegendEntry {
+                        swatch: Swatch::Patch(patch, Some(class_hatch(k))),
+                        text: label.clone(),
+                    });
+                }
+            }
+        }
     }
     let dxc = (map.x.1 - map.x.0) / (nx - 1) as f64;
     let dyc = (map.y.1 - map.y.0) / (ny - 1) as f64;
@@ -211,10 +236,13 @@ pub(super) fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, ma
             let i = iy * nx + cols[k];
             let c = if inside(i) {
                 cell_colour[i]
-            } else if hatch_at(px, py) {
-                HATCH_GREY
             } else {
-                lighten(cell_colour[i], 0.6)
+                let h = hatch_of(i);
+                if h.at(px, py) {
+                    h.colour
+                } else {
+                    lighten(cell_colour[i], 0.6)
+                }
             };
             root.draw_pixel((px, py), &c).map_err(de)?;
         }
@@ -388,6 +416,7 @@ mod tests {
             ny,
             values: v,
             mask: Some(m),
+            outside: Default::default(),
             scale: ColourScale::Log,
             overlays: vec![
                 Overlay {
@@ -455,6 +484,7 @@ mod tests {
             ny: 20,
             values: &v,
             mask: None,
+            outside: Default::default(),
             scale: ColourScale::Log,
             overlays: vec![Overlay {
                 label: "nothing".into(),
@@ -486,6 +516,7 @@ mod tests {
             ny: 4,
             values: &v,
             mask: None,
+            outside: Default::default(),
             scale: ColourScale::Linear,
             overlays: vec![],
             markers: vec![],

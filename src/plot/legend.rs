@@ -5,7 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::colour::{DARK_GREY, HATCH_GREY};
+use super::colour::DARK_GREY;
 use super::draw::{de, draw_marker_symbol, stroke, Sizes};
 use super::geometry::{IRect, PixRect};
 use super::text::{font, text_size};
@@ -13,8 +13,31 @@ use super::OverlayStyle;
 
 pub(super) enum Swatch {
     Line(RGBColor, OverlayStyle),
-    Patch(RGBColor, bool),
+    /// A filled patch, hatched when a hatch is given.
+    Patch(RGBColor, Option<Hatch>),
     Marker,
+}
+
+/// A hatch: one of [`HATCH_PATTERNS`] line patterns in a colour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Hatch {
+    pub(super) pattern: usize,
+    pub(super) colour: RGBColor,
+}
+
+/// The hatch line patterns: `/`, `\`, horizontal, vertical.
+pub(super) const HATCH_PATTERNS: usize = 4;
+
+impl Hatch {
+    /// Whether pixel (x, y) is on a line of the hatch.
+    pub(super) fn at(&self, x: i32, y: i32) -> bool {
+        match self.pattern % HATCH_PATTERNS {
+            0 => (x + y).rem_euclid(7) == 0,
+            1 => (x - y).rem_euclid(7) == 0,
+            2 => y.rem_euclid(6) == 0,
+            _ => x.rem_euclid(6) == 0,
+        }
+    }
 }
 
 pub(super) struct LegendEntry {
@@ -97,12 +120,12 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
                 }
                 stroke(root, &pts, &clip, c, z.line() + 1, style, false, z)?;
             }
-            Swatch::Patch(c, hatched) => {
+            Swatch::Patch(c, hatch) => {
                 let h = z.px(7.0);
                 let (a, b) = ((x0 + z.px(3.0), yc - h), (x0 + sw - z.px(3.0), yc + h));
                 root.draw(&Rectangle::new([a, b], c.filled())).map_err(de)?;
-                if hatched {
-                    hatch_rect(root, a, b)?;
+                if let Some(hatch) = hatch {
+                    hatch_rect(root, a, b, hatch)?;
                 }
                 root.draw(&Rectangle::new([a, b], DARK_GREY.stroke_width(z.thin())))
                     .map_err(de)?;
@@ -115,17 +138,18 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
     Ok(())
 }
 
-fn hatch_rect<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, a: (i32, i32), b: (i32, i32)) -> Result<(), String> {
+fn hatch_rect<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    a: (i32, i32),
+    b: (i32, i32),
+    hatch: Hatch,
+) -> Result<(), String> {
     for y in a.1..=b.1 {
         for x in a.0..=b.0 {
-            if hatch_at(x, y) {
-                root.draw_pixel((x, y), &HATCH_GREY).map_err(de)?;
+            if hatch.at(x, y) {
+                root.draw_pixel((x, y), &hatch.colour).map_err(de)?;
             }
         }
     }
     Ok(())
-}
-
-pub(super) fn hatch_at(x: i32, y: i32) -> bool {
-    (x + y).rem_euclid(7) == 0
 }

@@ -119,10 +119,10 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
             text: s.label.clone(),
         })
         .collect();
-    if let Some(sh) = &plot.shading {
+    for sh in &plot.shading {
         if sh.intervals.iter().any(|(a, b)| a.is_finite() && b.is_finite()) {
             entries.push(LegendEntry {
-                swatch: Swatch::Patch(rgb(sh.colour), false),
+                swatch: Swatch::Patch(rgb(sh.colour), None),
                 text: sh.label.clone(),
             });
         }
@@ -199,7 +199,7 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
     let clip = frame.rect();
 
     // shaded intervals, under the grid and the curves
-    if let Some(sh) = &plot.shading {
+    for sh in &plot.shading {
         for &(a, b) in sh.intervals.iter().filter(|(a, b)| a.is_finite() && b.is_finite()) {
             let (pa, pb) = (frame.px_of(a, frame.y.0).0, frame.px_of(b, frame.y.0).0);
             let x0 = pa.min(pb).max(clip.x0).round() as i32;
@@ -356,7 +356,7 @@ mod tests {
                 equal_aspect: false,
                 full_range: false,
                 markers: vec![(0.3, 4e-3, "min design B: 4.0e-3 at s = 0.30".into())],
-                shading: None,
+                shading: Vec::new(),
                 x_marks: Vec::new(),
                 notes: Vec::new(),
             },
@@ -375,7 +375,7 @@ mod tests {
                 equal_aspect: false,
                 full_range: false,
                 markers: vec![(min_p.0, min_p.1, format!("min {:.3} at s = {:.2}", min_p.1, min_p.0))],
-                shading: None,
+                shading: Vec::new(),
                 x_marks: Vec::new(),
                 notes: Vec::new(),
             },
@@ -412,7 +412,7 @@ mod tests {
             equal_aspect: false,
             full_range: false,
             markers: vec![],
-            shading: None,
+            shading: Vec::new(),
             x_marks: Vec::new(),
             notes: Vec::new(),
         };
@@ -427,11 +427,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut plot = fig3_like().remove(1);
         // an interval beyond the data widens the x range; non-finite ones are skipped
-        plot.shading = Some(Shading {
+        plot.shading = vec![Shading {
             label: "shaded".into(),
             colour: (210, 210, 210),
             intervals: vec![(0.8, 1.2), (f64::NAN, 0.5)],
-        });
+        }];
         let mark = |x: f64| XMark {
             x,
             label: "mark".into(),

@@ -46,7 +46,7 @@ mod text;
 pub(crate) use axes::fmt_sig;
 pub use contour::zero_contour;
 pub use error::PlotError;
-pub use figure::{ColourScale, Heatmap, LinePlot, Overlay, OverlayStyle, Series, Shading, XMark};
+pub use figure::{ColourScale, Heatmap, LinePlot, Outside, Overlay, OverlayStyle, Series, Shading, XMark};
 pub use output::{heatmap_png, line_svg, line_svgs_grid, line_svgs_stacked};
 
 /// Helpers of the tests of every file here.

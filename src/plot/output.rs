@@ -128,6 +128,17 @@ fn validate_heatmap(map: &Heatmap) -> Result<(), String> {
             return Err(format!("mask has {} entries, the grid needs {n}", m.len()));
         }
     }
+    if let super::Outside::Classes { class, labels } = &map.outside {
+        if class.len() != n {
+            return Err(format!(
+                "outside classes have {} entries, the grid needs {n}",
+                class.len()
+            ));
+        }
+        if let Some(c) = class.iter().find(|&&c| c >= labels.len()) {
+            return Err(format!("outside class {c} has no label (of {})", labels.len()));
+        }
+    }
     for o in &map.overlays {
         if o.field.len() != n {
             return Err(format!(
@@ -253,6 +264,7 @@ mod tests {
             ny,
             values: &v,
             mask: None,
+            outside: Default::default(),
             scale: ColourScale::Log,
             overlays: vec![],
             markers: vec![(1.0e6, 0.0, "centre".into()), (9.0e9, 0.0, "far away".into())],
@@ -297,7 +309,7 @@ mod tests {
             equal_aspect: false,
             full_range: false,
             markers: vec![(f64::NAN, 1.0, "nan".into()), (2.0, 2.0, "two".into())],
-            shading: None,
+            shading: Vec::new(),
             x_marks: Vec::new(),
             notes: Vec::new(),
         };
