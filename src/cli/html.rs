@@ -80,7 +80,11 @@ fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliE
         &r.trace,
     )?;
     let layout = layout_plot_of(&dir.join("layout.svg"), &r.name, (&optimum, &initial), &grid, None)?;
-    let mut task = task_figures(&dir, &optimum, &grid, &checked.requirement)?;
+    let bounds = crate::figures::MapBounds {
+        min_tension_margin: Some(r.constraints.min_tension_margin.bound),
+        min_cable_distance: Some(r.constraints.cable_distance.bound),
+    };
+    let (mut task, maps) = task_figures(&dir, &optimum, &grid, &checked.requirement, bounds)?;
     let mut take = |name: &str| -> Result<Vec<u8>, CliError> {
         let i = task
             .iter()
@@ -92,16 +96,31 @@ fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliE
     let profile =
         String::from_utf8(profile).map_err(|_| CliError::Other("internal error: profile SVG not UTF-8".into()))?;
     let unit = optimum.unit();
-    let z = 0.5 * (grid.min[2] + grid.max[2]);
-    let map_caption = |index: &str| {
-        format!(
-            "{index} of the optimum on the horizontal slice z = {} {unit} (mid-height of the task box), log colour \
-             scale: grey outside the static equilibrium workspace; its boundary (white), plane Pi (red), quadric \
-             Sigma (black), the wrench-feasible boundary (magenta, dashed, when the spec sets a requirement) and the \
-             task box (green, dashed).",
-            html::number(z)
-        )
+    let mut others = Vec::new();
+    let mut sigma_captions = (String::new(), String::new());
+    // mid-height first, then the bottom and the top
+    let order = |h: &str| match h {
+        "middle" => 0,
+        "bottom" => 1,
+        _ => 2,
     };
+    let mut maps = maps;
+    maps.sort_by_key(|m| order(&m.height));
+    for m in &maps {
+        let caption = map_caption(m, unit, &bounds);
+        let title = format!("{} map, {} of the task box", m.quantity.replace('_', " "), m.height);
+        if m.height == "middle" && m.quantity == "sigma_r" {
+            sigma_captions.0 = caption;
+        } else if m.height == "middle" && m.quantity == "sigma_p" {
+            sigma_captions.1 = caption;
+        } else {
+            others.push(Figure {
+                title,
+                caption,
+                image: Image::Png(take(&m.file)?),
+            });
+        }
+    }
     Ok(Figures {
         layout: Figure {
             title: "Layout: top and side views".into(),
@@ -113,20 +132,21 @@ fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliE
         },
         sigma_r_map: Figure {
             title: "sigma_r map".into(),
-            caption: map_caption("sigma_r, the rotational sensitivity,"),
+            caption: sigma_captions.0,
             image: Image::Png(sigma_r),
         },
         sigma_p_map: Figure {
             title: "sigma_p map".into(),
-            caption: map_caption("sigma_p, the translational sensitivity,"),
+            caption: sigma_captions.1,
             image: Image::Png(sigma_p),
         },
+        maps: others,
         profile: Figure {
             title: "Profile along the central vertical line".into(),
             caption: format!(
                 "sigma_r and sigma_p with their xy and z splits along the vertical line through the task box centre \
-                 (x = {}, y = {} {unit}), over the box's height; grey outside the static equilibrium workspace, \
-                 singularities marked, minima in the legend.",
+                 (x = {}, y = {} {unit}), over the box's height; shaded grey outside the static equilibrium \
+                 workspace (SEW), singularities marked, minima in the legend.",
                 html::number(0.5 * (grid.min[0] + grid.max[0])),
                 html::number(0.5 * (grid.min[1] + grid.max[1]))
             ),
@@ -141,6 +161,45 @@ fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliE
         },
         pareto: None,
     })
+}
+
+/// The caption of a slice map: what it shows, its height and unit, and what
+/// is drawn over it.
+fn map_caption(
+    m: &crate::report::optimise::MapFile,
+    unit: crate::spec::Unit,
+    bounds: &crate::figures::MapBounds,
+) -> String {
+    let what = match m.quantity.as_str() {
+        "sigma_r" => format!("sigma_r, the rotational sensitivity (rad/{unit}, log colour scale),"),
+        "sigma_p" => "sigma_p, the translational sensitivity (1, log colour scale),".to_string(),
+        "tension_margin" => "The tension margin (N, linear colour scale)".to_string(),
+        _ => format!("The smallest distance between two cables ({unit}, linear colour scale)"),
+    };
+    let bound = match m.quantity.as_str() {
+        "tension_margin" => bounds
+            .min_tension_margin
+            .map(|b| format!(", the margin bound {} N (cyan, dashed)", html::number(b)))
+            .unwrap_or_default(),
+        "cable_distance" => bounds
+            .min_cable_distance
+            .filter(|&b| b > 0.0)
+            .map(|b| format!(", the cable distance bound {} {unit} (cyan, dashed)", html::number(b)))
+            .unwrap_or_default(),
+        _ => String::new(),
+    };
+    let height = match m.height.as_str() {
+        "middle" => "mid-height",
+        "bottom" => "bottom",
+        _ => "top",
+    };
+    format!(
+        "{what} of the optimum on the horizontal slice z = {} {unit} ({height} of the task box): hatched outside the \
+         static equilibrium workspace (SEW); its boundary (white), plane Pi (red), quadric Sigma (black), the \
+         wrench-feasible boundary (magenta, dashed, when the spec sets a requirement){bound} and the task box (green, \
+         dashed).",
+        html::number(m.z)
+    )
 }
 
 /// The front of a `cspr pareto` report as a figure of the page (a front of

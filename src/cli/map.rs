@@ -1,5 +1,6 @@
-//! `cspr map`: sigma_r and sigma_p on a horizontal slice
-//! ([`crate::workspace::map`]), optionally as two PNG images.
+//! `cspr map`: sigma_r, sigma_p, the tension margin and the smallest cable
+//! distance on a horizontal slice ([`crate::workspace::map`]), optionally
+//! as four PNG images.
 
 use std::path::PathBuf;
 
@@ -27,7 +28,9 @@ pub(super) struct MapArgs {
     /// Write the JSON here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
-    /// Write sigma_r.png and sigma_p.png into this folder.
+    /// Write sigma_r.png, sigma_p.png, tension_margin.png and
+    /// cable_distance.png into this folder (hatched outside the static
+    /// equilibrium workspace).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
 }
@@ -97,7 +100,7 @@ pub(super) fn map(args: MapArgs) -> Result<(), CliError> {
             .is_some_and(|e| ["png", "svg"].iter().any(|x| e.eq_ignore_ascii_case(x)))
         {
             return Err(CliError::Usage(format!(
-                "--plot {}: map writes two images ({}) into a folder: give the folder",
+                "--plot {}: map writes four images ({}) into a folder: give the folder",
                 p.display(),
                 crate::figures::MAP_FILES.join(", ")
             )));
@@ -122,7 +125,8 @@ pub(super) fn map(args: MapArgs) -> Result<(), CliError> {
     let kernel = WorkspaceKernel::new(&design, &req);
     let m = crate::workspace::map::slice_map(&design, &kernel, z, x, y, n);
     if let Some(dir) = &args.plot {
-        outputs.put_files(&crate::figures::map_plots(dir, &design, &m, req.explicit)?)?;
+        let bounds = crate::figures::MapBounds::default();
+        outputs.put_files(&crate::figures::map_plots(dir, &design, &m, req.explicit, bounds)?)?;
     }
     let report = crate::report::MapReport::new(&design, &m, req.explicit);
     outputs.finish_json(&report, args.out.as_deref())

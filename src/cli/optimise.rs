@@ -155,6 +155,14 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
                     sigma_r_map: rel(&files.sigma_r_map),
                     sigma_p_map: rel(&files.sigma_p_map),
                     profile: rel(&files.profile),
+                    maps: files
+                        .maps
+                        .iter()
+                        .map(|m| crate::report::optimise::MapFile {
+                            file: rel(&m.file),
+                            ..m.clone()
+                        })
+                        .collect(),
                 });
             }
             // the search is not thrown away for a plot: the report is written

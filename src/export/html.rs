@@ -84,6 +84,10 @@ pub struct Figures {
     pub sigma_r_map: Figure,
     /// sigma_p map at mid-height of the task box
     pub sigma_p_map: Figure,
+    /// the other slice maps, shown after those two: the tension margin and
+    /// the smallest cable distance at mid-height, then all four at the
+    /// bottom and at the top of the task box
+    pub maps: Vec<Figure>,
     /// sigma_r, sigma_p along the vertical line through the box centre
     pub profile: Figure,
     /// best cost per iteration of every start
@@ -315,7 +319,11 @@ pub fn html(r: &OptimiseReport, figures: &Figures) -> String {
                 (accuracy(r))
                 (starts(r))
                 (section_figures("layout", "Layout", &[&f.layout]))
-                (section_figures("maps", "Sensitivity maps", &[&f.sigma_r_map, &f.sigma_p_map]))
+                (section_figures(
+                    "maps",
+                    "Maps at the bottom, middle and top of the task box",
+                    &[&f.sigma_r_map, &f.sigma_p_map].into_iter().chain(&f.maps).collect::<Vec<_>>()
+                ))
                 (section_figures("profile", "Profile", &[&f.profile]))
                 (section_figures("convergence", "Convergence", &[&f.convergence]))
                 @if let Some(p) = &f.pareto {
@@ -949,6 +957,7 @@ mod tests {
             layout: figure("layout", svg()),
             sigma_r_map: figure("sigma_r", Image::Png(vec![0x89, b'P', b'N', b'G'])),
             sigma_p_map: figure("sigma_p", Image::Png(vec![1, 2, 3])),
+            maps: vec![figure("tension margin", Image::Png(vec![4, 5]))],
             profile: figure("profile", svg()),
             convergence: figure("convergence", svg()),
             pareto: pareto.then(|| figure("front", svg())),

@@ -109,7 +109,7 @@ pub fn errors_plot(path: &Path, r: &ErrorReport, cloud: &ErrorCloud) -> Result<S
                 equal_aspect: true,
                 full_range: true,
                 markers: Vec::new(),
-                shading: None,
+                shading: Vec::new(),
                 x_marks: Vec::new(),
                 notes: if first {
                     std::iter::once(format!("position: {view}"))

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use crate::design::Design;
 use crate::plot::{
-    fmt_sig, heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Overlay, OverlayStyle, PlotError, Series,
-    Shading, XMark,
+    fmt_sig, heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Outside, Overlay, OverlayStyle, PlotError,
+    Series, Shading, XMark,
 };
 use crate::pose::Singularity;
 use crate::report::ProfileReport;
@@ -24,7 +24,7 @@ const GREEN: (u8, u8, u8) = (44, 160, 44);
 pub type Rendered = Vec<(PathBuf, Vec<u8>)>;
 
 /// The names of the files [`map_plots`] renders into its folder.
-pub const MAP_FILES: [&str; 2] = ["sigma_r.png", "sigma_p.png"];
+pub const MAP_FILES: [&str; 4] = ["sigma_r.png", "sigma_p.png", "tension_margin.png", "cable_distance.png"];
 
 /// Two stacked panels along z: sigma_r and its splits on top, sigma_p and its
 /// splits below (SVG; `path` names it in errors). Both panels shade the
@@ -54,11 +54,11 @@ pub fn profile_panels(r: &ProfileReport, unit: Unit) -> [LinePlot; 2] {
         style,
     };
     let any_in_sew = p.points.iter().any(|q| q.in_sew);
-    let shading = Some(Shading {
+    let shading = vec![Shading {
         label: "outside the static equilibrium workspace (SEW)".into(),
         colour: SEW_SHADE,
         intervals: outside_sew(&p.points),
-    });
+    }];
     let x_marks = singular_marks(&p.points);
     let notes = if any_in_sew {
         Vec::new()
@@ -218,21 +218,51 @@ pub fn singular_marks(points: &[ProfilePoint]) -> Vec<XMark> {
     marks
 }
 
-/// `sigma_r.png` and `sigma_p.png` in `dir` ([`MAP_FILES`]): log-scale maps,
-/// grey outside the static equilibrium workspace, with its boundary (and the
-/// wrench-feasible one when a requirement is given), plane Pi and quadric
-/// Sigma drawn.
-pub fn map_plots(dir: &Path, design: &Design, m: &SliceMap, explicit: bool) -> Result<Rendered, PlotError> {
-    map_plots_with(dir, design, m, explicit, &[])
+/// The bounds the tension-margin and cable-distance maps draw as contours
+/// (none: not drawn).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MapBounds {
+    /// the smallest tension margin, N (`constraints.min_tension_margin`)
+    pub min_tension_margin: Option<f64>,
+    /// the smallest cable distance, design unit
+    /// (`constraints.min_cable_distance`; none or 0: no bound)
+    pub min_cable_distance: Option<f64>,
 }
 
-/// [`map_plots`] with more zero-contour overlays (e.g. a task box).
+/// The quantities of the slice maps, in the order of [`MAP_FILES`]: the file
+/// of quantity `q` is `{q}.png` (`{q}{suffix}.png` for [`map_plots_with`]).
+pub const MAP_QUANTITIES: [&str; 4] = ["sigma_r", "sigma_p", "tension_margin", "cable_distance"];
+
+/// The legend text of the cells a slice map hatches.
+pub const OUTSIDE_SEW: &str = "outside the static equilibrium workspace (SEW)";
+
+/// The maps of [`MAP_FILES`] in `dir`: sigma_r and sigma_p (log scale), the
+/// tension margin (N) and the smallest distance between two cables (design
+/// unit, both linear), each hatched outside the static equilibrium
+/// workspace, with its boundary (and the wrench-feasible one when a
+/// requirement is given), plane Pi and quadric Sigma drawn, and the bounds
+/// of `bounds` on the margin and cable-distance maps.
+pub fn map_plots(
+    dir: &Path,
+    design: &Design,
+    m: &SliceMap,
+    explicit: bool,
+    bounds: MapBounds,
+) -> Result<Rendered, PlotError> {
+    map_plots_with(dir, design, m, explicit, bounds, &[], ("", ""))
+}
+
+/// [`map_plots`] with more zero-contour overlays (e.g. a task box), the
+/// files named `{quantity}{suffix}.png` and `note` after the height in the
+/// titles (`(suffix, note)`).
 pub fn map_plots_with(
     dir: &Path,
     design: &Design,
     m: &SliceMap,
     explicit: bool,
+    bounds: MapBounds,
     extra: &[Overlay],
+    (suffix, note): (&str, &str),
 ) -> Result<Rendered, PlotError> {
     let unit = design.unit();
     let mask = m.in_sew();
@@ -245,13 +275,74 @@ pub fn map_plots_with(
         .filter(|(_, a)| a.x >= m.x.0 && a.x <= m.x.1 && a.y >= m.y.0 && a.y <= m.y.1)
         .map(|(i, a)| (a.x, a.y, format!("A{}", i + 1)))
         .collect();
+    let bound = |label: String, values: &[f64], b: f64| Overlay {
+        label,
+        colour: BOUND_CYAN,
+        field: values.iter().map(|&v| v - b).collect(),
+        style: OverlayStyle::Dashed,
+    };
+    let margin_bound: Vec<Overlay> = bounds
+        .min_tension_margin
+        .map(|b| {
+            bound(
+                format!("margin bound {} N (constraints.min_tension_margin)", fmt_sig(b, 4)),
+                &m.margin,
+                b,
+            )
+        })
+        .into_iter()
+        .collect();
+    let distance_bound: Vec<Overlay> = bounds
+        .min_cable_distance
+        .filter(|&b| b > 0.0)
+        .map(|b| {
+            bound(
+                format!(
+                    "cable distance bound {} {unit} (constraints.min_cable_distance)",
+                    fmt_sig(b, 4)
+                ),
+                &m.cable_distance,
+                b,
+            )
+        })
+        .into_iter()
+        .collect();
     let mut files = Rendered::new();
-    for (name, values, label) in [
-        ("sigma_r", &m.sigma_r, format!("sigma_r [rad/{unit}]")),
-        ("sigma_p", &m.sigma_p, "sigma_p [-]".to_string()),
-    ] {
+    let maps: [(&str, &Vec<f64>, String, ColourScale, Vec<Overlay>); 4] = [
+        (
+            "sigma_r",
+            &m.sigma_r,
+            format!("sigma_r [rad/{unit}]"),
+            ColourScale::Log,
+            vec![],
+        ),
+        (
+            "sigma_p",
+            &m.sigma_p,
+            "sigma_p [-]".to_string(),
+            ColourScale::Log,
+            vec![],
+        ),
+        (
+            "tension_margin",
+            &m.margin,
+            "tension margin [N]".to_string(),
+            ColourScale::Linear,
+            margin_bound,
+        ),
+        (
+            "cable_distance",
+            &m.cable_distance,
+            format!("smallest cable distance [{unit}]"),
+            ColourScale::Linear,
+            distance_bound,
+        ),
+    ];
+    for (name, values, label, scale, more) in maps {
+        let mut overlays = overlays.clone();
+        overlays.extend(more);
         let map = Heatmap {
-            title: format!("{}: {name} at z = {} {unit}", design.name(), m.z),
+            title: format!("{}: {name} at z = {} {unit}{note}", design.name(), m.z),
             x_label: format!("x [{unit}]"),
             y_label: format!("y [{unit}]"),
             colour_label: label,
@@ -261,16 +352,20 @@ pub fn map_plots_with(
             ny: m.ny,
             values,
             mask: Some(&mask),
-            scale: ColourScale::Log,
-            overlays: overlays.clone(),
+            outside: Outside::One(OUTSIDE_SEW.into()),
+            scale,
+            overlays,
             markers: markers.clone(),
         };
-        let path = dir.join(format!("{name}.png"));
+        let path = dir.join(format!("{name}{suffix}.png"));
         let png = heatmap_png(&path, &map, (1000, 850))?;
         files.push((path, png));
     }
     Ok(files)
 }
+
+/// The colour of the bound contours on the margin and cable-distance maps.
+const BOUND_CYAN: (u8, u8, u8) = (0, 220, 230);
 
 /// The zero-contour overlays of a slice map, each drawn from its own field:
 /// the static-workspace boundary (min tension), plane Pi (det M_sup), quadric

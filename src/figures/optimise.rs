@@ -1,20 +1,23 @@
 //! The figures beside an optimisation report: convergence of every start,
-//! the layout of the optimum over the initial design, its sigma maps at
-//! mid-height of the task box and its z-profile through the box centre.
+//! the layout of the optimum over the initial design, its maps of sigma_r,
+//! sigma_p, the tension margin and the smallest cable distance at the
+//! bottom, middle and top of the task box and its z-profile through the box
+//! centre.
 
 use std::path::Path;
 
+use super::MapBounds;
 use crate::design::{Design, Vec3};
 use crate::kernel::WorkspaceKernel;
 use crate::optimise::job::Job;
 use crate::optimise::solvers::StartRecord;
 use crate::plot::{line_svgs_grid, line_svgs_stacked, LinePlot, OverlayStyle, PlotError, Series};
-use crate::report::optimise::PlotFiles;
+use crate::report::optimise::{MapFile, PlotFiles};
 use crate::report::ProfileReport;
 use crate::task::Requirement;
 use crate::workspace::grid::Grid;
 
-/// Samples per axis of the sigma maps.
+/// Samples per axis of the slice maps.
 const MAP_SAMPLES: usize = 161;
 /// Samples of the z-profile.
 const PROFILE_SAMPLES: usize = 300;
@@ -30,24 +33,42 @@ const PALETTE: [(u8, u8, u8); 8] = [
     (127, 127, 127),
 ];
 
-/// The names of the files [`optimise_plots`] renders into its folder.
-pub const OPTIMISE_FILES: [&str; 5] = [
+/// The names of the files [`optimise_plots`] renders into its folder: the
+/// first five as before the maps at three heights, then the other maps at
+/// mid-height, then every map at the bottom and at the top of the task box
+/// ([`MAP_HEIGHTS`]).
+pub const OPTIMISE_FILES: [&str; 15] = [
     "convergence.svg",
     "layout.svg",
     "sigma_r.png",
     "sigma_p.png",
     "profile.svg",
+    "tension_margin.png",
+    "cable_distance.png",
+    "sigma_r_bottom.png",
+    "sigma_p_bottom.png",
+    "tension_margin_bottom.png",
+    "cable_distance_bottom.png",
+    "sigma_r_top.png",
+    "sigma_p_top.png",
+    "tension_margin_top.png",
+    "cable_distance_top.png",
 ];
+
+/// The heights of the slice maps: (name, suffix of the file names, the
+/// fraction of the task box's height).
+pub const MAP_HEIGHTS: [(&str, &str, f64); 3] = [("bottom", "_bottom", 0.0), ("middle", "", 0.5), ("top", "_top", 1.0)];
 
 /// Render every figure of a job for the folder `dir`: the files' names (for
 /// the report) and bytes.
 pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Rendered), PlotError> {
-    let files = PlotFiles {
+    let mut files = PlotFiles {
         convergence: "convergence.svg".into(),
         layout: "layout.svg".into(),
         sigma_r_map: "sigma_r.png".into(),
         sigma_p_map: "sigma_p.png".into(),
         profile: "profile.svg".into(),
+        maps: Vec::new(),
     };
     let mut out = super::Rendered::new();
     for (name, svg) in [
@@ -59,23 +80,42 @@ pub fn optimise_plots(dir: &Path, job: &Job) -> Result<(PlotFiles, super::Render
     ] {
         out.push((dir.join(name), svg.into_bytes()));
     }
-    let task = task_figures(dir, &job.design, job.objective.grid(), job.objective.requirement())?;
+    let c = job.objective.criteria();
+    let bounds = MapBounds {
+        min_tension_margin: Some(c.min_margin),
+        min_cable_distance: Some(c.min_cable_distance),
+    };
+    let (task, maps) = task_figures(
+        dir,
+        &job.design,
+        job.objective.grid(),
+        job.objective.requirement(),
+        bounds,
+    )?;
+    files.maps = maps;
     for (name, bytes) in task {
         out.push((name, bytes));
     }
     Ok((files, out))
 }
 
-/// The sigma maps at mid-height of the task box (with its outline) and the
+/// The slice maps at the bottom, middle and top of the task box (with its
+/// outline; [`MAP_HEIGHTS`], [`crate::figures::map_plots`]) and the
 /// z-profile through its centre, as [`optimise_plots`] renders them into
-/// `dir`: `sigma_r.png`, `sigma_p.png`, `profile.svg`, in that order.
+/// `dir`: `sigma_r.png`, `sigma_p.png`, `tension_margin.png`,
+/// `cable_distance.png` at mid-height, the same with `_bottom` and `_top`,
+/// and `profile.svg`; with the list of the maps (file names relative to
+/// `dir`, in the order of [`MAP_HEIGHTS`] then
+/// [`crate::figures::MAP_QUANTITIES`]).
 pub fn task_figures(
     dir: &Path,
     design: &Design,
     grid: &Grid,
     requirement: &Requirement,
-) -> Result<super::Rendered, PlotError> {
+    bounds: MapBounds,
+) -> Result<(super::Rendered, Vec<MapFile>), PlotError> {
     let mut out = super::Rendered::new();
+    let mut maps = Vec::new();
     let g = grid;
     let centre = |k: usize| 0.5 * (g.min[k] + g.max[k]);
     // the maps cover the task box and a quarter of its size around it
@@ -84,28 +124,38 @@ pub fn task_figures(
         (centre(k) - h, centre(k) + h)
     };
     let kernel = WorkspaceKernel::new(design, requirement);
-    let m = crate::workspace::map::slice_map(
-        design,
-        &kernel,
-        centre(2),
-        widen(0),
-        widen(1),
-        (MAP_SAMPLES, MAP_SAMPLES),
-    );
-    let task_box: Vec<f64> = (0..m.ny)
-        .flat_map(|iy| (0..m.nx).map(move |ix| (ix, iy)))
-        .map(|(ix, iy)| {
-            let (x, y) = (m.coord(0, ix), m.coord(1, iy));
-            (x - g.min[0]).min(g.max[0] - x).min(y - g.min[1]).min(g.max[1] - y)
-        })
-        .collect();
-    let extra = [crate::plot::Overlay {
-        label: "task box".into(),
-        colour: (44, 160, 44),
-        field: task_box,
-        style: OverlayStyle::Dashed,
-    }];
-    out.extend(super::map_plots_with(dir, design, &m, requirement.explicit, &extra)?);
+    for (height, suffix, f) in MAP_HEIGHTS {
+        let z = if f == 0.5 {
+            centre(2)
+        } else {
+            g.min[2] + f * (g.max[2] - g.min[2])
+        };
+        let m = crate::workspace::map::slice_map(design, &kernel, z, widen(0), widen(1), (MAP_SAMPLES, MAP_SAMPLES));
+        let task_box: Vec<f64> = (0..m.ny)
+            .flat_map(|iy| (0..m.nx).map(move |ix| (ix, iy)))
+            .map(|(ix, iy)| {
+                let (x, y) = (m.coord(0, ix), m.coord(1, iy));
+                (x - g.min[0]).min(g.max[0] - x).min(y - g.min[1]).min(g.max[1] - y)
+            })
+            .collect();
+        let extra = [crate::plot::Overlay {
+            label: "task box".into(),
+            colour: (44, 160, 44),
+            field: task_box,
+            style: OverlayStyle::Dashed,
+        }];
+        let note = format!(" ({height} of the task box)");
+        let rendered = super::map_plots_with(dir, design, &m, requirement.explicit, bounds, &extra, (suffix, &note))?;
+        for q in super::MAP_QUANTITIES {
+            maps.push(MapFile {
+                quantity: q.into(),
+                height: height.into(),
+                z: m.z,
+                file: format!("{q}{suffix}.png"),
+            });
+        }
+        out.extend(rendered);
+    }
     let (z0, z1) = if g.max[2] > g.min[2] {
         (g.min[2], g.max[2])
     } else {
@@ -115,7 +165,7 @@ pub fn task_figures(
     let path = dir.join("profile.svg");
     let svg = super::profile_plot(&path, &ProfileReport::new(design, p), design.unit())?;
     out.push((path, svg.into_bytes()));
-    Ok(out)
+    Ok((out, maps))
 }
 
 /// The best cost after each iteration of every start (log scale) and, below,
@@ -178,7 +228,7 @@ pub fn convergence_plot_of(
         equal_aspect: false,
         full_range: true,
         markers: Vec::new(),
-        shading: None,
+        shading: Vec::new(),
         x_marks: Vec::new(),
         notes: Vec::new(),
     };
@@ -191,7 +241,7 @@ pub fn convergence_plot_of(
         equal_aspect: false,
         full_range: true,
         markers: Vec::new(),
-        shading: None,
+        shading: Vec::new(),
         x_marks: Vec::new(),
         notes: Vec::new(),
     };
@@ -254,7 +304,7 @@ pub fn layout_plot_of(
                 .enumerate()
                 .map(|(i, a)| (a[axes.0], a[axes.1], format!("A{}", i + 1)))
                 .collect(),
-            shading: None,
+            shading: Vec::new(),
             x_marks: Vec::new(),
             notes: Vec::new(),
         }

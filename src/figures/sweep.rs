@@ -1,10 +1,14 @@
 //! The figures of `cspr sweep`, drawn from its report: a 1-D sweep as three
 //! stacked line panels (SVG), a 2-D sweep as heatmaps (PNG), the infeasible
-//! designs shaded or hatched and the initial design marked.
+//! designs shaded (lines) or hatched (maps), one colour or pattern per first
+//! failing constraint ([`SweepReport::first_failing`]), with a legend entry
+//! "infeasible: <constraint>" each, and the initial design marked.
 
 use std::path::Path;
 
-use crate::plot::{heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Overlay, OverlayStyle, PlotError};
+use crate::plot::{
+    heatmap_png, line_svgs_stacked, ColourScale, Heatmap, LinePlot, Outside, Overlay, OverlayStyle, PlotError,
+};
 use crate::plot::{Series, Shading, XMark};
 use crate::report::sweep::{SweepPointReport, SweepReport};
 
@@ -14,8 +18,56 @@ const GREEN: (u8, u8, u8) = (44, 160, 44);
 const RED: (u8, u8, u8) = (214, 39, 40);
 const GREY: (u8, u8, u8) = (90, 90, 90);
 const PURPLE: (u8, u8, u8) = (148, 103, 189);
-/// Shade of the infeasible intervals.
-const INFEASIBLE_SHADE: (u8, u8, u8) = (245, 205, 205);
+/// Shades of the infeasible intervals, one per first failing constraint (in
+/// the order of [`SweepReport::first_failing`]).
+const INFEASIBLE_SHADES: [(u8, u8, u8); 8] = [
+    (245, 205, 205),
+    (205, 215, 245),
+    (210, 240, 210),
+    (230, 210, 240),
+    (250, 225, 190),
+    (200, 235, 235),
+    (225, 215, 200),
+    (215, 215, 215),
+];
+
+/// The legend text of the designs whose first failing constraint is `name`.
+pub fn infeasible_label(name: &str) -> String {
+    format!("infeasible: {name}")
+}
+
+/// Per design of the report, the index in [`SweepReport::first_failing`]
+/// of its first failing constraint (None: feasible), and the legend texts
+/// of those classes ("infeasible: <constraint>"; an infeasible design whose
+/// `failing` is empty gets a last class "infeasible: other").
+pub fn infeasible_classes(r: &SweepReport) -> (Vec<Option<usize>>, Vec<String>) {
+    let mut labels: Vec<String> = r.first_failing.iter().map(|n| infeasible_label(n)).collect();
+    let other = labels.len();
+    let mut any_other = false;
+    let classes = r
+        .points
+        .iter()
+        .map(|p| {
+            (!p.feasible).then(|| {
+                match p
+                    .failing
+                    .first()
+                    .and_then(|f| r.first_failing.iter().position(|n| n == f))
+                {
+                    Some(k) => k,
+                    None => {
+                        any_other = true;
+                        other
+                    }
+                }
+            })
+        })
+        .collect();
+    if any_other {
+        labels.push(infeasible_label("other"));
+    }
+    (classes, labels)
+}
 
 /// The names of the files [`sweep_maps`] renders into its folder.
 pub const SWEEP_MAP_FILES: [&str; 4] = ["objective.png", "sigma_r.png", "sigma_p.png", "min_tension_margin.png"];
@@ -72,12 +124,19 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
         ys: vec![value; 2],
         style: OverlayStyle::Dashed,
     };
-    let feasible: Vec<bool> = r.points.iter().map(|p| p.feasible).collect();
-    let shading = Some(Shading {
-        label: "infeasible (a constraint fails)".into(),
-        colour: INFEASIBLE_SHADE,
-        intervals: infeasible_intervals(&xs, &feasible),
-    });
+    let (classes, labels) = infeasible_classes(r);
+    let shading: Vec<Shading> = labels
+        .iter()
+        .enumerate()
+        .map(|(k, label)| {
+            let not_k: Vec<bool> = classes.iter().map(|&c| c != Some(k)).collect();
+            Shading {
+                label: label.clone(),
+                colour: INFEASIBLE_SHADES[k % INFEASIBLE_SHADES.len()],
+                intervals: infeasible_intervals(&xs, &not_k),
+            }
+        })
+        .collect();
     let x_marks = vec![XMark {
         x: axis.initial,
         label: format!("initial design ({} = {} {})", axis.name, axis.initial, axis.unit),
@@ -179,12 +238,19 @@ pub fn sweep_panels(r: &SweepReport) -> [LinePlot; 3] {
 
 /// A 2-D sweep's maps in `dir` ([`SWEEP_MAP_FILES`]): J, sigma_r and sigma_p
 /// (log scale) and the smallest tension margin (linear) over the two swept
-/// parameters, the infeasible designs hatched, the boundary of the feasible
-/// region drawn, the initial design and the best feasible one marked.
+/// parameters, the infeasible designs hatched, one pattern and colour per
+/// first failing constraint ([`infeasible_classes`]), the boundary of the
+/// feasible region drawn, the initial design and the best feasible one
+/// marked.
 pub fn sweep_maps(dir: &Path, r: &SweepReport) -> Result<super::Rendered, PlotError> {
     let (ax, ay) = (&r.axes[0], &r.axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());
     let mask: Vec<bool> = r.points.iter().map(|p| p.feasible).collect();
+    let (classes, labels) = infeasible_classes(r);
+    let outside = Outside::Classes {
+        class: classes.iter().map(|c| c.unwrap_or(0)).collect(),
+        labels,
+    };
     let boundary = Overlay {
         label: "feasible region boundary".into(),
         colour: (255, 255, 255),
@@ -229,7 +295,7 @@ pub fn sweep_maps(dir: &Path, r: &SweepReport) -> Result<super::Rendered, PlotEr
     ];
     for (name, values, label, scale) in maps {
         let map = Heatmap {
-            title: format!("{}: {name} (hatched: infeasible)", r.header.design),
+            title: format!("{}: {name}", r.header.design),
             x_label: format!("{} [{}]", ax.name, ax.unit),
             y_label: format!("{} [{}]", ay.name, ay.unit),
             colour_label: label,
@@ -239,6 +305,7 @@ pub fn sweep_maps(dir: &Path, r: &SweepReport) -> Result<super::Rendered, PlotEr
             ny,
             values: &values,
             mask: Some(&mask),
+            outside: outside.clone(),
             scale,
             overlays: vec![boundary.clone()],
             markers: markers.clone(),

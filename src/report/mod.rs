@@ -682,6 +682,14 @@ pub struct MapReport {
     pub in_sew: Vec<Vec<bool>>,
     /// wrench-feasible (null without limits or wrench set)
     pub wrench_feasible: Option<Vec<Vec<bool>>>,
+    /// `tension_margin[iy][ix]`, N: the workspace engine's tension margin
+    /// (with tension limits or a wrench set the wrench-feasibility margin,
+    /// else the smallest tension; null at a singular pose), as
+    /// `cspr analyse` reports it
+    pub tension_margin: Vec<Vec<Option<f64>>>,
+    /// `cable_distance[iy][ix]`: the smallest distance between the axes of
+    /// two of the six cables, design unit
+    pub cable_distance: Vec<Vec<Option<f64>>>,
     /// the cable pairs that cross somewhere on the slice, exactly (empty:
     /// none)
     pub crossings: Vec<SliceCrossingReport>,
@@ -718,6 +726,8 @@ impl MapReport {
             sigma_r: rows(&m.sigma_r),
             in_sew: flags(m.in_sew()),
             wrench_feasible: explicit.then(|| flags(m.wrench_feasible())),
+            tension_margin: rows(&m.margin),
+            cable_distance: rows(&m.cable_distance),
             crossings: m
                 .crossings
                 .iter()

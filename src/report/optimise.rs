@@ -321,6 +321,27 @@ pub struct PlotFiles {
     pub sigma_p_map: String,
     /// sigma_p, sigma_r along the vertical line through the box centre (SVG)
     pub profile: String,
+    /// the slice maps of the optimum (PNG): sigma_r, sigma_p, the tension
+    /// margin and the smallest cable distance at the bottom, middle and top
+    /// of the task box (the middle's sigma maps are `sigma_r_map` and
+    /// `sigma_p_map`); empty in reports written before they were drawn
+    #[serde(default)]
+    pub maps: Vec<MapFile>,
+}
+
+/// One slice map beside a report.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    /// what is mapped: `sigma_r` (rad/unit), `sigma_p` (1),
+    /// `tension_margin` (N) or `cable_distance` (design unit)
+    pub quantity: String,
+    /// `bottom`, `middle` or `top` of the task box
+    pub height: String,
+    /// the slice's height, design unit
+    pub z: f64,
+    /// the file (relative path)
+    pub file: String,
 }
 
 /// The plain design spec of a design, with the spec's other sections.

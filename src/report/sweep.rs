@@ -220,8 +220,35 @@ pub struct SweepReport {
     pub points: Vec<SweepPointReport>,
     /// how many of them are feasible
     pub feasible_points: usize,
+    /// the constraints that fail first (the first of a design's `failing`)
+    /// at some swept design, each once, in the order of `failing`: the
+    /// figures mark each infeasible design by its first failing constraint,
+    /// one hatch (maps) or shade (lines) per constraint, and their legend
+    /// names these, as "infeasible: <constraint>"
+    pub first_failing: Vec<crate::report::Text>,
     /// the feasible design with the smallest J (null when none is)
     pub best: Option<SweepBest>,
+}
+
+/// The constraints that fail first at some design of `points`, each once,
+/// in the order of [`crate::explore::sweep::failing`].
+pub fn first_failing(points: &[SweepPointReport]) -> Vec<crate::report::Text> {
+    let none = crate::optimise::constraints::Holds {
+        non_singular: false,
+        min_det_m_sup: false,
+        min_pi_a_ratio: false,
+        min_tension_margin: false,
+        installation_space: false,
+        robustness: false,
+        cable_distance: false,
+        cable_crossings: false,
+        body_clearance: false,
+    };
+    crate::explore::sweep::failing(&none)
+        .into_iter()
+        .filter(|&name| points.iter().any(|p| p.failing.first().is_some_and(|f| f == name)))
+        .map(Into::into)
+        .collect()
 }
 
 impl SweepReport {
@@ -279,6 +306,7 @@ impl SweepReport {
             },
             initial: SweepPointReport::new(&r.axes, &r.initial),
             feasible_points: points.iter().filter(|p| p.feasible).count(),
+            first_failing: first_failing(&points),
             points,
             best,
         }

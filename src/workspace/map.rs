@@ -34,6 +34,9 @@ pub struct SliceMap {
     pub det_m_sup: Vec<f64>,
     /// pi_A: changes sign across Sigma
     pub pi_a: Vec<f64>,
+    /// the smallest distance between the axes of two of the six cables,
+    /// design unit (the kernel's, [`WorkspaceKernel::with_interference`])
+    pub cable_distance: Vec<f64>,
     /// the cable pairs that cross somewhere on the slice (exact), with
     /// where
     pub crossings: Vec<SliceCrossing>,
@@ -101,9 +104,11 @@ pub fn slice_map(
         margin: Vec::new(),
         det_m_sup: Vec::new(),
         pi_a: Vec::new(),
+        cable_distance: Vec::new(),
         crossings: Vec::new(),
     };
-    let cells: Vec<[f64; 6]> = (0..n.0 * n.1)
+    let kernel = kernel.with_interference();
+    let cells: Vec<[f64; 7]> = (0..n.0 * n.1)
         .into_par_iter()
         .map(|i| {
             let (px, py) = (m.coord(0, i % n.0), m.coord(1, i / n.0));
@@ -117,6 +122,7 @@ pub fn slice_map(
                 if regular { r.margin } else { f64::NAN },
                 g.det_m_sup,
                 g.pi_a,
+                r.cable_distance,
             ]
         })
         .collect();
@@ -127,6 +133,7 @@ pub fn slice_map(
         m.margin.push(c[3]);
         m.det_m_sup.push(c[4]);
         m.pi_a.push(c[5]);
+        m.cable_distance.push(c[6]);
     }
     m.crossings = slice_crossings(design, &m);
     m
