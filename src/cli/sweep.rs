@@ -37,6 +37,9 @@ pub(super) struct SweepArgs {
     out: Option<PathBuf>,
     /// One --param: the line plot, FILE.svg. Two: a folder for
     /// objective.png, sigma_r.png, sigma_p.png and min_tension_margin.png.
+    /// Infeasible designs are shaded (line) or hatched (maps), one colour or
+    /// pattern per first failing constraint, named in the legend as
+    /// "infeasible: <constraint>".
     #[arg(long, value_name = "FILE.svg|DIR")]
     plot: Option<PathBuf>,
 }

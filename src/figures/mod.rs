@@ -55,7 +55,7 @@ pub fn profile_panels(r: &ProfileReport, unit: Unit) -> [LinePlot; 2] {
     };
     let any_in_sew = p.points.iter().any(|q| q.in_sew);
     let shading = vec![Shading {
-        label: "outside the static equilibrium workspace (SEW)".into(),
+        label: OUTSIDE_SEW.into(),
         colour: SEW_SHADE,
         intervals: outside_sew(&p.points),
     }];
@@ -308,7 +308,9 @@ pub fn map_plots_with(
         .into_iter()
         .collect();
     let mut files = Rendered::new();
-    let maps: [(&str, &Vec<f64>, String, ColourScale, Vec<Overlay>); 4] = [
+    // (quantity, values, colour-bar label, scale, more overlays)
+    type MapOf<'a> = (&'a str, &'a Vec<f64>, String, ColourScale, Vec<Overlay>);
+    let maps: [MapOf; 4] = [
         (
             "sigma_r",
             &m.sigma_r,

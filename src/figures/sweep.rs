@@ -2,7 +2,7 @@
 //! stacked line panels (SVG), a 2-D sweep as heatmaps (PNG), the infeasible
 //! designs shaded (lines) or hatched (maps), one colour or pattern per first
 //! failing constraint ([`SweepReport::first_failing`]), with a legend entry
-//! "infeasible: <constraint>" each, and the initial design marked.
+//! `infeasible: <constraint>` each, and the initial design marked.
 
 use std::path::Path;
 
@@ -38,7 +38,7 @@ pub fn infeasible_label(name: &str) -> String {
 
 /// Per design of the report, the index in [`SweepReport::first_failing`]
 /// of its first failing constraint (None: feasible), and the legend texts
-/// of those classes ("infeasible: <constraint>"; an infeasible design whose
+/// of those classes (`infeasible: <constraint>`; an infeasible design whose
 /// `failing` is empty gets a last class "infeasible: other").
 pub fn infeasible_classes(r: &SweepReport) -> (Vec<Option<usize>>, Vec<String>) {
     let mut labels: Vec<String> = r.first_failing.iter().map(|n| infeasible_label(n)).collect();

@@ -224,7 +224,7 @@ pub struct SweepReport {
     /// at some swept design, each once, in the order of `failing`: the
     /// figures mark each infeasible design by its first failing constraint,
     /// one hatch (maps) or shade (lines) per constraint, and their legend
-    /// names these, as "infeasible: <constraint>"
+    /// names these, as `infeasible: <constraint>`
     pub first_failing: Vec<crate::report::Text>,
     /// the feasible design with the smallest J (null when none is)
     pub best: Option<SweepBest>,
