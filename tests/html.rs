@@ -418,14 +418,37 @@ fn the_page_renders_in_chromium_with_every_section_metric_and_image() {
         "every position of the fixture's optimum is the initial design's: {positions:?}"
     );
     assert!(dom.contains(r["spec"]["sha256"].as_str().unwrap()));
-    // three inline SVGs (layout, profile, convergence), two PNG maps: the
-    // very bytes `cspr optimise` wrote beside the report
+    // three inline SVGs (layout, profile, convergence), twelve PNG maps (four
+    // quantities at three heights, mid-height first): the very bytes `cspr
+    // optimise` wrote beside the report
     assert_eq!(dom.matches("<svg ").count(), 3);
-    assert_eq!(dom.matches("<img ").count(), 2);
+    assert_eq!(dom.matches("<img ").count(), 12);
     let maps = pngs(&dom);
-    assert_eq!(maps.len(), 2);
+    assert_eq!(maps.len(), 12);
     let plots = report.with_extension("");
-    for (png, file) in maps.iter().zip(["sigma_r.png", "sigma_p.png"]) {
+    let mut files = vec!["sigma_r.png", "sigma_p.png", "tension_margin.png", "cable_distance.png"]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
+    for suffix in ["_bottom", "_top"] {
+        for q in ["sigma_r", "sigma_p", "tension_margin", "cable_distance"] {
+            files.push(format!("{q}{suffix}.png"));
+        }
+    }
+    // each caption states the height and the unit
+    for (caption, z) in [
+        ("mid-height of the task box", "-900"),
+        ("bottom of the task box", "-1300"),
+        ("top of the task box", "-500"),
+    ] {
+        assert!(
+            dom.contains(&format!("z = {z} mm ({caption})")),
+            "no caption at {caption}"
+        );
+    }
+    assert!(dom.contains("The tension margin (N, linear colour scale)"));
+    assert!(dom.contains("The smallest distance between two cables (mm, linear colour scale)"));
+    for (png, file) in maps.iter().zip(&files) {
         assert_eq!(
             png,
             &std::fs::read(plots.join(file)).unwrap(),

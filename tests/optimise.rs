@@ -647,6 +647,8 @@ fn reports_are_deterministic_for_a_seed() {
         "profile.svg",
         "sigma_r.png",
         "sigma_p.png",
+        "tension_margin.png",
+        "cable_distance_top.png",
     ] {
         let a = std::fs::read(dir.path().join("one").join(f)).unwrap();
         let b = std::fs::read(dir.path().join("two").join(f)).unwrap();
@@ -778,6 +780,61 @@ fn the_report_is_complete_and_reproducible() {
     let (_, r2) = optimise(dir.path(), &spec, "bare", &["--no-plots"]);
     assert!(r2["plots"].is_null());
     assert!(!dir.path().join("bare").exists());
+}
+
+/// The plot folder of `cspr optimise`: the five first plots and the maps of
+/// sigma_r, sigma_p, the tension margin and the smallest cable distance at
+/// the bottom, middle and top of the spec's task box, every one listed in
+/// `plots.maps` with the height it was drawn at, every PNG a 1000 x 850
+/// image.
+#[test]
+fn plots_map_the_margin_and_cable_distance_at_three_heights() {
+    let dir = TempDir::new().unwrap();
+    let spec = read_json(&manifest("designs/prototype-mm-opt.json"));
+    let (o, r) = optimise(dir.path(), &spec, "proto", &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let quantities = ["sigma_r", "sigma_p", "tension_margin", "cable_distance"];
+    let (z0, z1) = (num(&spec, "workspace.box.min.2"), num(&spec, "workspace.box.max.2"));
+    let heights = [
+        ("bottom", "_bottom", z0),
+        ("middle", "", 0.5 * (z0 + z1)),
+        ("top", "_top", z1),
+    ];
+    let mut want: Vec<String> = ["convergence.svg", "layout.svg", "profile.svg"]
+        .map(String::from)
+        .to_vec();
+    for (_, suffix, _) in heights {
+        want.extend(quantities.iter().map(|q| format!("{q}{suffix}.png")));
+    }
+    want.sort();
+    let folder = dir.path().join("proto");
+    let mut got: Vec<String> = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    got.sort();
+    assert_eq!(got, want, "the plot folder");
+    let maps = r["plots"]["maps"].as_array().unwrap();
+    assert_eq!(maps.len(), 12, "{maps:#?}");
+    for (height, suffix, z) in heights {
+        for q in quantities {
+            let m = maps
+                .iter()
+                .find(|m| m["quantity"] == q && m["height"] == height)
+                .unwrap_or_else(|| panic!("no {q} map at the {height}"));
+            assert_eq!(num(m, "z"), z, "{q} at the {height}: drawn at the wrong height");
+            let file = m["file"].as_str().unwrap();
+            assert_eq!(file, format!("proto/{q}{suffix}.png"));
+            let img = image::open(dir.path().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!((img.width(), img.height()), (1000, 850), "{file}");
+        }
+    }
+    // the mid-height sigma maps are the ones the report always named
+    assert_eq!(r["plots"]["sigma_r_map"], "proto/sigma_r.png");
+    assert_eq!(r["plots"]["sigma_p_map"], "proto/sigma_p.png");
+    // the heights differ, and so do the maps
+    let bytes = |f: &str| std::fs::read(folder.join(f)).unwrap();
+    assert_ne!(bytes("tension_margin_bottom.png"), bytes("tension_margin_top.png"));
 }
 
 /// An installation space that binds: the frame radius stops where the first

@@ -245,7 +245,10 @@ fn plot_paths_of_the_wrong_kind_and_huge_inputs_are_refused() {
     let maps = dir.path().join("maps");
     let o = run(&["map", &s(&d), "--z", "-900", "--n", "20,20", "--plot", &s(&maps)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert_eq!(listing(&maps), vec!["sigma_p.png", "sigma_r.png"]);
+    assert_eq!(
+        listing(&maps),
+        vec!["cable_distance.png", "sigma_p.png", "sigma_r.png", "tension_margin.png"]
+    );
     let png = dir.path().join("p.png");
     let profile = |plot: &Path| {
         run(&[

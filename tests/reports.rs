@@ -904,6 +904,8 @@ fn published_schemas_have_the_documented_keys() {
             "sigma_r",
             "in_sew",
             "wrench_feasible",
+            "tension_margin",
+            "cable_distance",
             "crossings"
         ]),
         "map: top level"
@@ -1403,6 +1405,27 @@ fn check_map_against_analyse(dir: &Path, design: &Path, z: f64, b: [f64; 4], n: 
             counts[3] += 1;
         }
         assert_eq!(r["in_sew"][iy][ix], pose["in_sew"], "{at}: in_sew");
+        // the maps' tension margin and cable distance are analyse's numbers
+        // (the kernel against the pose path: close, null at the same cells)
+        match (r["tension_margin"][iy][ix].as_f64(), pose["tension_margin"].as_f64()) {
+            (Some(got), Some(want)) => assert!(
+                (got - want).abs() <= 1e-9 * weight.max(want.abs()),
+                "{at}: tension_margin {got} N, analyse {want} N"
+            ),
+            (got, want) => assert!(
+                got.is_none() && want.is_none(),
+                "{at}: tension_margin {got:?}, analyse {want:?}"
+            ),
+        }
+        let (got, want) = (
+            num(&r["cable_distance"][iy][ix], "cable_distance"),
+            num(&pose["min_cable_distance"], "min_cable_distance"),
+        );
+        let scale = xs[xs.len() - 1] - xs[0];
+        assert!(
+            (got - want).abs() <= 1e-9 * scale,
+            "{at}: cable_distance {got}, analyse {want}"
+        );
         if explicit {
             let want = &pose["wrench_feasible"];
             match pose["tension_margin"].as_f64() {

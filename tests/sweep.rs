@@ -312,6 +312,110 @@ fn sweep_is_deterministic_over_threads() {
     assert!(errors.is_empty(), "{errors:?}");
 }
 
+/// The first failing constraint of every infeasible design, each once, in
+/// the order of the report's `failing` lists (independently of the figure
+/// code).
+fn first_failing_of(r: &Value) -> Vec<String> {
+    let order = [
+        "non_singular",
+        "min_det_m_sup",
+        "min_pi_a_ratio",
+        "min_tension_margin",
+        "installation_space",
+        "robustness",
+        "cable_distance",
+        "cable_crossings",
+    ];
+    let firsts: Vec<&str> = r["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|p| p["failing"].as_array().unwrap().first())
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    order
+        .iter()
+        .filter(|n| firsts.contains(n))
+        .map(|n| n.to_string())
+        .collect()
+}
+
+/// The rows of a decoded PNG below its plot: below the lowest row that is
+/// black over more than a third of the width (the plot frame's bottom edge).
+fn below_the_plot(img: &image::RgbImage) -> std::collections::HashSet<[u8; 3]> {
+    let (w, h) = img.dimensions();
+    let frame_bottom = (0..h)
+        .filter(|&y| (0..w).filter(|&x| img.get_pixel(x, y).0 == [0, 0, 0]).count() as u32 > w / 3)
+        .max()
+        .expect("no plot frame");
+    (frame_bottom + 3..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| img.get_pixel(x, y).0)
+        .collect()
+}
+
+/// A sweep where several constraints fail: each infeasible design is marked
+/// by its first failing constraint, the report lists those constraints
+/// (`first_failing`), the 1-D plot's legend names each as "infeasible:
+/// <constraint>", and each of the 2-D maps' legend shows one hatch colour
+/// per constraint (below the plot).
+#[test]
+fn sweep_figures_name_each_failing_constraint() {
+    let dir = TempDir::new().unwrap();
+    let (spec, _) = shipped();
+    // 1-D: the frame radius from too small (margin) to too large (room)
+    let svg = dir.path().join("line.svg");
+    let r = sweep_ok(
+        dir.path(),
+        &spec,
+        &["frame_radius=1500:2100:9"],
+        "line",
+        &["--plot", svg.to_str().unwrap()],
+    );
+    let first = first_failing_of(&r);
+    assert!(first.len() >= 2, "need two failing constraints: {first:?}");
+    let listed: Vec<String> = r["first_failing"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(listed, first, "first_failing");
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    for c in &first {
+        assert!(
+            svg.contains(&format!("infeasible: {c}")),
+            "the line plot's legend has no {c}"
+        );
+    }
+    assert!(!svg.contains("infeasible (a constraint fails)"));
+    // 2-D
+    let maps = dir.path().join("maps");
+    let r = sweep_ok(
+        dir.path(),
+        &spec,
+        &["frame_radius=1500:2100:9", "segment_angle=-60:60:7"],
+        "map",
+        &["--plot", maps.to_str().unwrap()],
+    );
+    let first = first_failing_of(&r);
+    assert!(first.len() >= 2, "need two failing constraints: {first:?}");
+    assert_eq!(r["first_failing"], json!(first), "first_failing");
+    // the hatch colours of the classes, in the order of first_failing
+    let colours = [[200, 30, 30], [30, 70, 200], [20, 130, 50], [140, 40, 170]];
+    for name in ["objective.png", "sigma_r.png", "sigma_p.png", "min_tension_margin.png"] {
+        let img = image::open(maps.join(name)).unwrap().to_rgb8();
+        let legend = below_the_plot(&img);
+        for (c, colour) in first.iter().zip(colours) {
+            assert!(legend.contains(&colour), "{name}: no legend hatch for {c} ({colour:?})");
+        }
+        assert!(
+            !legend.contains(&colours[first.len()]),
+            "{name}: a legend hatch for a constraint that does not fail first"
+        );
+    }
+}
+
 /// A 1-D `--plot` writes the SVG; the wrong kind of `--plot` for the sweep
 /// is refused before any work, nothing written.
 #[test]

@@ -1413,8 +1413,9 @@ fn map_json_and_plots() {
         OsStr::new("--plot"),
         plots.as_os_str(),
     ]);
-    assert_png(&plots.join("sigma_r.png"));
-    assert_png(&plots.join("sigma_p.png"));
+    for f in ["sigma_r.png", "sigma_p.png", "tension_margin.png", "cable_distance.png"] {
+        assert_png(&plots.join(f));
+    }
     let xs: Vec<f64> = r["x"].as_array().unwrap().iter().map(|v| num(v, "x")).collect();
     let ys: Vec<f64> = r["y"].as_array().unwrap().iter().map(|v| num(v, "y")).collect();
     assert_eq!((xs.len(), ys.len()), (nx, ny));
