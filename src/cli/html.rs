@@ -108,7 +108,12 @@ fn figures(r: &OptimiseReport, report: &str, out: &Path) -> Result<Figures, CliE
     maps.sort_by_key(|m| order(&m.height));
     for m in &maps {
         let caption = map_caption(m, unit, &bounds);
-        let title = format!("{} map, {} of the task box", m.quantity.replace('_', " "), m.height);
+        let name = match m.quantity.as_str() {
+            "tension_margin" => "tension margin",
+            "cable_distance" => "cable distance",
+            q => q,
+        };
+        let title = format!("{name} map, {} of the task box", m.height);
         if m.height == "middle" && m.quantity == "sigma_r" {
             sigma_captions.0 = caption;
         } else if m.height == "middle" && m.quantity == "sigma_p" {
