@@ -67,7 +67,7 @@ pub const COMMAND_LINE: &str = "command line";
 /// Six points, one per cable.
 pub type Points6 = [Vector3<f64>; 6];
 
-/// A design spec exactly as written in JSON (see README, "Design spec").
+/// A design spec exactly as written in JSON (see docs/guide/analysing.md, "Design spec").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignSpec {

@@ -303,6 +303,29 @@ fn optimise_out_an_existing_folder_is_an_output_error() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("--out") && e.contains("it is a folder"), "{e}");
     assert!(listing(&folder).is_empty(), "{:?}", listing(&folder));
+    // a report given as the spec, where its default --out is the report
+    // itself: named as a report (exit 1), not as an input to protect
+    let cwd = dir.path().join("run");
+    std::fs::create_dir_all(cwd.join("reports")).unwrap();
+    let report = cwd.join("reports/lab.json");
+    let o = run(&[
+        "optimise",
+        spec.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let before = std::fs::read(&report).unwrap();
+    let o = Command::new(BIN)
+        .current_dir(&cwd)
+        .args(["optimise", "reports/lab.json"])
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("not an optimisation spec"), "{e}");
+    assert_eq!(std::fs::read(&report).unwrap(), before);
 }
 
 /// Item 14: numbers print as the shortest decimal that reads back, in

@@ -114,8 +114,10 @@ pub(super) fn init(args: InitArgs) -> Result<(), CliError> {
     if let Some(out) = &args.out {
         let n: usize = checked.workspace.points_per_axis.iter().product();
         eprintln!(
-            "init: {} written: the free family (3 pairs) under the ceiling of the room, {n} task grid points, tensions {} to {} N (put your motors' limits in tension_limits); next: cspr optimise {}",
+            "init: {} written: the free family (3 pairs) under the ceiling of the room, {n} task grid points, platform {} kg carrying 0 to {} kg (--payload), tensions {} to {} N (put your motors' limits in tension_limits); next: cspr optimise {}",
             out.display(),
+            crate::spec::fmt_num(request.mass),
+            crate::spec::fmt_num(request.payload),
             crate::spec::fmt_num(checked.tension_limits.as_ref().map_or(0.0, |t| t.min)),
             crate::spec::fmt_num(checked.tension_limits.as_ref().and_then(|t| t.max).unwrap_or(f64::INFINITY)),
             out.display()

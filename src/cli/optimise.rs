@@ -59,6 +59,10 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
             out.display()
         )));
     }
+    // the input is read first: a report given as the spec is named as
+    // such, not as an input its default --out would overwrite
+    let text = crate::spec::read_text(&args.spec)?;
+    let spec = job::parse_spec(&text, &origin, args.seed)?;
     if args.out.is_none() {
         // the default folder
         std::fs::create_dir_all("reports")
@@ -74,8 +78,6 @@ pub(super) fn optimise(args: OptimiseArgs, signals: &Signals) -> Result<i32, Cli
         });
     }
     let mut outputs = Outputs::plan(&[args.spec.as_path()], &outs)?;
-    let text = crate::spec::read_text(&args.spec)?;
-    let spec = job::parse_spec(&text, &origin, args.seed)?;
     let evaluations = crate::optimise::solvers::evaluation_bound(
         &crate::optimise::solvers::SolverSettings::of(&spec),
         crate::design::family::Family::from_spec(&spec).free().len(),

@@ -21,7 +21,7 @@ pub(super) fn warn_crossings(path: &Path, pairs: &[(usize, usize)], where_: &str
     if !pairs.is_empty() {
         eprintln!(
             "warning: {}: cables {} cross {where_}: the platform cannot be there without them passing \
-             through each other (see README, \"Cable interference\")",
+             through each other (see docs/guide/designing.md, \"Cable interference\")",
             path.display(),
             cable_list(pairs)
         );
@@ -61,7 +61,7 @@ pub(super) fn warn_body(path: &Path, design: &Design, diameter: f64, closest: Op
     let u = design.unit();
     if d <= 0.0 {
         eprintln!(
-            "warning: {}: cable {cable} passes through the platform body at ({at}) {u} (see README, \"Cable \
+            "warning: {}: cable {cable} passes through the platform body at ({at}) {u} (see docs/guide/designing.md, \"Cable \
              interference\")",
             path.display()
         );

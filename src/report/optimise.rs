@@ -1,4 +1,4 @@
-//! The design report of `cspr optimise` (README, "The design report"): the
+//! The design report of `cspr optimise` (docs/guide/designing.md, "The design report"): the
 //! optimum as a plain design spec, its parameters, metrics and constraints
 //! beside the initial design's, the objective's terms, the solver settings
 //! and the trace of every start. Its JSON Schema is `schemas/optimise-report.schema.json`.

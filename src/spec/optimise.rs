@@ -1,6 +1,6 @@
 //! The optimisation spec: a design spec whose exit and attachment points are
 //! replaced by a parametric `family`, plus the objective, the constraints and
-//! the optimiser settings (README, "Optimisation spec").
+//! the optimiser settings (docs/guide/designing.md, "The optimisation spec").
 //!
 //! Like the design spec, parsing names the failing field; the semantic checks
 //! ([`OptimiseSpec::validate`]) name the field and the value.
@@ -602,7 +602,7 @@ impl OptimiseSpec {
                     origin,
                     "family",
                     "missing: this is a design spec (exit_points, attachment_points); an optimisation spec has a \
-                     \"family\" section instead (README, \"The optimisation spec\")",
+                     \"family\" section instead (docs/guide/designing.md, \"The optimisation spec\")",
                 ));
             }
         }
