@@ -338,6 +338,22 @@ pub fn html(r: &OptimiseReport, figures: &Figures) -> String {
     page.into_string()
 }
 
+/// A titled list of (key, message) items, nothing when there are none (the
+/// failures and the hints of a report).
+fn labelled_list<'a>(title: &str, id: &str, items: impl Iterator<Item = (&'a str, &'a str)>) -> Markup {
+    let items: Vec<(&str, &str)> = items.collect();
+    html! {
+        @if !items.is_empty() {
+            p { (title) } "\n"
+            ul id=(id) {
+                "\n"
+                @for (key, message) in &items { li { code { (key) } ": " (message) } "\n" }
+            }
+            "\n"
+        }
+    }
+}
+
 fn yes_no(ok: bool, yes: &str, no: &str) -> Markup {
     html! {
         @if ok { span class="ok" { (yes) } } @else { span class="bad" { (no) } }
@@ -603,22 +619,8 @@ fn constraints(r: &OptimiseReport) -> Markup {
                 "\n"
             }
             "\n"
-            @if !r.failures.is_empty() {
-                p { "Why the optimum fails:" } "\n"
-                ul id="failures" {
-                    "\n"
-                    @for f in &r.failures { li { code { (f.constraint) } ": " (f.message) } "\n" }
-                }
-                "\n"
-            }
-            @if !r.hints.is_empty() {
-                p { "Found before the search:" } "\n"
-                ul id="hints" {
-                    "\n"
-                    @for h in &r.hints { li { code { (h.kind) } ": " (h.message) } "\n" }
-                }
-                "\n"
-            }
+            (labelled_list("Why the optimum fails:", "failures", r.failures.iter().map(|f| (&*f.constraint, &*f.message))))
+            (labelled_list("Found before the search:", "hints", r.hints.iter().map(|h| (&*h.kind, &*h.message))))
         }
         "\n"
     }
