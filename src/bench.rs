@@ -67,6 +67,12 @@ pub struct BenchReport {
     pub workspace_summary_1e6_points_s: f64,
     /// the same summary's points per second
     pub workspace_points_per_second: f64,
+    /// the same summary on one thread
+    pub workspace_points_per_second_1_thread: f64,
+    /// the workspace kernel alone over the same grid (every output column
+    /// written, rows in parallel, nothing accumulated): the ceiling of
+    /// `workspace_points_per_second`
+    pub workspace_kernel_points_per_second: f64,
     /// tension margins by the Clarabel LP (16 wrench vertices), all threads
     pub clarabel_poses_per_second: f64,
     /// the same margins by the closed form per pose (LU of M), all threads
@@ -284,6 +290,26 @@ fn dkp_rates(design: &Design, n: usize) -> (f64, f64) {
     (all, one)
 }
 
+/// The workspace kernel over every row of `grid`, rows in parallel, each
+/// written into a per-thread column buffer and dropped: what the summary
+/// costs without its statistics.
+fn kernel_only(kernel: &WorkspaceKernel, grid: &crate::workspace::grid::Grid, level: SimdLevel) {
+    use crate::kernel::{ColumnBuffer, Points};
+    let xs = grid.axis(0);
+    let [nx, ny, nz] = grid.n;
+    (0..ny * nz).into_par_iter().for_each_init(
+        || ColumnBuffer::with_len(nx),
+        |cols, row| {
+            let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+            wk_eval(kernel, level, &xs, y, z, cols);
+            std::hint::black_box(cols.point(nx - 1));
+        },
+    );
+    fn wk_eval(k: &WorkspaceKernel, level: SimdLevel, xs: &[f64], y: f64, z: f64, cols: &mut ColumnBuffer) {
+        k.eval_batch(Exec::serial_at(level), Points::Row { xs, y, z }, cols.columns(xs.len()));
+    }
+}
+
 /// Run all measurements on `n` poses; `stage` is told what is measured next
 /// (for a progress display).
 pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
@@ -340,6 +366,17 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         / rate(1, || {
             std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
         });
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool starts");
+    let ws_1 = 1.0
+        / one_thread.install(|| {
+            rate(1, || {
+                std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
+            })
+        });
+    let ws_kernel = rate(grid.len(), || kernel_only(&wk, &grid, level));
     stage("tension margins: Clarabel and closed form");
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
@@ -368,6 +405,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         fma_peak_gflops: fma * 2.0 * lanes as f64 / 1e9,
         workspace_summary_1e6_points_s: ws,
         workspace_points_per_second: grid.len() as f64 / ws,
+        workspace_points_per_second_1_thread: grid.len() as f64 / ws_1,
+        workspace_kernel_points_per_second: ws_kernel,
         clarabel_poses_per_second: clarabel,
         closed_form_lu_poses_per_second: lu,
         objective_evaluations_per_second: objective,

@@ -15,6 +15,7 @@
 pub(crate) mod batch;
 pub(crate) mod interference;
 pub(crate) mod lanes;
+pub(crate) mod reduce;
 pub(crate) mod sensitivity;
 pub(crate) mod workspace;
 
@@ -22,5 +23,5 @@ pub use batch::{
     detected_level, BatchIo, Exec, PositionBuffer, Positions, Sensitivity, SensitivityBatch, SensitivityColumns,
     SensitivityKernel, SimdLevel,
 };
-pub(crate) use workspace::{ColumnBuffer, Points};
+pub(crate) use workspace::{ColumnBuffer, Points, ReadColumns};
 pub use workspace::{PointResult, WorkspaceKernel};

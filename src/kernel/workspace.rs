@@ -187,6 +187,29 @@ impl<'a> Columns<'a> {
     }
 }
 
+/// The columns of [`ColumnBuffer::read`]: the kernel's outputs but the
+/// tolerance indices, one slice per quantity, all of one length.
+pub(crate) struct ReadColumns<'a> {
+    /// sigma_p
+    pub sigma_p: &'a [f64],
+    /// sigma_r
+    pub sigma_r: &'a [f64],
+    /// <= 0 where actuation-singular
+    pub actuation: &'a [f64],
+    /// <= 0 where constraint-singular
+    pub constraint: &'a [f64],
+    /// gravity-only min tension, N
+    pub min_tension: &'a [f64],
+    /// requirement margin, N
+    pub margin: &'a [f64],
+    /// |det M_sup|
+    pub det_m_sup: &'a [f64],
+    /// |pi_A| / (|d_12||d_34||d_56|)
+    pub pi_a_ratio: &'a [f64],
+    /// the smallest cable-cable distance, design unit
+    pub cable_distance: &'a [f64],
+}
+
 /// Owned output columns for batches of up to `len` points, allocated once
 /// and reused (per thread) across batches and designs.
 #[derive(Debug, Clone, Default)]
@@ -253,6 +276,48 @@ impl ColumnBuffer {
             pi_a_ratio: c[7][i],
             cable_distance: c[ALWAYS][i],
         }
+    }
+
+    /// The first `n` entries of the columns every kernel writes, read-only.
+    pub fn read(&self, n: usize) -> ReadColumns<'_> {
+        let c = &self.cols;
+        ReadColumns {
+            sigma_p: &c[0][..n],
+            sigma_r: &c[1][..n],
+            actuation: &c[2][..n],
+            constraint: &c[3][..n],
+            min_tension: &c[4][..n],
+            margin: &c[5][..n],
+            det_m_sup: &c[6][..n],
+            pi_a_ratio: &c[7][..n],
+            cable_distance: &c[ALWAYS][..n],
+        }
+    }
+
+    /// Store `p` as point `i`, as the kernel would have written it (a
+    /// singularity as 0, else 1, in its column).
+    pub fn set_point(&mut self, i: usize, p: &PointResult) {
+        let flag = |singular: bool| if singular { 0.0 } else { 1.0 };
+        let values = [
+            p.sigma_p,
+            p.sigma_r,
+            flag(p.singular.actuation),
+            flag(p.singular.constraint),
+            p.min_tension,
+            p.margin,
+            p.det_m_sup,
+            p.pi_a_ratio,
+            p.cable_distance,
+        ];
+        for (col, v) in self.cols.iter_mut().zip(values) {
+            col[i] = v;
+        }
+    }
+
+    /// Replace point `i`'s requirement margin (by another solver's).
+    #[inline]
+    pub fn set_margin(&mut self, i: usize, margin: f64) {
+        self.cols[5][i] = margin;
     }
 
     /// Point `i`'s tolerance indices: 2 |J_r W|_(inf,2), the first-order

@@ -7,7 +7,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::design::Vec3;
-use crate::kernel::{ColumnBuffer, Exec, PointResult, Points, SimdLevel, WorkspaceKernel};
+use crate::kernel::reduce::{point_values, reduce_segment, MAX_SEGMENT};
+use crate::kernel::{ColumnBuffer, Exec, PointResult, Points, Positions, ReadColumns, SimdLevel, WorkspaceKernel};
 use crate::workspace::grid::Grid;
 
 pub use crate::task::Statistic;
@@ -98,82 +99,235 @@ pub fn stats(values: &mut [f64]) -> Option<Stats> {
     Some(Stats { mean, p95, max })
 }
 
-#[derive(Debug, Clone, Default)]
+/// The largest values of a stream, enough of them for the 95th percentile:
+/// every value above `floor` is kept until twice `keep` are, then all but
+/// the `keep` largest are dropped (selection, no sort) and `floor` rises to
+/// the smallest kept. Dropping values equal to `floor` then leaves the
+/// multiset of the `keep` largest unchanged, so the union of several
+/// streams' buffers holds the `keep` largest of their union.
+#[derive(Debug, Clone)]
+struct Largest {
+    keep: usize,
+    values: Vec<f64>,
+    floor: f64,
+    /// the floor it started from: values at or below it were never kept
+    prior: f64,
+}
+
+impl Largest {
+    fn new(keep: usize, prior: f64) -> Self {
+        Largest {
+            keep: keep.max(1),
+            values: Vec::new(),
+            floor: prior,
+            prior,
+        }
+    }
+
+    /// True when the `j` largest values of the stream are all above the
+    /// prior floor (then they are all here): at least `j` kept values are.
+    fn covers(&self, j: usize) -> bool {
+        self.prior == f64::NEG_INFINITY || self.values.iter().filter(|v| v.total_cmp(&self.prior).is_gt()).count() >= j
+    }
+
+    #[inline]
+    fn push(&mut self, v: f64) {
+        if v.total_cmp(&self.floor).is_gt() {
+            self.values.push(v);
+            if self.values.len() >= 2 * self.keep {
+                self.compact();
+            }
+        }
+    }
+
+    fn compact(&mut self) {
+        let drop = self.values.len().saturating_sub(self.keep);
+        if drop == 0 {
+            return;
+        }
+        // descending: the `keep` largest to the front, no move of the rest
+        let (_, &mut smallest_kept, _) = self.values.select_nth_unstable_by(self.keep - 1, |a, b| b.total_cmp(a));
+        self.floor = smallest_kept;
+        self.values.truncate(self.keep);
+    }
+
+    fn merge(&mut self, mut o: Largest) {
+        self.values.append(&mut o.values);
+        if self.floor.total_cmp(&o.floor).is_lt() {
+            self.floor = o.floor;
+        }
+        // values at or below the larger floor may stay: selection ignores them
+        if self.values.len() >= 2 * self.keep {
+            self.compact();
+        }
+    }
+
+    /// The `j`-th largest value (1-based) of the stream, `j <= keep`, or of
+    /// all of it when it had fewer than `keep` values.
+    fn nth_largest(mut self, j: usize) -> Option<f64> {
+        let n = self.values.len();
+        if j == 0 || j > n {
+            return None;
+        }
+        let (_, &mut v, _) = self.values.select_nth_unstable_by(n - j, f64::total_cmp);
+        Some(v)
+    }
+}
+
+/// Nearest-rank statistics from a stream's count, sum, maximum and largest
+/// values; the same numbers as [`stats`] on all of its values (the sum in
+/// the stream's order).
+fn stats_of(n: usize, sum: f64, max: f64, largest: Largest) -> Option<Stats> {
+    if n == 0 {
+        return None;
+    }
+    let p95 = largest.nth_largest(p95_from_top(n))?;
+    Some(Stats {
+        mean: sum / n as f64,
+        p95,
+        max,
+    })
+}
+
+/// A value and its point index; the smaller (`min`) or larger wins, ties go
+/// to the lower index, NaN never wins: the result does not depend on the
+/// order in which points are seen.
+#[inline]
+fn take(cur: &mut Option<(f64, usize)>, v: f64, i: usize, larger: bool) {
+    match *cur {
+        Some((c, ci)) => {
+            let wins = if larger { v > c } else { v < c };
+            if wins || (v == c && i < ci) {
+                *cur = Some((v, i));
+            }
+        }
+        None if !v.is_nan() => *cur = Some((v, i)),
+        None => {}
+    }
+}
+
+/// The part of a summary that any number of threads accumulate to the same
+/// result in any order: counts, extreme values (ties to the lower index) and
+/// the largest index values. The sums, which do depend on the order, go to
+/// per-row slots instead (see [`RowSums`]).
+#[derive(Debug, Clone)]
 struct Acc {
     actuation: usize,
     constraint: usize,
     in_sew: usize,
-    sew_weight: f64,
     feasible: usize,
     unsolved: usize,
-    sigma_p: Vec<f64>,
-    sigma_r: Vec<f64>,
     worst_p: Option<(f64, usize)>,
     worst_r: Option<(f64, usize)>,
     min_margin: Option<(f64, usize)>,
     min_det: Option<(f64, usize)>,
     min_pi: Option<(f64, usize)>,
     min_cable: Option<(f64, usize)>,
+    largest_p: Largest,
+    largest_r: Largest,
 }
 
-fn better(cur: Option<(f64, usize)>, v: f64, i: usize, larger: bool) -> Option<(f64, usize)> {
-    match cur {
-        Some((c, ci)) if (larger && v <= c) || (!larger && v >= c) => Some((c, ci)),
-        _ => Some((v, i)),
-    }
-}
+/// One grid row's sums, x ascending: sigma_p and sigma_r over its in-SEW
+/// points and their trapezoidal weights. Summed over rows in row order they
+/// make the means and the SEW weight independent of the thread count.
+type RowSums = [f64; 3];
 
 impl Acc {
-    fn add(&mut self, i: usize, weight: f64, r: &PointResult) {
-        self.min_det = better(self.min_det, r.det_m_sup, i, false);
-        self.min_pi = better(self.min_pi, r.pi_a_ratio, i, false);
-        if r.cable_distance.is_finite() {
-            self.min_cable = better(self.min_cable, r.cable_distance, i, false);
+    /// For a grid of `points`: keeps the ceil(5 %) + 2 largest index values
+    /// above the floors `prior` (sigma_p, sigma_r).
+    fn new(points: usize, prior: [f64; 2]) -> Self {
+        let keep = (0.05 * points as f64).ceil() as usize + 2;
+        Acc {
+            actuation: 0,
+            constraint: 0,
+            in_sew: 0,
+            feasible: 0,
+            unsolved: 0,
+            worst_p: None,
+            worst_r: None,
+            min_margin: None,
+            min_det: None,
+            min_pi: None,
+            min_cable: None,
+            largest_p: Largest::new(keep, prior[0]),
+            largest_r: Largest::new(keep, prior[1]),
         }
-        if r.singular.actuation {
-            self.actuation += 1;
-            return;
+    }
+
+    /// Points `x0..x0 + n` of grid row `row` from their columns, x weights
+    /// `wx` (the whole row's), their sums added to `sums`: the SIMD
+    /// reduction of [`reduce_segment`], then the extremes located (the
+    /// first of equal values, only when they beat the accumulator's) and
+    /// the values above the percentile floors pushed.
+    #[allow(clippy::too_many_arguments)]
+    fn add_segment(
+        &mut self,
+        level: SimdLevel,
+        grid: &Grid,
+        wx: &[f64],
+        row: usize,
+        x0: usize,
+        c: &ReadColumns<'_>,
+        sums: &mut RowSums,
+    ) {
+        let [nx, ny, _] = grid.n;
+        let n = c.sigma_p.len();
+        let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
+        let floors = [self.largest_p.floor, self.largest_r.floor];
+        let seg = reduce_segment(level, c, &wx[x0..x0 + n], w_yz, floors);
+        self.actuation += seg.counts[0] as usize;
+        self.constraint += seg.counts[1] as usize;
+        self.unsolved += seg.counts[2] as usize;
+        self.feasible += seg.counts[3] as usize;
+        self.in_sew += seg.counts[4] as usize;
+        for (s, v) in sums.iter_mut().zip(seg.sums) {
+            *s += v;
         }
-        if r.singular.constraint {
-            self.constraint += 1;
-            return;
-        }
-        if r.margin.is_nan() {
-            self.unsolved += 1;
-        } else {
-            self.min_margin = better(self.min_margin, r.margin, i, false);
-            if r.wrench_feasible() {
-                self.feasible += 1;
+        let first = row * nx + x0;
+        let low_acc = [
+            &mut self.min_det,
+            &mut self.min_pi,
+            &mut self.min_cable,
+            &mut self.min_margin,
+        ];
+        for (q, (acc, best)) in low_acc.into_iter().zip(seg.low).enumerate() {
+            if best < f64::INFINITY && acc.is_none_or(|(a, _)| best < a) {
+                let k = (0..n)
+                    .find(|&k| point_values(c, k).2[q] == best)
+                    .expect("the minimum is a value");
+                *acc = Some((best, first + k));
             }
         }
-        if r.in_sew() {
-            self.in_sew += 1;
-            self.sew_weight += weight;
-            self.sigma_p.push(r.sigma_p);
-            self.sigma_r.push(r.sigma_r);
-            self.worst_p = better(self.worst_p, r.sigma_p, i, true);
-            self.worst_r = better(self.worst_r, r.sigma_r, i, true);
+        let high_acc = [&mut self.worst_p, &mut self.worst_r];
+        for (q, (acc, best)) in high_acc.into_iter().zip(seg.high).enumerate() {
+            if best > f64::NEG_INFINITY && acc.is_none_or(|(a, _)| best > a) {
+                let k = (0..n)
+                    .find(|&k| point_values(c, k).3[q] == best)
+                    .expect("the maximum is a value");
+                *acc = Some((best, first + k));
+            }
+        }
+        for (word, &bits) in seg.above.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let r = 64 * word + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                for k in r * seg.lanes..((r + 1) * seg.lanes).min(n) {
+                    if point_values(c, k).1 {
+                        self.largest_p.push(c.sigma_p[k]);
+                        self.largest_r.push(c.sigma_r[k]);
+                    }
+                }
+            }
         }
     }
 
-    /// The results of grid row `row`, weighted by the trapezoidal rule.
-    fn add_row(&mut self, grid: &Grid, row: usize, results: &[PointResult]) {
-        let [nx, ny, _] = grid.n;
-        let w_yz = grid.trapezoid_weight(1, row % ny) * grid.trapezoid_weight(2, row / ny);
-        for (ix, r) in results.iter().enumerate() {
-            self.add(row * nx + ix, w_yz * grid.trapezoid_weight(0, ix), r);
-        }
-    }
-
-    fn merge(mut self, mut o: Acc) -> Acc {
+    fn merge(mut self, o: Acc) -> Acc {
         self.actuation += o.actuation;
         self.constraint += o.constraint;
         self.in_sew += o.in_sew;
-        self.sew_weight += o.sew_weight;
         self.feasible += o.feasible;
         self.unsolved += o.unsolved;
-        self.sigma_p.append(&mut o.sigma_p);
-        self.sigma_r.append(&mut o.sigma_r);
         for (mine, theirs, larger) in [
             (&mut self.worst_p, o.worst_p, true),
             (&mut self.worst_r, o.worst_r, true),
@@ -183,61 +337,170 @@ impl Acc {
             (&mut self.min_cable, o.min_cable, false),
         ] {
             if let Some((v, i)) = theirs {
-                *mine = better(*mine, v, i, larger);
+                take(mine, v, i, larger);
             }
         }
+        self.largest_p.merge(o.largest_p);
+        self.largest_r.merge(o.largest_r);
         self
     }
 }
 
-/// Per-row scratch columns and results (one allocation per rayon task, not
-/// per point).
-struct Scratch {
-    cols: ColumnBuffer,
-    points: Vec<PointResult>,
-}
+/// Points per kernel call: a row is evaluated in segments of at most this
+/// many points, so the scratch columns (11 x 8 bytes per point) stay in the
+/// L1/L2 cache whatever the row length.
+const SEGMENT: usize = MAX_SEGMENT;
 
-impl Scratch {
-    fn new(n: usize) -> Self {
-        Scratch {
-            cols: ColumnBuffer::with_len(n),
-            points: vec![PointResult::default(); n],
-        }
-    }
-
-    /// Grid row `row` (x varying) into `dst`, with the margin replaced by
-    /// `margin_override` at non-singular points (NaN where it could not solve).
-    #[allow(clippy::too_many_arguments)]
-    fn eval_row(
-        &mut self,
-        kernel: &WorkspaceKernel,
-        grid: &Grid,
-        xs: &[f64],
-        level: SimdLevel,
-        margin_override: Option<&MarginFn<'_>>,
-        row: usize,
-        dst: &mut [PointResult],
-    ) {
-        let (nx, ny) = (grid.n[0], grid.n[1]);
-        let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
-        kernel.eval_batch(Exec::serial_at(level), Points::Row { xs, y, z }, self.cols.columns(nx));
-        for (ix, d) in dst.iter_mut().enumerate() {
-            *d = self.cols.point(ix);
-            if let (Some(f), false) = (margin_override, d.singular.any()) {
-                d.margin = f(row * nx + ix, &Vec3::new(xs[ix], y, z)).unwrap_or(f64::NAN);
-            }
-        }
-    }
-}
+/// Grid points per rayon work item (whole rows): enough to make the task
+/// and progress overhead negligible, few enough to balance two threads on a
+/// 10^5-point grid.
+const POINTS_PER_TASK: usize = 16_384;
 
 /// How the requirement margin of a pose is computed when not by the kernel's
 /// closed form (e.g. by the Clarabel LP): called per non-singular point with
 /// its index and position, returns the margin (None: could not be solved).
 pub type MarginFn<'a> = dyn Fn(usize, &Vec3) -> Option<f64> + Sync + 'a;
 
+/// Evaluate points `x0..x0 + n` of grid row `row` into `cols` (margins
+/// replaced by `margin_override` at non-singular points, NaN where it could
+/// not solve).
+#[allow(clippy::too_many_arguments)]
+fn eval_segment(
+    kernel: &WorkspaceKernel,
+    grid: &Grid,
+    xs: &[f64],
+    level: SimdLevel,
+    margin_override: Option<&MarginFn<'_>>,
+    row: usize,
+    x0: usize,
+    cols: &mut ColumnBuffer,
+) -> usize {
+    let (nx, ny) = (grid.n[0], grid.n[1]);
+    let n = (nx - x0).min(SEGMENT);
+    let (y, z) = (grid.value(1, row % ny), grid.value(2, row / ny));
+    let seg = &xs[x0..x0 + n];
+    kernel.eval_batch(Exec::serial_at(level), Points::Row { xs: seg, y, z }, cols.columns(n));
+    if let Some(f) = margin_override {
+        for (k, &x) in seg.iter().enumerate() {
+            if !cols.point(k).singular.any() {
+                let m = f(row * nx + x0 + k, &Vec3::new(x, y, z)).unwrap_or(f64::NAN);
+                cols.set_margin(k, m);
+            }
+        }
+    }
+    n
+}
+
+/// Rows of `grid` in parallel, `rows_per_task` whole rows per work item:
+/// `f(acc, row, sums)` for each row with its sums slot, accumulators merged
+/// (in any order: see [`Acc`]), the row sums added in row order. The
+/// largest-values buffers start at the floors `prior`; when fewer values
+/// than the percentile needs were above them, the grid is accumulated again
+/// from no floor, so the result never depends on `prior`.
+fn accumulate<S: Send>(
+    grid: &Grid,
+    prior: [f64; 2],
+    scratch: impl Fn() -> S + Sync + Send,
+    f: impl Fn(&mut Acc, &mut S, usize, &mut RowSums) + Sync + Send,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Summary {
+    let [nx, ny, nz] = grid.n;
+    let rows_per_task = (POINTS_PER_TASK / nx.max(1)).max(1);
+    let mut sums = vec![[0.0; 3]; ny * nz];
+    let done = AtomicU64::new(0);
+    let acc = sums
+        .par_chunks_mut(rows_per_task)
+        .enumerate()
+        .fold(
+            || (Acc::new(grid.len(), prior), scratch()),
+            |(mut acc, mut s), (task, slots)| {
+                for (k, slot) in slots.iter_mut().enumerate() {
+                    f(&mut acc, &mut s, task * rows_per_task + k, slot);
+                }
+                let n = (slots.len() * nx) as u64;
+                progress(done.fetch_add(n, Ordering::Relaxed) + n);
+                (acc, s)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .reduce(|| Acc::new(grid.len(), prior), Acc::merge);
+    let j = p95_from_top(acc.in_sew);
+    if !(acc.largest_p.covers(j) && acc.largest_r.covers(j)) {
+        return accumulate(grid, [f64::NEG_INFINITY; 2], scratch, f, progress);
+    }
+    let total = sums
+        .iter()
+        .fold([0.0; 3], |t, s| [t[0] + s[0], t[1] + s[1], t[2] + s[2]]);
+    finish(grid, acc, total)
+}
+
+/// The nearest-rank 95th percentile of `n` values as the j-th largest: j
+/// (0 when n = 0).
+fn p95_from_top(n: usize) -> usize {
+    if n == 0 {
+        return 0;
+    }
+    n - ((0.95 * n as f64).ceil() as usize).clamp(1, n) + 1
+}
+
+/// Grids smaller than this get no sampled floors (their buffers are small).
+const SAMPLE_MIN_POINTS: usize = 1 << 16;
+
+/// Points of the sample behind the floors, spread evenly over the grid.
+const SAMPLE_POINTS: usize = 8192;
+
+/// The floors are the sample's values at this nearest rank: about 7 % of
+/// the grid's values lie above it, and the 95th percentile (5 % above)
+/// lies above it unless the sample's rank errs by 2 % (over 4 standard
+/// errors for a sample of 8192 in the SEW); if it does, the summary is
+/// accumulated again without floors.
+const SAMPLE_RANK: f64 = 0.93;
+
+/// Floors for the largest-values buffers (sigma_p, sigma_r): the
+/// [`SAMPLE_RANK`] values of in-SEW points of an even sample of the grid
+/// (-inf for small grids or when no sampled point is in the SEW). A floor
+/// only saves work: [`accumulate`] checks it.
+fn sample_floors(kernel: &WorkspaceKernel, grid: &Grid, level: SimdLevel) -> [f64; 2] {
+    let len = grid.len();
+    if len < SAMPLE_MIN_POINTS {
+        return [f64::NEG_INFINITY; 2];
+    }
+    let mut cols = ColumnBuffer::with_len(SEGMENT);
+    let (mut px, mut py, mut pz) = ([0.0; SEGMENT], [0.0; SEGMENT], [0.0; SEGMENT]);
+    let (mut vp, mut vr) = (Vec::with_capacity(SAMPLE_POINTS), Vec::with_capacity(SAMPLE_POINTS));
+    for start in (0..SAMPLE_POINTS).step_by(SEGMENT) {
+        let m = (SAMPLE_POINTS - start).min(SEGMENT);
+        for j in 0..m {
+            let p = grid.point((start + j) * len / SAMPLE_POINTS);
+            (px[j], py[j], pz[j]) = (p.x, p.y, p.z);
+        }
+        let at = Positions::new(&px[..m], &py[..m], &pz[..m]);
+        kernel.eval_batch(Exec::serial_at(level), Points::List(at), cols.columns(m));
+        for j in 0..m {
+            let r = cols.point(j);
+            if r.in_sew() {
+                vp.push(r.sigma_p);
+                vr.push(r.sigma_r);
+            }
+        }
+    }
+    [&mut vp, &mut vr].map(|v| {
+        if v.is_empty() {
+            return f64::NEG_INFINITY;
+        }
+        let rank = ((SAMPLE_RANK * v.len() as f64).ceil() as usize).clamp(1, v.len());
+        *v.select_nth_unstable_by(rank - 1, f64::total_cmp).1
+    })
+}
+
 /// Summarise a grid. `margin_override`, when given, replaces the kernel's
 /// closed-form requirement margin at every non-singular point. `progress`
 /// is called with the number of points done so far (from any thread).
+///
+/// One pass: each row is evaluated in segments into per-thread scratch
+/// columns and accumulated straight from them; nothing per point is stored
+/// but the largest 5 % of each index (for the 95th percentile). Every field
+/// is the same on any number of threads, bit for bit.
 pub fn summarise(
     kernel: &WorkspaceKernel,
     grid: &Grid,
@@ -245,25 +508,36 @@ pub fn summarise(
     margin_override: Option<&MarginFn<'_>>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Summary {
+    let floors = sample_floors(kernel, grid, level);
+    summarise_from(kernel, grid, level, margin_override, progress, floors)
+}
+
+/// [`summarise`] with the largest-values buffers starting at `floors`.
+fn summarise_from(
+    kernel: &WorkspaceKernel,
+    grid: &Grid,
+    level: SimdLevel,
+    margin_override: Option<&MarginFn<'_>>,
+    progress: &(dyn Fn(u64) + Sync),
+    floors: [f64; 2],
+) -> Summary {
     let xs = grid.axis(0);
-    let [nx, ny, nz] = grid.n;
-    let done = AtomicU64::new(0);
-    let acc = (0..ny * nz)
-        .into_par_iter()
-        .fold(
-            || (Acc::default(), Scratch::new(nx)),
-            |(mut acc, mut scratch), row| {
-                let mut points = std::mem::take(&mut scratch.points);
-                scratch.eval_row(kernel, grid, &xs, level, margin_override, row, &mut points);
-                acc.add_row(grid, row, &points);
-                scratch.points = points;
-                progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
-                (acc, scratch)
-            },
-        )
-        .map(|(acc, _)| acc)
-        .reduce(Acc::default, Acc::merge);
-    finish(grid, acc)
+    let wx: Vec<f64> = (0..grid.n[0]).map(|i| grid.trapezoid_weight(0, i)).collect();
+    let nx = grid.n[0];
+    accumulate(
+        grid,
+        floors,
+        || ColumnBuffer::with_len(nx.min(SEGMENT)),
+        |acc, cols, row, sums| {
+            let mut x0 = 0;
+            while x0 < nx {
+                let n = eval_segment(kernel, grid, &xs, level, margin_override, row, x0, cols);
+                acc.add_segment(level, grid, &wx, row, x0, &cols.read(n), sums);
+                x0 += n;
+            }
+        },
+        progress,
+    )
 }
 
 /// The summary of points already evaluated by [`evaluate_grid`]: the same
@@ -271,34 +545,47 @@ pub fn summarise(
 pub fn summarise_points(grid: &Grid, points: &[PointResult]) -> Summary {
     let nx = grid.n[0];
     assert_eq!(points.len(), grid.len(), "one result per grid point");
-    let acc = points
-        .par_chunks(nx)
-        .enumerate()
-        .fold(Acc::default, |mut acc, (row, results)| {
-            acc.add_row(grid, row, results);
-            acc
-        })
-        .reduce(Acc::default, Acc::merge);
-    finish(grid, acc)
+    let wx: Vec<f64> = (0..nx).map(|i| grid.trapezoid_weight(0, i)).collect();
+    // the level the streamed route runs at when given the detected one
+    let level = crate::kernel::detected_level();
+    accumulate(
+        grid,
+        [f64::NEG_INFINITY; 2],
+        || ColumnBuffer::with_len(nx.min(SEGMENT)),
+        |acc, cols, row, sums| {
+            // the same segments and passes as the streamed route
+            let mut x0 = 0;
+            while x0 < nx {
+                let n = (nx - x0).min(SEGMENT);
+                for (k, p) in points[row * nx + x0..][..n].iter().enumerate() {
+                    cols.set_point(k, p);
+                }
+                acc.add_segment(level, grid, &wx, row, x0, &cols.read(n), sums);
+                x0 += n;
+            }
+        },
+        &|_| {},
+    )
 }
 
-fn finish(grid: &Grid, mut acc: Acc) -> Summary {
+fn finish(grid: &Grid, acc: Acc, [sum_p, sum_r, sew_weight]: RowSums) -> Summary {
     let located = |o: Option<(f64, usize)>| {
         o.map(|(value, i)| Located {
             value,
             position: grid.point(i).into(),
         })
     };
+    let n = acc.in_sew;
     Summary {
         points: grid.len(),
         actuation_singular: acc.actuation,
         constraint_singular: acc.constraint,
-        in_sew: acc.in_sew,
-        sew_weight: acc.sew_weight,
+        in_sew: n,
+        sew_weight,
         feasible: acc.feasible,
         unsolved: acc.unsolved,
-        sigma_p: stats(&mut acc.sigma_p),
-        sigma_r: stats(&mut acc.sigma_r),
+        sigma_p: acc.worst_p.and_then(|(max, _)| stats_of(n, sum_p, max, acc.largest_p)),
+        sigma_r: acc.worst_r.and_then(|(max, _)| stats_of(n, sum_r, max, acc.largest_r)),
         worst_sigma_p: located(acc.worst_p),
         worst_sigma_r: located(acc.worst_r),
         min_margin: located(acc.min_margin),
@@ -323,9 +610,16 @@ pub fn evaluate_grid(
     let done = AtomicU64::new(0);
     let mut out = vec![PointResult::default(); grid.len()];
     out.par_chunks_mut(nx).enumerate().for_each_init(
-        || Scratch::new(nx),
-        |scratch, (row, dst)| {
-            scratch.eval_row(kernel, grid, &xs, level, margin_override, row, dst);
+        || ColumnBuffer::with_len(nx.min(SEGMENT)),
+        |cols, (row, dst)| {
+            let mut x0 = 0;
+            while x0 < nx {
+                let n = eval_segment(kernel, grid, &xs, level, margin_override, row, x0, cols);
+                for (k, d) in dst[x0..x0 + n].iter_mut().enumerate() {
+                    *d = cols.point(k);
+                }
+                x0 += n;
+            }
             progress(done.fetch_add(nx as u64, Ordering::Relaxed) + nx as u64);
         },
     );
@@ -346,6 +640,81 @@ mod tests {
         assert!((s.mean - 50.5).abs() < 1e-12);
         assert_eq!(stats(&mut [7.0]).unwrap().p95, 7.0);
         assert!(stats(&mut []).is_none());
+    }
+
+    /// The summary is the same bit for bit on 1, 2 and 3 threads and from
+    /// any percentile floors (the sampled ones, none, ones too high, which
+    /// force the second pass), and its statistics are those of all in-SEW
+    /// values by [`stats`]: p95 and max exactly, the mean to rounding. The
+    /// grid is large enough to be sampled, with singular, infeasible and
+    /// unsolved points.
+    #[test]
+    fn summary_is_exact_on_any_threads_and_floors() {
+        use crate::fixtures::{bench_requirement, reference_design};
+        use crate::kernel::detected_level;
+        let design = reference_design(Vec3::new(0.013, -0.021, 0.008));
+        let kernel = WorkspaceKernel::new(&design, &bench_requirement(&design)).with_interference();
+        let z_pi = design.a_star()[0].z;
+        let grid = Grid {
+            min: [-0.7, -0.6, z_pi - 1.6],
+            max: [0.6, 0.7, z_pi],
+            n: [67, 41, 29],
+        };
+        assert!(grid.len() >= SAMPLE_MIN_POINTS);
+        let level = detected_level();
+        let odd = |i: usize, p: &Vec3| (i % 11 != 5).then_some(p.z + 0.9);
+        for margin in [None, Some(&odd as &MarginFn)] {
+            let floors = sample_floors(&kernel, &grid, level);
+            let reference = summarise(&kernel, &grid, level, margin, &|_| {});
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                for f in [
+                    floors,
+                    [f64::NEG_INFINITY; 2],
+                    [1e300, f64::NEG_INFINITY],
+                    [f64::NEG_INFINITY, 1e300],
+                ] {
+                    let got = pool.install(|| summarise_from(&kernel, &grid, level, margin, &|_| {}, f));
+                    assert_eq!(got, reference, "{threads} threads, floors {f:?}");
+                }
+            }
+            let points = evaluate_grid(&kernel, &grid, level, margin, &|_| {});
+            let sew: Vec<&PointResult> = points.iter().filter(|p| p.in_sew()).collect();
+            assert!(sew.len() > 1000 && sew.len() < grid.len() && (reference.unsolved > 0) == margin.is_some());
+            assert!(reference.actuation_singular > 0);
+            for (index, got, floor) in [
+                (0, reference.sigma_p.unwrap(), floors[0]),
+                (1, reference.sigma_r.unwrap(), floors[1]),
+            ] {
+                let mut v: Vec<f64> = sew
+                    .iter()
+                    .map(|p| if index == 0 { p.sigma_p } else { p.sigma_r })
+                    .collect();
+                let want = stats(&mut v).unwrap();
+                assert_eq!((got.p95, got.max), (want.p95, want.max));
+                assert!((got.mean - want.mean).abs() <= 1e-12 * want.mean);
+                // the sampled floor was below the percentile: no second pass
+                assert!(floor > f64::NEG_INFINITY && floor < got.p95, "{floor} {got:?}");
+            }
+        }
+    }
+
+    /// The nearest-rank 95th percentile as the j-th largest: the same
+    /// element as [`stats`] for every n from 1 to 2000.
+    #[test]
+    fn p95_from_the_top_is_the_nearest_rank() {
+        for n in 1..=2000usize {
+            let mut v: Vec<f64> = (0..n).map(|i| ((i * 7919) % n) as f64).collect();
+            let want = stats(&mut v).unwrap().p95;
+            let j = p95_from_top(n);
+            assert_eq!(want, (n - j) as f64, "{n}");
+            let mut l = Largest::new((0.05 * n as f64).ceil() as usize + 2, f64::NEG_INFINITY);
+            for i in 0..n {
+                l.push(((i * 7919) % n) as f64);
+            }
+            assert_eq!(l.nth_largest(j), Some(want), "{n}");
+        }
+        assert_eq!(p95_from_top(0), 0);
     }
 
     /// The stored route (`evaluate_grid` + `summarise_points`, for
