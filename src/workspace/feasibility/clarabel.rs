@@ -8,7 +8,8 @@ use clarabel::solver::{
 };
 use nalgebra::{Matrix6, Vector6};
 
-use super::{is_numerically_singular, margin_at, FeasibilityError, TensionSolver};
+use super::FullLp;
+use super::{margin_at, FeasibilityError, ScaledLu, TensionSolver};
 use crate::task::{TensionLimits, WrenchSet};
 
 /// The requirement margin by the Clarabel LP at any position of P (for
@@ -59,32 +60,67 @@ pub fn lp_settings() -> DefaultSettings<f64> {
         .expect("the tension LP settings are valid")
 }
 
-/// The margin by the linear programme, solved by Clarabel:
+/// The small LP's settings from the full LP's: iterative refinement off
+/// (its KKT system is 13 x 13; refinement took a third of the time, and
+/// the margin must agree with the LU's to [`LP_TOLERANCE`] anyway or the
+/// full LP decides).
+pub fn small_lp_settings(full: DefaultSettings<f64>) -> DefaultSettings<f64> {
+    DefaultSettings {
+        iterative_refinement_enable: false,
+        ..full
+    }
+}
+
+/// The margin by the linear programme, solved by Clarabel. The full LP is
 ///
 /// maximise t over x = [tau_1, ..., tau_K, t] (6K + 1 values)
 /// subject to M tau_k = w_k (zero cone, 6K rows),
 /// tau_ki - t >= min (6K rows) and tau_ki + t <= max (6K rows, only when max
 /// is finite) (nonnegative cone).
 ///
-/// In Clarabel's form A x + s = b, s in the cones, minimise -t (P = 0): the
-/// ">=" rows are negated (-tau_ki + t + s = -min). Only A's M blocks change
-/// between poses; the CSC pattern keeps all 36 entries of every M block
-/// (zeros included) so `update_A` accepts every pose, and one
-/// [`DefaultSolver`] is built at the first pose and reused.
+/// M is square, so each vertex's tensions are fixed by M alone and t is the
+/// smallest slack of one row (a vertex, a cable, a limit). Per pose, the
+/// block-scaled LU of M (the singularity test's) gives every vertex's
+/// tensions and so the row that binds; Clarabel then solves the full LP's
+/// rows for that vertex and that one inequality:
+///
+/// maximise t over [tau_k, t] subject to M tau_k = w_k, tau_ki - t >= min
+/// (or tau_ki + t <= max),
+///
+/// 7 values and 7 rows instead of 6K + 1 and 18K (~20x faster at K = 16).
+/// The margin returned is Clarabel's, and only when it agrees with the LU's
+/// to [`LP_TOLERANCE`] (relative, in the LP's force unit); otherwise, and
+/// whenever the small LP fails or M has no LU, the full LP over every
+/// vertex decides ([`ClarabelSolver::with_full_lp`] asks for it at every
+/// pose). So the recheck keeps its independence from the kernel's closed
+/// form: M from the reference path, every vertex's tensions by an LU instead
+/// of the kernel's J_p, the worst of all 12K rows instead of its |c| a bound,
+/// and the binding tension solved again by Clarabel's own KKT factorisation.
+/// What it gives up against the full LP at every pose: a row the LU got
+/// wrong and made look slack would go unseen (the tests compare the two
+/// routes on every test grid).
+///
+/// In Clarabel's form A x + s = b, s in the cones, minimise -t (P = 0): a
+/// ">=" row is negated (-tau_ki + t + s = -min). The row keeps all six tau
+/// entries (zeros included) and M all 36, so the CSC pattern never changes:
+/// one [`DefaultSolver`] is built at the first pose and then updated
+/// (`update_A`, `update_b`).
 ///
 /// Statuses: `Solved` gives Ok(t). `AlmostSolved` (Clarabel's reduced
 /// tolerances, ~1e-4) is rejected as `Solver("AlmostSolved")`: it is looser
 /// than the closed form by orders of magnitude and never occurred on the
-/// test grids nor in the near-singular sweep at [`LP_TOLERANCE`]. Primal infeasibility (near or not) proves M tau_k = w_k has no
-/// solution for some k (t is free, so the inequalities alone are always
-/// satisfiable) and dual infeasibility (unbounded t) needs a non-negative
-/// null vector of M: both mean M is singular and map to
-/// [`FeasibilityError::Singular`]. Every other status is
-/// `Solver(status)`. By default M first goes through the same singularity
-/// test as [`super::ClosedForm`] ([`crate::defaults::SINGULAR_PIVOT_TOL`]), so both solvers agree
-/// on which poses are singular; [`ClarabelSolver::with_singularity_check`]
-/// turns it off.
+/// test grids nor in the near-singular sweep at [`LP_TOLERANCE`]. Primal
+/// infeasibility (near or not) proves M tau_k = w_k has no solution for some
+/// k (t is bounded by a row, so the inequalities alone are satisfiable) and
+/// dual infeasibility (unbounded t) needs a null vector of M: both mean M
+/// is singular and map to [`FeasibilityError::Singular`]. Every other status
+/// is `Solver(status)`. By default M first goes through the same
+/// singularity test as [`super::ClosedForm`]
+/// ([`crate::defaults::SINGULAR_PIVOT_TOL`]), so both solvers agree on which
+/// poses are singular; [`ClarabelSolver::with_singularity_check`] turns it
+/// off (a singular M then goes to the full LP, and is an error either way).
 pub struct ClarabelSolver {
+    /// the vertex wrenches divided by `force_scale`
     wrenches: Vec<Vector6<f64>>,
     limits: TensionLimits,
     p: CscMatrix<f64>,
@@ -94,104 +130,116 @@ pub struct ClarabelSolver {
     cones: Vec<SupportedConeT<f64>>,
     /// built at the first pose, then updated
     solver: Option<DefaultSolver<f64>>,
-    /// entries per tau column of A (6 of M, 1 lower row, 1 upper row if any)
-    per_column: usize,
     check_singular: bool,
+    /// the small LP's settings
     settings: DefaultSettings<f64>,
-    /// every force of the LP (wrenches, limits) is divided by this, N (the
-    /// largest of them): the LP is solved in units of its own forces, so its
-    /// tolerances mean the same for a 1 kg and a 1000 t platform
+    /// the full LP's
+    full_settings: DefaultSettings<f64>,
+    /// every force of the small LP (vertex wrenches, the lower limit) is
+    /// divided by this, N (the largest of them): the LP is solved in units
+    /// of its own forces, so its tolerances mean the same for a 1 kg and a
+    /// 1000 t platform
     force_scale: f64,
+    /// the set, for the full LP
+    set: WrenchSet,
+    /// the full LP, built at the first pose it decides
+    full: Option<FullLp>,
+    /// every pose by the full LP
+    always_full: bool,
+    /// poses the small LP decided
+    small: u64,
+    /// poses the full LP decided
+    fallbacks: u64,
 }
+
+/// One inequality row of the full LP: cable `cable` at vertex `vertex`,
+/// its lower limit (min + t <= tau) or its upper one (tau <= max - t).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Row {
+    vertex: usize,
+    cable: usize,
+    upper: bool,
+}
+
+/// Rows of the small LP: M tau = w (6), then the binding inequality.
+const ROWS: usize = 7;
 
 impl ClarabelSolver {
     /// Set up the LP for the vertices of `set` and `limits` (the solver
     /// itself is built at the first pose).
     pub fn new(set: &WrenchSet, limits: TensionLimits) -> Self {
         let wrenches = set.vertex_wrenches();
-        let k = wrenches.len();
-        let n_tau = 6 * k;
-        let n = n_tau + 1;
-        let upper = limits.max.is_finite();
-        let n_ineq = if upper { 2 * n_tau } else { n_tau };
-        let rows = n_tau + n_ineq;
-        let per_column = if upper { 8 } else { 7 };
-
-        let mut colptr = Vec::with_capacity(n + 1);
-        let mut rowval = Vec::with_capacity(per_column * n_tau + n_ineq);
-        let mut nzval = Vec::with_capacity(per_column * n_tau + n_ineq);
-        for j in 0..n_tau {
+        let force_scale = wrenches
+            .iter()
+            .flat_map(|w| w.iter().copied())
+            .chain([limits.min])
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(f64::MIN_POSITIVE);
+        // columns tau_1..tau_6 (rows 0..6 of M, then row 6), then t (row 6)
+        let mut colptr = Vec::with_capacity(8);
+        let mut rowval = Vec::with_capacity(6 * ROWS + 1);
+        for _ in 0..6 {
             colptr.push(rowval.len());
-            let block = j / 6;
-            for r in 0..6 {
-                rowval.push(6 * block + r);
-                nzval.push(0.0); // M entry, filled per pose
-            }
-            rowval.push(n_tau + j); // -(tau_j) + t <= -min
-            nzval.push(-1.0);
-            if upper {
-                rowval.push(2 * n_tau + j); // tau_j + t <= max
-                nzval.push(1.0);
-            }
+            rowval.extend(0..ROWS);
         }
         colptr.push(rowval.len());
-        for r in 0..n_ineq {
-            rowval.push(n_tau + r);
-            nzval.push(1.0);
-        }
+        rowval.push(ROWS - 1);
         colptr.push(rowval.len());
-        let a = CscMatrix::new(rows, n, colptr, rowval, nzval);
-
-        let mut b = Vec::with_capacity(rows);
-        for w in &wrenches {
-            b.extend(w.iter().copied());
-        }
-        b.extend(std::iter::repeat_n(-limits.min, n_tau));
-        if upper {
-            b.extend(std::iter::repeat_n(limits.max, n_tau));
-        }
-        let force_scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(f64::MIN_POSITIVE);
-        for x in b.iter_mut() {
-            *x /= force_scale;
-        }
-        let mut q = vec![0.0; n];
-        q[n_tau] = -1.0;
-        let mut cones = vec![SupportedConeT::ZeroConeT(n_tau)];
-        cones.push(SupportedConeT::NonnegativeConeT(n_ineq));
-
+        let mut nzval = vec![0.0; rowval.len()];
+        nzval[6 * ROWS] = 1.0; // + t
+        let a = CscMatrix::new(ROWS, 7, colptr, rowval, nzval);
+        let mut q = vec![0.0; 7];
+        q[6] = -1.0;
         ClarabelSolver {
-            wrenches,
+            wrenches: wrenches.iter().map(|w| w / force_scale).collect(),
             limits,
-            p: CscMatrix::zeros((n, n)),
+            p: CscMatrix::zeros((7, 7)),
             q,
             a,
-            b,
-            cones,
+            b: vec![0.0; ROWS],
+            cones: vec![SupportedConeT::ZeroConeT(6), SupportedConeT::NonnegativeConeT(1)],
             solver: None,
-            per_column,
             check_singular: true,
-            settings: lp_settings(),
+            settings: small_lp_settings(lp_settings()),
+            full_settings: lp_settings(),
             force_scale,
+            set: *set,
+            full: None,
+            always_full: false,
+            small: 0,
+            fallbacks: 0,
         }
     }
 
     /// Turn the pre-solve singularity test on (default) or off. Off, a
-    /// singular M is left to the LP (which reports it as infeasible, or
-    /// fails): still an error, never a panic or NaN.
+    /// singular M is left to the full LP (which reports it as infeasible,
+    /// or fails): still an error, never a panic or NaN.
     pub fn with_singularity_check(mut self, on: bool) -> Self {
         self.check_singular = on;
         self
     }
 
+    /// Solve the full LP at every pose (6K + 1 values, ~20x slower): every
+    /// vertex's tensions by Clarabel, none by the LU.
+    pub fn with_full_lp(mut self) -> Self {
+        self.always_full = true;
+        self
+    }
+
     /// Use other Clarabel settings than [`lp_settings`] (for experiments).
     /// Presolve and zero-dropping are forced off, as the solver reuse needs.
+    /// They apply to the full LP; the small one also turns iterative
+    /// refinement off (see [`small_lp_settings`]).
     pub fn with_settings(mut self, settings: DefaultSettings<f64>) -> Self {
-        self.settings = DefaultSettings {
+        let settings = DefaultSettings {
             presolve_enable: false,
             input_sparse_dropzeros: false,
             ..settings
         };
+        self.settings = small_lp_settings(settings.clone());
+        self.full_settings = settings;
         self.solver = None;
+        self.full = None;
         self
     }
 
@@ -205,33 +253,67 @@ impl ClarabelSolver {
         self.limits
     }
 
-    fn write_m(&mut self, m: &Matrix6<f64>) {
-        let k = self.wrenches.len();
-        for block in 0..k {
-            for i in 0..6 {
-                let start = (6 * block + i) * self.per_column;
-                for r in 0..6 {
-                    self.a.nzval[start + r] = m[(r, i)];
+    /// Poses decided by the small LP, and by the full one.
+    pub fn decided(&self) -> (u64, u64) {
+        (self.small, self.fallbacks)
+    }
+
+    /// The margin by the full LP (over every vertex's tensions).
+    fn full_margin(&mut self, m: &Matrix6<f64>) -> Result<f64, FeasibilityError> {
+        self.fallbacks += 1;
+        let (set, limits, settings) = (self.set, self.limits, self.full_settings.clone());
+        self.full
+            .get_or_insert_with(|| {
+                FullLp::new(&set, limits)
+                    .with_singularity_check(false)
+                    .with_settings(settings)
+            })
+            .margin(m)
+    }
+
+    /// The full LP's margin by the tensions `lu` gives at every vertex
+    /// (scaled units) and the row that binds there (None if a solve fails).
+    fn lu_margin(&self, lu: &ScaledLu) -> Option<(f64, Row)> {
+        let (min, max) = (self.limits.min / self.force_scale, self.limits.max / self.force_scale);
+        let mut worst: Option<(f64, Row)> = None;
+        for (vertex, w) in self.wrenches.iter().enumerate() {
+            let tau = lu.solve(w)?;
+            for cable in 0..6 {
+                let low = Row {
+                    vertex,
+                    cable,
+                    upper: false,
+                };
+                let slacks = [(tau[cable] - min, low), (max - tau[cable], Row { upper: true, ..low })];
+                for (slack, row) in slacks {
+                    let counts = !row.upper || self.limits.max.is_finite();
+                    if counts && worst.is_none_or(|(w, _)| slack < w) {
+                        worst = Some((slack, row));
+                    }
                 }
             }
         }
+        worst
     }
-}
 
-impl TensionSolver for ClarabelSolver {
-    fn margin(&mut self, m: &Matrix6<f64>) -> Result<f64, FeasibilityError> {
-        if self.check_singular {
-            if is_numerically_singular(m) {
-                return Err(FeasibilityError::Singular);
-            }
-        } else if !m.iter().all(|v| v.is_finite()) {
-            return Err(FeasibilityError::Singular);
+    /// The small LP for `row` at the M already written: Ok(t), scaled.
+    fn solve_row(&mut self, row: Row) -> Result<f64, FeasibilityError> {
+        self.b[..6].copy_from_slice(self.wrenches[row.vertex].as_slice());
+        let sign = if row.upper { 1.0 } else { -1.0 };
+        for i in 0..6 {
+            self.a.nzval[i * ROWS + 6] = if i == row.cable { sign } else { 0.0 };
         }
-        self.write_m(m);
+        self.b[6] = if row.upper {
+            self.limits.max / self.force_scale
+        } else {
+            -self.limits.min / self.force_scale
+        };
         let solver = match &mut self.solver {
             Some(s) => {
                 s.update_A(&self.a.nzval)
                     .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
+                s.update_b(&self.b)
+                    .map_err(|e| FeasibilityError::Solver(format!("update_b: {e}")))?;
                 s
             }
             None => {
@@ -241,21 +323,40 @@ impl TensionSolver for ClarabelSolver {
             }
         };
         solver.solve();
-        let status = solver.solution.status;
-        match status {
-            SolverStatus::Solved => {
-                let t = solver.solution.x[6 * self.wrenches.len()] * self.force_scale;
-                if t.is_finite() {
-                    Ok(t)
-                } else {
-                    Err(FeasibilityError::Solver(format!("{status:?} with a non-finite margin")))
-                }
-            }
-            SolverStatus::PrimalInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostDualInfeasible => Err(FeasibilityError::Singular),
+        match solver.solution.status {
+            SolverStatus::Solved if solver.solution.x[6].is_finite() => Ok(solver.solution.x[6]),
             other => Err(FeasibilityError::Solver(format!("{other:?}"))),
+        }
+    }
+}
+
+impl TensionSolver for ClarabelSolver {
+    fn margin(&mut self, m: &Matrix6<f64>) -> Result<f64, FeasibilityError> {
+        if !m.iter().all(|v| v.is_finite()) {
+            return Err(FeasibilityError::Singular);
+        }
+        let lu = ScaledLu::new(m);
+        if self.check_singular && lu.is_none() {
+            return Err(FeasibilityError::Singular);
+        }
+        let bound = lu.as_ref().and_then(|lu| self.lu_margin(lu));
+        let (Some((bound, row)), false) = (bound, self.always_full) else {
+            return self.full_margin(m);
+        };
+        for col in 0..6 {
+            for r in 0..6 {
+                self.a.nzval[col * ROWS + r] = m[(r, col)];
+            }
+        }
+        // M passed the LU's singularity test, so a failure is numerical
+        // (near a singular pose), and so is a disagreement: the full LP
+        // decides
+        match self.solve_row(row) {
+            Ok(t) if (t - bound).abs() <= LP_TOLERANCE * t.abs().max(1.0) => {
+                self.small += 1;
+                Ok(t * self.force_scale)
+            }
+            _ => self.full_margin(m),
         }
     }
 }

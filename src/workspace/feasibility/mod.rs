@@ -17,10 +17,12 @@ use crate::task::TensionLimits;
 mod cause;
 mod clarabel;
 mod closed_form;
+mod full_lp;
 
 pub use cause::{margin_cause, Limit, MarginCause};
-pub use clarabel::{clarabel_margin_fn, lp_settings, ClarabelSolver};
+pub use clarabel::{clarabel_margin_fn, lp_settings, small_lp_settings, ClarabelSolver};
 pub use closed_form::{closed_form_margin_from_jp, ClosedForm};
+use full_lp::FullLp;
 
 /// The margin of `design` with P at `p` by `solver` (M of eq. 3 from the
 /// pose's pair cables).

@@ -389,3 +389,42 @@ fn near_singular_poses_are_consistent() {
     eprintln!("near plane Pi: {ok} solved, {singular} singular, largest relative difference {worst:e}");
     assert!(ok > 0 && singular > 0);
 }
+
+/// The LP's two routes agree on every test grid: the small LP on the row
+/// the LU finds binding (the default) and the full LP over every vertex
+/// (`with_full_lp`), to the LP's tolerance; the default decides almost
+/// every pose with the small LP, `with_full_lp` none.
+#[test]
+fn small_and_full_lp_agree() {
+    let mut worst: f64 = 0.0;
+    for (name, design) in designs() {
+        let points = grid(&design);
+        let set = wrench_set(&design);
+        for limits in LIMITS.into_iter().chain([TensionLimits::default()]) {
+            let mut small = ClarabelSolver::new(&set, limits);
+            let mut full = ClarabelSolver::new(&set, limits).with_full_lp();
+            let mut solved = 0;
+            // every third point: the full LP is the slow one
+            for p in points.iter().step_by(3) {
+                let m = m_at(&design, p);
+                match (small.margin(&m), full.margin(&m)) {
+                    (Ok(a), Ok(b)) => {
+                        let diff = (a - b).abs() / b.abs().max(1.0);
+                        worst = worst.max(diff);
+                        assert!(diff <= MARGIN_TOL, "{name} {limits:?} at {p:?}: small {a} vs full {b}");
+                        solved += 1;
+                    }
+                    (a, b) => assert_eq!(a, b, "{name} {limits:?} at {p:?}"),
+                }
+            }
+            let (by_small, by_full) = small.decided();
+            assert!(solved > 0 && by_small + by_full == solved as u64);
+            assert!(
+                by_full * 100 <= by_small,
+                "{name} {limits:?}: {by_full} poses by the full LP"
+            );
+            assert_eq!(full.decided(), (0, solved as u64));
+        }
+    }
+    eprintln!("largest relative difference small vs full LP: {worst:e}");
+}
