@@ -73,7 +73,8 @@ pub struct BenchReport {
     /// written, rows in parallel, nothing accumulated): the ceiling of
     /// `workspace_points_per_second`
     pub workspace_kernel_points_per_second: f64,
-    /// tension margins by the Clarabel LP (16 wrench vertices), all threads
+    /// tension margins by the Clarabel LP (16 wrench vertices: the small LP
+    /// on the binding row, the full one where they disagree), all threads
     pub clarabel_poses_per_second: f64,
     /// the same margins by the closed form per pose (LU of M), all threads
     pub closed_form_lu_poses_per_second: f64,
@@ -114,13 +115,22 @@ fn first(b: &mut SensitivityBatch, n: usize) -> SensitivityColumns<'_> {
     }
 }
 
+/// Timed runs of the 10^6-point workspace figures (~10 ms each: more of
+/// them cost little and make the best less hostage to a shared host).
+const WORKSPACE_REPEATS: usize = 30;
+
 /// Best poses per second of `f` over a few repeats (two warm-up runs first:
 /// thread pool, page faults, clock frequency).
-fn rate(n: usize, mut f: impl FnMut()) -> f64 {
+fn rate(n: usize, f: impl FnMut()) -> f64 {
+    rate_of(REPEATS, n, f)
+}
+
+/// [`rate`] over `repeats` timed runs.
+fn rate_of(repeats: usize, n: usize, mut f: impl FnMut()) -> f64 {
     f();
     f();
     let mut best = f64::INFINITY;
-    for _ in 0..REPEATS {
+    for _ in 0..repeats {
         let t = Instant::now();
         f();
         best = best.min(t.elapsed().as_secs_f64());
@@ -363,7 +373,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
     let wk = WorkspaceKernel::new(&general, &req);
     let grid = bench_grid();
     let ws = 1.0
-        / rate(1, || {
+        / rate_of(WORKSPACE_REPEATS, 1, || {
             std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
         });
     let one_thread = rayon::ThreadPoolBuilder::new()
@@ -372,11 +382,11 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         .expect("a one-thread pool starts");
     let ws_1 = 1.0
         / one_thread.install(|| {
-            rate(1, || {
+            rate_of(WORKSPACE_REPEATS, 1, || {
                 std::hint::black_box(summarise(&wk, &grid, level, None, &|_| {}));
             })
         });
-    let ws_kernel = rate(grid.len(), || kernel_only(&wk, &grid, level));
+    let ws_kernel = rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level));
     stage("tension margins: Clarabel and closed form");
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
@@ -429,7 +439,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         full_poses_per_second: full,
         method: "best of 7 timed runs after two warm-ups; structure-of-arrays positions pre-generated on a grid; \
                  single-thread figures on min(poses, 2^20) poses, full path on poses/16, \
-                 LP margins on poses/200 (at most 4000) poses, workspace on a 100^3 grid, \
+                 LP margins on poses/200 (at most 4000) poses, workspace summary and its kernel alone on a 100^3 grid \
+                 (all threads, then one for the summary; best of 30), \
                  objective on poses/50 (at least 64) designs of the default spec; \
                  direct kinematics on poses/20 (1000 to 200000) rotated poses; \
                  FMA peak: 12 independent chains per thread on every thread at once, best of 3"

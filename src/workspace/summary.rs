@@ -425,7 +425,8 @@ fn accumulate<S: Send>(
         .map(|(acc, _)| acc)
         .reduce(|| Acc::new(grid.len(), prior), Acc::merge);
     let j = p95_from_top(acc.in_sew);
-    if !(acc.largest_p.covers(j) && acc.largest_r.covers(j)) {
+    let (covers_p, covers_r) = rayon::join(|| acc.largest_p.covers(j), || acc.largest_r.covers(j));
+    if !(covers_p && covers_r) {
         return accumulate(grid, [f64::NEG_INFINITY; 2], scratch, f, progress);
     }
     let total = sums
@@ -576,6 +577,12 @@ fn finish(grid: &Grid, acc: Acc, [sum_p, sum_r, sew_weight]: RowSums) -> Summary
         })
     };
     let n = acc.in_sew;
+    // the two selections are the serial tail of the summary: side by side
+    let (largest_p, largest_r) = (acc.largest_p, acc.largest_r);
+    let (sigma_p, sigma_r) = rayon::join(
+        || acc.worst_p.and_then(|(max, _)| stats_of(n, sum_p, max, largest_p)),
+        || acc.worst_r.and_then(|(max, _)| stats_of(n, sum_r, max, largest_r)),
+    );
     Summary {
         points: grid.len(),
         actuation_singular: acc.actuation,
@@ -584,8 +591,8 @@ fn finish(grid: &Grid, acc: Acc, [sum_p, sum_r, sew_weight]: RowSums) -> Summary
         sew_weight,
         feasible: acc.feasible,
         unsolved: acc.unsolved,
-        sigma_p: acc.worst_p.and_then(|(max, _)| stats_of(n, sum_p, max, acc.largest_p)),
-        sigma_r: acc.worst_r.and_then(|(max, _)| stats_of(n, sum_r, max, acc.largest_r)),
+        sigma_p,
+        sigma_r,
         worst_sigma_p: located(acc.worst_p),
         worst_sigma_r: located(acc.worst_r),
         min_margin: located(acc.min_margin),
