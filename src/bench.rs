@@ -73,6 +73,9 @@ pub struct BenchReport {
     /// written, rows in parallel, nothing accumulated): the ceiling of
     /// `workspace_points_per_second`
     pub workspace_kernel_points_per_second: f64,
+    /// the same on one thread: with `workspace_kernel_points_per_second`,
+    /// the thread scaling the summary can reach on this host
+    pub workspace_kernel_points_per_second_1_thread: f64,
     /// tension margins by the Clarabel LP (16 wrench vertices: the small LP
     /// on the binding row, the full one where they disagree), all threads
     pub clarabel_poses_per_second: f64,
@@ -387,6 +390,8 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
             })
         });
     let ws_kernel = rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level));
+    let ws_kernel_1 =
+        one_thread.install(|| rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level)));
     stage("tension margins: Clarabel and closed form");
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
@@ -417,6 +422,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
         workspace_points_per_second: grid.len() as f64 / ws,
         workspace_points_per_second_1_thread: grid.len() as f64 / ws_1,
         workspace_kernel_points_per_second: ws_kernel,
+        workspace_kernel_points_per_second_1_thread: ws_kernel_1,
         clarabel_poses_per_second: clarabel,
         closed_form_lu_poses_per_second: lu,
         objective_evaluations_per_second: objective,
