@@ -390,8 +390,7 @@ pub fn run(n: usize, stage: &dyn Fn(&str)) -> BenchReport {
             })
         });
     let ws_kernel = rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level));
-    let ws_kernel_1 =
-        one_thread.install(|| rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level)));
+    let ws_kernel_1 = one_thread.install(|| rate_of(WORKSPACE_REPEATS, grid.len(), || kernel_only(&wk, &grid, level)));
     stage("tension margins: Clarabel and closed form");
     let lp_points = &points[..(n / 200).clamp(1, 4000)];
     let margins = |make: &(dyn Fn() -> Box<dyn TensionSolver> + Sync)| {
