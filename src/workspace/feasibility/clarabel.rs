@@ -60,6 +60,38 @@ pub fn lp_settings() -> DefaultSettings<f64> {
         .expect("the tension LP settings are valid")
 }
 
+/// The data of an LP in Clarabel's form (P = 0 for the tension LPs).
+pub(super) struct Lp<'a> {
+    pub p: &'a CscMatrix<f64>,
+    pub q: &'a [f64],
+    pub a: &'a CscMatrix<f64>,
+    pub b: &'a Vec<f64>,
+    pub cones: &'a [SupportedConeT<f64>],
+    pub settings: &'a DefaultSettings<f64>,
+}
+
+/// The solver in `slot` updated to `lp`'s A (and b when `b_changes`), or
+/// a new one built from `lp` when there is none yet: one setup per
+/// solver, then updates of the same CSC pattern.
+pub(super) fn solver_for<'s>(
+    slot: &'s mut Option<DefaultSolver<f64>>,
+    lp: Lp<'_>,
+    b_changes: bool,
+) -> Result<&'s mut DefaultSolver<f64>, FeasibilityError> {
+    if let Some(s) = slot {
+        s.update_A(&lp.a.nzval)
+            .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
+        if b_changes {
+            s.update_b(lp.b)
+                .map_err(|e| FeasibilityError::Solver(format!("update_b: {e}")))?;
+        }
+        return Ok(s);
+    }
+    let s = DefaultSolver::new(lp.p, lp.q, lp.a, lp.b, lp.cones, lp.settings.clone())
+        .map_err(|e| FeasibilityError::Solver(format!("setup: {e}")))?;
+    Ok(slot.insert(s))
+}
+
 /// The small LP's settings from the full LP's: iterative refinement off
 /// (its KKT system is 13 x 13; refinement took a third of the time, and
 /// the margin must agree with the LU's to [`LP_TOLERANCE`] anyway or the
@@ -308,20 +340,15 @@ impl ClarabelSolver {
         } else {
             -self.limits.min / self.force_scale
         };
-        let solver = match &mut self.solver {
-            Some(s) => {
-                s.update_A(&self.a.nzval)
-                    .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
-                s.update_b(&self.b)
-                    .map_err(|e| FeasibilityError::Solver(format!("update_b: {e}")))?;
-                s
-            }
-            None => {
-                let s = DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, self.settings.clone())
-                    .map_err(|e| FeasibilityError::Solver(format!("setup: {e}")))?;
-                self.solver.insert(s)
-            }
+        let lp = Lp {
+            p: &self.p,
+            q: &self.q,
+            a: &self.a,
+            b: &self.b,
+            cones: &self.cones,
+            settings: &self.settings,
         };
+        let solver = solver_for(&mut self.solver, lp, true)?;
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved if solver.solution.x[6].is_finite() => Ok(solver.solution.x[6]),

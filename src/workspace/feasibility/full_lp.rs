@@ -7,6 +7,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{Matrix6, Vector6};
 
+use super::clarabel::{solver_for, Lp};
 use super::{is_numerically_singular, lp_settings, FeasibilityError, TensionSolver};
 use crate::task::{TensionLimits, WrenchSet};
 
@@ -167,18 +168,15 @@ impl TensionSolver for FullLp {
             return Err(FeasibilityError::Singular);
         }
         self.write_m(m);
-        let solver = match &mut self.solver {
-            Some(s) => {
-                s.update_A(&self.a.nzval)
-                    .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
-                s
-            }
-            None => {
-                let s = DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, self.settings.clone())
-                    .map_err(|e| FeasibilityError::Solver(format!("setup: {e}")))?;
-                self.solver.insert(s)
-            }
+        let lp = Lp {
+            p: &self.p,
+            q: &self.q,
+            a: &self.a,
+            b: &self.b,
+            cones: &self.cones,
+            settings: &self.settings,
         };
+        let solver = solver_for(&mut self.solver, lp, false)?;
         solver.solve();
         let status = solver.solution.status;
         match status {
