@@ -60,36 +60,61 @@ pub fn lp_settings() -> DefaultSettings<f64> {
         .expect("the tension LP settings are valid")
 }
 
-/// The data of an LP in Clarabel's form (P = 0 for the tension LPs).
-pub(super) struct Lp<'a> {
-    pub p: &'a CscMatrix<f64>,
-    pub q: &'a [f64],
-    pub a: &'a CscMatrix<f64>,
-    pub b: &'a Vec<f64>,
-    pub cones: &'a [SupportedConeT<f64>],
-    pub settings: &'a DefaultSettings<f64>,
+/// A tension LP in Clarabel's form (P = 0) and its solver: built at the
+/// first solve, then updated with the same CSC pattern (`update_A`, and
+/// `update_b` when b changes between poses).
+pub(super) struct Lp {
+    pub p: CscMatrix<f64>,
+    pub q: Vec<f64>,
+    pub a: CscMatrix<f64>,
+    pub b: Vec<f64>,
+    pub cones: Vec<SupportedConeT<f64>>,
+    pub settings: DefaultSettings<f64>,
+    /// built at the first solve, then updated
+    pub solver: Option<DefaultSolver<f64>>,
 }
 
-/// The solver in `slot` updated to `lp`'s A (and b when `b_changes`), or
-/// a new one built from `lp` when there is none yet: one setup per
-/// solver, then updates of the same CSC pattern.
-pub(super) fn solver_for<'s>(
-    slot: &'s mut Option<DefaultSolver<f64>>,
-    lp: Lp<'_>,
-    b_changes: bool,
-) -> Result<&'s mut DefaultSolver<f64>, FeasibilityError> {
-    if let Some(s) = slot {
-        s.update_A(&lp.a.nzval)
-            .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
-        if b_changes {
-            s.update_b(lp.b)
-                .map_err(|e| FeasibilityError::Solver(format!("update_b: {e}")))?;
+impl Lp {
+    /// The LP of these data (P = 0), no solver yet.
+    pub fn new(
+        q: Vec<f64>,
+        a: CscMatrix<f64>,
+        b: Vec<f64>,
+        cones: Vec<SupportedConeT<f64>>,
+        settings: DefaultSettings<f64>,
+    ) -> Self {
+        let n = q.len();
+        Lp {
+            p: CscMatrix::zeros((n, n)),
+            q,
+            a,
+            b,
+            cones,
+            settings,
+            solver: None,
         }
-        return Ok(s);
     }
-    let s = DefaultSolver::new(lp.p, lp.q, lp.a, lp.b, lp.cones, lp.settings.clone())
-        .map_err(|e| FeasibilityError::Solver(format!("setup: {e}")))?;
-    Ok(slot.insert(s))
+
+    /// The solver updated to the current A (and b when `b_changes`), or
+    /// built from the data when there is none yet.
+    pub fn solver(&mut self, b_changes: bool) -> Result<&mut DefaultSolver<f64>, FeasibilityError> {
+        match &mut self.solver {
+            Some(s) => {
+                s.update_A(&self.a.nzval)
+                    .map_err(|e| FeasibilityError::Solver(format!("update_A: {e}")))?;
+                if b_changes {
+                    s.update_b(&self.b)
+                        .map_err(|e| FeasibilityError::Solver(format!("update_b: {e}")))?;
+                }
+            }
+            None => {
+                let s = DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, self.settings.clone())
+                    .map_err(|e| FeasibilityError::Solver(format!("setup: {e}")))?;
+                self.solver = Some(s);
+            }
+        }
+        Ok(self.solver.as_mut().expect("the solver was built above"))
+    }
 }
 
 /// The small LP's settings from the full LP's: iterative refinement off
@@ -155,16 +180,9 @@ pub struct ClarabelSolver {
     /// the vertex wrenches divided by `force_scale`
     wrenches: Vec<Vector6<f64>>,
     limits: TensionLimits,
-    p: CscMatrix<f64>,
-    q: Vec<f64>,
-    a: CscMatrix<f64>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    /// built at the first pose, then updated
-    solver: Option<DefaultSolver<f64>>,
+    /// the small LP (its settings: [`small_lp_settings`])
+    lp: Lp,
     check_singular: bool,
-    /// the small LP's settings
-    settings: DefaultSettings<f64>,
     /// the full LP's
     full_settings: DefaultSettings<f64>,
     /// every force of the small LP (vertex wrenches, the lower limit) is
@@ -225,14 +243,14 @@ impl ClarabelSolver {
         ClarabelSolver {
             wrenches: wrenches.iter().map(|w| w / force_scale).collect(),
             limits,
-            p: CscMatrix::zeros((7, 7)),
-            q,
-            a,
-            b: vec![0.0; ROWS],
-            cones: vec![SupportedConeT::ZeroConeT(6), SupportedConeT::NonnegativeConeT(1)],
-            solver: None,
+            lp: Lp::new(
+                q,
+                a,
+                vec![0.0; ROWS],
+                vec![SupportedConeT::ZeroConeT(6), SupportedConeT::NonnegativeConeT(1)],
+                small_lp_settings(lp_settings()),
+            ),
             check_singular: true,
-            settings: small_lp_settings(lp_settings()),
             full_settings: lp_settings(),
             force_scale,
             set: *set,
@@ -268,9 +286,9 @@ impl ClarabelSolver {
             input_sparse_dropzeros: false,
             ..settings
         };
-        self.settings = small_lp_settings(settings.clone());
+        self.lp.settings = small_lp_settings(settings.clone());
         self.full_settings = settings;
-        self.solver = None;
+        self.lp.solver = None;
         self.full = None;
         self
     }
@@ -330,25 +348,17 @@ impl ClarabelSolver {
 
     /// The small LP for `row` at the M already written: Ok(t), scaled.
     fn solve_row(&mut self, row: Row) -> Result<f64, FeasibilityError> {
-        self.b[..6].copy_from_slice(self.wrenches[row.vertex].as_slice());
+        self.lp.b[..6].copy_from_slice(self.wrenches[row.vertex].as_slice());
         let sign = if row.upper { 1.0 } else { -1.0 };
         for i in 0..6 {
-            self.a.nzval[i * ROWS + 6] = if i == row.cable { sign } else { 0.0 };
+            self.lp.a.nzval[i * ROWS + 6] = if i == row.cable { sign } else { 0.0 };
         }
-        self.b[6] = if row.upper {
+        self.lp.b[6] = if row.upper {
             self.limits.max / self.force_scale
         } else {
             -self.limits.min / self.force_scale
         };
-        let lp = Lp {
-            p: &self.p,
-            q: &self.q,
-            a: &self.a,
-            b: &self.b,
-            cones: &self.cones,
-            settings: &self.settings,
-        };
-        let solver = solver_for(&mut self.solver, lp, true)?;
+        let solver = self.lp.solver(true)?;
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved if solver.solution.x[6].is_finite() => Ok(solver.solution.x[6]),
@@ -372,7 +382,7 @@ impl TensionSolver for ClarabelSolver {
         };
         for col in 0..6 {
             for r in 0..6 {
-                self.a.nzval[col * ROWS + r] = m[(r, col)];
+                self.lp.a.nzval[col * ROWS + r] = m[(r, col)];
             }
         }
         // M passed the LU's singularity test, so a failure is numerical

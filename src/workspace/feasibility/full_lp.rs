@@ -4,10 +4,10 @@
 //! against in the tests, and the LP it replaced (about six times slower).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSettings, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{Matrix6, Vector6};
 
-use super::clarabel::{solver_for, Lp};
+use super::clarabel::Lp;
 use super::{is_numerically_singular, lp_settings, FeasibilityError, TensionSolver};
 use crate::task::{TensionLimits, WrenchSet};
 
@@ -38,17 +38,10 @@ use crate::task::{TensionLimits, WrenchSet};
 /// turns it off.
 pub(super) struct FullLp {
     wrenches: Vec<Vector6<f64>>,
-    p: CscMatrix<f64>,
-    q: Vec<f64>,
-    a: CscMatrix<f64>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    /// built at the first pose, then updated
-    solver: Option<DefaultSolver<f64>>,
+    lp: Lp,
     /// entries per tau column of A (6 of M, 1 lower row, 1 upper row if any)
     per_column: usize,
     check_singular: bool,
-    settings: DefaultSettings<f64>,
     /// every force of the LP (wrenches, limits) is divided by this, N (the
     /// largest of them): the LP is solved in units of its own forces, so its
     /// tolerances mean the same for a 1 kg and a 1000 t platform
@@ -112,15 +105,9 @@ impl FullLp {
 
         FullLp {
             wrenches,
-            p: CscMatrix::zeros((n, n)),
-            q,
-            a,
-            b,
-            cones,
-            solver: None,
+            lp: Lp::new(q, a, b, cones, lp_settings()),
             per_column,
             check_singular: true,
-            settings: lp_settings(),
             force_scale,
         }
     }
@@ -136,12 +123,12 @@ impl FullLp {
     /// Use other Clarabel settings than [`lp_settings`] (for experiments).
     /// Presolve and zero-dropping are forced off, as the solver reuse needs.
     pub(super) fn with_settings(mut self, settings: DefaultSettings<f64>) -> Self {
-        self.settings = DefaultSettings {
+        self.lp.settings = DefaultSettings {
             presolve_enable: false,
             input_sparse_dropzeros: false,
             ..settings
         };
-        self.solver = None;
+        self.lp.solver = None;
         self
     }
 
@@ -151,7 +138,7 @@ impl FullLp {
             for i in 0..6 {
                 let start = (6 * block + i) * self.per_column;
                 for r in 0..6 {
-                    self.a.nzval[start + r] = m[(r, i)];
+                    self.lp.a.nzval[start + r] = m[(r, i)];
                 }
             }
         }
@@ -168,15 +155,7 @@ impl TensionSolver for FullLp {
             return Err(FeasibilityError::Singular);
         }
         self.write_m(m);
-        let lp = Lp {
-            p: &self.p,
-            q: &self.q,
-            a: &self.a,
-            b: &self.b,
-            cones: &self.cones,
-            settings: &self.settings,
-        };
-        let solver = solver_for(&mut self.solver, lp, false)?;
+        let solver = self.lp.solver(false)?;
         solver.solve();
         let status = solver.solution.status;
         match status {
